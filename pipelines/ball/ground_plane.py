@@ -1,0 +1,92 @@
+"""The ground plane (paper 1, section III): a pinhole camera of known height and pitch.
+
+The robot frame is x forward, y left, z up, with the camera at (0, 0, mount_height_m) pitched
+down by pitch_deg. The camera's optical frame is x right, y down, z along the optical axis.
+Where the paper maps the ball's contact pixel to the ground, we intersect the ray through the
+detected ball centre with the plane z = ball radius: the centre is what the ODM measures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PinholeCamera:
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    mount_height_m: float
+    pitch_deg: float
+
+    @cached_property
+    def rotation(self) -> np.ndarray:
+        """Camera-to-robot rotation; its columns are the optical axes in the robot frame."""
+        a = math.radians(self.pitch_deg)
+        s, c = math.sin(a), math.cos(a)
+        return np.array([[0.0, -s, c], [-1.0, 0.0, 0.0], [0.0, -c, -s]])
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.array([0.0, 0.0, self.mount_height_m])
+
+    def ray(self, u: float, v: float) -> np.ndarray:
+        """Unnormalised direction, in the robot frame, of the ray through pixel (u, v)."""
+        return self.rotation @ np.array([(u - self.cx) / self.fx, (v - self.cy) / self.fy, 1.0])
+
+    def pixel_to_ground(self, u: float, v: float, z: float = 0.0) -> np.ndarray | None:
+        """Where the ray through (u, v) meets the plane at height z; None above the horizon."""
+        d = self.ray(u, v)
+        drop = z - self.mount_height_m
+        if d[2] * drop <= 0.0:
+            return None
+        t = drop / d[2]
+        return np.array([t * d[0], t * d[1]])
+
+    def project(self, point: np.ndarray) -> np.ndarray | None:
+        """Pixel (u, v) of a robot-frame 3D point; None behind the camera."""
+        p = self.rotation.T @ (np.asarray(point, dtype=float) - self.position)
+        if p[2] <= 1e-9:
+            return None
+        return np.array([self.fx * p[0] / p[2] + self.cx, self.fy * p[1] / p[2] + self.cy])
+
+    def ground_to_pixel(self, x: float, y: float, z: float = 0.0) -> np.ndarray | None:
+        return self.project(np.array([x, y, z]))
+
+    def expected_radius_px(self, u: float, v: float, radius_m: float) -> float | None:
+        """Image radius of a ball of radius_m resting on the ground, centred at pixel (u, v)."""
+        ground = self.pixel_to_ground(u, v, radius_m)
+        if ground is None:
+            return None
+        centre = np.array([ground[0], ground[1], radius_m])
+        distance = float(np.linalg.norm(centre - self.position))
+        if distance <= radius_m:
+            return None
+        # A sphere subtends asin(R / d); its image radius is f tan of that, on the optical axis.
+        return self.fx * math.tan(math.asin(radius_m / distance))
+
+    def measurement_covariance(
+        self, u: float, v: float, z: float, sigma_px: float
+    ) -> np.ndarray | None:
+        """Ground covariance of a pixel measurement with isotropic noise sigma_px (first order).
+
+        This is how measurement noise grows with distance: the Jacobian of pixel_to_ground.
+        """
+        h = 0.5
+        pts = [self.pixel_to_ground(u + du, v + dv, z) for du, dv in ((h, 0), (-h, 0), (0, h), (0, -h))]
+        if any(p is None for p in pts):
+            return None
+        J = np.column_stack([(pts[0] - pts[1]) / (2 * h), (pts[2] - pts[3]) / (2 * h)])
+        return sigma_px**2 * (J @ J.T)
+
+    def ground_range_m(self) -> float:
+        """How far the ground can be seen along the image's centre column (inf past the horizon)."""
+        ground = self.pixel_to_ground(self.cx, 0.0, 0.0)
+        return math.inf if ground is None else float(ground[0])
