@@ -1,0 +1,174 @@
+"""The ball tracker of paper 1, end to end: ACD -> ODM -> ground plane -> Kalman filter.
+
+ACD runs on the first frame, then every `acd_period_frames` (the paper: "repeated after a
+pre-determined time interval") and whenever the ball is lost. The tracker coasts through
+`max_missed_frames` frames without a measurement, then declares the ball lost and searches again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
+from pipelines.ball.ground_plane import PinholeCamera
+from pipelines.ball.odm import OdmConfig, OdmResult, detect_ball
+from pipelines.ball.result import BallFrameResult, Innovation, TrackState
+from pipelines.ball.tracker import BallTracker, OdometryReading, TrackerConfig
+
+
+@dataclass(frozen=True)
+class BallPipelineConfig:
+    ball_radius_m: float = 0.11
+    background: tuple[str, ...] = ("green", "white")
+    acd_period_frames: int = 150  # re-run ACD every 5 s at 30 fps, for lighting drift
+    max_missed_frames: int = 15  # coast this long (0.5 s at 30 fps) before the ball is lost
+    acd: AcdConfig = field(default_factory=AcdConfig)
+    odm: OdmConfig = field(default_factory=OdmConfig)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+
+
+class BallPipeline:
+    """Feed it odometry and camera frames in timestamp order; it returns one result per frame."""
+
+    def __init__(self, config: BallPipelineConfig, camera: PinholeCamera) -> None:
+        self.config = config
+        self.camera = camera
+        self.tracker = BallTracker(config.tracker)
+        self.hue: HueInterval | None = None
+        self.state = TrackState.SEARCHING
+        self._frame = -1
+        self._last_acd_frame: int | None = None
+        self._missed = 0
+        self._was_lost = False
+
+    def on_odometry(self, reading: OdometryReading) -> None:
+        self.tracker.on_odometry(reading)
+
+    def on_frame(self, stamp_ns: int, image: np.ndarray) -> BallFrameResult:
+        self._frame += 1
+        if image.shape[:2] != (self.camera.height, self.camera.width):
+            raise ValueError(
+                f"frame {self._frame} is {image.shape[1]}x{image.shape[0]}, "
+                f"the camera is {self.camera.width}x{self.camera.height}"
+            )
+        events: list[str] = []
+        self.tracker.predict_to(stamp_ns)
+        acd = self._colour_detection(image, events) if self._acd_due() else None
+        if self.hue is None:
+            return self._result(stamp_ns, acd, None, None, None, None, events)
+
+        predicted = self._predicted_pixel()
+        odm = detect_ball(
+            image,
+            self.hue,
+            self.config.odm,
+            background=self.config.background,
+            predicted_px=predicted,
+        )
+        measurement, cov = self._ground_measurement(odm)
+        innovation = None
+        if measurement is None:
+            self._miss(events)
+        elif not self.tracker.active:
+            self.tracker.start(stamp_ns, measurement, cov)
+            self._hit(events, "ball reacquired" if self._was_lost else "ball acquired")
+        else:
+            innovation, used = self.tracker.update(measurement, cov)
+            if used:
+                self._hit(events, None)
+            else:
+                events.append(f"measurement rejected: NIS {innovation.nis:.1f}")
+                self._miss(events)
+        return self._result(stamp_ns, acd, odm, measurement, cov, innovation, events)
+
+    def _acd_due(self) -> bool:
+        if self.hue is None or self.state is TrackState.LOST or self._last_acd_frame is None:
+            return True
+        return self._frame - self._last_acd_frame >= self.config.acd_period_frames
+
+    def _colour_detection(self, image: np.ndarray, events: list[str]) -> AcdResult:
+        self._last_acd_frame = self._frame
+        acd = detect_colour(image, self.config.acd, self.camera, self.config.ball_radius_m)
+        found = acd.interval
+        if found is None or found == self.hue:
+            return acd
+        # A periodic re-run while tracking only switches colour if its winner is the tracked ball.
+        if self.tracker.active and not self._agrees_with_track(acd):
+            return acd
+        events.append(
+            f"colour found: hue {found}" if self.hue is None else f"colour now hue {found}"
+        )
+        self.hue = found
+        return acd
+
+    def _agrees_with_track(self, acd: AcdResult) -> bool:
+        predicted = self._predicted_pixel()
+        if predicted is None or acd.chosen is None:
+            return False
+        du = np.subtract(acd.chosen.centre, predicted)
+        return float(np.hypot(*du)) <= 2.0 * acd.chosen.radius + 5.0
+
+    def _predicted_pixel(self) -> tuple[float, float] | None:
+        p = self.tracker.predicted_position()
+        if p is None:
+            return None
+        uv = self.camera.ground_to_pixel(p[0], p[1], self.config.ball_radius_m)
+        return None if uv is None else (float(uv[0]), float(uv[1]))
+
+    def _ground_measurement(self, odm: OdmResult) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The ball centre on the plane z = ball radius, and its covariance from pixel noise."""
+        det = odm.detection
+        if det is None:
+            return None, None
+        r = self.config.ball_radius_m
+        z = self.camera.pixel_to_ground(det.u, det.v, r)
+        cov = self.camera.measurement_covariance(det.u, det.v, r, self.config.tracker.pixel_sigma)
+        if z is None or cov is None:
+            return None, None
+        return z, cov + np.eye(2) * self.config.tracker.measurement_floor_m**2
+
+    def _hit(self, events: list[str], event: str | None) -> None:
+        if event:
+            events.append(event)
+        self._missed = 0
+        self._was_lost = False
+        self.state = TrackState.TRACKING
+
+    def _miss(self, events: list[str]) -> None:
+        if not self.tracker.active:
+            self.state = TrackState.LOST if self._was_lost else TrackState.SEARCHING
+            return
+        self._missed += 1
+        if self._missed > self.config.max_missed_frames:
+            self.tracker.drop()
+            self._was_lost = True
+            self.state = TrackState.LOST
+            events.append(f"ball lost after {self._missed} frames unseen")
+        else:
+            self.state = TrackState.COASTING
+
+    def _result(
+        self,
+        stamp_ns: int,
+        acd: AcdResult | None,
+        odm: OdmResult | None,
+        measurement: np.ndarray | None,
+        cov: np.ndarray | None,
+        innovation: Innovation | None,
+        events: list[str],
+    ) -> BallFrameResult:
+        return BallFrameResult(
+            frame=self._frame,
+            stamp_ns=stamp_ns,
+            state=self.state,
+            hue=self.hue,
+            acd=acd,
+            odm=odm,
+            measurement=measurement,
+            measurement_cov=cov,
+            track=self.tracker.estimate(),
+            innovation=innovation,
+            events=tuple(events),
+        )
