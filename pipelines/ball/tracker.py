@@ -195,7 +195,7 @@ class BallTracker:
         p, v = kf.x[:2, 0], kf.x[2:, 0]
         driven = float(np.hypot(*d))
         sigma_d = cfg.odom_translation_sigma * driven
-        # Turning error: per radian turned, plus the heading slip of driving (half the lateral error).
+        # Heading error: per radian turned, plus the slip of driving (half its lateral error).
         sigma_theta = cfg.odom_rotation_sigma * abs(dtheta) + 0.5 * sigma_d
         j_theta = np.concatenate([r @ _J @ (p + v * dt - d), r @ _J @ v])
         j_d = np.vstack([-r, np.zeros((2, 2))])
