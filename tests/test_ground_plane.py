@@ -1,0 +1,63 @@
+"""The ground plane: pixel <-> ground round trips, the horizon, noise growing with distance."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pipelines.ball.ground_plane import PinholeCamera
+
+CAMERA = PinholeCamera(640, 480, 320.0, 320.0, 320.0, 240.0, 0.80, 40.0)
+
+
+@pytest.mark.parametrize("x", [0.8, 1.0, 2.0, 4.0, 6.0, 9.0])
+@pytest.mark.parametrize("y", [-1.5, 0.0, 0.7])
+def test_round_trip_through_the_image(x: float, y: float) -> None:
+    uv = CAMERA.ground_to_pixel(x, y, 0.11)
+    assert uv is not None
+    np.testing.assert_allclose(CAMERA.pixel_to_ground(*uv, 0.11), [x, y], atol=1e-9)
+
+
+def test_optical_axis_meets_the_ground_where_the_pitch_says() -> None:
+    ground = CAMERA.pixel_to_ground(CAMERA.cx, CAMERA.cy, 0.0)
+    assert ground[0] == pytest.approx(0.80 / math.tan(math.radians(40.0)))
+    assert ground[1] == pytest.approx(0.0)
+
+
+def test_left_is_positive_y() -> None:
+    assert CAMERA.pixel_to_ground(100.0, 300.0, 0.0)[1] > 0
+
+
+def test_above_the_horizon_has_no_ground() -> None:
+    level = PinholeCamera(640, 480, 320.0, 320.0, 320.0, 240.0, 0.80, 0.0)
+    assert level.pixel_to_ground(320.0, 100.0, 0.0) is None
+    assert level.pixel_to_ground(320.0, 400.0, 0.0) is not None
+
+
+def test_the_simulated_camera_sees_past_nine_metres() -> None:
+    assert CAMERA.ground_range_m() > 9.0
+
+
+def test_measurement_noise_grows_with_distance() -> None:
+    spreads = []
+    for x in (1.0, 3.0, 6.0):
+        uv = CAMERA.ground_to_pixel(x, 0.0, 0.11)
+        cov = CAMERA.measurement_covariance(*uv, 0.11, 1.0)
+        spreads.append(math.sqrt(cov[0, 0]))
+    assert spreads[0] < spreads[1] < spreads[2]
+    # One pixel of range at 6 m, first order: d = h / tan(depression), so dd = h / sin^2 * da,
+    # and a pixel spans da = cos^2(off-axis angle) / fy.
+    depression = math.atan2(0.80 - 0.11, 6.0)
+    off_axis = math.radians(40.0) - depression
+    expected = (0.80 - 0.11) / math.sin(depression) ** 2 * math.cos(off_axis) ** 2 / 320.0
+    assert spreads[2] == pytest.approx(expected, rel=0.1)
+
+
+def test_expected_radius_shrinks_with_distance() -> None:
+    radii = [
+        CAMERA.expected_radius_px(*CAMERA.ground_to_pixel(x, 0.0, 0.11), 0.11) for x in (1, 3, 6)
+    ]
+    assert radii[0] > radii[1] > radii[2] > 3.0
+    assert radii[2] == pytest.approx(320.0 * 0.11 / 6.04, rel=0.05)
