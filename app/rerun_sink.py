@@ -1,0 +1,276 @@
+"""Opening a Rerun recording, and the one logging thread the control path hands its results to.
+
+The control path never waits on the viewer: `RerunSink.submit` puts an item in a bounded
+drop-oldest queue and returns; one thread sets the timelines (`set_time` is per thread) and
+calls the log function. Everything here uses an explicit `rr.RecordingStream`, never rerun's
+global or thread-local default, so two recordings can coexist in one process.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+log = logging.getLogger(__name__)
+
+FRAME_TIMELINE = "frame"
+SENSOR_TIMELINE = "sensor_time"
+EVENTS_ENTITY = "events"
+PROPERTIES_NAME = "tracklens"
+
+
+def open_recording(
+    application_id: str,
+    *,
+    save: Path | None,
+    connect: str | None,
+    blueprint: rrb.Blueprint,
+    properties: dict[str, str],
+    recording_name: str,
+) -> rr.RecordingStream:
+    """A new recording that streams to a `.rrd` file and/or a gRPC viewer or server.
+
+    `save`: a file sink (overwritten; its footer is written when the sink is closed, see
+    `RerunSink.close` / `close_recording`). `connect`: a `rerun+http://HOST:PORT/proxy` URL.
+    Both may be given (tee). With neither, the recording is disabled (every log call is a cheap
+    no-op) rather than buffering in memory without bound.
+
+    The blueprint is sent as the default blueprint to every sink. The recording name and the
+    properties (one property group `tracklens`, string values) are sent as recording properties.
+    """
+    sinks: list[Any] = []
+    if save is not None:
+        sinks.append(rr.FileSink(Path(save)))
+    if connect is not None:
+        sinks.append(rr.GrpcSink(connect))
+    rec = rr.RecordingStream(
+        application_id,
+        make_default=False,
+        make_thread_default=False,
+        default_enabled=bool(sinks),
+    )
+    if not sinks:
+        return rec
+    rec.set_sinks(*sinks, default_blueprint=blueprint)
+    rec.send_recording_name(recording_name)
+    if properties:
+        rec.send_property(
+            PROPERTIES_NAME, rr.AnyValues(**{k: str(v) for k, v in properties.items()})
+        )
+    return rec
+
+
+def close_recording(rec: rr.RecordingStream, timeout_s: float = 10.0) -> None:
+    """Flush and close every sink (a file sink writes its footer). Idempotent."""
+    try:
+        rec.flush(timeout_sec=max(timeout_s, 0.0))
+    except Exception:  # a viewer that went away must not stop the file from being closed
+        log.warning("rerun flush did not finish within %.1f s", timeout_s, exc_info=True)
+    rec.disconnect()
+
+
+@dataclass(frozen=True)
+class _Item:
+    frame: int
+    stamp_ns: int
+    payload: Any
+    is_event: bool
+    level: str = "INFO"
+
+
+class RerunSink:
+    """Bounded drop-oldest queue to one logging thread; submit() never blocks; counts drops.
+
+    The thread sets the `frame` (sequence) and `sensor_time` (timestamp, from stamp_ns) timelines
+    on `rec`, then calls `log_fn(rec, item)`. Events go through the same queue, in order, to the
+    `events` TextLog. When the queue is full the oldest *frame* item is dropped (events are kept
+    unless the queue holds only events). A `log_fn` that raises is counted and logged, and the
+    thread goes on. The item is handed over as is: do not mutate its arrays after submit().
+    """
+
+    def __init__(
+        self,
+        rec: rr.RecordingStream,
+        log_fn: Callable[[rr.RecordingStream, Any], None],
+        maxsize: int = 64,
+    ) -> None:
+        if maxsize < 1:
+            raise ValueError("maxsize must be at least 1")
+        self._rec = rec
+        self._log_fn = log_fn
+        self._maxsize = maxsize
+        self._queue: deque[_Item] = deque()
+        self._cond = threading.Condition()
+        self._closing = False
+        self._closed = False
+        self._dropped = 0
+        self._dropped_events = 0
+        self._errors = 0
+        self._logged = 0
+        self._busy = False
+        self._thread = threading.Thread(target=self._run, name="rerun-sink", daemon=True)
+        self._thread.start()
+
+    # --- control path -------------------------------------------------------------------
+
+    def submit(self, frame: int, stamp_ns: int, item: Any) -> None:
+        """Queue one frame's item for `log_fn`; drops the oldest frame item when full."""
+        self._put(_Item(int(frame), int(stamp_ns), item, is_event=False))
+
+    def event(self, frame: int, stamp_ns: int, text: str, level: str = "INFO") -> None:
+        """Queue a line for the `events` TextLog at that frame and time."""
+        self._put(_Item(int(frame), int(stamp_ns), str(text), is_event=True, level=level))
+
+    def _put(self, item: _Item) -> None:
+        with self._cond:
+            if self._closing:
+                self._dropped += 1
+                return
+            if len(self._queue) >= self._maxsize:
+                self._drop_one()
+            self._queue.append(item)
+            self._cond.notify()
+
+    def _drop_one(self) -> None:
+        # Caller holds the lock. Prefer dropping the oldest frame item; events are rarer and
+        # carry what the operator needs ("ball lost").
+        for i, queued in enumerate(self._queue):
+            if not queued.is_event:
+                del self._queue[i]
+                self._dropped += 1
+                return
+        self._queue.popleft()
+        self._dropped += 1
+        self._dropped_events += 1
+
+    # --- counters ------------------------------------------------------------------------
+
+    @property
+    def dropped(self) -> int:
+        """Items dropped so far (queue full, or submitted after close began)."""
+        with self._cond:
+            return self._dropped
+
+    @property
+    def errors(self) -> int:
+        """Items whose log_fn raised."""
+        with self._cond:
+            return self._errors
+
+    @property
+    def logged(self) -> int:
+        """Items logged (log_fn returned, or the event was logged)."""
+        with self._cond:
+            return self._logged
+
+    @property
+    def pending(self) -> int:
+        """Items waiting in the queue (not counting the one being logged)."""
+        with self._cond:
+            return len(self._queue)
+
+    @property
+    def maxsize(self) -> int:
+        return self._maxsize
+
+    # --- logging thread ------------------------------------------------------------------
+
+    def _set_time(self, item: _Item) -> None:
+        self._rec.set_time(FRAME_TIMELINE, sequence=item.frame)
+        self._rec.set_time(SENSOR_TIMELINE, timestamp=np.datetime64(item.stamp_ns, "ns"))
+
+    def _log_one(self, item: _Item) -> None:
+        self._set_time(item)
+        if item.is_event:
+            self._rec.log(EVENTS_ENTITY, rr.TextLog(item.payload, level=item.level))
+        else:
+            self._log_fn(self._rec, item.payload)
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while not self._queue and not self._closing:
+                    self._cond.wait()
+                if not self._queue:  # closing and drained
+                    break
+                item = self._queue.popleft()
+                self._busy = True
+            ok = True
+            try:
+                self._log_one(item)
+            except Exception:
+                ok = False
+                with self._cond:
+                    self._errors += 1
+                    n = self._errors
+                if n <= 3 or n % 100 == 0:
+                    log.exception("rerun log function failed (%d so far)", n)
+            with self._cond:
+                self._busy = False
+                if ok:
+                    self._logged += 1
+                self._cond.notify_all()
+        self._report()
+
+    def _report(self) -> None:
+        # Runs in the logging thread after the drain, at the last item's timelines.
+        with self._cond:
+            dropped, dropped_events, errors = self._dropped, self._dropped_events, self._errors
+            logged = self._logged
+        level = rr.TextLogLevel.WARN if dropped or errors else rr.TextLogLevel.INFO
+        text = (
+            f"rerun sink closed: {logged} items logged, {dropped} dropped "
+            f"({dropped_events} of them events), {errors} log errors"
+        )
+        try:
+            self._rec.log(EVENTS_ENTITY, rr.TextLog(text, level=level))
+        except Exception:
+            log.exception("could not log the sink's closing report")
+        log.log(logging.WARNING if dropped or errors else logging.INFO, text)
+
+    # --- shutdown ------------------------------------------------------------------------
+
+    def wait_idle(self, timeout_s: float = 10.0) -> bool:
+        """Block until everything submitted so far is logged (tests, benchmarks). True if idle."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while self._queue or self._busy:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cond.wait(left)
+        return True
+
+    def close(self, timeout_s: float = 10.0) -> None:
+        """Drain the queue, report the drop count as an event, flush, close the sinks, join.
+
+        Idempotent. Later submit()/event() calls are dropped (and counted). If the thread does not
+        finish within timeout_s (a stuck log_fn) the sinks are flushed and closed anyway.
+        """
+        with self._cond:
+            if self._closed:
+                return
+            self._closed = True
+            self._closing = True
+            self._cond.notify_all()
+        deadline = time.monotonic() + timeout_s
+        self._thread.join(timeout_s)
+        if self._thread.is_alive():
+            log.warning("rerun sink thread still busy after %.1f s; closing anyway", timeout_s)
+        close_recording(self._rec, max(deadline - time.monotonic(), 1.0))
+
+    def __enter__(self) -> RerunSink:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
