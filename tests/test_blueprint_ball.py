@@ -1,0 +1,478 @@
+"""The ball tracker's Rerun views: geometry helpers, and what a recorded .rrd holds per frame."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pytest
+from rerun.chunk import RrdReader
+
+from app.rerun_sink import RerunSink, open_recording
+from blueprints import ball
+from blueprints.common import (
+    CHI2_2_LOWER_95,
+    CHI2_2_UPPER_95,
+    circle_polygon,
+    closed,
+    covariance_ellipse,
+    ellipse_axes,
+    hue_rgb,
+    topdown,
+)
+from pipelines.ball.acd import AcdResult, Candidate, HueInterval
+from pipelines.ball.ground_plane import PinholeCamera
+from pipelines.ball.odm import Detection, OdmResult
+from pipelines.ball.result import BallFrameResult, Innovation, TrackEstimate, TrackState
+
+W, H = 320, 240
+CAMERA = PinholeCamera(W, H, 260.0, 260.0, 160.0, 120.0, 0.8, 40.0)
+
+# ---------------------------------------------------------------------------------------------
+# Geometry helpers
+
+
+def test_topdown_puts_forward_up_and_left_left():
+    # Spatial2DView: x right, y down. Forward (+x robot) is up (-y screen); left (+y) is left (-x).
+    np.testing.assert_allclose(topdown(np.array([1.0, 0.0])), [0.0, -1.0])
+    np.testing.assert_allclose(topdown(np.array([0.0, 1.0])), [-1.0, 0.0])
+    np.testing.assert_allclose(topdown(np.array([[2.0, -0.5]])), [[0.5, -2.0]])
+
+
+def test_two_sigma_polygon_of_a_diagonal_covariance_has_the_right_semi_axes():
+    cov = np.diag([0.09, 0.01])  # sigma 0.3 along x, 0.1 along y
+    mean = np.array([2.0, -1.0])
+    poly = covariance_ellipse(mean, cov, n_sigma=2.0, n=64)
+    assert poly.shape == (65, 2)
+    np.testing.assert_allclose(poly[0], poly[-1])  # closed
+    d = poly - mean
+    assert np.max(np.abs(d[:, 0])) == pytest.approx(0.6)
+    assert np.max(np.abs(d[:, 1])) == pytest.approx(0.2)
+    # Every vertex lies on the 2-sigma contour: Mahalanobis distance 2.
+    m2 = np.einsum("ij,jk,ik->i", d, np.linalg.inv(cov), d)
+    np.testing.assert_allclose(m2, 4.0)
+    axes, _ = ellipse_axes(cov, 2.0)
+    np.testing.assert_allclose(axes, [0.6, 0.2])
+
+
+def test_two_sigma_polygon_of_a_rotated_covariance_is_rotated():
+    a = math.radians(30.0)
+    R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    cov = R @ np.diag([0.16, 0.01]) @ R.T
+    poly = covariance_ellipse(np.zeros(2), cov, n_sigma=2.0, n=360)
+    r = np.hypot(poly[:, 0], poly[:, 1])
+    far = poly[np.argmax(r)]
+    assert r.max() == pytest.approx(0.8, rel=1e-4)
+    assert r.min() == pytest.approx(0.2, rel=1e-3)
+    # The major axis points at 30 degrees (or 210: the ellipse is symmetric).
+    angle = math.degrees(math.atan2(far[1], far[0])) % 180.0
+    assert angle == pytest.approx(30.0, abs=0.6)
+    m2 = np.einsum("ij,jk,ik->i", poly, np.linalg.inv(cov), poly)
+    np.testing.assert_allclose(m2, 4.0)
+
+
+def test_ellipse_mapped_to_the_topdown_view_stays_on_the_contour():
+    cov = np.array([[0.05, 0.02], [0.02, 0.03]])
+    mean = np.array([1.5, 0.4])
+    screen = topdown(covariance_ellipse(mean, cov, 2.0))
+    M = np.array([[0.0, -1.0], [-1.0, 0.0]])
+    cov_s = M @ cov @ M.T
+    d = screen - topdown(mean)
+    np.testing.assert_allclose(np.einsum("ij,jk,ik->i", d, np.linalg.inv(cov_s), d), 4.0)
+
+
+def test_circle_polygon_and_closed_contour():
+    poly = circle_polygon((10.0, 20.0), 5.0, 16)
+    np.testing.assert_allclose(np.hypot(poly[:, 0] - 10.0, poly[:, 1] - 20.0), 5.0)
+    np.testing.assert_allclose(poly[0], poly[-1])
+    c = closed(np.array([[0, 0], [1, 0], [1, 1]], np.int32))
+    assert c.shape == (4, 2) and c.dtype == np.float32
+    np.testing.assert_array_equal(c[0], c[-1])
+
+
+@pytest.mark.parametrize("hue", [0, 15, 30, 60, 90, 120, 150, 175])
+def test_hue_rgb_matches_opencv(hue):
+    bgr = cv2.cvtColor(np.array([[[hue, 255, 255]]], np.uint8), cv2.COLOR_HSV2BGR)[0, 0]
+    assert np.abs(np.array(hue_rgb(hue)) - bgr[::-1].astype(int)).max() <= 2
+
+
+def test_chi2_bounds():
+    # chi-square(2) CDF is 1 - exp(-x / 2).
+    assert 1.0 - math.exp(-CHI2_2_LOWER_95 / 2.0) == pytest.approx(0.025)
+    assert 1.0 - math.exp(-CHI2_2_UPPER_95 / 2.0) == pytest.approx(0.975)
+    assert pytest.approx(7.3778, abs=1e-4) == CHI2_2_UPPER_95
+
+
+def test_camera_footprint_is_in_front_and_within_range():
+    fp = ball.camera_footprint(CAMERA, max_range_m=6.0)
+    np.testing.assert_allclose(fp[0], fp[-1])
+    assert np.all(fp[:, 0] > 0.0)  # all ahead of the robot
+    assert np.hypot(fp[:, 0], fp[:, 1]).max() <= 6.0 + 1e-9
+    # The bottom image row is seen on the ground, nearer than the image centre.
+    near = CAMERA.pixel_to_ground(CAMERA.cx, H - 1)
+    centre = CAMERA.pixel_to_ground(CAMERA.cx, CAMERA.cy)
+    assert 0.0 < fp[:, 0].min() <= near[0] + 1e-6 < centre[0]
+
+
+def test_mask_classes_put_the_ball_over_the_foreground():
+    fg = np.zeros((4, 4), np.uint8)
+    fg[:, :2] = 1
+    ball_mask = np.zeros((4, 4), np.uint8)
+    ball_mask[1, 1] = 255  # 0/255 masks count too
+    ball_mask[2, 3] = 1
+    res = make_result(0, acd=True, foreground=fg, mask=ball_mask)
+    cls = ball.mask_classes(res)
+    assert cls.dtype == np.uint8
+    assert cls[0, 0] == ball.CLASS_FOREGROUND
+    assert cls[1, 1] == ball.CLASS_BALL and cls[2, 3] == ball.CLASS_BALL
+    assert cls[0, 3] == ball.CLASS_BACKGROUND
+    assert ball.mask_classes(make_result(0, acd=False, odm=False)) is None
+
+
+# ---------------------------------------------------------------------------------------------
+# Hand-made frames
+
+INTERVALS = tuple(HueInterval(10 * i, 10 * i + 9) for i in range(18))
+
+
+def make_result(
+    frame: int,
+    *,
+    acd: bool = True,
+    chosen: bool = True,
+    odm: bool = True,
+    detection: bool = True,
+    track: bool = True,
+    state: TrackState = TrackState.TRACKING,
+    events: tuple[str, ...] = (),
+    foreground: np.ndarray | None = None,
+    mask: np.ndarray | None = None,
+) -> BallFrameResult:
+    u, v, r = 150.0 + frame, 160.0, 12.0
+    contour = cv2.ellipse2Poly((int(u), int(v)), (int(r), int(r)), 0, 0, 360, 15).astype(np.int32)
+    cand = Candidate(INTERVALS[2], contour, (u, v), r, 440.0, 0.03, 0.03)
+    other = Candidate(INTERVALS[7], contour + 40, (u + 40, v + 40), 15.0, 300.0, 1.2, 1.2)
+    scores = np.full(len(INTERVALS), np.inf)
+    scores[2], scores[7] = 0.03, 1.2
+    if foreground is None:
+        foreground = np.zeros((H, W), np.uint8)
+        foreground[140:200, 120:220] = 1
+    acd_result = (
+        AcdResult(
+            "default",
+            INTERVALS,
+            scores if chosen else np.full(len(INTERVALS), np.inf),
+            (cand, other) if chosen else (),
+            cand if chosen else None,
+            foreground,
+        )
+        if acd
+        else None
+    )
+    if mask is None:
+        mask = np.zeros((H, W), np.uint8)
+        if detection:
+            cv2.circle(mask, (int(u), int(v)), int(r), 1, -1)
+    det = Detection(u, v, r, 450.0, contour) if detection else None
+    odm_result = OdmResult(mask, det) if odm else None
+    measured = odm and detection
+    z = np.array([2.0 + 0.01 * frame, 0.25]) if measured else None
+    return BallFrameResult(
+        frame=frame,
+        stamp_ns=stamp(frame),
+        state=state,
+        hue=INTERVALS[2] if odm else None,
+        acd=acd_result,
+        odm=odm_result,
+        measurement=z,
+        measurement_cov=np.diag([0.02, 0.004]) if measured else None,
+        track=TrackEstimate(
+            stamp(frame),
+            np.array([2.0, 0.25, 0.2, -0.1]),
+            np.array(
+                [[0.04, 0.01, 0, 0], [0.01, 0.02, 0, 0], [0, 0, 0.1, 0], [0, 0, 0, 0.1]], float
+            ),
+        )
+        if track
+        else None,
+        innovation=Innovation(np.array([0.03, -0.01]), np.diag([0.03, 0.01]), 0.4)
+        if measured
+        else None,
+        events=events,
+    )
+
+
+def stamp(frame: int) -> int:
+    return 1_700_000_000_000_000_000 + frame * 33_333_333
+
+
+def image(frame: int) -> np.ndarray:
+    img = np.full((H, W, 3), (40, 130, 40), np.uint8)
+    cv2.circle(img, (150 + frame, 160), 12, (0, 120, 255), -1)
+    return img
+
+
+# The scenario: colour found and tracked; ACD not re-run; missed (coasting); lost (ACD re-runs and
+# finds nothing, no ODM, no track); reacquired; tracked with truth missing.
+FRAMES = [
+    (make_result(0, events=("colour found: hue 20-29",)), True),
+    (make_result(1, acd=False), True),
+    (make_result(2, acd=False, detection=False, state=TrackState.COASTING), True),
+    (
+        make_result(
+            3, chosen=False, odm=False, detection=False, track=False, state=TrackState.LOST,
+            events=("ball lost",),
+        ),
+        True,
+    ),
+    (make_result(4, events=("colour found: hue 20-29", "reacquired")), True),
+    (make_result(5, acd=False), False),
+]  # fmt: skip
+
+
+def truth_for(frame: int) -> ball.BallTruthView:
+    return ball.BallTruthView(2.0, 0.25, 150.0 + frame, 160.0, 12.0, 1.0)
+
+
+def log_item(rec, item) -> None:
+    result, img, truth = item
+    ball.log_frame(rec, result, img, truth)
+
+
+@pytest.fixture(scope="module")
+def rrd(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("rrd") / "ball.rrd"
+    rec = open_recording(
+        "tracklens_test_ball",
+        save=path,
+        connect=None,
+        blueprint=ball.blueprint(),
+        properties={"source": "test", "scenario": "hand-made"},
+        recording_name="ball test",
+    )
+    ball.log_static(rec, CAMERA)
+    sink = RerunSink(rec, log_item, maxsize=64)
+    for result, with_truth in FRAMES:
+        truth = truth_for(result.frame) if with_truth else None
+        sink.submit(result.frame, result.stamp_ns, (result, image(result.frame), truth))
+    sink.close()
+    assert sink.dropped == 0 and sink.errors == 0
+    return path
+
+
+class Recording:
+    """The chunks of one store, by entity, for non-null checks on one component column."""
+
+    def __init__(self, path: Path, *, blueprint: bool = False) -> None:
+        reader = RrdReader(path)
+        store = reader.blueprints()[0] if blueprint else None
+        self.chunks = list(reader.stream(store=store).collect().stream())
+
+    def entities(self) -> set[str]:
+        return {c.entity_path for c in self.chunks}
+
+    def timelines(self) -> set[str]:
+        return {t for c in self.chunks for t in c.timeline_names}
+
+    def batches(self, entity: str) -> list[pa.RecordBatch]:
+        path = "/" + entity.strip("/")
+        return [c.to_record_batch() for c in self.chunks if c.entity_path == path]
+
+    def frames_with(self, entity: str, component: str, timeline: str = "frame") -> list[int]:
+        """Frames at which `component` of `entity` is non-null (sorted, one per row)."""
+        out: list[int] = []
+        for rb in self.batches(entity):
+            if component not in rb.schema.names or timeline not in rb.schema.names:
+                continue
+            valid = pc.is_valid(rb.column(component))
+            out += pc.filter(rb.column(timeline), valid).cast(pa.int64()).to_pylist()
+        return sorted(out)
+
+    def values(self, entity: str, component: str, *, static: bool | None = None) -> list:
+        """Every cell of a component column; `static` picks static (True) or temporal rows."""
+        out = []
+        for rb in self.batches(entity):
+            if component not in rb.schema.names:
+                continue
+            if static is not None and static != ("frame" not in rb.schema.names):
+                continue
+            out += rb.column(component).to_pylist()
+        return out
+
+    def value_at(self, entity: str, component: str, frame: int):
+        for rb in self.batches(entity):
+            if component in rb.schema.names and "frame" in rb.schema.names:
+                frames = rb.column("frame").to_pylist()
+                if frame in frames:
+                    return rb.column(component).to_pylist()[frames.index(frame)]
+        raise KeyError((entity, component, frame))
+
+
+@pytest.fixture(scope="module")
+def recording(rrd) -> Recording:
+    return Recording(rrd)
+
+
+ALL_FRAMES = [r.frame for r, _ in FRAMES]
+
+
+def test_the_file_has_the_entity_tree(recording):
+    entities = recording.entities()
+    for e in [
+        ball.IMAGE, ball.MASK, ball.CONTOURS, ball.ENCLOSING, ball.CHOSEN, ball.DETECTION,
+        ball.CAMERA_TRUTH, ball.ACD_SCORES, ball.ACD_CHOSEN, ball.TD_ROBOT, ball.TD_GRID,
+        ball.TD_FOOTPRINT, ball.TD_MEASUREMENT, ball.TD_TRACK, ball.TD_COVARIANCE, ball.TD_TRUTH,
+        f"{ball.DISTANCE}/measurement", f"{ball.DISTANCE}/track", f"{ball.DISTANCE}/truth",
+        f"{ball.BEARING}/measurement", f"{ball.BEARING}/track", f"{ball.BEARING}/truth",
+        f"{ball.INNOVATION}/x", f"{ball.INNOVATION}/y",
+        f"{ball.NIS}/nis", f"{ball.NIS}/lower95", f"{ball.NIS}/upper95", ball.EVENTS,
+    ]:  # fmt: skip
+        assert "/" + e in entities, e
+
+
+def test_the_file_has_both_timelines_with_the_sensor_stamps(recording):
+    assert {"frame", "sensor_time"} <= recording.timelines()
+    rb = [b for b in recording.batches(ball.IMAGE) if "frame" in b.schema.names]
+    frames = [f for b in rb for f in b.column("frame").to_pylist()]
+    stamps = [t for b in rb for t in b.column("sensor_time").cast(pa.int64()).to_pylist()]
+    assert frames == ALL_FRAMES
+    assert stamps == [stamp(f) for f in ALL_FRAMES]
+
+
+def test_every_frame_has_its_image_and_mask(recording):
+    assert recording.frames_with(ball.IMAGE, "EncodedImage:blob") == ALL_FRAMES
+    assert recording.frames_with(ball.MASK, "SegmentationImage:buffer") == ALL_FRAMES
+    # The JPEG decodes to the frame's size.
+    blob = recording.value_at(ball.IMAGE, "EncodedImage:blob", 0)
+    img = cv2.imdecode(np.frombuffer(bytes(blob[0]), np.uint8), cv2.IMREAD_COLOR)
+    assert img.shape == (H, W, 3)
+    assert recording.values(ball.IMAGE, "EncodedImage:media_type", static=True) == [["image/jpeg"]]
+
+
+def test_mask_classes_and_annotation_context(recording):
+    ctx = recording.values(ball.CAMERA, "AnnotationContext:context", static=True)
+    ids = {entry["class_id"] for entry in ctx[0][0]}
+    assert ids == {ball.CLASS_BACKGROUND, ball.CLASS_FOREGROUND, ball.CLASS_BALL}
+    fmt = recording.value_at(ball.MASK, "SegmentationImage:format", 0)[0]
+    assert (fmt["width"], fmt["height"]) == (W, H)
+    buf = np.frombuffer(
+        bytes(recording.value_at(ball.MASK, "SegmentationImage:buffer", 0)[0]), np.uint8
+    )
+    values = set(np.unique(buf).tolist())
+    assert values == {ball.CLASS_BACKGROUND, ball.CLASS_FOREGROUND, ball.CLASS_BALL}
+
+
+def test_a_frame_without_detection_clears_the_detection(recording):
+    shown = recording.frames_with(ball.DETECTION, "Points2D:positions")
+    cleared = recording.frames_with(ball.DETECTION, "Clear:is_recursive")
+    assert shown == [0, 1, 4, 5]
+    assert cleared == [2, 3]
+    assert recording.value_at(ball.DETECTION, "Clear:is_recursive", 2) == [False]
+    # The measurement, its plots and the innovation go with it.
+    assert recording.frames_with(ball.TD_MEASUREMENT, "Clear:is_recursive") == [2, 3]
+    for e in (f"{ball.DISTANCE}/measurement", f"{ball.INNOVATION}/x", f"{ball.NIS}/nis"):
+        assert recording.frames_with(e, "Scalars:scalars") == [0, 1, 4, 5], e
+        assert recording.frames_with(e, "Clear:is_recursive") == [2, 3], e
+
+
+def test_frames_without_acd_or_track_or_truth_clear_them(recording):
+    # ACD ran at 0, 3 (found nothing) and 4.
+    assert recording.frames_with(ball.ACD_SCORES, "BarChart:values") == [0, 4]
+    assert recording.frames_with(ball.ACD_SCORES, "Clear:is_recursive") == [1, 2, 3, 5]
+    assert recording.frames_with(ball.CONTOURS, "LineStrips2D:strips") == [0, 4]
+    assert recording.frames_with(ball.ENCLOSING, "Clear:is_recursive") == [1, 2, 3, 5]
+    assert recording.frames_with(ball.CHOSEN, "Ellipses2D:centers") == [0, 4]
+    assert recording.frames_with(ball.TD_TRACK, "Clear:is_recursive") == [3]
+    assert recording.frames_with(ball.TD_COVARIANCE, "Clear:is_recursive") == [3]
+    assert recording.frames_with(ball.TD_TRUTH, "Clear:is_recursive") == [5]
+    assert recording.frames_with(ball.CAMERA_TRUTH, "Clear:is_recursive") == [5]
+
+
+def test_acd_sweep_has_a_bar_per_surviving_interval_and_the_chosen_one(recording):
+    values = recording.value_at(ball.ACD_SCORES, "BarChart:values", 0)[0]
+    abscissa = recording.value_at(ball.ACD_SCORES, "BarChart:abscissa", 0)[0]
+    # TensorData: the flat buffer is under "buffer" of a union; read the numbers back.
+    heights = _tensor(values)
+    xs = _tensor(abscissa)
+    np.testing.assert_allclose(sorted(xs), [INTERVALS[2].centre, INTERVALS[7].centre])
+    np.testing.assert_allclose(heights, [1 / 1.03, 1 / 2.2], rtol=1e-6)
+    chosen_x = _tensor(recording.value_at(ball.ACD_CHOSEN, "BarChart:abscissa", 0)[0])
+    np.testing.assert_allclose(chosen_x, [INTERVALS[2].centre])
+
+
+def _tensor(value: dict) -> np.ndarray:
+    """A TensorData cell read back as a flat array (pyarrow gives its union buffer's values)."""
+    return np.asarray(value["buffer"], dtype=np.float64)
+
+
+def test_the_covariance_polygon_matches_the_track_covariance(recording):
+    strip = np.asarray(recording.value_at(ball.TD_COVARIANCE, "LineStrips2D:strips", 0)[0])
+    result = FRAMES[0][0]
+    expected = topdown(covariance_ellipse(result.track.x[:2], result.track.P[:2, :2], ball.N_SIGMA))
+    np.testing.assert_allclose(strip, expected, atol=1e-5)
+    label = recording.values(ball.TD_COVARIANCE, "LineStrips2D:labels", static=True)[0][0]
+    assert "2-sigma" in label
+
+
+def test_plots_distance_bearing_and_nis_bounds(recording):
+    d = recording.value_at(f"{ball.DISTANCE}/track", "Scalars:scalars", 0)[0]
+    assert d == pytest.approx(math.hypot(2.0, 0.25))
+    b = recording.value_at(f"{ball.BEARING}/truth", "Scalars:scalars", 0)[0]
+    assert b == pytest.approx(math.degrees(math.atan2(0.25, 2.0)))
+    assert recording.frames_with(f"{ball.NIS}/upper95", "Scalars:scalars") == ALL_FRAMES
+    assert recording.value_at(f"{ball.NIS}/upper95", "Scalars:scalars", 3)[0] == pytest.approx(
+        CHI2_2_UPPER_95
+    )
+    names = recording.values(f"{ball.DISTANCE}/truth", "SeriesLines:names", static=True)
+    assert names == [["truth"]]
+
+
+def test_events_are_logged_with_levels(recording):
+    texts = recording.values(ball.EVENTS, "TextLog:text", static=False)
+    levels = recording.values(ball.EVENTS, "TextLog:level", static=False)
+    flat = [(t[0], lv[0]) for t, lv in zip(texts, levels, strict=True)]
+    assert ("ball lost", "WARN") in flat
+    assert ("reacquired", "INFO") in flat
+    assert recording.frames_with(ball.EVENTS, "TextLog:text").count(4) == 2
+    assert any(t.startswith("rerun sink closed") for t, _ in flat)
+
+
+def test_recording_properties_are_sent(recording):
+    assert recording.values("__properties", "RecordingInfo:name", static=True) == [["ball test"]]
+    assert recording.values("__properties/tracklens", "source", static=True) == [["test"]]
+
+
+def test_the_file_has_a_footer(rrd):
+    # LazyStore reads the footer's manifest; a file without its footer cannot be opened this way.
+    store = RrdReader(rrd).store()
+    assert len(store) > 0
+
+
+def test_the_default_blueprint_is_in_the_file(rrd):
+    reader = RrdReader(rrd)
+    assert len(reader.blueprints()) == 1
+    bp = Recording(rrd, blueprint=True)
+    timeline = bp.values("time_panel", "TimePanelBlueprint:timeline")
+    assert timeline == [["frame"]]
+    origins = {v[0] for e in bp.entities() for v in bp.values(e, "ViewBlueprint:space_origin")}
+    assert origins == {
+        ball.CAMERA, ball.ACD, ball.EVENTS, ball.TOPDOWN,
+        ball.DISTANCE, ball.BEARING, ball.INNOVATION, ball.NIS,
+    }  # fmt: skip
+    kinds = {v[0] for e in bp.entities() for v in bp.values(e, "ViewBlueprint:class_identifier")}
+    assert kinds == {"2D", "BarChart", "TextLog", "TimeSeries"}
+    names = {v[0] for e in bp.entities() for v in bp.values(e, "ContainerBlueprint:display_name")}
+    assert "Ball" in names
+    assert bp.values("viewport", "ViewportBlueprint:auto_views") == [[False]]
+
+
+def test_ball_view_is_a_container_that_composes_into_tabs():
+    import rerun.blueprint as rrb
+
+    view = ball.ball_view()
+    assert isinstance(view, rrb.Container)
+    rrb.Blueprint(rrb.Tabs(view, rrb.TextLogView(origin="events", name="other")))

@@ -1,0 +1,215 @@
+"""The logging sink: submit never blocks, drops are counted and bounded, close drains and closes."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pytest
+import rerun as rr
+import rerun.blueprint as rrb
+from rerun.chunk import RrdReader
+
+from app.rerun_sink import RerunSink, open_recording
+
+
+def disabled_recording() -> rr.RecordingStream:
+    return open_recording(
+        "tracklens_test_sink",
+        save=None,
+        connect=None,
+        blueprint=rrb.Blueprint(rrb.TextLogView(origin="events")),
+        properties={},
+        recording_name="disabled",
+    )
+
+
+def file_recording(path: Path, name: str = "sink test") -> rr.RecordingStream:
+    return open_recording(
+        "tracklens_test_sink",
+        save=path,
+        connect=None,
+        blueprint=rrb.Blueprint(rrb.TextLogView(origin="events"), rrb.TimePanel(timeline="frame")),
+        properties={"who": name},
+        recording_name=name,
+    )
+
+
+class Gate:
+    """A log_fn that records what it got and blocks until released."""
+
+    def __init__(self) -> None:
+        self.started = threading.Event()
+        self.release = threading.Event()
+        self.seen: list = []
+
+    def __call__(self, rec: rr.RecordingStream, item) -> None:
+        self.started.set()
+        self.release.wait(30.0)
+        self.seen.append(item)
+
+
+def test_submit_never_blocks_on_a_stuck_logger_and_drops_the_oldest():
+    gate = Gate()
+    sink = RerunSink(disabled_recording(), gate, maxsize=8)
+    sink.submit(0, 0, "first")
+    assert gate.started.wait(5.0)  # the thread holds "first" and is stuck in log_fn
+    t0 = time.perf_counter()
+    for i in range(1, 1001):
+        sink.submit(i, i, i)
+    elapsed = time.perf_counter() - t0
+    assert elapsed < 1.0  # a thousand submits against a stuck logger: no waiting on it
+    assert sink.pending == 8  # bounded
+    assert sink.dropped == 1000 - 8
+    gate.release.set()
+    assert sink.wait_idle(10.0)
+    assert gate.seen == ["first", *range(993, 1001)]  # the newest survive
+    sink.close()
+    assert sink.logged == 9
+
+
+def test_events_survive_a_full_queue_of_frames():
+    gate = Gate()
+    sink = RerunSink(disabled_recording(), gate, maxsize=4)
+    sink.submit(0, 0, "first")
+    assert gate.started.wait(5.0)
+    for i in range(1, 5):
+        sink.submit(i, i, i)
+    sink.event(5, 5, "ball lost", "WARN")
+    sink.submit(6, 6, 6)
+    gate.release.set()
+    assert sink.wait_idle(10.0)
+    # Frames 1 and 2 made room; the event was kept.
+    assert gate.seen == ["first", 3, 4, 6]
+    assert sink.dropped == 2
+    assert sink.logged == 5  # four frames and the event
+    sink.close()
+
+
+def test_close_drains_everything_then_later_submits_are_dropped():
+    seen = []
+
+    def slowish(rec, item):
+        time.sleep(0.001)
+        seen.append(item)
+
+    sink = RerunSink(disabled_recording(), slowish, maxsize=64)
+    for i in range(50):
+        sink.submit(i, i, i)
+    sink.close(timeout_s=10.0)
+    assert seen == list(range(50))
+    assert sink.dropped == 0
+    sink.submit(51, 51, 51)  # after close: counted, not raised, not logged
+    assert sink.dropped == 1
+    sink.close()  # idempotent
+
+
+def test_a_raising_log_fn_does_not_kill_the_thread():
+    seen = []
+
+    def flaky(rec, item):
+        if item % 3 == 0:
+            raise RuntimeError("boom")
+        seen.append(item)
+
+    sink = RerunSink(disabled_recording(), flaky)
+    for i in range(10):
+        sink.submit(i, i, i)
+    assert sink.wait_idle(10.0)
+    assert sink.errors == 4  # 0, 3, 6, 9
+    assert seen == [1, 2, 4, 5, 7, 8]
+    sink.close()
+
+
+def test_maxsize_must_be_positive():
+    with pytest.raises(ValueError):
+        RerunSink(disabled_recording(), lambda rec, item: None, maxsize=0)
+
+
+def _frames_with(path: Path, entity: str, component: str) -> list[int]:
+    out: list[int] = []
+    for chunk in RrdReader(path).stream().collect().stream():
+        if chunk.entity_path != entity:
+            continue
+        rb = chunk.to_record_batch()
+        if component in rb.schema.names and "frame" in rb.schema.names:
+            valid = pc.is_valid(rb.column(component))
+            out += pc.filter(rb.column("frame"), valid).cast(pa.int64()).to_pylist()
+    return sorted(out)
+
+
+def _texts(path: Path) -> list[str]:
+    out = []
+    for chunk in RrdReader(path).stream().collect().stream():
+        rb = chunk.to_record_batch()
+        if chunk.entity_path == "/events" and "TextLog:text" in rb.schema.names:
+            out += [t[0] for t in rb.column("TextLog:text").to_pylist()]
+    return out
+
+
+def test_the_thread_sets_both_timelines_and_close_finalises_the_file(tmp_path):
+    path = tmp_path / "sink.rrd"
+    rec = file_recording(path)
+
+    def log_value(rec, value):
+        rec.log("value", rr.Scalars(value))
+
+    sink = RerunSink(rec, log_value)
+    for i in range(20):
+        sink.submit(i, 1_000_000_000 + i * 1_000, float(i))
+    sink.event(19, 1_000_019_000, "done")
+    sink.close()
+
+    assert _frames_with(path, "/value", "Scalars:scalars") == list(range(20))
+    chunks = list(RrdReader(path).stream().collect().stream())
+    stamps = []
+    for c in chunks:
+        if c.entity_path == "/value":
+            stamps += c.to_record_batch().column("sensor_time").cast(pa.int64()).to_pylist()
+    assert sorted(stamps) == [1_000_000_000 + i * 1_000 for i in range(20)]
+    texts = _texts(path)
+    assert texts[0] == "done"
+    assert texts[-1].startswith("rerun sink closed: 21 items logged, 0 dropped")
+    assert len(RrdReader(path).store()) > 0  # the footer is there
+    assert len(RrdReader(path).blueprints()) == 1
+
+
+def test_the_closing_report_counts_drops(tmp_path):
+    path = tmp_path / "drops.rrd"
+    gate = Gate()
+    sink = RerunSink(file_recording(path), gate, maxsize=2)
+    sink.submit(0, 0, 0)
+    assert gate.started.wait(5.0)
+    for i in range(1, 6):
+        sink.submit(i, i, i)
+    gate.release.set()
+    sink.close()
+    assert sink.dropped == 3
+    assert _texts(path)[-1].startswith("rerun sink closed: 3 items logged, 3 dropped")
+
+
+def test_two_recordings_coexist(tmp_path):
+    a, b = tmp_path / "a.rrd", tmp_path / "b.rrd"
+    sink_a = RerunSink(file_recording(a, "a"), lambda rec, v: rec.log("a", rr.Scalars(v)))
+    sink_b = RerunSink(file_recording(b, "b"), lambda rec, v: rec.log("b", rr.Scalars(v)))
+    for i in range(5):
+        sink_a.submit(i, i, float(i))
+        sink_b.submit(10 + i, i, float(i))
+    sink_a.close()
+    sink_b.close()
+    assert _frames_with(a, "/a", "Scalars:scalars") == list(range(5))
+    assert _frames_with(a, "/b", "Scalars:scalars") == []
+    assert _frames_with(b, "/b", "Scalars:scalars") == list(range(10, 15))
+    assert RrdReader(a).recordings()[0].recording_id != RrdReader(b).recordings()[0].recording_id
+
+
+def test_no_output_means_a_disabled_recording():
+    rec = disabled_recording()
+    assert not rec.is_enabled()
+    sink = RerunSink(rec, lambda rec, v: rec.log("x", rr.Scalars(v)))
+    sink.submit(0, 0, 1.0)
+    sink.close()
+    assert sink.logged == 1 and sink.errors == 0
