@@ -2,8 +2,10 @@
 
 Run: `.venv/bin/python -m bench.bench_logging [--frames 300] [--quality 80]`.
 Prints ms per frame for `blueprints.ball.log_frame` (JPEG encode included: it runs in the
-logging thread, off the control path; budget 3 ms) with a breakdown, the JPEG bytes per frame, and
-the `.rrd` bytes per frame (file size over frames, everything included: mask, overlays, plots).
+logging thread, off the control path; budget 3 ms), wall and thread-CPU time, with a breakdown, the
+JPEG bytes per frame, and the `.rrd` bytes per frame (file size over frames, everything included:
+mask, overlays, plots). rerun's own batching and file threads run beside it: on a 2-core box other
+load shows up in the wall time.
 """
 
 from __future__ import annotations
@@ -99,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
         rec.flush()
         base = path.stat().st_size
 
-        t_total, t_acd, t_jpeg, jpeg_bytes = [], [], [], []
+        t_total, t_acd, t_jpeg, jpeg_bytes, cpu = [], [], [], [], []
         for k, ((img, _, _), res) in enumerate(zip(frames, results, strict=True)):
             t0 = time.perf_counter()
             jpg = ball.encode_jpeg(img, args.quality)
@@ -107,9 +109,10 @@ def main(argv: list[str] | None = None) -> int:
             jpeg_bytes.append(len(jpg))
             rec.set_time("frame", sequence=k)
             rec.set_time("sensor_time", timestamp=np.datetime64(res.stamp_ns, "ns"))
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             ball.log_frame(rec, res, img, truth, jpeg_quality=args.quality)
             dt = time.perf_counter() - t0
+            cpu.append(time.thread_time() - c0)
             (t_acd if res.acd is not None else t_total).append(dt)
         rec.flush()
         rec.disconnect()
@@ -123,6 +126,9 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"  all frames      median {ms(every, 0.5):.2f} ms  p90 {ms(every, 0.9):.2f} ms  "
         f"mean {1e3 * statistics.fmean(every):.2f} ms   (budget 3 ms)"
+    )
+    print(
+        f"  thread CPU      median {ms(cpu, 0.5):.2f} ms  (less sensitive to other load on the box)"
     )
     print(f"  without ACD     median {ms(t_total, 0.5):.2f} ms  p90 {ms(t_total, 0.9):.2f} ms")
     print(f"  with ACD (1/10) median {ms(t_acd, 0.5):.2f} ms  (12 candidates, foreground mask)")

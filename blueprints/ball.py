@@ -7,15 +7,19 @@ Entity tree (all under `ball/`, plus `events`):
   2 = ODM ball mask), `contours` and `enclosing` (every ACD candidate, coloured by its hue
   interval), `chosen` (ACD's winner, thick, labelled), `detection` (ODM centroid, enclosing
   circle and blob outline), `truth` (simulator's ball, when given).
-- `ball/acd`: `scores` (a bar per surviving hue interval, height 1 / (1 + score), so higher is
-  better and the winner is the tallest), `chosen` (the winner's bar in its own hue).
+- `ball/acd` (a chart drawn in a 2D view: x is OpenCV hue 0..180, bars go up): `axis` (static
+  baseline, hue ticks, score gridlines), `scores` (a bar per surviving hue interval in its own hue,
+  height `ACD_BAR_SCALE / (1 + score)`, so higher is better and the winner is the tallest; the
+  numbers are in each bar's label), `chosen` (the winner, outlined and labelled). Boxes2D rather
+  than a BarChart: bars in their hue, and ten times cheaper to log (0.06 vs 0.6 ms).
 - `ball/topdown` (robot frame in metres, drawn with `blueprints.common.topdown`: forward is up,
   left is left): `grid` (range rings), `robot` (outline and heading), `footprint` (what the camera
   sees of the ground, when a camera is given to `log_static`), `measurement` (point and its 2-sigma
   polygon), `track` (point and 1 s of velocity), `covariance` (the track's 2-sigma polygon),
   `truth`.
 - `ball/plots`: `distance/{measurement,track,truth}` (m), `bearing/{measurement,track,truth}`
-  (degrees, left positive), `innovation/{x,y}` (m), `nis/{nis,lower95,upper95}`.
+  (degrees, left positive), `innovation` (m; two series, x and y), `nis/{nis,bounds95}` (the
+  chi-square(2) 2.5% and 97.5% quantiles, two series).
 - `events`: TextLog.
 
 Whatever a frame does not have (no ACD run, no detection, no track, no truth) is cleared with
@@ -42,6 +46,7 @@ from blueprints.common import (
     hue_rgb,
     topdown,
 )
+from pipelines.ball.acd import HUE_MAX, HueInterval
 from pipelines.ball.ground_plane import PinholeCamera
 from pipelines.ball.result import BallFrameResult, TrackState
 
@@ -57,6 +62,7 @@ CAMERA_TRUTH = f"{CAMERA}/truth"
 ACD = f"{ROOT}/acd"
 ACD_SCORES = f"{ACD}/scores"
 ACD_CHOSEN = f"{ACD}/chosen"
+ACD_AXIS = f"{ACD}/axis"
 TOPDOWN = f"{ROOT}/topdown"
 TD_GRID = f"{TOPDOWN}/grid"
 TD_ROBOT = f"{TOPDOWN}/robot"
@@ -70,6 +76,7 @@ DISTANCE = f"{PLOTS}/distance"
 BEARING = f"{PLOTS}/bearing"
 INNOVATION = f"{PLOTS}/innovation"
 NIS = f"{PLOTS}/nis"
+NIS_BOUNDS = f"{NIS}/bounds95"
 EVENTS = "events"
 
 N_SIGMA = 2.0
@@ -96,6 +103,10 @@ BOUND_RGB = (150, 150, 150)
 # Draw order in the camera view (higher is on top).
 _ORDER = {IMAGE: 0.0, MASK: 1.0, CONTOURS: 2.0, ENCLOSING: 3.0, CHOSEN: 4.0, DETECTION: 5.0}
 _ORDER[CAMERA_TRUTH] = 6.0
+
+# ACD sweep chart: hue on x (0..180), bar height ACD_BAR_SCALE / (1 + score) drawn upwards.
+ACD_BAR_SCALE = 100.0
+ACD_GRID_SCORES = (0.0, 0.1, 0.5, 1.0)
 
 # Top-down view: metres drawn in Spatial2DView coordinates (sx = -y, sy = -x).
 TOPDOWN_RANGE_M = 6.0
@@ -131,10 +142,13 @@ class BallTruthView:
 def ball_view() -> rrb.Horizontal:
     """The ball pipeline's container (a follower pipeline can put it in a tab next to its own)."""
     camera = rrb.Spatial2DView(origin=CAMERA, name="Camera: mask, ACD candidates, detection")
-    acd = rrb.BarChartView(
+    acd = rrb.Spatial2DView(
         origin=ACD,
-        name="ACD sweep: 1/(1+score) per hue interval (higher is better)",
-        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop),
+        name="ACD sweep: a bar per hue interval, height 1/(1+score), higher is better",
+        visual_bounds=rrb.VisualBounds2D(
+            x_range=[-8.0, HUE_MAX + 8.0], y_range=[-1.12 * ACD_BAR_SCALE, 0.2 * ACD_BAR_SCALE]
+        ),
+        background=(25, 25, 25),
     )
     events = rrb.TextLogView(origin=EVENTS, name="Events")
     top = rrb.Spatial2DView(
@@ -271,6 +285,11 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
                 line_radii=_ui(1.0), colors=TRUTH_RGB, draw_order=o[CAMERA_TRUTH]
             ),
         ),
+        (ACD_SCORES, rr.Boxes2D.from_fields(radii=_ui(1.0), show_labels=False, draw_order=2.0)),
+        (
+            ACD_CHOSEN,
+            rr.Boxes2D.from_fields(radii=_ui(2.0), colors=CHOSEN_RGB, draw_order=3.0),
+        ),
         (
             TD_MEASUREMENT,
             rr.Points2D.from_fields(radii=_ui(3.0), colors=MEASUREMENT_RGB, draw_order=5.0),
@@ -296,6 +315,37 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
             ),
         ),
     ]
+
+
+def _log_acd_axis(rec: rr.RecordingStream) -> None:
+    """Static axes of the ACD sweep chart: baseline, hue ticks with a colour strip, score lines."""
+    strips = [np.array([[0.0, 0.0], [HUE_MAX, 0.0]])]
+    labels = ["hue (OpenCV, 0..180)"]
+    for score in ACD_GRID_SCORES[1:]:
+        y = -acd_bar_height(score)
+        strips.append(np.array([[0.0, y], [HUE_MAX, y]]))
+        labels.append(f"score {score:g}")
+    ticks = np.arange(0, HUE_MAX + 1, 30, dtype=np.float64)
+    rec.log(
+        ACD_AXIS,
+        rr.LineStrips2D(strips, radii=_ui(0.5), colors=GRID_RGB, labels=labels, draw_order=0.0),
+        rr.Points2D(
+            np.column_stack([ticks, np.full(len(ticks), 0.12 * ACD_BAR_SCALE)]),
+            radii=_ui(0.5),
+            colors=GRID_RGB,
+            labels=[f"{t:.0f}" for t in ticks],
+            draw_order=0.0,
+        ),
+        rr.Boxes2D(
+            mins=np.column_stack([np.arange(0, HUE_MAX, 5.0), np.full(HUE_MAX // 5, 0.02)])
+            * [1.0, ACD_BAR_SCALE],
+            sizes=np.tile([5.0, 0.05 * ACD_BAR_SCALE], (HUE_MAX // 5, 1)),
+            colors=np.array([hue_rgb(h + 2.5) for h in range(0, HUE_MAX, 5)], dtype=np.uint8),
+            radii=_ui(1.5),
+            draw_order=0.0,
+        ),
+        static=True,
+    )
 
 
 def log_static(rec: rr.RecordingStream, camera: PinholeCamera | None = None) -> None:
@@ -338,11 +388,28 @@ def log_static(rec: rr.RecordingStream, camera: PinholeCamera | None = None) -> 
     points(f"{BEARING}/measurement", "measurement", MEASUREMENT_RGB)
     line(f"{BEARING}/track", "track", TRACK_RGB)
     line(f"{BEARING}/truth", "truth", TRUTH_RGB)
-    line(f"{INNOVATION}/x", "x (forward)", (230, 80, 80))
-    line(f"{INNOVATION}/y", "y (left)", (80, 200, 230))
+    rec.log(
+        INNOVATION,
+        rr.SeriesLines(
+            names=["x (forward)", "y (left)"], colors=[(230, 80, 80), (80, 200, 230)], widths=1.5
+        ),
+        static=True,
+    )
     points(f"{NIS}/nis", "NIS", MEASUREMENT_RGB)
-    line(f"{NIS}/lower95", f"chi2(2) 2.5% = {CHI2_2_LOWER_95:.3f}", BOUND_RGB, 1.0)
-    line(f"{NIS}/upper95", f"chi2(2) 97.5% = {CHI2_2_UPPER_95:.2f}", BOUND_RGB, 1.0)
+    rec.log(
+        NIS_BOUNDS,
+        rr.SeriesLines(
+            names=[
+                f"chi2(2) 2.5% = {CHI2_2_LOWER_95:.3f}",
+                f"chi2(2) 97.5% = {CHI2_2_UPPER_95:.2f}",
+            ],
+            colors=[BOUND_RGB, BOUND_RGB],
+            widths=1.0,
+        ),
+        static=True,
+    )
+
+    _log_acd_axis(rec)
 
     rings = [topdown(circle_polygon((0.0, 0.0), float(r), 96)) for r in range(1, 7)]
     rec.log(
@@ -383,6 +450,7 @@ def log_static(rec: rr.RecordingStream, camera: PinholeCamera | None = None) -> 
 # Per frame
 
 _CLEAR = rr.Clear(recursive=False)
+_NIS_BOUNDS = rr.Scalars([CHI2_2_LOWER_95, CHI2_2_UPPER_95])
 
 
 def _bearing_deg(x: float, y: float) -> float:
@@ -502,13 +570,21 @@ def _log_camera(
         )
 
 
-def _interval_width(lo: int, hi: int) -> int:
-    return (hi - lo) % 180 + 1
+def _interval_width(iv: HueInterval) -> float:
+    return float((iv.hi - iv.lo) % HUE_MAX + 1)
 
 
 def acd_bar_height(score: float) -> float:
-    """What the ACD sweep view draws for a score (lower is better): 1 / (1 + score), in (0, 1]."""
-    return 1.0 / (1.0 + max(float(score), 0.0))
+    """Bar height in the ACD sweep chart for a score (lower is better): scale / (1 + score)."""
+    return ACD_BAR_SCALE / (1.0 + max(float(score), 0.0))
+
+
+def acd_bars(intervals: list[HueInterval], scores: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Boxes2D centres and half sizes of the sweep's bars (drawn upwards: y is down on screen)."""
+    half_w = np.array([_interval_width(iv) / 2.0 for iv in intervals])
+    x = np.array([iv.lo for iv in intervals], dtype=np.float64) + half_w - 0.5
+    h = np.array([acd_bar_height(sc) for sc in scores])
+    return np.column_stack([x, -h / 2.0]), np.column_stack([half_w, h / 2.0])
 
 
 def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
@@ -519,27 +595,29 @@ def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
     else:
         keep = np.flatnonzero(np.isfinite(scores))
         ivs = [acd.intervals[i] for i in keep]
+        centres, half_sizes = acd_bars(ivs, scores[keep].tolist())
         rec.log(
             ACD_SCORES,
-            rr.BarChart(
-                1.0 / (1.0 + np.maximum(scores[keep], 0.0)),
-                abscissa=np.array([iv.centre for iv in ivs]),
-                widths=np.array([_interval_width(iv.lo, iv.hi) for iv in ivs], dtype=np.float32),
-                color=(150, 150, 150),
+            rr.Boxes2D(
+                centers=centres,
+                half_sizes=half_sizes,
+                colors=np.array([hue_rgb(iv.centre) for iv in ivs], dtype=np.uint8),
+                labels=[
+                    f"hue {iv}: score {sc:.3f}" for iv, sc in zip(ivs, scores[keep], strict=True)
+                ],
             ),
         )
     chosen = None if acd is None else acd.chosen
     if chosen is None:
         rec.log(ACD_CHOSEN, _CLEAR)
     else:
-        iv = chosen.interval
+        centres, half_sizes = acd_bars([chosen.interval], [chosen.score])
         rec.log(
             ACD_CHOSEN,
-            rr.BarChart(
-                np.array([acd_bar_height(chosen.score)]),
-                abscissa=np.array([iv.centre]),
-                widths=np.array([_interval_width(iv.lo, iv.hi)], dtype=np.float32),
-                color=hue_rgb(iv.centre),
+            rr.Boxes2D(
+                centers=centres,
+                half_sizes=half_sizes,
+                labels=f"chosen: hue {chosen.interval}, score {chosen.score:.3f} ({acd.mode})",
             ),
         )
 
@@ -607,16 +685,16 @@ def _log_topdown_and_plots(
 
     inn = result.innovation
     if inn is None:
-        _scalar_or_clear(rec, f"{INNOVATION}/x", None)
-        _scalar_or_clear(rec, f"{INNOVATION}/y", None)
+        rec.log(INNOVATION, _CLEAR)
         _scalar_or_clear(rec, f"{NIS}/nis", None)
     else:
         y = np.asarray(inn.y, dtype=np.float64).reshape(-1)
-        _scalar_or_clear(rec, f"{INNOVATION}/x", float(y[0]))
-        _scalar_or_clear(rec, f"{INNOVATION}/y", float(y[1]))
+        if np.isfinite(y[:2]).all():
+            rec.log(INNOVATION, rr.Scalars(y[:2]))
+        else:
+            rec.log(INNOVATION, _CLEAR)
         _scalar_or_clear(rec, f"{NIS}/nis", float(inn.nis))
-    rec.log(f"{NIS}/lower95", rr.Scalars(CHI2_2_LOWER_95))
-    rec.log(f"{NIS}/upper95", rr.Scalars(CHI2_2_UPPER_95))
+    rec.log(NIS_BOUNDS, _NIS_BOUNDS)
 
 
 def event_level(text: str) -> str:

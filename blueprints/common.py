@@ -10,6 +10,7 @@ robot frame and map their points.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -58,11 +59,18 @@ def covariance_ellipse(
     From the eigen-decomposition C = V diag(w) V': p = m + V diag(n_sigma sqrt(w)) (cos t, sin t).
     """
     axes, vecs = ellipse_axes(cov, n_sigma)
+    pts = (vecs @ (axes[:, None] * _unit_circle(n))).T
+    return pts + np.asarray(mean, dtype=np.float64)[:2]
+
+
+@lru_cache(maxsize=8)
+def _unit_circle(n: int) -> np.ndarray:
+    """(2, n + 1) closed unit circle, cos and sin rows; the last column repeats the first."""
     t = np.linspace(0.0, 2.0 * math.pi, n + 1)
     t[-1] = 0.0
-    unit = np.stack([np.cos(t), np.sin(t)])  # (2, n+1)
-    pts = (vecs @ (axes[:, None] * unit)).T
-    return pts + np.asarray(mean, dtype=np.float64)[:2]
+    unit = np.stack([np.cos(t), np.sin(t)])
+    unit.setflags(write=False)
+    return unit
 
 
 def closed(contour: np.ndarray) -> np.ndarray:

@@ -328,8 +328,7 @@ def test_the_file_has_the_entity_tree(recording):
         ball.TD_FOOTPRINT, ball.TD_MEASUREMENT, ball.TD_TRACK, ball.TD_COVARIANCE, ball.TD_TRUTH,
         f"{ball.DISTANCE}/measurement", f"{ball.DISTANCE}/track", f"{ball.DISTANCE}/truth",
         f"{ball.BEARING}/measurement", f"{ball.BEARING}/track", f"{ball.BEARING}/truth",
-        f"{ball.INNOVATION}/x", f"{ball.INNOVATION}/y",
-        f"{ball.NIS}/nis", f"{ball.NIS}/lower95", f"{ball.NIS}/upper95", ball.EVENTS,
+        ball.INNOVATION, f"{ball.NIS}/nis", ball.NIS_BOUNDS, ball.EVENTS,
     ]:  # fmt: skip
         assert "/" + e in entities, e
 
@@ -374,14 +373,14 @@ def test_a_frame_without_detection_clears_the_detection(recording):
     assert recording.value_at(ball.DETECTION, "Clear:is_recursive", 2) == [False]
     # The measurement, its plots and the innovation go with it.
     assert recording.frames_with(ball.TD_MEASUREMENT, "Clear:is_recursive") == [2, 3]
-    for e in (f"{ball.DISTANCE}/measurement", f"{ball.INNOVATION}/x", f"{ball.NIS}/nis"):
+    for e in (f"{ball.DISTANCE}/measurement", ball.INNOVATION, f"{ball.NIS}/nis"):
         assert recording.frames_with(e, "Scalars:scalars") == [0, 1, 4, 5], e
         assert recording.frames_with(e, "Clear:is_recursive") == [2, 3], e
 
 
 def test_frames_without_acd_or_track_or_truth_clear_them(recording):
     # ACD ran at 0, 3 (found nothing) and 4.
-    assert recording.frames_with(ball.ACD_SCORES, "BarChart:values") == [0, 4]
+    assert recording.frames_with(ball.ACD_SCORES, "Boxes2D:centers") == [0, 4]
     assert recording.frames_with(ball.ACD_SCORES, "Clear:is_recursive") == [1, 2, 3, 5]
     assert recording.frames_with(ball.CONTOURS, "LineStrips2D:strips") == [0, 4]
     assert recording.frames_with(ball.ENCLOSING, "Clear:is_recursive") == [1, 2, 3, 5]
@@ -393,20 +392,22 @@ def test_frames_without_acd_or_track_or_truth_clear_them(recording):
 
 
 def test_acd_sweep_has_a_bar_per_surviving_interval_and_the_chosen_one(recording):
-    values = recording.value_at(ball.ACD_SCORES, "BarChart:values", 0)[0]
-    abscissa = recording.value_at(ball.ACD_SCORES, "BarChart:abscissa", 0)[0]
-    # TensorData: the flat buffer is under "buffer" of a union; read the numbers back.
-    heights = _tensor(values)
-    xs = _tensor(abscissa)
-    np.testing.assert_allclose(sorted(xs), [INTERVALS[2].centre, INTERVALS[7].centre])
-    np.testing.assert_allclose(heights, [1 / 1.03, 1 / 2.2], rtol=1e-6)
-    chosen_x = _tensor(recording.value_at(ball.ACD_CHOSEN, "BarChart:abscissa", 0)[0])
-    np.testing.assert_allclose(chosen_x, [INTERVALS[2].centre])
-
-
-def _tensor(value: dict) -> np.ndarray:
-    """A TensorData cell read back as a flat array (pyarrow gives its union buffer's values)."""
-    return np.asarray(value["buffer"], dtype=np.float64)
+    centres = np.asarray(recording.value_at(ball.ACD_SCORES, "Boxes2D:centers", 0))
+    half = np.asarray(recording.value_at(ball.ACD_SCORES, "Boxes2D:half_sizes", 0))
+    # One bar per interval with a candidate (intervals 2 and 7), spanning the interval's hues.
+    np.testing.assert_allclose(centres[:, 0] - half[:, 0], [19.5, 69.5])
+    np.testing.assert_allclose(centres[:, 0] + half[:, 0], [29.5, 79.5])
+    # Bars stand on y = 0 and go up (y is down on screen); height is scale / (1 + score).
+    np.testing.assert_allclose(centres[:, 1] + half[:, 1], 0.0, atol=1e-5)
+    np.testing.assert_allclose(2 * half[:, 1], [100 / 1.03, 100 / 2.2], rtol=1e-6)
+    colors = recording.value_at(ball.ACD_SCORES, "Boxes2D:colors", 0)
+    assert len(set(colors)) == 2  # each bar in its own hue
+    labels = recording.value_at(ball.ACD_SCORES, "Boxes2D:labels", 0)
+    assert labels == ["hue 20-29: score 0.030", "hue 70-79: score 1.200"]
+    chosen = np.asarray(recording.value_at(ball.ACD_CHOSEN, "Boxes2D:centers", 0))
+    np.testing.assert_allclose(chosen[:, 0], [24.5])
+    assert recording.frames_with(ball.ACD_CHOSEN, "Clear:is_recursive") == [1, 2, 3, 5]
+    assert "/" + ball.ACD_AXIS in recording.entities()
 
 
 def test_the_covariance_polygon_matches_the_track_covariance(recording):
@@ -423,10 +424,13 @@ def test_plots_distance_bearing_and_nis_bounds(recording):
     assert d == pytest.approx(math.hypot(2.0, 0.25))
     b = recording.value_at(f"{ball.BEARING}/truth", "Scalars:scalars", 0)[0]
     assert b == pytest.approx(math.degrees(math.atan2(0.25, 2.0)))
-    assert recording.frames_with(f"{ball.NIS}/upper95", "Scalars:scalars") == ALL_FRAMES
-    assert recording.value_at(f"{ball.NIS}/upper95", "Scalars:scalars", 3)[0] == pytest.approx(
-        CHI2_2_UPPER_95
-    )
+    assert recording.frames_with(ball.NIS_BOUNDS, "Scalars:scalars") == ALL_FRAMES
+    bounds = recording.value_at(ball.NIS_BOUNDS, "Scalars:scalars", 3)
+    np.testing.assert_allclose(bounds, [CHI2_2_LOWER_95, CHI2_2_UPPER_95])
+    innovation = recording.value_at(ball.INNOVATION, "Scalars:scalars", 0)
+    np.testing.assert_allclose(innovation, [0.03, -0.01])
+    series = recording.values(ball.INNOVATION, "SeriesLines:names", static=True)
+    assert series == [["x (forward)", "y (left)"]]
     names = recording.values(f"{ball.DISTANCE}/truth", "SeriesLines:names", static=True)
     assert names == [["truth"]]
 
@@ -464,7 +468,7 @@ def test_the_default_blueprint_is_in_the_file(rrd):
         ball.DISTANCE, ball.BEARING, ball.INNOVATION, ball.NIS,
     }  # fmt: skip
     kinds = {v[0] for e in bp.entities() for v in bp.values(e, "ViewBlueprint:class_identifier")}
-    assert kinds == {"2D", "BarChart", "TextLog", "TimeSeries"}
+    assert kinds == {"2D", "TextLog", "TimeSeries"}
     names = {v[0] for e in bp.entities() for v in bp.values(e, "ContainerBlueprint:display_name")}
     assert "Ball" in names
     assert bp.values("viewport", "ViewportBlueprint:auto_views") == [[False]]
