@@ -149,6 +149,19 @@ class BallSimulator:
             yield self._truth(k, offset, scene, view)
             nxt = next(frames, None)
 
+    def odometry(self, duration_s: float | None = None) -> Iterator[Odometry]:
+        """The Odometry messages of ``stream`` (identical values), without the camera."""
+        duration = self.info.duration_s if duration_s is None else float(duration_s)
+        r_odom = np.random.default_rng(np.random.SeedSequence(self.seed).spawn(4)[3])
+        odom = OdometryModel(r_odom, self._scenario.robot(0.0))
+        j = 0
+        while j * ODOM_PERIOD_NS < duration * 1e9:
+            t = j * ODOM_PERIOD_NS / 1e9
+            yield odom.step(
+                START_NS + j * ODOM_PERIOD_NS, self._scenario.robot(t), self._robot_velocity(t)
+            )
+            j += 1
+
     def truths(self, duration_s: float | None = None) -> Iterator[BallTruth]:
         """The BallTruth of every frame of ``stream`` (identical values), without rendering the
         images: cheap, for tests and offline evaluation."""
