@@ -105,8 +105,8 @@ def exp1() -> Scenario:
     ]
     info = ScenarioInfo(
         "exp1",
-        "Experiment 1: the robot stands still; the ball is moved around 1.5-4.5 m in front of it; "
-        "at ~8 s a black robot crossing at 2.4 m hides it for about 0.6 s.",
+        "Experiment 1: the robot stands still; the ball is moved around 1.5-4.5 m in front of it "
+        "(up to 1.1 m/s); at ~7.7 s a black robot crossing at 2.4 m hides it fully for ~0.6 s.",
         15.0,
     )
     return Scenario(info, _static(robot), _rel_to_field(robot, ball), _poses(others))
@@ -126,7 +126,7 @@ def exp2() -> Scenario:
     info = ScenarioInfo(
         "exp2",
         "Experiment 2: the ball lies still 2.2 m ahead; after 2 s the robot turns a full circle "
-        "in place (peak ~0.86 rad/s), so the ball leaves the view and comes back.",
+        "in place (peak ~0.9 rad/s), so the ball leaves the view and comes back.",
         16.0,
     )
     return Scenario(
@@ -173,8 +173,9 @@ def exp3() -> Scenario:
     ]
     info = ScenarioInfo(
         "exp3",
-        "Experiment 3: the robot drives ~6 m (forward and sideways) and turns while the ball "
-        "rolls ~6 m; the robot keeps the ball in view (1.8-3.5 m) throughout.",
+        "Experiment 3: the robot drives ~8 m (forward and sideways, up to 0.8 m/s) turning to keep "
+        "the ball in view (heading swings ~35 degrees) while the ball rolls ~9 m (up to 0.9 m/s) "
+        "at 2.2-3.6 m from it.",
         18.0,
     )
     return Scenario(info, robot, lambda t: tuple(float(a) for a in ball(t)), _poses(others))
