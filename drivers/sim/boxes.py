@@ -41,9 +41,6 @@ class Box:
     z0: float = 0.0
     bgr: tuple[float, float, float] = (34.0, 34.0, 36.0)
 
-    def moved(self, cx: float, cy: float, yaw: float) -> Box:
-        return Box(cx, cy, yaw, self.sx, self.sy, self.sz, self.z0, self.bgr)
-
     def _rot(self) -> np.ndarray:
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -190,12 +187,6 @@ def visible_faces(
         if faces:
             out.append((int(b), faces))
     return out
-
-
-def face_polygons(box: Box, pose: CameraPose, light_dir: np.ndarray) -> list[tuple]:
-    """[(pixel polygon (N, 2), shade factor)] of one box's faces that face the camera."""
-    vis = visible_faces(BoxGeometry.of([box]), pose, light_dir)
-    return vis[0][1] if vis else []
 
 
 def draw_polygon(img: np.ndarray, poly: np.ndarray, bgr: tuple[float, float, float]) -> None:
