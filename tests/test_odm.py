@@ -1,0 +1,144 @@
+"""The object detector (ODM): moment centroid accuracy on simulator stills, distractors of the
+ball's own hue, the prediction window, and the mask contract."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from pipelines.ball.acd import HueInterval
+from pipelines.ball.odm import OdmConfig, detect_ball
+
+BALL_HUE = 20
+INTERVAL = HueInterval(BALL_HUE - 9, BALL_HUE + 9)
+
+
+@pytest.fixture(scope="module")
+def render():
+    sim = pytest.importorskip("drivers.sim", reason="the simulator (drivers.sim) is not there")
+    return sim.render_still
+
+
+def _err(det, truth) -> float:
+    return float(np.hypot(det.u - truth.u, det.v - truth.v))
+
+
+@pytest.mark.parametrize("mode", ["literal", "default"])
+@pytest.mark.parametrize("bearing_deg", [0.0, 15.0])
+@pytest.mark.parametrize("distance_m", [0.8, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0])
+def test_centroid_within_a_pixel(render, distance_m: float, bearing_deg: float, mode: str) -> None:
+    frame = render(distance_m, bearing_deg, ball_hue=BALL_HUE, clutter=False, seed=3)
+    res = detect_ball(frame.image, INTERVAL, OdmConfig(mode=mode))
+    assert res.detection is not None
+    assert _err(res.detection, frame.truth) < 1.0
+    assert res.detection.radius_px == pytest.approx(frame.truth.radius_px, rel=0.15, abs=1.0)
+
+
+def test_centroid_with_clutter_and_prediction(render) -> None:
+    for d in (1.0, 3.0, 6.0):
+        frame = render(d, -10.0, ball_hue=BALL_HUE, seed=1)
+        t = frame.truth
+        res = detect_ball(frame.image, INTERVAL, OdmConfig(), predicted_px=(t.u + 6, t.v - 4))
+        assert res.detection is not None and _err(res.detection, t) < 1.0
+
+
+def _paint(image: np.ndarray, mask: np.ndarray, like: np.ndarray) -> np.ndarray:
+    """Paint `mask` with the median colour of the ball's pixels `like`."""
+    out = image.copy()
+    out[mask] = np.median(image[like], axis=0).astype(np.uint8)
+    return out
+
+
+def test_distractor_of_the_same_hue(render) -> None:
+    """A big irregular blob of the ball's colour: the paper's all-pixel centroid is dragged
+    towards it; the default takes the ball-like blob."""
+    frame = render(3.0, 0.0, ball_hue=BALL_HUE, clutter=False)
+    t = frame.truth
+    blob = np.zeros(frame.image.shape[:2], np.uint8)
+    cv2.fillPoly(blob, [np.array([[420, 300], [560, 280], [600, 420], [470, 380]], np.int32)], 1)
+    image = _paint(frame.image, blob > 0, frame.ball_mask)
+    literal = detect_ball(image, INTERVAL, OdmConfig(mode="literal")).detection
+    default = detect_ball(image, INTERVAL, OdmConfig()).detection
+    assert literal is not None and _err(literal, t) > 50.0
+    assert default is not None and _err(default, t) < 1.0
+
+
+def test_round_distractor_needs_the_prediction(render) -> None:
+    """A second, rounder, bigger disk of the ball's colour: without a prediction the default
+    takes the better ball; with one it keeps the tracked ball."""
+    frame = render(4.0, 0.0, ball_hue=BALL_HUE, clutter=False)
+    t = frame.truth
+    disk = np.zeros(frame.image.shape[:2], np.uint8)
+    cv2.circle(disk, (500, 330), 22, 1, -1)
+    image = _paint(frame.image, disk > 0, frame.ball_mask)
+    free = detect_ball(image, INTERVAL, OdmConfig()).detection
+    assert free is not None and np.hypot(free.u - 500, free.v - 330) < 1.0
+    for roi in (96, 0):  # with the window, and the whole frame weighted by distance
+        cfg = OdmConfig(roi_half_px=roi)
+        tracked = detect_ball(image, INTERVAL, cfg, predicted_px=(t.u - 5, t.v + 5)).detection
+        assert tracked is not None and _err(tracked, t) < 1.0
+
+
+def test_window_falls_back_to_the_whole_frame(render) -> None:
+    frame = render(2.0, 0.0, ball_hue=BALL_HUE, clutter=False)
+    t = frame.truth
+    far = (40.0, 440.0)
+    res = detect_ball(frame.image, INTERVAL, OdmConfig(), predicted_px=far)
+    assert res.detection is not None and _err(res.detection, t) < 1.0
+    stuck = detect_ball(frame.image, INTERVAL, OdmConfig(roi_fallback=False), predicted_px=far)
+    assert stuck.detection is None
+
+
+def test_window_and_full_frame_agree(render) -> None:
+    frame = render(2.0, 5.0, ball_hue=BALL_HUE)
+    t = frame.truth
+    full = detect_ball(frame.image, INTERVAL, OdmConfig())
+    win = detect_ball(frame.image, INTERVAL, OdmConfig(), predicted_px=(t.u, t.v))
+    assert full.detection is not None and win.detection is not None
+    assert win.detection.u == pytest.approx(full.detection.u, abs=1e-9)
+    assert win.detection.v == pytest.approx(full.detection.v, abs=1e-9)
+    assert win.detection.area_px == full.detection.area_px
+
+
+def test_mask_contract(render) -> None:
+    frame = render(2.0, 0.0, ball_hue=BALL_HUE)
+    for pred in (None, (frame.truth.u, frame.truth.v)):
+        res = detect_ball(frame.image, INTERVAL, OdmConfig(), predicted_px=pred)
+        assert res.mask.shape == (480, 640) and res.mask.dtype == np.uint8
+        assert set(np.unique(res.mask)) == {0, 1}
+        d = res.detection
+        assert d is not None and d.contour.dtype == np.int32 and d.contour.shape[1] == 2
+        inside = cv2.pointPolygonTest(d.contour.reshape(-1, 1, 2), (d.u, d.v), False)
+        assert inside >= 0
+        assert d.area_px == pytest.approx(np.pi * d.radius_px**2, rel=0.3)
+
+
+def test_red_wraps_through_180(render) -> None:
+    frame = render(2.0, 0.0, ball_hue=0, clutter=False)
+    res = detect_ball(frame.image, HueInterval(172, 8), OdmConfig())
+    assert res.detection is not None and _err(res.detection, frame.truth) < 1.0
+    half = detect_ball(frame.image, HueInterval(0, 8), OdmConfig())
+    assert half.detection is None or half.detection.area_px < res.detection.area_px
+
+
+def test_nothing_of_that_hue() -> None:
+    img = np.full((120, 160, 3), (40, 140, 40), np.uint8)
+    for mode in ("literal", "default"):
+        res = detect_ball(img, HueInterval(100, 119), OdmConfig(mode=mode))
+        assert res.detection is None and not res.mask.any()
+    with pytest.raises(ValueError, match="unknown ODM mode"):
+        detect_ball(img, HueInterval(100, 119), OdmConfig(mode="other"))
+
+
+def test_opening_removes_speckle() -> None:
+    img = np.full((120, 160, 3), (40, 140, 40), np.uint8)
+    rng = np.random.default_rng(0)
+    ys, xs = rng.integers(0, 120, 60), rng.integers(0, 160, 60)
+    img[ys, xs] = (0, 0, 255)  # isolated red pixels
+    cv2.circle(img, (80, 60), 10, (0, 0, 255), -1)
+    cfg = OdmConfig(blur_ksize=1)
+    res = detect_ball(img, HueInterval(175, 5), cfg)
+    assert res.detection is not None
+    assert abs(res.detection.u - 80) < 0.5 and abs(res.detection.v - 60) < 0.5
+    assert res.mask.sum() < 1.1 * np.pi * 10.5**2

@@ -1,0 +1,168 @@
+"""The detectors on real recordings nobody on this team made (``../shared/data``, see its README).
+
+- RoboCup MSL robot-camera images (robocup_ml/20230709/r5, Apache-2.0, Andre Pool): how often the
+  ACD's chosen blob lies in the labelled ball box, paper-literal against default.
+- ball2.mp4 (MIT, Florian Trautweiler): a green ball held in front of a white wall; ACD on a few
+  frames, then ODM on every hand-labelled frame (tests/fixtures/ball2_labels.csv).
+
+Skipped, with the reason, when the data folder is absent (a user's clone does not have it).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from pipelines.ball.acd import AcdConfig, consensus, detect_colour
+from pipelines.ball.odm import OdmConfig, detect_ball
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+ROBOCUP = DATA / "robocup_ml" / "20230709" / "r5"
+BALL2 = DATA / "ball_videos" / "ball2.mp4"
+LABELS = Path(__file__).resolve().parent / "fixtures" / "ball2_labels.csv"
+
+
+def _need(path: Path) -> None:
+    if not path.exists():
+        pytest.skip(f"real data not available: {path} is absent (../shared/data beside the repo)")
+
+
+def _ball_box(label_file: Path, width: int, height: int) -> tuple[float, float, float, float]:
+    """The labelled ball box (x0, y0, x1, y1) px from a YOLO label file (class 0 = ball)."""
+    for line in label_file.read_text().splitlines():
+        parts = line.split()
+        if parts and parts[0] == "0":
+            cx, cy, w, h = (float(p) for p in parts[1:5])
+            return (
+                (cx - w / 2) * width,
+                (cy - h / 2) * height,
+                (cx + w / 2) * width,
+                (cy + h / 2) * height,
+            )
+    raise ValueError(f"no ball in {label_file}")
+
+
+def _in_box(p: tuple[float, float], box: tuple[float, float, float, float]) -> bool:
+    return box[0] <= p[0] <= box[2] and box[1] <= p[1] <= box[3]
+
+
+@pytest.fixture(scope="module")
+def robocup():
+    _need(ROBOCUP)
+    frames = []
+    for jpg in sorted(ROBOCUP.glob("*.jpg")):
+        image = cv2.imread(str(jpg))
+        assert image is not None, jpg
+        h, w = image.shape[:2]
+        frames.append((jpg.name, image, _ball_box(jpg.with_suffix(".txt"), w, h)))
+    assert len(frames) == 75
+    return frames
+
+
+def _score(frames, config: AcdConfig) -> dict[str, int]:
+    hits = wrong = none = any_hit = 0
+    for _, image, box in frames:
+        res = detect_colour(image, config)
+        any_hit += any(_in_box(c.centre, box) for c in res.candidates)
+        if res.chosen is None:
+            none += 1
+        elif _in_box(res.chosen.centre, box):
+            hits += 1
+        else:
+            wrong += 1
+    return {"hits": hits, "wrong": wrong, "none": none, "any_candidate": any_hit}
+
+
+def test_robocup_default_beats_literal(robocup) -> None:
+    """Measured here: literal 12/75 (63 wrong picks: 0.84 false detections an image), default
+    25/75 (50 wrong: 0.67 an image); every image has exactly one ball and both modes always
+    pick something. The thresholds leave a margin under the measurement."""
+    n = len(robocup)
+    literal = _score(robocup, AcdConfig(mode="literal"))
+    default = _score(robocup, AcdConfig())
+    for name, s in (("literal", literal), ("default", default)):
+        print(
+            f"\nrobocup r5 ACD {name}: chosen in the ball box {s['hits']}/{n}, "
+            f"false detections {s['wrong']} ({s['wrong'] / n:.2f} an image), none {s['none']}, "
+            f"some candidate in the box {s['any_candidate']}/{n}"
+        )
+    assert literal["hits"] <= 16  # the paper's rule is weak here (README: 7/75 at its settings)
+    assert default["hits"] >= 20
+    assert default["hits"] >= literal["hits"] + 8
+    assert default["wrong"] < literal["wrong"]
+
+
+def _labels() -> list[dict[str, str]]:
+    lines = [ln for ln in LABELS.read_text().splitlines() if not ln.startswith("#")]
+    return list(csv.DictReader(lines))
+
+
+def _ball2_frames(indices: set[int]) -> dict[int, np.ndarray]:
+    cap = cv2.VideoCapture(str(BALL2))
+    frames, i = {}, 0
+    try:
+        while len(frames) < len(indices):
+            ok, frame = cap.read()
+            if not ok:
+                break
+            if i in indices:
+                frames[i] = frame
+            i += 1
+    finally:
+        cap.release()
+    return frames
+
+
+def test_ball2_labels_are_well_formed() -> None:
+    rows = _labels()
+    assert len(rows) >= 20
+    visible = [r for r in rows if r["state"] == "visible"]
+    assert len(visible) >= 20
+    assert {r["state"] for r in rows} <= {"visible", "partial", "absent"}
+    assert any(r["state"] == "absent" for r in rows)
+    frames = [int(r["frame"]) for r in rows]
+    assert frames == sorted(frames) and frames[-1] - frames[0] > 900  # spread over the video
+    for r in visible:
+        assert 0 <= float(r["u"]) < 640 and 0 <= float(r["v"]) < 480 and float(r["radius_px"]) > 5
+
+
+ACD_FRAMES = (0, 60, 120, 180, 240)  # frame 0 has no ball: agreement over frames copes
+
+
+def test_ball2_found_within_its_radius() -> None:
+    _need(BALL2)
+    rows = _labels()
+    frames = _ball2_frames({int(r["frame"]) for r in rows} | set(ACD_FRAMES))
+    assert len(frames) == len({int(r["frame"]) for r in rows} | set(ACD_FRAMES))
+    background = ("white",)
+    acd = AcdConfig(background=background)
+    results = [detect_colour(frames[k], acd) for k in ACD_FRAMES]
+    interval = consensus(results)
+    print(f"\nball2 ACD per frame: {[str(r.interval) for r in results]} -> {interval}")
+    assert interval is not None and interval.contains(45)  # the ball's hue: about 40-50
+
+    odm = OdmConfig()
+    found, errors, visible, absent_hits = 0, [], 0, 0
+    for r in rows:
+        det = detect_ball(frames[int(r["frame"])], interval, odm, background=background).detection
+        if r["state"] == "absent":
+            absent_hits += det is not None
+            continue
+        if r["state"] != "visible":
+            continue
+        visible += 1
+        if det is None:
+            errors.append(None)
+            continue
+        err = float(np.hypot(det.u - float(r["u"]), det.v - float(r["v"])))
+        errors.append(round(err, 1))
+        found += err <= float(r["radius_px"])
+    print(
+        f"ball2 ODM: within the labelled radius in {found}/{visible} visible frames; "
+        f"errors px {errors}; detections on {absent_hits} ball-free frames"
+    )
+    assert found >= 0.9 * visible
