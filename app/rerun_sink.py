@@ -45,6 +45,9 @@ def open_recording(
     Both may be given (tee). With neither, the recording is disabled (every log call is a cheap
     no-op) rather than buffering in memory without bound.
 
+    rerun 0.41's gRPC client waits up to about 5 s here when the `connect` URL does not answer
+    (and about 5 s more when closing); once open, logging never waits on the viewer.
+
     The blueprint is sent as the default blueprint to every sink. The recording name and the
     properties (one property group `tracklens`, string values) are sent as recording properties.
     """
@@ -74,8 +77,8 @@ def close_recording(rec: rr.RecordingStream, timeout_s: float = 10.0) -> None:
     """Flush and close every sink (a file sink writes its footer). Idempotent."""
     try:
         rec.flush(timeout_sec=max(timeout_s, 0.0))
-    except Exception:  # a viewer that went away must not stop the file from being closed
-        log.warning("rerun flush did not finish within %.1f s", timeout_s, exc_info=True)
+    except Exception as exc:  # a viewer that went away must not stop the file from being closed
+        log.warning("rerun flush did not finish within %.1f s: %s", timeout_s, exc)
     rec.disconnect()
 
 
