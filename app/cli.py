@@ -1,0 +1,88 @@
+"""`tracklens`: the command line. A user's mistake is one line on stderr and exit status 2."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import sys
+from pathlib import Path
+
+from app import __version__
+from app.errors import UserError
+
+DEFAULT_RRD = Path("tracklens.rrd")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="tracklens",
+        description="Run the papers' vision trackers on a simulator, video or robot; log to Rerun.",
+    )
+    parser.add_argument("--version", action="version", version=f"tracklens {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    run = commands.add_parser("run", help="run a pipeline on a source and log it to Rerun")
+    run.add_argument("--pipeline", choices=["ball"], default="ball", help="which paper's tracker")
+    run.add_argument("--scenario", default=None, help="simulator scenario (see `scenarios`)")
+    run.add_argument(
+        "--source", default="sim", help="sim (default), sim:SCENARIO, or video:PATH (a video file)"
+    )
+    run.add_argument(
+        "--camera-config", type=Path, help="TOML: [camera], [ball], [background] of a real source"
+    )
+    run.add_argument("--config", type=Path, help="TOML: pipeline tuning ([ball], [ball.acd], ...)")
+    run.add_argument(
+        "--save", type=Path, default=DEFAULT_RRD, help=f"write a .rrd (default {DEFAULT_RRD})"
+    )
+    run.add_argument("--connect", metavar="URL", help="also stream to a Rerun viewer at URL")
+    run.add_argument("--no-rerun", action="store_true", help="log nothing (for timing)")
+    run.add_argument("--frames", type=int, help="stop after N camera frames")
+    run.add_argument("--tracks-out", type=Path, help="write one CSV row per frame")
+    run.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    run.add_argument(
+        "--ball-hue", type=int, default=0, help="simulated ball hue, OpenCV 0-179 (default 0, red)"
+    )
+    run.add_argument("--ball-saturation", type=int, default=230, help="simulated ball saturation")
+    run.add_argument("--light", type=float, default=1.0, help="simulated light level (1 normal)")
+    run.add_argument("--realtime", action="store_true", help="pace replay by the stamps")
+
+    commands.add_parser("scenarios", help="list the simulator's scenarios")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "scenarios":
+            return list_scenarios()
+        return run_command(args)
+    except UserError as e:
+        print(f"tracklens: error: {e}", file=sys.stderr)
+        return 2
+
+
+def list_scenarios() -> int:
+    from drivers.sim import DEFAULT_SCENARIO, SCENARIOS
+
+    width = max(len(name) for name in SCENARIOS)
+    for name, info in SCENARIOS.items():
+        default = " (default)" if name == DEFAULT_SCENARIO else ""
+        print(f"{name:<{width}}  {info.duration_s:5.1f} s  {info.description}{default}")
+    return 0
+
+
+def run_command(args: argparse.Namespace) -> int:
+    from app.session import prepare_ball_run
+
+    if args.frames is not None and args.frames <= 0:
+        raise UserError(f"--frames must be positive, got {args.frames}")
+    if not 0 <= args.ball_hue <= 179:
+        raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {args.ball_hue}")
+    session = prepare_ball_run(args)
+    summary = asyncio.run(session.execute())
+    session.report(summary)
+    return 130 if summary.interrupted == "SIGINT" else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

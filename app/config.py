@@ -1,0 +1,162 @@
+"""TOML configuration, checked against the dataclasses it fills before anything starts.
+
+Two files: `--camera-config` (the camera, the ball, the background colours: what the world is)
+and `--config` (tuning of the pipeline stages). A wrong or missing key is a ConfigError that
+names the file and the dotted key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pipelines.ball.acd import AcdConfig
+from pipelines.ball.ground_plane import PinholeCamera
+from pipelines.ball.odm import OdmConfig
+from pipelines.ball.pipeline import BallPipelineConfig
+from pipelines.ball.tracker import TrackerConfig
+
+T = TypeVar("T")
+
+
+class ConfigError(Exception):
+    """A user's configuration mistake: the message names the file and the key."""
+
+
+@dataclasses.dataclass(frozen=True)
+class WorldConfig:
+    """What `--camera-config` describes."""
+
+    camera: PinholeCamera
+    ball_radius_m: float = 0.11
+    background: tuple[str, ...] = ("green", "white")
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with path.open("rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read: {e.strerror}") from None
+
+
+def load_world(path: Path) -> WorldConfig:
+    """Parse a camera config: [camera] (all keys required), [ball] radius_m, [background] colors."""
+    data = read_toml(path)
+    _reject_unknown(data, {"camera", "ball", "background"}, path, "")
+    camera = _build(PinholeCamera, _table(data, "camera", path, required=True), path, "camera")
+    ball = _table(data, "ball", path)
+    _reject_unknown(ball, {"radius_m"}, path, "ball.")
+    background = _table(data, "background", path)
+    _reject_unknown(background, {"colors"}, path, "background.")
+    radius = _coerce(ball.get("radius_m", 0.11), float, path, "ball.radius_m")
+    colours = _coerce(
+        background.get("colors", ["green", "white"]), tuple[str, ...], path, "background.colors"
+    )
+    if radius <= 0:
+        raise ConfigError(f"{path}: ball.radius_m must be positive, got {radius}")
+    if camera.width <= 0 or camera.height <= 0 or camera.fx <= 0 or camera.fy <= 0:
+        raise ConfigError(f"{path}: camera width, height, fx and fy must be positive")
+    return WorldConfig(camera, radius, colours)
+
+
+def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineConfig:
+    """Parse `--config`: a [ball] table with [ball.acd], [ball.odm], [ball.tracker] sub-tables."""
+    data = read_toml(path) if path is not None else {}
+    if path is not None:
+        _reject_unknown(data, {"ball"}, path, "")
+    ball = _table(data, "ball", path) if path is not None else {}
+    base = BallPipelineConfig(ball_radius_m=world.ball_radius_m, background=world.background)
+    if path is None:
+        return base
+    overrides: dict[str, Any] = {}
+    for name, cls in (("acd", AcdConfig), ("odm", OdmConfig), ("tracker", TrackerConfig)):
+        if name in ball:
+            overrides[name] = _build(cls, _table(ball, name, path), path, f"ball.{name}")
+    scalars = {k: v for k, v in ball.items() if k not in ("acd", "odm", "tracker")}
+    allowed = {"acd_period_frames", "max_missed_frames"}
+    _reject_unknown(scalars, allowed, path, "ball.")
+    hints = typing.get_type_hints(BallPipelineConfig)
+    for key, value in scalars.items():
+        overrides[key] = _coerce(value, hints[key], path, f"ball.{key}")
+    return dataclasses.replace(base, **overrides)
+
+
+def _table(data: dict[str, Any], key: str, path: Path | None, *, required: bool = False) -> dict:
+    if key not in data:
+        if required:
+            raise ConfigError(f"{path}: missing table [{key}]")
+        return {}
+    value = data[key]
+    if not isinstance(value, dict):
+        raise ConfigError(f"{path}: {key} must be a table, got {type(value).__name__}")
+    return value
+
+
+def _reject_unknown(data: dict[str, Any], known: set[str], path: Path, prefix: str) -> None:
+    for key in data:
+        if key not in known:
+            raise ConfigError(
+                f"{path}: unknown key '{prefix}{key}' (known: {', '.join(sorted(known))})"
+            )
+
+
+def _build(cls: type[T], table: dict[str, Any], path: Path, prefix: str) -> T:
+    """Fill dataclass cls from a TOML table: unknown, missing and mistyped keys are errors."""
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    _reject_unknown(table, set(fields), path, f"{prefix}.")
+    kwargs: dict[str, Any] = {}
+    for name, f in fields.items():
+        if name in table:
+            kwargs[name] = _coerce(table[name], hints[name], path, f"{prefix}.{name}")
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(f"{path}: missing key '{prefix}.{name}'")
+    return cls(**kwargs)
+
+
+def _coerce(value: Any, hint: Any, path: Path, key: str) -> Any:
+    """Check value against a field type (int, float, str, bool, tuple[...], Literal-free unions)."""
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        for option in typing.get_args(hint):
+            if option is type(None) and value is None:
+                return None
+            try:
+                return _coerce(value, option, path, key)
+            except ConfigError:
+                continue
+        raise ConfigError(f"{path}: {key} has the wrong type ({type(value).__name__})")
+    if origin is tuple:
+        if not isinstance(value, list):
+            raise ConfigError(f"{path}: {key} must be a list, got {type(value).__name__}")
+        args = typing.get_args(hint)
+        item = args[0] if args else Any
+        return tuple(_coerce(v, item, path, f"{key}[{i}]") for i, v in enumerate(value))
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{path}: {key} must be a number, got {value!r}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{path}: {key} must be an integer, got {value!r}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: {key} must be true or false, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: {key} must be a string, got {value!r}")
+        return value
+    if hint is Any:
+        return value
+    raise ConfigError(f"{path}: {key} cannot be set from a config file")

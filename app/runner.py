@@ -1,0 +1,180 @@
+"""The asyncio runtime: one source's messages through the ball pipeline to the outputs.
+
+Odometry goes to the tracker's prediction as it arrives; each camera frame is one pipeline step.
+The simulator's truth for a frame follows the frame, so a frame's outputs (Rerun, CSV) are
+emitted when its truth arrives or the next frame does. Rerun logging is handed to the sink's
+own thread and never waits.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import signal
+import time
+from collections import Counter
+from collections.abc import AsyncIterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.rerun_sink import RerunSink
+from app.tracks_csv import TracksWriter
+from blueprints.ball import BallTruthView
+from drivers.messages import CameraFrame, Odometry
+from drivers.sim import BallTruth
+from pipelines.ball.pipeline import BallPipeline
+from pipelines.ball.result import BallFrameResult
+from pipelines.ball.tracker import OdometryReading
+
+
+class SourceError(Exception):
+    """The source's data does not fit the configuration (for example the frame size)."""
+
+
+@dataclass
+class RunSummary:
+    frames: int = 0
+    skipped_frames: int = 0
+    states: Counter = field(default_factory=Counter)
+    detections: int = 0
+    pipeline_s: float = 0.0
+    wall_s: float = 0.0
+    interrupted: str | None = None
+    hue: str | None = None
+    events: list[str] = field(default_factory=list)
+
+    def ms_per_frame(self) -> float:
+        return 1e3 * self.pipeline_s / max(self.frames, 1)
+
+
+@dataclass
+class _Pending:
+    result: BallFrameResult
+    image: np.ndarray
+
+
+class BallRun:
+    """Dispatches messages to the pipeline and the finished frames to the sink and the CSV."""
+
+    def __init__(
+        self,
+        pipeline: BallPipeline,
+        source_name: str,
+        sink: RerunSink | None = None,
+        tracks: TracksWriter | None = None,
+        max_frames: int | None = None,
+    ) -> None:
+        self.pipeline = pipeline
+        self.source_name = source_name
+        self.sink = sink
+        self.tracks = tracks
+        self.max_frames = max_frames
+        self.summary = RunSummary()
+        self._pending: _Pending | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.max_frames is not None and self.summary.frames >= self.max_frames
+
+    def handle(self, message: CameraFrame | Odometry | BallTruth) -> None:
+        if isinstance(message, Odometry):
+            self.pipeline.on_odometry(
+                OdometryReading(
+                    message.stamp_ns,
+                    message.x,
+                    message.y,
+                    message.theta,
+                    message.vx,
+                    message.vy,
+                    message.omega,
+                )
+            )
+        elif isinstance(message, CameraFrame):
+            self._on_frame(message)
+        elif (
+            isinstance(message, BallTruth)
+            and self._pending is not None
+            and self._pending.result.frame == message.frame
+        ):
+            self._emit(self._pending, message)
+            self._pending = None
+
+    def finish(self) -> None:
+        self._flush()
+
+    def _on_frame(self, message: CameraFrame) -> None:
+        self._flush()
+        camera = self.pipeline.camera
+        if message.image.shape != (camera.height, camera.width, 3):
+            shape = "x".join(str(n) for n in message.image.shape)
+            text = (
+                f"{self.source_name}: frame is {shape} (height x width x channels), but the camera"
+                f" config says camera.width = {camera.width}, camera.height = {camera.height}"
+                " with 3 colour channels"
+            )
+            if self.summary.frames == 0:
+                raise SourceError(text + "; pass --camera-config FILE.toml to match the source")
+            self.summary.skipped_frames += 1
+            self._event(message.stamp_ns, f"frame skipped: {text}", "WARN")
+            return
+        t0 = time.perf_counter()
+        result = self.pipeline.on_frame(message.stamp_ns, message.image)
+        self.summary.pipeline_s += time.perf_counter() - t0
+        self.summary.frames += 1
+        self.summary.states[result.state.value] += 1
+        if result.odm is not None and result.odm.detection is not None:
+            self.summary.detections += 1
+        if result.hue is not None:
+            self.summary.hue = str(result.hue)
+        self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
+        self._pending = _Pending(result, message.image)
+
+    def _flush(self) -> None:
+        if self._pending is not None:
+            self._emit(self._pending, None)
+            self._pending = None
+
+    def _emit(self, pending: _Pending, truth: BallTruth | None) -> None:
+        result = pending.result
+        if self.tracks is not None:
+            cells = None if truth is None else (truth.x_m, truth.y_m, truth.visible_fraction)
+            self.tracks.write(result, cells)
+        if self.sink is not None:
+            view = None
+            if truth is not None:
+                view = BallTruthView(
+                    truth.x_m, truth.y_m, truth.u, truth.v, truth.radius_px, truth.visible_fraction
+                )
+            self.sink.submit(result.frame, result.stamp_ns, (result, pending.image, view))
+
+    def _event(self, stamp_ns: int, text: str, level: str = "INFO") -> None:
+        self.summary.events.append(text)
+        if self.sink is not None:
+            self.sink.event(max(self.summary.frames - 1, 0), stamp_ns, text, level)
+
+
+async def run(run: BallRun, messages: AsyncIterator) -> RunSummary:
+    """Drive the run until the source ends, --frames is reached, or SIGINT/SIGTERM arrives."""
+    loop = asyncio.get_running_loop()
+    stop = asyncio.Event()
+    caught: list[str] = []
+
+    def on_signal(name: str) -> None:
+        caught.append(name)
+        stop.set()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, on_signal, sig.name)
+    start = time.perf_counter()
+    try:
+        async for message in messages:
+            if stop.is_set() or (run.done and isinstance(message, CameraFrame)):
+                break
+            run.handle(message)
+        run.finish()
+    finally:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.remove_signal_handler(sig)
+        run.summary.wall_s = time.perf_counter() - start
+        run.summary.interrupted = caught[0] if caught else None
+    return run.summary

@@ -1,0 +1,70 @@
+"""Where messages come from: a source spec turned into an async stream of messages.
+
+`sim` (the default) runs the embedded simulator; `video:PATH` reads a video file. Replay of a
+finite source is as fast as possible and deterministic unless `realtime` paces it by the
+messages' own stamps.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections.abc import AsyncIterator, Iterable
+from dataclasses import dataclass
+
+from drivers.messages import CameraFrame, Odometry
+from drivers.sim import BallTruth, SimCamera
+from pipelines.ball.ground_plane import PinholeCamera
+
+SimMessage = CameraFrame | Odometry | BallTruth
+YIELD_EVERY = 8  # let the event loop breathe (signals, other tasks) every few messages
+
+
+@dataclass(frozen=True)
+class SourceSpec:
+    kind: str  # "sim" or "video"
+    target: str  # scenario name or file path
+
+    @classmethod
+    def parse(cls, text: str, scenario: str) -> SourceSpec:
+        kind, _, target = text.partition(":")
+        if kind == "sim":
+            return cls("sim", target or scenario)
+        if kind == "video" and target:
+            return cls("video", target)
+        raise ValueError(
+            f"unknown source '{text}': use sim, sim:SCENARIO or video:PATH (a video file)"
+        )
+
+    def __str__(self) -> str:
+        return f"{self.kind}:{self.target}"
+
+
+def pinhole_from_sim(camera: SimCamera) -> PinholeCamera:
+    return PinholeCamera(
+        width=camera.width,
+        height=camera.height,
+        fx=camera.fx,
+        fy=camera.fy,
+        cx=camera.cx,
+        cy=camera.cy,
+        mount_height_m=camera.mount_height_m,
+        pitch_deg=camera.pitch_deg,
+    )
+
+
+async def replay(messages: Iterable[SimMessage], *, realtime: bool = False) -> AsyncIterator:
+    """Hand a finite, timestamp-ordered stream to the loop; paced by stamps when realtime."""
+    start_wall: float | None = None
+    start_stamp = 0
+    for i, message in enumerate(messages):
+        if realtime:
+            if start_wall is None:
+                start_wall, start_stamp = time.monotonic(), message.stamp_ns
+            due = start_wall + (message.stamp_ns - start_stamp) * 1e-9
+            delay = due - time.monotonic()
+            if delay > 0:
+                await asyncio.sleep(delay)
+        elif i % YIELD_EVERY == 0:
+            await asyncio.sleep(0)
+        yield message

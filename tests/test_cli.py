@@ -1,0 +1,126 @@
+"""The command line as a user meets it: a run's outputs, and a clear error for each mistake."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from app.tracks_csv import COLUMNS
+
+
+def tracklens(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "app.cli", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def assert_user_error(result: subprocess.CompletedProcess, *words: str) -> None:
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stderr.startswith("tracklens: error:")
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    for word in words:
+        assert word in result.stderr
+
+
+def write_video(path: Path, size: tuple[int, int], frames: int = 5) -> Path:
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, size)
+    for _ in range(frames):
+        writer.write(np.full((size[1], size[0], 3), 90, np.uint8))
+    writer.release()
+    return path
+
+
+def test_scenarios_lists_the_papers_experiments(tmp_path: Path) -> None:
+    result = tracklens("scenarios", cwd=tmp_path)
+    assert result.returncode == 0
+    names = {line.split()[0] for line in result.stdout.splitlines()}
+    assert {"exp1", "exp2", "exp3", "range"} <= names
+
+
+def test_run_writes_tracks_csv_and_rrd(tmp_path: Path) -> None:
+    result = tracklens(
+        "run", "--frames", "40", "--tracks-out", "t.csv", "--save", "r.rrd", cwd=tmp_path
+    )
+    assert result.returncode == 0, result.stderr
+    assert "rerun r.rrd" in result.stdout
+    assert (tmp_path / "r.rrd").stat().st_size > 10_000
+    with (tmp_path / "t.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert tuple(rows[0].keys()) == COLUMNS
+    assert [int(r["frame"]) for r in rows] == list(range(40))
+    assert all(r["state"] in {"searching", "tracking", "coasting", "lost"} for r in rows)
+    tracked = [r for r in rows if r["state"] == "tracking"]
+    assert len(tracked) > 30
+    for r in tracked:
+        assert r["detected"] == "1" and r["x_m"] and r["track_x"] and r["hue_lo"]
+        error = np.hypot(
+            float(r["track_x"]) - float(r["truth_x_m"]), float(r["track_y"]) - float(r["truth_y_m"])
+        )
+        assert error < 0.25
+
+
+def test_missing_video_file(tmp_path: Path) -> None:
+    assert_user_error(tracklens("run", "--source", "video:nope.mp4", cwd=tmp_path), "nope.mp4")
+
+
+def test_unreadable_video_file(tmp_path: Path) -> None:
+    (tmp_path / "junk.mp4").write_bytes(b"this is not a video" * 100)
+    assert_user_error(tracklens("run", "--source", "video:junk.mp4", cwd=tmp_path), "junk.mp4")
+
+
+def test_video_of_the_wrong_size(tmp_path: Path) -> None:
+    write_video(tmp_path / "small.avi", (320, 240))
+    result = tracklens("run", "--source", "video:small.avi", "--no-rerun", cwd=tmp_path)
+    assert_user_error(result, "small.avi", "camera.width", "camera.height")
+
+
+def test_video_runs_with_a_matching_camera_config(tmp_path: Path) -> None:
+    write_video(tmp_path / "v.avi", (640, 480), frames=8)
+    result = tracklens(
+        "run", "--source", "video:v.avi", "--tracks-out", "t.csv", "--no-rerun", cwd=tmp_path
+    )
+    assert result.returncode == 0, result.stderr
+    assert len((tmp_path / "t.csv").read_text().splitlines()) == 1 + 8
+
+
+def test_bad_camera_config_key(tmp_path: Path) -> None:
+    (tmp_path / "cam.toml").write_text("[camera]\nwidth = 640\n")
+    result = tracklens("run", "--camera-config", "cam.toml", "--no-rerun", cwd=tmp_path)
+    assert_user_error(result, "cam.toml", "camera.height")
+
+
+def test_unknown_background_colour(tmp_path: Path) -> None:
+    text = Path(__file__).resolve().parents[1].joinpath("app", "default_camera.toml").read_text()
+    (tmp_path / "cam.toml").write_text(text.replace('"white"]', '"mauve"]'))
+    result = tracklens("run", "--camera-config", "cam.toml", "--no-rerun", cwd=tmp_path)
+    assert_user_error(result, "cam.toml", "background.colors", "mauve")
+
+
+def test_bad_pipeline_config(tmp_path: Path) -> None:
+    (tmp_path / "p.toml").write_text("[ball.tracker]\naccel = 1.0\n")
+    result = tracklens("run", "--config", "p.toml", "--no-rerun", cwd=tmp_path)
+    assert_user_error(result, "p.toml", "ball.tracker.accel")
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (("--scenario", "nowhere"), ("nowhere", "exp1")),
+        (("--source", "ftp:x"), ("ftp:x",)),
+        (("--frames", "0"), ("--frames",)),
+        (("--ball-hue", "200"), ("--ball-hue",)),
+    ],
+)
+def test_bad_arguments(tmp_path: Path, args, words) -> None:
+    assert_user_error(tracklens("run", "--no-rerun", *args, cwd=tmp_path), *words)

@@ -1,0 +1,100 @@
+"""Configuration files: good ones load, bad ones fail naming the file and the key."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from app.config import ConfigError, load_pipeline_config, load_world
+
+REPO = Path(__file__).resolve().parents[1]
+
+CAMERA = """
+[camera]
+width = 640
+height = 480
+fx = 377.0
+fy = 377.0
+cx = 320.0
+cy = 240.0
+mount_height_m = 0.80
+pitch_deg = 40.0
+[ball]
+radius_m = 0.11
+[background]
+colors = ["green", "white"]
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "c.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_the_shipped_examples_load() -> None:
+    for path in [REPO / "app" / "default_camera.toml", *sorted((REPO / "configs").glob("*.toml"))]:
+        world = load_world(path)
+        assert world.camera.width > 0 and world.ball_radius_m > 0
+
+
+def test_camera_config_values(tmp_path: Path) -> None:
+    world = load_world(write(tmp_path, CAMERA))
+    assert world.camera.fx == 377.0 and world.camera.pitch_deg == 40.0
+    assert world.background == ("green", "white")
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        (CAMERA.replace("fx = 377.0\n", ""), ["missing key 'camera.fx'"]),
+        (CAMERA.replace("fy = 377.0", 'fy = "wide"'), ["camera.fy", "number"]),
+        (CAMERA.replace("pitch_deg", "pitch"), ["unknown key 'camera.pitch'"]),
+        (CAMERA.replace("radius_m = 0.11", "radius_m = -1.0"), ["ball.radius_m", "positive"]),
+        (CAMERA.replace('colors = ["green", "white"]', 'colors = "green"'), ["background.colors"]),
+        (CAMERA + "\n[lens]\nk1 = 0.1\n", ["unknown key 'lens'"]),
+        ("[camera\nwidth = 1", ["not valid TOML"]),
+        ("[ball]\nradius_m = 0.1\n", ["missing table [camera]"]),
+    ],
+)
+def test_bad_camera_configs_name_the_file_and_key(tmp_path: Path, text: str, words) -> None:
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as err:
+        load_world(path)
+    message = str(err.value)
+    assert str(path) in message
+    for word in words:
+        assert word in message
+
+
+def test_missing_file_is_a_config_error(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="no such file"):
+        load_world(tmp_path / "absent.toml")
+
+
+def test_pipeline_config_overrides(tmp_path: Path) -> None:
+    world = load_world(write(tmp_path, CAMERA))
+    text = "[ball]\nmax_missed_frames = 5\n[ball.tracker]\naccel_sigma = 0.5\n"
+    config = load_pipeline_config(write(tmp_path, text, "p.toml"), world)
+    assert config.max_missed_frames == 5
+    assert config.tracker.accel_sigma == 0.5
+    assert config.ball_radius_m == world.ball_radius_m
+
+
+@pytest.mark.parametrize(
+    ("text", "word"),
+    [
+        ("[ball]\nmax_missed = 5\n", "unknown key 'ball.max_missed'"),
+        ("[ball.tracker]\naccel_sigma = true\n", "ball.tracker.accel_sigma"),
+        ("[ball.acd]\nno_such_knob = 1\n", "unknown key 'ball.acd.no_such_knob'"),
+        ("[ball]\nmax_missed_frames = 2.5\n", "ball.max_missed_frames must be an integer"),
+        ("[odm]\n", "unknown key 'odm'"),
+    ],
+)
+def test_bad_pipeline_configs(tmp_path: Path, text: str, word: str) -> None:
+    world = load_world(write(tmp_path, CAMERA))
+    path = write(tmp_path, text, "p.toml")
+    with pytest.raises(ConfigError) as err:
+        load_pipeline_config(path, world)
+    assert str(path) in str(err.value) and word in str(err.value)
