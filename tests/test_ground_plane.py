@@ -55,9 +55,20 @@ def test_measurement_noise_grows_with_distance() -> None:
     assert spreads[2] == pytest.approx(expected, rel=0.1)
 
 
-def test_expected_radius_shrinks_with_distance() -> None:
-    radii = [
-        CAMERA.expected_radius_px(*CAMERA.ground_to_pixel(x, 0.0, 0.11), 0.11) for x in (1, 3, 6)
-    ]
-    assert radii[0] > radii[1] > radii[2] > 3.0
-    assert radii[2] == pytest.approx(320.0 * 0.11 / 6.04, rel=0.05)
+def test_expected_radius_on_the_optical_axis_is_f_tan_alpha() -> None:
+    ground = CAMERA.pixel_to_ground(CAMERA.cx, CAMERA.cy, 0.11)
+    distance = math.hypot(ground[0], 0.80 - 0.11)
+    expected = 320.0 * math.tan(math.asin(0.11 / distance))
+    assert CAMERA.expected_radius_px(CAMERA.cx, CAMERA.cy, 0.11) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("distance", [1.0, 3.0, 6.0])
+def test_expected_radius_matches_the_simulator(distance: float) -> None:
+    """The simulator renders the exact silhouette with its own optics: the two must agree."""
+    from drivers.sim import render_still
+
+    still = render_still(distance, 10.0, ball_hue=110, clutter=False)
+    radius = CAMERA.expected_radius_px(still.truth.u, still.truth.v, 0.11)
+    assert radius == pytest.approx(still.truth.radius_px, rel=0.02)
+    # Off the axis the image is larger than on it at the same distance.
+    assert radius > 320.0 * math.tan(math.asin(0.11 / math.hypot(distance, 0.69)))

@@ -19,7 +19,7 @@ image, and windows without enough pixels are skipped):
   * evidence: a blob of a dozen pixels is round whatever it is, so roundness is shrunk towards an
     uninformative prior by a pseudo-area, ``(A q + A0 q0) / (A + A0)``;
   * with a camera and the ball radius, the ball's expected image radius at that pixel from the
-    ground-plane geometry (`expected_ball_axes`): a log-normal factor on r / r_expected;
+    ground-plane geometry (`PinholeCamera.ball_axes_px`): a log-normal factor on r / r_expected;
   * the chosen interval is refined to the chosen blob's own hues (``AcdResult.refined``).
   It works on an image downscaled by ``work_scale`` (area averaging, then a 3x3 blur) for speed.
 
@@ -365,7 +365,7 @@ def _default_candidates(
         expected = None
         factor = 1.0
         if camera is not None and ball_radius_m is not None:
-            axes = expected_ball_axes(camera, u, v, ball_radius_m)
+            axes = camera.ball_axes_px(u, v, ball_radius_m)
             # The enclosing circle of the ball's ellipse has its semi-major axis as radius.
             expected = None if axes is None else axes[0]
             if expected is None or expected <= 0.0:
@@ -390,34 +390,6 @@ def _default_candidates(
             )
         )
     return out
-
-
-def expected_ball_axes(
-    camera: PinholeCamera, u: float, v: float, radius_m: float
-) -> tuple[float, float] | None:
-    """Semi-axes (major, minor), px, of the image of a ball of radius_m resting on the ground
-    and seen at pixel (u, v); None above the horizon.
-
-    A sphere seen under the half-angle alpha = asin(R / d), its centre theta off the optical
-    axis, images as an ellipse with semi-axes f sin(a) cos(a) / (cos^2 t - sin^2 a) (radial)
-    and f sin(a) / sqrt(cos^2 t - sin^2 a). On the axis both are f tan(a), which is
-    `PinholeCamera.expected_radius_px`; off the axis the ellipse grows (about 1.3x at the top
-    of the simulator's image), so the prior uses this instead.
-    """
-    ground = camera.pixel_to_ground(u, v, radius_m)
-    if ground is None:
-        return None
-    rel = np.array([ground[0], ground[1], radius_m]) - camera.position
-    d = float(np.linalg.norm(rel))
-    if d <= radius_m:
-        return None
-    cos_t = float(rel @ camera.rotation[:, 2]) / d
-    sin_a = radius_m / d
-    den = cos_t * cos_t - sin_a * sin_a
-    if cos_t <= 0.0 or den <= 0.0:
-        return None
-    f = 0.5 * (camera.fx + camera.fy)
-    return f * sin_a * math.sqrt(1.0 - sin_a * sin_a) / den, f * sin_a / math.sqrt(den)
 
 
 def _refine(

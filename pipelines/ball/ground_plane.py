@@ -60,17 +60,34 @@ class PinholeCamera:
     def ground_to_pixel(self, x: float, y: float, z: float = 0.0) -> np.ndarray | None:
         return self.project(np.array([x, y, z]))
 
-    def expected_radius_px(self, u: float, v: float, radius_m: float) -> float | None:
-        """Image radius of a ball of radius_m resting on the ground, centred at pixel (u, v)."""
+    def ball_axes_px(self, u: float, v: float, radius_m: float) -> tuple[float, float] | None:
+        """Semi-axes (major, minor), px, of the image of a ball of radius_m resting on the ground
+        and seen at pixel (u, v); None above the horizon.
+
+        A sphere seen under the half-angle a = asin(R / d), its centre t off the optical axis,
+        images as an ellipse with semi-axes f sin(a) cos(a) / (cos^2 t - sin^2 a) (radial) and
+        f sin(a) / sqrt(cos^2 t - sin^2 a). On the axis both are f tan(a); off it the ellipse
+        grows (about 1.3x at the top of a 90-degree image).
+        """
         ground = self.pixel_to_ground(u, v, radius_m)
         if ground is None:
             return None
-        centre = np.array([ground[0], ground[1], radius_m])
-        distance = float(np.linalg.norm(centre - self.position))
-        if distance <= radius_m:
+        rel = np.array([ground[0], ground[1], radius_m]) - self.position
+        d = float(np.linalg.norm(rel))
+        if d <= radius_m:
             return None
-        # A sphere subtends asin(R / d); its image radius is f tan of that, on the optical axis.
-        return self.fx * math.tan(math.asin(radius_m / distance))
+        cos_t = float(rel @ self.rotation[:, 2]) / d
+        sin_a = radius_m / d
+        den = cos_t * cos_t - sin_a * sin_a
+        if cos_t <= 0.0 or den <= 0.0:
+            return None
+        f = 0.5 * (self.fx + self.fy)
+        return f * sin_a * math.sqrt(1.0 - sin_a * sin_a) / den, f * sin_a / math.sqrt(den)
+
+    def expected_radius_px(self, u: float, v: float, radius_m: float) -> float | None:
+        """Equal-area radius of that ellipse: the ball's apparent radius at pixel (u, v)."""
+        axes = self.ball_axes_px(u, v, radius_m)
+        return None if axes is None else math.sqrt(axes[0] * axes[1])
 
     def measurement_covariance(
         self, u: float, v: float, z: float, sigma_px: float
