@@ -187,15 +187,14 @@ def test_nothing_to_find() -> None:
         assert np.isinf(res.interval_scores).all()
 
 
-def test_refined_interval_stays_inside_the_window_and_holds_the_hue() -> None:
+def test_refined_interval_centres_on_the_blobs_hue() -> None:
     res = detect_colour(_shapes_image(), AcdConfig())
     assert res.refined is not None and res.chosen is not None
     assert res.interval == res.refined
-    win = res.chosen.interval
     width = (res.refined.hi - res.refined.lo) % 180 + 1
     assert 10 <= width <= 20
-    assert win.contains(res.refined.lo) and win.contains(res.refined.hi)
     assert res.refined.contains(0)
+    assert hue_distance(res.refined.centre, 0.0) <= 2.0
     unrefined = detect_colour(_shapes_image(), AcdConfig(refine_interval=False))
     assert unrefined.refined is None and unrefined.interval == unrefined.chosen.interval
 

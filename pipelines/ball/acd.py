@@ -124,7 +124,7 @@ class AcdConfig:
     radius_floor: float = 0.05  # the geometric factor never drops below this
     refine_interval: bool = True  # narrow the chosen window to the blob's own hues
     refine_quantiles: tuple[float, float] = (0.05, 0.95)
-    refine_margin: int = 2  # hues added either side of the quantiles
+    refine_margin: int = 4  # hues added either side of the quantiles (shading and tint move them)
     refine_min_width: int = 10
     max_candidates: int = 64  # default mode keeps only this many best in `candidates`
     open_ksize: int = 0  # default mode: opening of the foreground mask, full-res px (0: none;
@@ -395,28 +395,34 @@ def _default_candidates(
 def _refine(
     hsv: np.ndarray, fg: np.ndarray, chosen: Candidate, config: AcdConfig, scale: float
 ) -> HueInterval:
-    """The chosen window narrowed to the quantiles of the blob's own hues (never wider)."""
+    """The chosen window re-centred on, and narrowed to, the quantiles of the blob's own hues.
+
+    The blob was traced in one window, so a ball whose hue sits near that window's edge has
+    pixels just outside it: hues up to one window-width from the window's centre count, so the
+    refined interval may leave the window to centre on the ball.
+    """
     iv = chosen.interval
     width = (iv.hi - iv.lo) % HUE_MAX + 1
+    base = iv.lo + width // 2
     pts = np.rint((chosen.contour.astype(np.float64) + 0.5) * scale - 0.5).astype(np.int32)
     x, y, w, h = cv2.boundingRect(pts)
     blob = np.zeros((h, w), np.uint8)
     cv2.drawContours(blob, [pts - np.array([x, y], np.int32)], -1, 255, -1)
     cv2.bitwise_and(blob, fg[y : y + h, x : x + w], dst=blob)
     hues = hsv[y : y + h, x : x + w, 0][blob > 0].astype(np.int32)
-    rel = (hues - iv.lo) % HUE_MAX
-    rel = rel[rel < width]  # the blob's pixels of this window (holes and other hues excluded)
+    rel = (hues - base + HUE_MAX // 2) % HUE_MAX - HUE_MAX // 2  # signed offset from the centre
+    rel = rel[np.abs(rel) <= width]
     if rel.size == 0:
         return iv
     q_lo, q_hi = np.quantile(rel, config.refine_quantiles)
-    lo = max(0, math.floor(q_lo) - config.refine_margin)
-    hi = min(width - 1, math.ceil(q_hi) + config.refine_margin)
-    short = config.refine_min_width - (hi - lo + 1)
-    if short > 0:  # widen symmetrically, staying inside the window
-        lo = max(0, lo - (short + 1) // 2)
-        hi = min(width - 1, lo + config.refine_min_width - 1)
-        lo = max(0, hi - config.refine_min_width + 1)
-    return HueInterval((iv.lo + lo) % HUE_MAX, (iv.lo + hi) % HUE_MAX)
+    lo = math.floor(q_lo) - config.refine_margin
+    hi = math.ceil(q_hi) + config.refine_margin
+    # Between refine_min_width and the window's own width, about the blob's median hue.
+    target = min(max(hi - lo + 1, config.refine_min_width), width)
+    if target != hi - lo + 1:
+        lo = round(float(np.median(rel)) - (target - 1) / 2)
+        hi = lo + target - 1
+    return HueInterval((base + lo) % HUE_MAX, (base + hi) % HUE_MAX)
 
 
 def consensus(

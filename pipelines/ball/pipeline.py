@@ -7,13 +7,14 @@ pre-determined time interval") and whenever the ball is lost. The tracker coasts
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
 from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.odm import OdmConfig, OdmResult, detect_ball
+from pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
 from pipelines.ball.result import BallFrameResult, Innovation, TrackState
 from pipelines.ball.tracker import BallTracker, OdometryReading, TrackerConfig
 
@@ -23,7 +24,11 @@ class BallPipelineConfig:
     ball_radius_m: float = 0.11
     background: tuple[str, ...] = ("green", "white")
     acd_period_frames: int = 150  # re-run ACD every 5 s at 30 fps, for lighting drift
+    acd_switch_score: float = 0.6  # a re-run changes colour only for a winner at least this good
+    acd_keep_coverage: float = 0.7  # ... and only if the colour in use sees less of the ball
+    max_range_m: float = 11.0  # farther, a ball is a few pixels: anything of its hue could be it
     max_missed_frames: int = 15  # coast this long (0.5 s at 30 fps) before the ball is lost
+    restart_after_rejections: int = 5  # this many gated-out measurements in a row restart the track
     acd: AcdConfig = field(default_factory=AcdConfig)
     odm: OdmConfig = field(default_factory=OdmConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -41,7 +46,9 @@ class BallPipeline:
         self._frame = -1
         self._last_acd_frame: int | None = None
         self._missed = 0
+        self._rejections = 0
         self._was_lost = False
+        self._last_detection_area: float | None = None
 
     def on_odometry(self, reading: OdometryReading) -> None:
         self.tracker.on_odometry(reading)
@@ -67,18 +74,34 @@ class BallPipeline:
             background=self.config.background,
             predicted_px=predicted,
         )
+        self._last_detection_area = None if odm.detection is None else odm.detection.area_px
         measurement, cov = self._ground_measurement(odm)
         innovation = None
         if measurement is None:
             self._miss(events)
         elif not self.tracker.active:
+            if not self._whole_ball(odm.detection):
+                self._miss(events)
+                return self._result(stamp_ns, acd, odm, measurement, cov, None, events)
             self.tracker.start(stamp_ns, measurement, cov)
             self._hit(events, "ball reacquired" if self._was_lost else "ball acquired")
         else:
             innovation, used = self.tracker.update(measurement, cov)
             if used:
+                self._rejections = 0
                 self._hit(events, None)
+            elif self._rejections + 1 >= self.config.restart_after_rejections:
+                # So many rejections in a row: the track, not the measurements, is taken to be
+                # wrong (started from a bad measurement, or the ball was kicked).
+                self.tracker.start(stamp_ns, measurement, cov)
+                self._rejections = 0
+                self._hit(
+                    events,
+                    f"track restarted after {self.config.restart_after_rejections}"
+                    " rejected measurements",
+                )
             else:
+                self._rejections += 1
                 events.append(f"measurement rejected: NIS {innovation.nis:.1f}")
                 self._miss(events)
         return self._result(stamp_ns, acd, odm, measurement, cov, innovation, events)
@@ -94,8 +117,7 @@ class BallPipeline:
         found = acd.interval
         if found is None or found == self.hue:
             return acd
-        # A periodic re-run while tracking only switches colour if its winner is the tracked ball.
-        if self.tracker.active and not self._agrees_with_track(acd):
+        if self.hue is not None and not self._credible(acd):
             return acd
         events.append(
             f"colour found: hue {found}" if self.hue is None else f"colour now hue {found}"
@@ -103,12 +125,45 @@ class BallPipeline:
         self.hue = found
         return acd
 
-    def _agrees_with_track(self, acd: AcdResult) -> bool:
-        predicted = self._predicted_pixel()
-        if predicted is None or acd.chosen is None:
+    def _credible(self, acd: AcdResult) -> bool:
+        """Whether a re-run's winner may replace the colour in use (the first run always does).
+
+        Beyond the paper: with the ball out of view the sweep still picks *something*, so a
+        re-run must find a whole, round blob; while tracking it must be the tracked ball, and
+        the colour in use must be failing it (its mask covers under `acd_keep_coverage` of the
+        blob ACD found): a colour that still sees the whole ball is kept.
+        """
+        chosen = acd.chosen
+        if chosen is None or chosen.score > self.config.acd_switch_score:
             return False
-        du = np.subtract(acd.chosen.centre, predicted)
-        return float(np.hypot(*du)) <= 2.0 * acd.chosen.radius + 5.0
+        if self._clipped(chosen.centre[0], chosen.centre[1], chosen.radius):
+            return False
+        if not self.tracker.active:
+            return True
+        predicted = self._predicted_pixel()
+        if predicted is None:
+            return False
+        if float(np.hypot(*np.subtract(chosen.centre, predicted))) > 2.0 * chosen.radius + 5.0:
+            return False
+        seen = self._last_detection_area
+        return seen is None or seen < self.config.acd_keep_coverage * chosen.pixel_area
+
+    def _whole_ball(self, det: Detection) -> bool:
+        """Beyond the paper: a new track starts only from a blob that is a whole ball of the size
+        the ground plane expects there; a cut or undersized blob (noise, a far speck of the same
+        hue) may continue a track but not begin one."""
+        if self._clipped(det.u, det.v, det.radius_px):
+            return False
+        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
+        if expected is None:
+            return False
+        ratio = det.radius_px / expected
+        return 0.5 <= ratio <= 2.0 and det.area_px >= 0.5 * math.pi * expected**2
+
+    def _clipped(self, u: float, v: float, radius: float) -> bool:
+        """Whether a blob's enclosing circle crosses the image border (part of it is unseen)."""
+        w, h = self.camera.width, self.camera.height
+        return u - radius < 0.5 or v - radius < 0.5 or u + radius > w - 1.5 or v + radius > h - 1.5
 
     def _predicted_pixel(self) -> tuple[float, float] | None:
         p = self.tracker.predicted_position()
@@ -123,9 +178,14 @@ class BallPipeline:
         if det is None:
             return None, None
         r = self.config.ball_radius_m
+        sigma_px = self.config.tracker.pixel_sigma
+        if self._clipped(det.u, det.v, det.radius_px):
+            # Beyond the paper: a ball cut by the image border has its centroid pulled inwards
+            # by up to its radius, so that is its uncertainty.
+            sigma_px = max(sigma_px, det.radius_px)
         z = self.camera.pixel_to_ground(det.u, det.v, r)
-        cov = self.camera.measurement_covariance(det.u, det.v, r, self.config.tracker.pixel_sigma)
-        if z is None or cov is None:
+        cov = self.camera.measurement_covariance(det.u, det.v, r, sigma_px)
+        if z is None or cov is None or float(np.hypot(*z)) > self.config.max_range_m:
             return None, None
         return z, cov + np.eye(2) * self.config.tracker.measurement_floor_m**2
 

@@ -42,11 +42,11 @@ class OdometryReading:
 
 @dataclass(frozen=True)
 class TrackerConfig:
-    accel_sigma: float = 2.0  # m/s^2: the ball's white-noise acceleration (the paper's Q)
+    accel_sigma: float = 1.0  # m/s^2: the ball's white-noise acceleration (the paper's Q)
     odom_translation_sigma: float = 0.02  # m of error per m driven
     odom_rotation_sigma: float = 0.02  # rad of error per rad turned
     initial_velocity_sigma: float = 1.5  # m/s, the unseen velocity of a new track
-    pixel_sigma: float = 1.0  # px, ODM centroid noise; the ground plane turns it into R
+    pixel_sigma: float = 0.5  # px, ODM centroid noise; the ground plane turns it into R
     measurement_floor_m: float = 0.01  # m, added to R's diagonal (ball not exactly on the ground)
     gate_nis: float = 18.4  # reject a measurement whose NIS exceeds chi2(2) at 99.99 %
 
