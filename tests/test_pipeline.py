@@ -1,0 +1,109 @@
+"""The ball pipeline end to end on the simulator: the paper's experiments, frame by frame."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.sources import pinhole_from_sim
+from drivers.messages import CameraFrame, Odometry
+from drivers.sim import BallSimulator, BallTruth, render_still
+from pipelines.ball.acd import AcdConfig, detect_colour
+from pipelines.ball.ground_plane import PinholeCamera
+from pipelines.ball.odm import OdmConfig, detect_ball
+from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from pipelines.ball.result import BallFrameResult, TrackState
+from pipelines.ball.tracker import OdometryReading
+
+
+def run_scenario(
+    name: str, hue: int, config: BallPipelineConfig | None = None, seed: int = 0
+) -> list[tuple[BallFrameResult, BallTruth]]:
+    sim = BallSimulator(name, ball_hue=hue, seed=seed)
+    pipeline = BallPipeline(config or BallPipelineConfig(), pinhole_from_sim(sim.camera))
+    rows, last = [], None
+    for m in sim.stream():
+        if isinstance(m, Odometry):
+            pipeline.on_odometry(
+                OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
+            )
+        elif isinstance(m, CameraFrame):
+            last = pipeline.on_frame(m.stamp_ns, m.image)
+        elif isinstance(m, BallTruth):
+            rows.append((last, m))
+    return rows
+
+
+def track_error(result: BallFrameResult, truth: BallTruth) -> float:
+    return float(np.hypot(result.track.x[0] - truth.x_m, result.track.x[1] - truth.y_m))
+
+
+@pytest.mark.parametrize("hue", [0, 110])
+def test_experiment_1_tracks_through_the_occlusion(hue: int) -> None:
+    rows = run_scenario("exp1", hue)
+    first, _ = rows[0]
+    assert first.hue is not None and first.hue.contains(hue)
+    assert any(e.startswith("colour found") for e in first.events)
+    hidden = [r for r, t in rows if t.visible_fraction == 0.0]
+    assert hidden, "the scenario has an occlusion"
+    # Coasting through it: the track survives, predicted, with no measurement.
+    assert all(r.state in (TrackState.COASTING, TrackState.LOST) for r in hidden)
+    assert sum(r.state is TrackState.COASTING for r in hidden) >= len(hidden) // 2
+    visible = [(r, t) for r, t in rows if t.visible_fraction > 0.9]
+    tracking = [(r, t) for r, t in visible if r.state is TrackState.TRACKING]
+    assert len(tracking) >= 0.97 * len(visible)
+    errors = [track_error(r, t) for r, t in tracking]
+    assert np.mean(errors) < 0.05 and np.percentile(errors, 95) < 0.12
+
+
+def test_experiment_2_loses_the_ball_and_reacquires_it() -> None:
+    rows = run_scenario("exp2", 25)
+    events = [e for r, _ in rows for e in r.events]
+    assert any(e.startswith("ball lost") for e in events)
+    assert any(e == "ball reacquired" for e in events)
+    # While the ball is out of view nothing else is tracked in its place.
+    out = [r for r, t in rows if t.visible_fraction == 0.0]
+    assert len(out) > 100
+    assert not any(r.state is TrackState.TRACKING for r in out)
+    back = [(r, t) for r, t in rows[-60:]]
+    assert all(r.state is TrackState.TRACKING for r, _ in back)
+    assert max(track_error(r, t) for r, t in back) < 0.05
+
+
+def test_experiment_3_robot_and_ball_both_move() -> None:
+    rows = run_scenario("exp3", 150)
+    assert sum(r.state is TrackState.TRACKING for r, _ in rows) >= 0.98 * len(rows)
+    errors = [track_error(r, t) for r, t in rows if r.track is not None]
+    assert np.mean(errors) < 0.04
+    innovations = np.array([r.innovation.y for r, _ in rows if r.innovation is not None])
+    assert np.linalg.norm(innovations, axis=1).mean() < 0.05
+
+
+def test_acd_reruns_on_its_period() -> None:
+    config = BallPipelineConfig(acd_period_frames=30)
+    rows = run_scenario("exp3", 100, config)[:100]
+    ran = [r.frame for r, _ in rows if r.acd is not None]
+    assert ran == [0, 30, 60, 90]
+
+
+def test_a_frame_of_the_wrong_size_is_refused() -> None:
+    camera = PinholeCamera(640, 480, 320.0, 320.0, 320.0, 240.0, 0.8, 40.0)
+    pipeline = BallPipeline(BallPipelineConfig(), camera)
+    with pytest.raises(ValueError, match="320x240"):
+        pipeline.on_frame(0, np.zeros((240, 320, 3), np.uint8))
+
+
+@pytest.mark.parametrize("distance", [1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+@pytest.mark.parametrize("bearing", [0.0, 12.0])
+def test_ground_plane_distance_error_under_two_percent(distance: float, bearing: float) -> None:
+    """ACD -> ODM -> ground plane on a rendered ball: the distance the pipeline measures."""
+    still = render_still(distance, bearing, ball_hue=110)
+    sim = BallSimulator()
+    camera = pinhole_from_sim(sim.camera)
+    interval = detect_colour(still.image, AcdConfig(), camera, sim.ball_radius_m).interval
+    det = detect_ball(still.image, interval, OdmConfig()).detection
+    assert det is not None
+    x, y = camera.pixel_to_ground(det.u, det.v, sim.ball_radius_m)
+    measured = float(np.hypot(x, y))
+    true = float(np.hypot(still.truth.x_m, still.truth.y_m))
+    assert abs(measured - true) / true < 0.02
