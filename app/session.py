@@ -117,7 +117,7 @@ def prepare_ball_run(args: argparse.Namespace) -> BallSession:
             },
             recording_name=f"ball on {spec}",
         )
-        ball_blueprint.log_static(recording)
+        ball_blueprint.log_static(recording, world.camera)
         sink = RerunSink(recording, _log_ball_frame)
     tracks = TracksWriter(args.tracks_out) if args.tracks_out else None
     ball_run = BallRun(pipeline, str(spec), sink, tracks, args.frames)
