@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
 from pipelines.ball.result import Innovation, TrackEstimate
@@ -49,6 +48,12 @@ class TrackerConfig:
     pixel_sigma: float = 0.5  # px, ODM centroid noise; the ground plane turns it into R
     measurement_floor_m: float = 0.01  # m, added to R's diagonal (ball not exactly on the ground)
     gate_nis: float = 18.4  # reject a measurement whose NIS exceeds chi2(2) at 99.99 %
+
+
+def inverse_2x2(m: np.ndarray) -> np.ndarray:
+    """The inverse of a 2x2 matrix, written out: numpy's general inverse costs 10x more here."""
+    det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+    return np.array([[m[1, 1], -m[0, 1]], [-m[1, 0], m[0, 0]]]) / det
 
 
 def rotation(angle: float) -> np.ndarray:
@@ -129,6 +134,7 @@ class BallTracker:
         kf.P[:2, :2] = R
         kf.P[2:, 2:] = np.eye(2) * self.config.initial_velocity_sigma**2
         kf.H = H
+        kf.inv = inverse_2x2  # S is 2x2
         self._kf = kf
         self.stamp_ns = stamp_ns
         self.pose = self._pose_at(stamp_ns)
@@ -156,7 +162,7 @@ class BallTracker:
         assert kf is not None, "update() needs a started track"
         y = np.asarray(z, dtype=float).reshape(2) - (H @ kf.x)[:, 0]
         S = H @ kf.P @ H.T + R
-        nis = float(y @ np.linalg.solve(S, y))
+        nis = float(y @ inverse_2x2(S) @ y)
         innovation = Innovation(y, S, nis)
         if nis > self.config.gate_nis:
             return innovation, False
@@ -188,15 +194,18 @@ class BallTracker:
         plus the odometry's own error mapped through the motion model, first order in d, dtheta."""
         cfg, kf = self.config, self._kf
         assert kf is not None
-        q = Q_discrete_white_noise(
-            dim=2, dt=dt, var=cfg.accel_sigma**2, block_size=2, order_by_dim=False
-        )
+        # Discrete white-noise acceleration per axis: [[dt^4/4, dt^3/2], [dt^3/2, dt^2]] sigma^2.
+        a, b, c = dt**4 / 4, dt**3 / 2, dt**2
+        q = np.array([[a, 0, b, 0], [0, a, 0, b], [b, 0, c, 0], [0, b, 0, c]])
+        q *= cfg.accel_sigma**2
         r = rotation(-dtheta)
         p, v = kf.x[:2, 0], kf.x[2:, 0]
-        driven = float(np.hypot(*d))
-        sigma_d = cfg.odom_translation_sigma * driven
+        sigma_d = cfg.odom_translation_sigma * math.hypot(d[0], d[1])
         # Heading error: per radian turned, plus the slip of driving (half its lateral error).
         sigma_theta = cfg.odom_rotation_sigma * abs(dtheta) + 0.5 * sigma_d
         j_theta = np.concatenate([r @ _J @ (p + v * dt - d), r @ _J @ v])
-        j_d = np.vstack([-r, np.zeros((2, 2))])
-        return q + sigma_theta**2 * np.outer(j_theta, j_theta) + sigma_d**2 * (j_d @ j_d.T)
+        q += sigma_theta**2 * np.outer(j_theta, j_theta)
+        # d enters as -R(-dtheta) d on the position: its isotropic error stays isotropic.
+        q[0, 0] += sigma_d**2
+        q[1, 1] += sigma_d**2
+        return q
