@@ -30,7 +30,11 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix .
 
 bench: $(STAMP)
-	$(BIN)/python bench/bench_ball.py
+	$(BIN)/python -m bench.bench_ball
+	$(BIN)/python -m bench.bench_detect
+	$(BIN)/python -m bench.bench_sim
+	$(BIN)/python -m bench.bench_logging
+	$(BIN)/python -m bench.table1_range
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache
