@@ -61,7 +61,7 @@ class VelocityCommand:
 
 @dataclass(frozen=True, slots=True)
 class PanTiltCommand:
-    """Target pan and tilt angles (radians) for one pan/tilt camera."""
+    """Target pan and tilt angles (radians) for one pan/tilt camera; pan left, tilt up positive."""
 
     stamp_ns: int
     camera_id: str
@@ -69,4 +69,16 @@ class PanTiltCommand:
     tilt: float
 
 
-Message = CameraFrame | Odometry | LaserScan
+@dataclass(frozen=True, slots=True)
+class PanTiltState:
+    """The measured pan and tilt angles (radians) of one pan/tilt camera; pan left positive,
+    tilt up positive. A camera that has failed reports ok = False."""
+
+    stamp_ns: int
+    camera_id: str
+    pan: float
+    tilt: float
+    ok: bool = True
+
+
+Message = CameraFrame | Odometry | LaserScan | PanTiltState
