@@ -153,7 +153,7 @@ def ball_view() -> rrb.Horizontal:
     events = rrb.TextLogView(origin=EVENTS, name="Events")
     top = rrb.Spatial2DView(
         origin=TOPDOWN,
-        name="Top-down, robot frame (forward up, left left; m)",
+        name="Top-down, robot frame (m; forward up): measurement orange, track blue, truth green",
         visual_bounds=rrb.VisualBounds2D(
             x_range=[-0.5 * TOPDOWN_RANGE_M, 0.5 * TOPDOWN_RANGE_M],
             y_range=[-TOPDOWN_RANGE_M, 0.6],
@@ -257,7 +257,9 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
         ),
         (
             CHOSEN,
-            rr.Ellipses2D.from_fields(line_radii=_ui(2.0), colors=CHOSEN_RGB, draw_order=o[CHOSEN]),
+            rr.Ellipses2D.from_fields(
+                line_radii=_ui(2.0), colors=CHOSEN_RGB, show_labels=False, draw_order=o[CHOSEN]
+            ),
         ),
         (
             CHOSEN,
@@ -282,7 +284,7 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
         (
             CAMERA_TRUTH,
             rr.Ellipses2D.from_fields(
-                line_radii=_ui(1.0), colors=TRUTH_RGB, draw_order=o[CAMERA_TRUTH]
+                line_radii=_ui(1.0), colors=TRUTH_RGB, show_labels=False, draw_order=o[CAMERA_TRUTH]
             ),
         ),
         (ACD_SCORES, rr.Boxes2D.from_fields(radii=_ui(1.0), show_labels=False, draw_order=2.0)),
@@ -292,7 +294,9 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
         ),
         (
             TD_MEASUREMENT,
-            rr.Points2D.from_fields(radii=_ui(3.0), colors=MEASUREMENT_RGB, draw_order=5.0),
+            rr.Points2D.from_fields(
+                radii=_ui(3.0), colors=MEASUREMENT_RGB, show_labels=False, draw_order=5.0
+            ),
         ),
         (
             TD_MEASUREMENT,
@@ -305,13 +309,14 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
             rr.LineStrips2D.from_fields(
                 radii=_ui(1.25),
                 labels=f"track {N_SIGMA:g}-sigma ({N_SIGMA_MASS:.0%})",
+                show_labels=False,
                 draw_order=5.5,
             ),
         ),
         (
             TD_TRUTH,
             rr.Points2D.from_fields(
-                radii=_ui(3.0), colors=TRUTH_RGB, labels="truth", draw_order=4.5
+                radii=_ui(3.0), colors=TRUTH_RGB, labels="truth", show_labels=False, draw_order=4.5
             ),
         ),
     ]
@@ -588,9 +593,13 @@ def acd_bars(intervals: list[HueInterval], scores: list[float]) -> tuple[np.ndar
 
 
 def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
+    """The hue sweep, on frames where ACD ran. Between runs the last sweep stays on screen: its
+    winner is the colour still in use (the camera overlays of its candidates do not stay)."""
     acd = result.acd
-    scores = None if acd is None else np.asarray(acd.interval_scores, dtype=np.float64)
-    if acd is None or scores is None or not np.isfinite(scores).any():
+    if acd is None:
+        return
+    scores = np.asarray(acd.interval_scores, dtype=np.float64)
+    if not np.isfinite(scores).any():
         rec.log(ACD_SCORES, _CLEAR)
     else:
         keep = np.flatnonzero(np.isfinite(scores))
@@ -607,7 +616,7 @@ def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
                 ],
             ),
         )
-    chosen = None if acd is None else acd.chosen
+    chosen = acd.chosen
     if chosen is None:
         rec.log(ACD_CHOSEN, _CLEAR)
     else:
@@ -617,7 +626,8 @@ def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
             rr.Boxes2D(
                 centers=centres,
                 half_sizes=half_sizes,
-                labels=f"chosen: hue {chosen.interval}, score {chosen.score:.3f} ({acd.mode})",
+                labels=f"frame {result.frame}: chosen hue {chosen.interval}, "
+                f"score {chosen.score:.3f} ({acd.mode})",
             ),
         )
 

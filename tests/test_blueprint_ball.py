@@ -333,7 +333,9 @@ def test_a_frame_without_detection_clears_the_detection(recording):
 def test_frames_without_acd_or_track_or_truth_clear_them(recording):
     # ACD ran at 0, 3 (found nothing) and 4.
     assert recording.frames_with(ball.ACD_SCORES, "Boxes2D:centers") == [0, 4]
-    assert recording.frames_with(ball.ACD_SCORES, "Clear:is_recursive") == [1, 2, 3, 5]
+    # The last sweep stays between runs (its colour is the one in use); a run that found
+    # nothing clears it.
+    assert recording.frames_with(ball.ACD_SCORES, "Clear:is_recursive") == [3]
     assert recording.frames_with(ball.CONTOURS, "LineStrips2D:strips") == [0, 4]
     assert recording.frames_with(ball.ENCLOSING, "Clear:is_recursive") == [1, 2, 3, 5]
     assert recording.frames_with(ball.CHOSEN, "Ellipses2D:centers") == [0, 4]
@@ -358,7 +360,7 @@ def test_acd_sweep_has_a_bar_per_surviving_interval_and_the_chosen_one(recording
     assert labels == ["hue 20-29: score 0.030", "hue 70-79: score 1.200"]
     chosen = np.asarray(recording.value_at(ball.ACD_CHOSEN, "Boxes2D:centers", 0))
     np.testing.assert_allclose(chosen[:, 0], [24.5])
-    assert recording.frames_with(ball.ACD_CHOSEN, "Clear:is_recursive") == [1, 2, 3, 5]
+    assert recording.frames_with(ball.ACD_CHOSEN, "Clear:is_recursive") == [3]
     assert "/" + ball.ACD_AXIS in recording.entities()
 
 

@@ -27,7 +27,7 @@ class BallPipelineConfig:
     acd_switch_score: float = 0.6  # a re-run changes colour only for a winner at least this good
     acd_keep_coverage: float = 0.7  # ... and only if the colour in use sees less of the ball
     max_range_m: float = 11.0  # farther, a ball is a few pixels: anything of its hue could be it
-    max_missed_frames: int = 15  # coast this long (0.5 s at 30 fps) before the ball is lost
+    max_missed_frames: int = 30  # coast this long (1 s at 30 fps) before the ball is lost
     restart_after_rejections: int = 5  # this many gated-out measurements in a row restart the track
     acd: AcdConfig = field(default_factory=AcdConfig)
     odm: OdmConfig = field(default_factory=OdmConfig)
