@@ -148,9 +148,29 @@ def test_roundest_contour_wins(mode: str) -> None:
     u, v = res.chosen.centre
     assert abs(u - 60) < 2.0 and abs(v - 60) < 2.0
     assert res.chosen.radius == pytest.approx(18.5, abs=1.5)
-    # Every shape was a candidate; the square is the runner-up under the paper's rule.
-    hues = {h for c in res.candidates for h in (0, 110, 25, 150) if c.interval.contains(h)}
+    # Every shape was a candidate; the square is the runner-up under the paper's rule. (The
+    # default keeps only the blobs it had to score for contrast: the shape-only rule keeps all.)
+    cfg = AcdConfig(mode=mode) if mode == "literal" else AcdConfig(colour_evidence=False)
+    shape_only = detect_colour(_shapes_image(), cfg)
+    hues = {h for c in shape_only.candidates for h in (0, 110, 25, 150) if c.interval.contains(h)}
     assert hues == {0, 110, 25, 150}
+
+
+def test_contrast_prefers_a_ball_unlike_its_surroundings() -> None:
+    """Two equally round disks on the field: a dull olive one, close to the field's colour, and
+    a smaller orange one. Shape alone cannot tell them apart (the bigger one wins on evidence);
+    the contrast with a ring round each picks the orange one."""
+    img = np.full((240, 320, 3), bgr_of(60, 165, 140), np.uint8)
+    cv2.circle(img, (80, 120), 24, bgr_of(38, 120, 120), -1)
+    cv2.circle(img, (230, 120), 16, bgr_of(12), -1)
+    shape = detect_colour(img, AcdConfig(colour_evidence=False))
+    assert shape.interval is not None and shape.interval.contains(38)
+    res = detect_colour(img, AcdConfig())
+    assert res.interval is not None and res.interval.contains(12)
+    c = res.chosen
+    assert c is not None and abs(c.centre[0] - 230) < 2.0 and 0.0 < c.colour_factor <= 1.0
+    assert c.contrast > 60.0
+    assert all(c.score <= o.score and o.colour_factor == o.colour_factor for o in res.candidates)
 
 
 def test_literal_scores_are_the_papers_relative_error() -> None:

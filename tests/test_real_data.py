@@ -64,23 +64,33 @@ def robocup():
 
 
 def _score(frames, config: AcdConfig) -> dict[str, int]:
-    hits = wrong = none = any_hit = 0
-    for _, image, box in frames:
+    hits = wrong = none = any_hit = even = 0
+    for k, (_, image, box) in enumerate(frames):
         res = detect_colour(image, config)
         any_hit += any(_in_box(c.centre, box) for c in res.candidates)
         if res.chosen is None:
             none += 1
         elif _in_box(res.chosen.centre, box):
             hits += 1
+            even += k % 2 == 0
         else:
             wrong += 1
-    return {"hits": hits, "wrong": wrong, "none": none, "any_candidate": any_hit}
+    return {
+        "hits": hits,
+        "wrong": wrong,
+        "none": none,
+        "any_candidate": any_hit,
+        "even": even,
+        "odd": hits - even,
+    }
 
 
 def test_robocup_default_beats_literal(robocup) -> None:
     """Measured here: literal 12/75 (63 wrong picks: 0.84 false detections an image), default
-    25/75 (50 wrong: 0.67 an image); every image has exactly one ball and both modes always
-    pick something. The thresholds leave a margin under the measurement."""
+    49/75 (26 wrong: 0.35 an image; 28/38 on the even-indexed images its contrast cue was tuned
+    on, 21/37 on the odd ones; 25/75 before that cue); every image has exactly one ball and
+    both modes always pick something. The thresholds leave a margin under the measurement.
+    (The default's candidates are only the blobs it had to score, see `pipelines.ball.acd`.)"""
     n = len(robocup)
     literal = _score(robocup, AcdConfig(mode="literal"))
     default = _score(robocup, AcdConfig())
@@ -88,12 +98,14 @@ def test_robocup_default_beats_literal(robocup) -> None:
         print(
             f"\nrobocup r5 ACD {name}: chosen in the ball box {s['hits']}/{n}, "
             f"false detections {s['wrong']} ({s['wrong'] / n:.2f} an image), none {s['none']}, "
-            f"some candidate in the box {s['any_candidate']}/{n}"
+            f"some candidate in the box {s['any_candidate']}/{n}; "
+            f"even-indexed {s['even']}/{(n + 1) // 2}, odd {s['odd']}/{n // 2}"
         )
     assert literal["hits"] <= 16  # the paper's rule is weak here (README: 7/75 at its settings)
-    assert default["hits"] >= 20
-    assert default["hits"] >= literal["hits"] + 8
-    assert default["wrong"] < literal["wrong"]
+    assert default["hits"] >= 44
+    assert default["odd"] >= 17  # the images the contrast cue was not tuned on
+    assert default["hits"] >= literal["hits"] + 30
+    assert default["wrong"] <= 31
 
 
 def _labels() -> list[dict[str, str]]:

@@ -20,8 +20,27 @@ image, and windows without enough pixels are skipped):
     uninformative prior by a pseudo-area, ``(A q + A0 q0) / (A + A0)``;
   * with a camera and the ball radius, the ball's expected image radius at that pixel from the
     ground-plane geometry (`PinholeCamera.ball_axes_px`): a log-normal factor on r / r_expected;
+  * colour contrast: the ball is a compact colour region unlike its surroundings, while most
+    false blobs are patches of a larger surface or dark pixels whose hue is noise. The factor
+    ``min(1, c / contrast_ref)``, c the mean over a ring round the blob (out to its enclosing
+    circle grown by half its radius) of each ring pixel's 8-bit Lab distance to the blob's mean
+    colour;
   * the chosen interval is refined to the chosen blob's own hues (``AcdResult.refined``).
   It works on an image downscaled by ``work_scale`` (area averaging, then a 3x3 blur) for speed.
+  The contrast costs a few array operations a blob, so blobs are scored by shape first and given
+  their contrast in decreasing order of that shape score (an upper bound, the factor being at
+  most 1) until no unscored blob can beat the best scored one: the winner is the same as with
+  every blob scored (up to ``max_scored`` distinct blobs scored, a bound on the time), and
+  only scored blobs are kept in ``AcdResult.candidates``.
+
+Measured on the 75 RoboCup images (``tests/test_real_data.py``; tuned on the even-indexed ones,
+checked on the odd ones and on ACD run on each of ball2.mp4's 24 labelled frames): contrast takes
+the default from 25 to about 49 chosen in the ball box (literal: 12). Tried and not kept: the
+distance between the blob's and the ring's *mean* colours (a grey mean of a mixed ring hid the
+ball2 ball: 0/24 there), a chroma factor ``S V / 255`` (nothing on top of contrast on the RoboCup
+images; it fails ball2's pale ball), agreement of the same blob across overlapping windows (-1),
+edge support of the outline (+1 at most), a circle fitted to the outline off the image border
+for balls cut by it (-1 to -5: it raises false picks more).
 
 `consensus` is a helper for agreement over several frames: the pipeline (or a test) runs ACD on a
 few frames and keeps the interval most of them agree on.
@@ -78,6 +97,10 @@ class Candidate:
     fill_ratio: float = math.nan  # pixel_area / (pi (r + 1/2)^2), 1 for a disk
     solidity: float = math.nan  # pixel_area / convex hull pixel area
     expected_radius_px: float | None = None  # prior's semi-major axis there (with a camera)
+    chroma: float = math.nan  # mean S V / 255 of the blob's pixels (work image)
+    contrast: float = math.nan  # Lab distance between the blob's mean colour and its ring's
+    colour_factor: float = math.nan  # min(1, contrast / contrast_ref) (x the chroma factor)
+    holes: tuple[np.ndarray, ...] = field(default=(), repr=False)  # outlines of its holes
 
 
 @dataclass(frozen=True)
@@ -129,6 +152,13 @@ class AcdConfig:
     max_candidates: int = 64  # default mode keeps only this many best in `candidates`
     open_ksize: int = 0  # default mode: opening of the foreground mask, full-res px (0: none;
     # on the RoboCup images a 3x3 opening cost 6 of 25 hits and saved no time)
+    colour_evidence: bool = True  # default mode: the chroma and contrast factors
+    contrast_ref: float = 160.0  # 8-bit Lab distance to the ring at and above which it is 1
+    chroma_ref: float = 0.0  # mean S V / 255 at and above which a chroma factor is 1 (0: none;
+    # it helped on the RoboCup images only with a weaker contrast measure, and failed ball2)
+    colour_power: float = 1.0  # the colour factor is raised to this (its weight against shape)
+    max_scored: int = 256  # at most this many distinct blobs get their contrast (time bound)
+    ring_frac: float = 0.5  # ring width, a fraction of the blob's radius (at least 2 work px)
 
     def resolved(self) -> tuple[int, int, float]:
         """(window, step, work_scale) for this mode."""
@@ -189,6 +219,11 @@ def _sweep(width: int, step: int) -> _Sweep:
 
 def blurred_hsv(image_bgr: np.ndarray, blur_ksize: int, scale: float = 1.0) -> np.ndarray:
     """The paper's "blurred to remove noise" then HSV; downscaled by area averaging first."""
+    return _blurred(image_bgr, blur_ksize, scale)[1]
+
+
+def _blurred(image_bgr: np.ndarray, blur_ksize: int, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """(blurred work-scale BGR, its HSV)."""
     img = image_bgr
     k = blur_ksize
     if scale != 1.0:
@@ -198,7 +233,7 @@ def blurred_hsv(image_bgr: np.ndarray, blur_ksize: int, scale: float = 1.0) -> n
         k = max(1, round(blur_ksize * scale)) | 1
     if k > 1:
         img = cv2.GaussianBlur(img, (k, k), 0)
-    return cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
+    return img, cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
 
 
 def detect_colour(
@@ -215,7 +250,7 @@ def detect_colour(
     window, step, scale = config.resolved()
     literal = config.mode == "literal"
     sweep = _sweep(window, step)
-    hsv = blurred_hsv(image_bgr, config.blur_ksize, scale)
+    work_bgr, hsv = _blurred(image_bgr, config.blur_ksize, scale)
     fg = foreground_mask(
         hsv, config.background, config.s_min, config.v_min, config.s_max, config.v_max
     )
@@ -232,6 +267,7 @@ def detect_colour(
     scores = np.full(len(sweep.intervals), np.inf)
     candidates: list[Candidate] = []
     seen: dict[tuple[int, ...], int] = {}
+    alias: dict[int, int] = {}  # window -> the earlier window with the same mask
     for i, (iv, lut, wbins) in enumerate(
         zip(sweep.intervals, sweep.window_luts, sweep.window_bins, strict=True)
     ):
@@ -241,6 +277,7 @@ def detect_colour(
         occupied = tuple(int(b) for b in wbins if hist[b] > 0)
         if occupied in seen:
             scores[i] = scores[seen[occupied]]
+            alias[i] = seen[occupied]
             continue
         seen[occupied] = i
         mask = cv2.LUT(bins, lut)
@@ -254,10 +291,30 @@ def detect_colour(
             scores[i] = min(c.score for c in found)
             candidates.extend(found)
 
-    if not literal and len(candidates) > config.max_candidates:
+    if not literal:
+        if config.colour_evidence and candidates:
+            candidates = _colour_scored(candidates, work_bgr, hsv, scale, config)
+            # A window's best is now its best colour-scored blob; a window none of whose blobs
+            # needed scoring keeps its shape score, a lower bound.
+            index = {iv: i for i, iv in enumerate(sweep.intervals)}
+            rescored: dict[int, float] = {}
+            for c in candidates:
+                i = index[c.interval]
+                rescored[i] = min(rescored.get(i, math.inf), c.score)
+            for i, sc in rescored.items():
+                scores[i] = sc
+            for i, j in alias.items():
+                scores[i] = scores[j]
         candidates = sorted(candidates, key=lambda c: c.score)[: config.max_candidates]
     if scale != 1.0:  # contours were kept at the work scale: convert the survivors only
-        candidates = [replace(c, contour=_to_full(c.contour, scale)) for c in candidates]
+        candidates = [
+            replace(
+                c,
+                contour=_to_full(c.contour, scale),
+                holes=tuple(_to_full(h, scale) for h in c.holes),
+            )
+            for c in candidates
+        ]
     chosen = min(candidates, key=lambda c: c.score) if candidates else None
     refined = None
     if chosen is not None and not literal and config.refine_interval:
@@ -387,8 +444,105 @@ def _default_candidates(
                 fill_ratio=fill,
                 solidity=solidity,
                 expected_radius_px=expected,
+                holes=tuple(h.reshape(-1, 2) for h in holes.get(k, ())),
             )
         )
+    return out
+
+
+def _blob_colour(
+    c: Candidate,
+    work_bgr: np.ndarray,
+    hsv: np.ndarray,
+    scale: float,
+    ring_frac: float,
+    with_chroma: bool,
+) -> tuple[float, float]:
+    """(mean chroma S V / 255 or nan without `with_chroma`, contrast) of one blob, on the work
+    image.
+
+    The contrast is the mean, over the ring's pixels, of their (8-bit) Lab distance to the blob's
+    mean colour: unlike the distance between the two means it stays large when the surroundings
+    are of several colours (a ball held in a hand against a wall, whose mean is a grey).
+
+    The blob's pixels are its filled outline minus its holes (those of its window's mask); the
+    ring is every pixel outside the filled outline and inside the blob's enclosing circle grown
+    by max(2, ring_frac r). Means of a large blob are taken on every k-th row and column.
+    """
+    pts = c.contour  # still at the work scale here
+    r = c.radius * scale  # enclosing radius to the pixels' outer edge, work px
+    d = max(2.0, ring_frac * r)
+    cu, cv_ = (c.centre[0] + 0.5) * scale - 0.5, (c.centre[1] + 0.5) * scale - 0.5
+    hgt, wid = hsv.shape[:2]
+    x0, y0 = max(0, math.floor(cu - r - d)), max(0, math.floor(cv_ - r - d))
+    x1, y1 = min(wid, math.ceil(cu + r + d) + 1), min(hgt, math.ceil(cv_ + r + d) + 1)
+    off = np.array([x0, y0], np.int32)
+    filled = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    cv2.drawContours(filled, [pts - off], -1, 255, -1)
+    blob = filled.copy() if c.holes else filled
+    for hole in c.holes:
+        cv2.drawContours(blob, [hole - off], -1, 0, -1)
+        cv2.drawContours(blob, [hole - off], -1, 255, 1)  # a hole's outline is blob pixels
+    ring = np.zeros_like(filled)
+    cv2.circle(ring, (round(cu) - x0, round(cv_) - y0), round(r + d), 255, -1)
+    cv2.subtract(ring, filled, dst=ring)
+    k = max(1, round(r / 8))  # about 16 samples across
+    if k > 1:
+        blob, ring = np.ascontiguousarray(blob[::k, ::k]), np.ascontiguousarray(ring[::k, ::k])
+        bgr = np.ascontiguousarray(work_bgr[y0:y1:k, x0:x1:k])
+        sv = hsv[y0:y1:k, x0:x1:k]
+    else:
+        bgr, sv = work_bgr[y0:y1, x0:x1], hsv[y0:y1, x0:x1]
+    if not blob.any():
+        return 0.0, 0.0
+    chroma = math.nan
+    if with_chroma:
+        s_ch = np.ascontiguousarray(sv[:, :, 1])
+        chroma_img = cv2.multiply(s_ch, np.ascontiguousarray(sv[:, :, 2]), scale=1.0 / 255.0)
+        chroma = cv2.mean(chroma_img, mask=blob)[0]
+    if not ring.any():
+        return chroma, 0.0
+    lab = cv2.cvtColor(bgr, cv2.COLOR_BGR2LAB)
+    mb = np.array(cv2.mean(lab, mask=blob)[:3], np.float32)
+    diff = lab[ring > 0].astype(np.float32) - mb
+    return chroma, float(np.sqrt((diff * diff).sum(axis=1)).mean())
+
+
+def _colour_scored(
+    candidates: list[Candidate],
+    work_bgr: np.ndarray,
+    hsv: np.ndarray,
+    scale: float,
+    config: AcdConfig,
+) -> list[Candidate]:
+    """The candidates that could win, with the colour factors in their scores.
+
+    A candidate's shape score ``1 - e`` (e: roundness evidence times the size factor) bounds its
+    final ``1 - e f`` from below, f <= 1, so candidates are scored best shape first until the
+    next one's shape score is no better than the best final score so far, or `max_scored`
+    distinct blobs have been scored (a bound on the time; the blobs left out are worse by shape
+    than all those scored).
+    """
+    out: list[Candidate] = []
+    cache: dict[tuple[int, ...], tuple[float, float]] = {}
+    best = math.inf
+    for c in sorted(candidates, key=lambda c: c.score):
+        if c.score >= best or len(cache) >= config.max_scored:
+            break
+        x, y, w, h = cv2.boundingRect(c.contour)
+        key = (x, y, w, h, len(c.contour), round(c.pixel_area))
+        if key not in cache:  # overlapping windows often trace the same blob
+            cache[key] = _blob_colour(
+                c, work_bgr, hsv, scale, config.ring_frac, config.chroma_ref > 0.0
+            )
+        chroma, contrast = cache[key]
+        factor = min(1.0, contrast / config.contrast_ref)
+        if config.chroma_ref > 0.0:
+            factor *= min(1.0, chroma / config.chroma_ref)
+        factor **= config.colour_power
+        score = 1.0 - (1.0 - c.score) * factor
+        out.append(replace(c, score=score, chroma=chroma, contrast=contrast, colour_factor=factor))
+        best = min(best, score)
     return out
 
 
