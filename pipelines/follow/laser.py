@@ -1,0 +1,148 @@
+"""Laser sectors and the four avoidance rules, paper 2 section 4 (figure 7).
+
+The scan is split into front, left and right sectors (angles from the robot's x axis, left
+positive; defaults: front +-30 degrees, left 30..90, right -90..-30) and each reports its
+nearest valid range; NaN, inf, zero, negative and >= range_max returns (no echo) are ignored,
+an empty sector is inf. The lateral projections (rule 3) are |r sin(theta)| of the left and
+right sectors' nearest points.
+
+The rules, with the 40 cm safety distance and the 20 cm half width; half speed while
+avoiding (the caller halves the speed):
+1. obstacle on the right (right < 40 cm): turn left until right > 40 cm;
+2. obstacle on the left: turn right until left > 40 cm;
+3. obstacles on both sides: if both lateral projections are > 20 cm go straight through,
+   else turn right until left > 40 cm;
+4. obstacle in front: turn right until left > 40 cm.
+Priority when several hold: 4, 3, 1, 2 (front first: it is the one the robot drives into).
+"Until": a rule, once fired, holds until its own exit condition, not merely until its trigger
+clears. Departure: rules 3 (turning) and 4 also need the front clear to exit: turning right
+from a front obstacle, the left distance is often already > 40 cm at the first scan, and the
+paper's exit would end the turn before it began.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipelines.follow.result import LaserSectors
+
+
+@dataclass(frozen=True)
+class LaserReading:
+    """A planar scan; ranges[i] is at angle_min + i * angle_increment (rad, left positive)."""
+
+    stamp_ns: int
+    angle_min: float
+    angle_increment: float
+    ranges: np.ndarray
+    range_max: float
+
+
+@dataclass(frozen=True)
+class LaserConfig:
+    front_deg: tuple[float, float] = (-30.0, 30.0)
+    left_deg: tuple[float, float] = (30.0, 90.0)
+    right_deg: tuple[float, float] = (-90.0, -30.0)
+    safety_m: float = 0.40  # the paper's safety distance
+    half_width_m: float = 0.20  # the paper's laser-centre-to-robot-edge distance (rule 3)
+    turn_rate: float = 0.6  # rad/s while a rule turns the robot
+
+
+TURN_LEFT, STRAIGHT, TURN_RIGHT = 1, 0, -1
+
+
+@dataclass(frozen=True)
+class Avoidance:
+    rule: int | None  # the rule in force, None when none is
+    turn: int  # TURN_LEFT, STRAIGHT or TURN_RIGHT
+    fired: bool  # the rule began at this scan
+
+
+class SectorSplitter:
+    """Sector index masks cached per scan geometry, so a scan costs a few numpy reductions."""
+
+    def __init__(self, config: LaserConfig) -> None:
+        self.config = config
+        self._key: tuple[float, float, int] | None = None
+        self._masks: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._abs_sin: np.ndarray | None = None
+
+    def _prepare(self, scan: LaserReading) -> None:
+        key = (scan.angle_min, scan.angle_increment, len(scan.ranges))
+        if key == self._key:
+            return
+        angles = scan.angle_min + scan.angle_increment * np.arange(len(scan.ranges))
+        deg = np.degrees(angles)
+        eps = 1e-6
+
+        def inside(lim: tuple[float, float]) -> np.ndarray:
+            return (deg >= lim[0] - eps) & (deg <= lim[1] + eps)
+
+        c = self.config
+        self._masks = (inside(c.front_deg), inside(c.left_deg), inside(c.right_deg))
+        self._abs_sin = np.abs(np.sin(angles))
+        self._key = key
+
+    def sectors(self, scan: LaserReading) -> LaserSectors:
+        self._prepare(scan)
+        r = np.asarray(scan.ranges, dtype=np.float64)
+        valid = np.isfinite(r) & (r > 0.0) & (r < scan.range_max)
+        r = np.where(valid, r, np.inf)
+        front, left, right = self._masks
+        out = []
+        for m in (front, left, right):
+            sub = np.where(m, r, np.inf)
+            k = int(np.argmin(sub))
+            out.append((float(sub[k]), k))
+        (f, _), (lft, kl), (rgt, kr) = out
+        lat_l = lft * float(self._abs_sin[kl]) if math.isfinite(lft) else math.inf
+        lat_r = rgt * float(self._abs_sin[kr]) if math.isfinite(rgt) else math.inf
+        return LaserSectors(f, lft, rgt, lat_l, lat_r)
+
+
+class Avoider:
+    """The four rules with their "until" memory."""
+
+    def __init__(self, config: LaserConfig) -> None:
+        self.config = config
+        self.rule: int | None = None
+        self.turn = STRAIGHT
+
+    def reset(self) -> None:
+        self.rule, self.turn = None, STRAIGHT
+
+    def _exited(self, s: LaserSectors) -> bool:
+        d = self.config.safety_m
+        if self.rule == 1:
+            return s.right_m > d
+        if self.rule == 2:
+            return s.left_m > d
+        if self.rule == 3 and self.turn == STRAIGHT:
+            return not (s.left_m < d and s.right_m < d)  # through the gap
+        return s.left_m > d and s.front_m > d  # 3 (turning right) and 4
+
+    def step(self, s: LaserSectors) -> Avoidance:
+        if self.rule is not None and not self._exited(s):
+            return Avoidance(self.rule, self.turn, False)
+        rule, turn = self._choose(s)
+        fired = rule is not None and (rule, turn) != (self.rule, self.turn)
+        self.rule, self.turn = rule, turn
+        return Avoidance(rule, turn, fired)
+
+    def _choose(self, s: LaserSectors) -> tuple[int | None, int]:
+        c = self.config
+        d = c.safety_m
+        if s.front_m < d:
+            return 4, TURN_RIGHT
+        if s.left_m < d and s.right_m < d:
+            if s.left_lateral_m > c.half_width_m and s.right_lateral_m > c.half_width_m:
+                return 3, STRAIGHT
+            return 3, TURN_RIGHT
+        if s.right_m < d:
+            return 1, TURN_LEFT
+        if s.left_m < d:
+            return 2, TURN_RIGHT
+        return None, STRAIGHT
