@@ -39,7 +39,7 @@ from pipelines.follow.result import Seed
 class MotionConfig:
     interval_s: float = 0.3  # the paper's time between the two frames
     max_interval_s: float = 0.5  # no reference frame this recent: no verdict (a gap in the stream)
-    diff_threshold: int = 20  # grey levels a pixel must change by to count as moving
+    diff_threshold: int = 12  # grey levels a pixel must change by to count as moving
     median_ksize: int = 5  # the paper's 5x5 median
     min_fraction: float = 0.02  # the paper's 2 % of the pixels
     roi_margin_px: int = 6

@@ -72,3 +72,6 @@ class FollowStepResult:
     linear: float  # commanded forward velocity, m/s
     angular: float  # commanded turn rate, rad/s
     events: tuple[str, ...] = field(default=())
+    # Added by the follower (defaults keep older constructors valid): the triangulated target
+    # position (x forward, y left, m, robot frame), None when the two rays did not meet.
+    target_xy: tuple[float, float] | None = None
