@@ -1,0 +1,165 @@
+"""Rerun views of the ball tracker (paper 1): the layout, and one frame's results as archetypes.
+
+Entity tree (all under `ball/`, plus `events`):
+
+- `ball/camera` (pixels): `image` (JPEG), `mask` (SegmentationImage, classes in the
+  AnnotationContext logged static on `ball/camera`: 1 = ACD foreground after ground removal,
+  2 = ODM ball mask), `contours` and `enclosing` (every ACD candidate, coloured by its hue
+  interval), `chosen` (ACD's winner, thick, labelled), `detection` (ODM centroid, enclosing
+  circle and blob outline), `truth` (simulator's ball, when given).
+- `ball/acd` (a chart drawn in a 2D view: x is OpenCV hue 0..180, bars go up): `axis` (static
+  baseline, hue ticks, score gridlines), `scores` (a bar per surviving hue interval in its own hue,
+  height `ACD_BAR_SCALE / (1 + score)`, so higher is better and the winner is the tallest; the
+  numbers are in each bar's label), `chosen` (the winner, outlined and labelled). Boxes2D rather
+  than a BarChart: bars in their hue, and ten times cheaper to log (0.06 vs 0.6 ms).
+- `ball/topdown` (robot frame in metres, drawn with `blueprints.common.topdown`: forward is up,
+  left is left): `grid` (range rings), `robot` (outline and heading), `footprint` (what the camera
+  sees of the ground, when a camera is given to `log_static`), `measurement` (point and its 2-sigma
+  polygon), `track` (point and 1 s of velocity), `covariance` (the track's 2-sigma polygon),
+  `truth`.
+- `ball/plots`: `distance/{measurement,track,truth}` (m), `bearing/{measurement,track,truth}`
+  (degrees, left positive), `innovation` (m; two series, x and y), `nis/{nis,bounds95}` (the
+  chi-square(2) 2.5% and 97.5% quantiles, two series).
+- `events`: TextLog.
+
+Modules: `paths` (the entity tree), `style` (colours, sizes, the ACD chart), `layout` (the
+blueprint), `static` (logged once), `frame` (logged per frame).
+
+Whatever a frame does not have (no ACD run, no detection, no track, no truth) is cleared with
+`rr.Clear(recursive=False)` at that frame, so nothing from frame N shows at frame N+1 unless it is
+still true. Clears are logged every such frame (not only on change): the sink may drop frames.
+"""
+
+from blueprints.ball.frame import (
+    BallTruthView,
+    encode_jpeg,
+    event_level,
+    log_frame,
+    mask_classes,
+)
+from blueprints.ball.layout import (
+    ball_view,
+    blueprint,
+)
+from blueprints.ball.paths import (
+    ACD,
+    ACD_AXIS,
+    ACD_CHOSEN,
+    ACD_SCORES,
+    BEARING,
+    CAMERA,
+    CAMERA_TRUTH,
+    CHOSEN,
+    CONTOURS,
+    DETECTION,
+    DISTANCE,
+    ENCLOSING,
+    EVENTS,
+    IMAGE,
+    INNOVATION,
+    MASK,
+    NIS,
+    NIS_BOUNDS,
+    PLOTS,
+    ROOT,
+    TD_COVARIANCE,
+    TD_FOOTPRINT,
+    TD_GRID,
+    TD_MEASUREMENT,
+    TD_ROBOT,
+    TD_TRACK,
+    TD_TRUTH,
+    TOPDOWN,
+)
+from blueprints.ball.static import (
+    camera_footprint,
+    log_static,
+)
+from blueprints.ball.style import (
+    ACD_BAR_SCALE,
+    ACD_GRID_SCORES,
+    BOUND_RGB,
+    CHOSEN_RGB,
+    CLASS_BACKGROUND,
+    CLASS_BALL,
+    CLASS_FOREGROUND,
+    COASTING_RGB,
+    DETECTION_RGB,
+    DRAW_ORDER,
+    FOOTPRINT_RGB,
+    GRID_RGB,
+    MEASUREMENT_RGB,
+    N_SIGMA,
+    N_SIGMA_MASS,
+    ROBOT_HALF_LENGTH_M,
+    ROBOT_HALF_WIDTH_M,
+    ROBOT_RGB,
+    TOPDOWN_RANGE_M,
+    TRACK_RGB,
+    TRUTH_RGB,
+    acd_bar_height,
+    acd_bars,
+)
+
+__all__ = [
+    "ACD",
+    "ACD_AXIS",
+    "ACD_BAR_SCALE",
+    "ACD_CHOSEN",
+    "ACD_GRID_SCORES",
+    "ACD_SCORES",
+    "BEARING",
+    "BOUND_RGB",
+    "CAMERA",
+    "CAMERA_TRUTH",
+    "CHOSEN",
+    "CHOSEN_RGB",
+    "CLASS_BACKGROUND",
+    "CLASS_BALL",
+    "CLASS_FOREGROUND",
+    "COASTING_RGB",
+    "CONTOURS",
+    "DETECTION",
+    "DETECTION_RGB",
+    "DISTANCE",
+    "DRAW_ORDER",
+    "ENCLOSING",
+    "EVENTS",
+    "FOOTPRINT_RGB",
+    "GRID_RGB",
+    "IMAGE",
+    "INNOVATION",
+    "MASK",
+    "MEASUREMENT_RGB",
+    "NIS",
+    "NIS_BOUNDS",
+    "N_SIGMA",
+    "N_SIGMA_MASS",
+    "PLOTS",
+    "ROBOT_HALF_LENGTH_M",
+    "ROBOT_HALF_WIDTH_M",
+    "ROBOT_RGB",
+    "ROOT",
+    "TD_COVARIANCE",
+    "TD_FOOTPRINT",
+    "TD_GRID",
+    "TD_MEASUREMENT",
+    "TD_ROBOT",
+    "TD_TRACK",
+    "TD_TRUTH",
+    "TOPDOWN",
+    "TOPDOWN_RANGE_M",
+    "TRACK_RGB",
+    "TRUTH_RGB",
+    "BallTruthView",
+    "acd_bar_height",
+    "acd_bars",
+    "ball_view",
+    "blueprint",
+    "camera_footprint",
+    "encode_jpeg",
+    "event_level",
+    "log_frame",
+    "log_static",
+    "mask_classes",
+]

@@ -1,0 +1,74 @@
+"""The ball pipeline's default layout: what the operator sees when the recording opens."""
+
+from __future__ import annotations
+
+import rerun.blueprint as rrb
+
+from blueprints.ball.paths import (
+    ACD,
+    BEARING,
+    CAMERA,
+    DISTANCE,
+    EVENTS,
+    INNOVATION,
+    NIS,
+    TOPDOWN,
+)
+from blueprints.ball.style import (
+    ACD_BAR_SCALE,
+    TOPDOWN_RANGE_M,
+)
+from pipelines.ball.acd import HUE_MAX
+
+
+def ball_view() -> rrb.Horizontal:
+    """The ball pipeline's container (a follower pipeline can put it in a tab next to its own)."""
+    camera = rrb.Spatial2DView(origin=CAMERA, name="Camera: mask, ACD candidates, detection")
+    acd = rrb.Spatial2DView(
+        origin=ACD,
+        name="ACD sweep: a bar per hue interval, height 1/(1+score), higher is better",
+        visual_bounds=rrb.VisualBounds2D(
+            x_range=[-8.0, HUE_MAX + 8.0], y_range=[-1.12 * ACD_BAR_SCALE, 0.2 * ACD_BAR_SCALE]
+        ),
+        background=(25, 25, 25),
+    )
+    events = rrb.TextLogView(origin=EVENTS, name="Events")
+    top = rrb.Spatial2DView(
+        origin=TOPDOWN,
+        name="Top-down, robot frame (m; forward up): measurement orange, track blue, truth green",
+        visual_bounds=rrb.VisualBounds2D(
+            x_range=[-0.5 * TOPDOWN_RANGE_M, 0.5 * TOPDOWN_RANGE_M],
+            y_range=[-TOPDOWN_RANGE_M, 0.6],
+        ),
+        background=(20, 20, 20),
+    )
+    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
+    plots = rrb.Grid(
+        rrb.TimeSeriesView(origin=DISTANCE, name="Distance (m)", plot_legend=legend),
+        rrb.TimeSeriesView(origin=BEARING, name="Bearing (deg, left +)", plot_legend=legend),
+        rrb.TimeSeriesView(origin=INNOVATION, name="Innovation (m)", plot_legend=legend),
+        rrb.TimeSeriesView(origin=NIS, name="NIS with chi2(2) 95% bounds", plot_legend=legend),
+        grid_columns=2,
+        name="Plots",
+    )
+    return rrb.Horizontal(
+        rrb.Vertical(
+            camera,
+            rrb.Horizontal(acd, events, column_shares=[3, 2]),
+            row_shares=[3, 1.4],
+        ),
+        rrb.Vertical(top, plots, row_shares=[1, 1]),
+        column_shares=[3, 2],
+        name="Ball",
+    )
+
+
+def blueprint() -> rrb.Blueprint:
+    """The full default blueprint: the ball container, the time panel on the `frame` timeline."""
+    return rrb.Blueprint(
+        ball_view(),
+        rrb.TimePanel(timeline="frame", state="expanded"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        auto_views=False,
+    )
