@@ -30,9 +30,9 @@ other's angle negated (mirror) when the target is ahead, |angle| <= `ahead_deg`,
 same angle when it is off to a side. The other's "angle" is the azimuth of its centroid (pan
 plus the centroid's angle off the axis): its pan once the target is centred, and still right
 while it is not (a target entering at the edge of the view). The threshold: a target on the
-centre line at d metres
-puts the cameras at -+atan(0.175 / d): 8.3 degrees at the 1.2 m following distance, 12.3 at the
-0.8 m stop; 15 degrees keeps every such target "ahead" down to 0.65 m. Farther off the line
+centre line at d metres puts the cameras at -+atan(0.175 / d): 8.3 degrees at the 1.2 m
+following distance, 12.3 at the 0.8 m stop; 15 degrees keeps every such target "ahead" down
+to 0.65 m. Farther off the line
 the rule is only approximate (a target 0.2 m left at 1.2 m: left camera 1.2 degrees, right
 17.4), so, beyond the paper, when the target's range was triangulated within the last
 `range_memory_s`, the lost camera is pointed at the point of the seeing camera's ray at that
