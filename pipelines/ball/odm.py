@@ -2,8 +2,9 @@
 
 Every frame is thresholded on the hue interval the ACD found (with the ACD's S and V bounds and
 the named background colours removed where they overlap that interval), noise is removed by a
-morphological opening, and the position is a centroid from the image's spatial moments,
-x-bar = m10 / m00, y-bar = m01 / m00.
+morphological opening (no blur by default: `OdmConfig.blur_ksize`), and the position is a
+centroid from the image's spatial moments, x-bar = m10 / m00, y-bar = m01 / m00. The 0/1 mask is
+made by one threshold (no copy when the whole frame was processed).
 
 - ``"literal"``: the paper: the centroid of *all* white pixels. Any other blob of that hue pulls
   it off the ball.
@@ -48,7 +49,9 @@ class OdmConfig:
     v_min: int = 50
     s_max: int = 255
     v_max: int = 255
-    blur_ksize: int = 3  # a box blur (cheaper than the ACD's Gaussian; 1: none)
+    blur_ksize: int = 1  # a box blur before HSV (1: none). Off by default: the opening is the
+    # paper's noise removal, a 3x3 blur cost 0.15 ms of a 640x480 frame and changed neither the
+    # simulator centroids (< 1 px) nor ball2's (24/24, errors within 0.3 px)
     open_ksize: int = 3  # the paper's "removing noise": an elliptical opening (0: none)
     min_area_px: float = 12.0  # default mode: smaller blobs are ignored
     evidence_area_px: float = 50.0  # roundness prior, as in AcdConfig
@@ -146,9 +149,11 @@ def _detect(
     else:
         pred = None if predicted_px is None else (predicted_px[0] - x0, predicted_px[1] - y0)
         detection = _best_blob(mask, config, pred, x0, y0)
+    mask01 = cv2.threshold(mask, 0, 1, cv2.THRESH_BINARY)[1]  # (np.minimum cost 0.2 ms here)
+    if (x0, y0, x1, y1) == (0, 0, w, h):
+        return OdmResult(mask=mask01, detection=detection)
     full = np.zeros((h, w), np.uint8)
-    full[y0:y1, x0:x1] = mask
-    np.minimum(full, 1, out=full)
+    full[y0:y1, x0:x1] = mask01
     return OdmResult(mask=full, detection=detection)
 
 
