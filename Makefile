@@ -35,6 +35,7 @@ bench: $(STAMP)
 	$(BIN)/python -m bench.bench_sim
 	$(BIN)/python -m bench.bench_logging
 	$(BIN)/python -m bench.table1_range
+	$(BIN)/python -m bench.bench_follow
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache
