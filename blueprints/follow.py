@@ -109,8 +109,8 @@ STATE_RGB = {
 }
 
 TOPDOWN_RANGE_M = 6.0
-ROBOT_HALF_LENGTH_M = 0.30
-ROBOT_HALF_WIDTH_M = 0.25
+ROBOT_HALF_LENGTH_M = 0.275
+ROBOT_HALF_WIDTH_M = 0.20
 AXIS_LENGTH_M = 2.0  # drawn length of a camera's optical axis in the top-down view
 
 
@@ -168,12 +168,18 @@ DEFAULT_SECTORS = SectorLayout()
 # --------------------------------------------------------------------------------------------
 # The 14 regions
 
-# Columns (fractions of the width): an outer column each side, the inner 3x3 in between; rows in
-# thirds of the height. Regions: 0 the centre (dead zone), 1-8 the inner ring in reading order,
+# The pipeline's geometry (pipelines/follow/pantilt.py, drawn here without importing it): an
+# outer column each side 1/5 of the width, the inner 3x3 in between; rows in thirds of the
+# height. Regions: 0 the centre (dead zone), 1-8 the inner ring clockwise from the top left,
 # 9-11 the left outer column top to bottom, 12-14 the right one.
+#
+#     |  9 |  1 |  2 |  3 | 12 |
+#     | 10 |  8 |  0 |  4 | 13 |
+#     | 11 |  7 |  6 |  5 | 14 |
 GRID_COLUMNS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 GRID_ROWS = (0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0)
-_INNER_ORDER = ((0, 0), (1, 0), (2, 0), (0, 1), (2, 1), (0, 2), (1, 2), (2, 2))
+# Inner ring (column, row) of regions 1..8.
+_INNER_ORDER = ((0, 0), (1, 0), (2, 0), (2, 1), (2, 2), (1, 2), (0, 2), (0, 1))
 
 
 def grid_cells(width: int, height: int) -> dict[int, tuple[float, float, float, float]]:
@@ -190,9 +196,10 @@ def grid_cells(width: int, height: int) -> dict[int, tuple[float, float, float, 
 
 
 def grid_region_of(u: float, v: float, width: int, height: int) -> int:
-    """The region (0..14) the pixel (u, v) falls in, by `grid_cells`."""
+    """The region (0..14) the pixel (u, v) falls in, by `grid_cells` (inside a cell: the
+    pipeline puts a point on a boundary in the region nearer the centre)."""
     for region, (u0, v0, u1, v1) in grid_cells(width, height).items():
-        if u0 <= u < u1 and v0 <= v < v1:
+        if u0 <= u <= u1 and v0 <= v <= v1:
             return region
     return 0
 

@@ -196,7 +196,7 @@ def test_grid_lights_the_active_cell_and_shows_the_centroid(recording):
     labels = recording.value_at(grid, "Boxes2D:labels", 1)
     colors = recording.value_at(grid, "Boxes2D:colors", 1)
     active = follow.grid_region_of(200, 120, W, H)
-    assert active == 5
+    assert active == 4
     assert labels[active].startswith(f"region {active}: pan +7.0")
     lit = [i for i, c in enumerate(colors) if c == _rgba(follow.ACTIVE_RGB)]
     assert lit == [active]

@@ -1,0 +1,253 @@
+"""The follower app: the closed-loop run loop's safety rules on a scripted world (fakes), and
+`tracklens run --pipeline follow` end to end on the indoor simulator."""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from app.follow_csv import COLUMNS, FollowTracksWriter
+from app.follow_run import STALE_NS, FollowRun
+from drivers.messages import (
+    CameraFrame,
+    LaserScan,
+    Odometry,
+    PanTiltCommand,
+    PanTiltState,
+    VelocityCommand,
+)
+from pipelines.follow.result import CameraView, FollowState, FollowStepResult, LaserSectors
+
+# ---------------------------------------------------------------------------------------------
+# A scripted world and a scripted follower
+
+PERIOD_NS = 50_000_000  # 20 Hz frames
+W, H = 32, 24
+
+
+@dataclass(frozen=True)
+class FakeCameraTruth:
+    camera_id: str
+    visible_fraction: float
+
+
+@dataclass(frozen=True)
+class FakeTruth:
+    stamp_ns: int
+    frame: int
+    target_distance_m: float
+    target_bearing_rad: float
+    clearance_m: float
+    collided: bool
+    robot_x: float
+    robot_y: float
+    robot_theta: float
+    cameras: tuple[FakeCameraTruth, ...]
+
+
+class FakeWorld:
+    """Frames at 20 Hz; the target is in view during `visible` frames (a bright image); the
+    laser every other frame unless `laser_until` stops it; `failed` cameras send no frames
+    from `fail_at`; frames stop after `frames_until` (laser and odometry go on)."""
+
+    def __init__(
+        self,
+        n: int = 40,
+        visible: range = range(5, 30),
+        laser_until: int | None = None,
+        failed: str | None = None,
+        fail_at: int = 0,
+        frames_until: int | None = None,
+    ) -> None:
+        self.n, self.visible, self.laser_until = n, visible, laser_until
+        self.failed, self.fail_at, self.frames_until = failed, fail_at, frames_until
+        self.velocity: list[VelocityCommand] = []
+        self.pan_tilt: list[PanTiltCommand] = []
+        self.x = 0.0
+        self._v = 0.0
+
+    def command_velocity(self, command: VelocityCommand) -> None:
+        self.velocity.append(command)
+        self._v = command.linear_x
+
+    def command_pan_tilt(self, command: PanTiltCommand) -> None:
+        self.pan_tilt.append(command)
+
+    def stream(self):
+        for k in range(self.n):
+            t = k * PERIOD_NS
+            self.x += self._v * PERIOD_NS * 1e-9  # the last command acts over this period
+            seen = k in self.visible
+            frames = self.frames_until is None or k < self.frames_until
+            for cid in ("left", "right"):
+                ok = not (cid == self.failed and k >= self.fail_at)
+                yield PanTiltState(t, cid, 0.0, 0.0, ok)
+            for cid in ("left", "right"):
+                if frames and not (cid == self.failed and k >= self.fail_at):
+                    yield CameraFrame(t, cid, np.full((H, W, 3), 200 if seen else 20, np.uint8))
+            if frames:
+                yield FakeTruth(
+                    t, k, 2.0, 0.1, 1.0, False, self.x, 0.0, 0.0,
+                    (FakeCameraTruth("left", 1.0 if seen else 0.0),
+                     FakeCameraTruth("right", 1.0 if seen else 0.0)),
+                )  # fmt: skip
+            if k % 2 == 0 and (self.laser_until is None or k < self.laser_until):
+                yield LaserScan(t + 1, -math.pi / 2, math.pi / 180, np.full(181, 3.0), 30.0)
+            yield Odometry(t + 2, self.x, 0.0, 0.0, self._v, 0.0, 0.0)
+
+
+class FakeFollower:
+    """Sees the target in a bright image; waits, follows at 0.5 m/s, loses it."""
+
+    def __init__(self) -> None:
+        self.frame = 0
+        self.seen_once = False
+        self.pan_readings: list[PanTiltState] = []
+        self.laser_readings = 0
+        self.calls: list[dict[str, bool]] = []
+
+    def on_pan_tilt(self, reading: PanTiltState) -> None:
+        self.pan_readings.append(reading)
+
+    def on_laser(self, reading: LaserScan) -> None:
+        self.laser_readings += 1
+
+    def on_frames(self, stamp_ns: int, images: dict[str, np.ndarray | None]) -> FollowStepResult:
+        self.calls.append({k: v is not None for k, v in images.items()})
+        views = []
+        for cid in ("left", "right"):
+            img = images.get(cid)
+            det = img is not None and float(img.mean()) > 100
+            region = np.ones((H, W), bool) if det else None
+            views.append(
+                CameraView(cid, det, region, (16.0, 12.0) if det else None, W * H if det else 0,
+                           0, 0.0, 0.0, 0.0, 0.0)
+            )  # fmt: skip
+        seen = any(v.detected for v in views)
+        if seen:
+            self.seen_once = True
+            state, lin, ang = FollowState.FOLLOWING, 0.5, 0.1
+        elif self.seen_once:
+            state, lin, ang = FollowState.LOST, 0.0, 0.0
+        else:
+            # A careless pipeline that creeps while waiting: the app must not let it.
+            state, lin, ang = FollowState.WAITING, 0.05, 0.0
+        result = FollowStepResult(
+            frame=self.frame, stamp_ns=stamp_ns, state=state, seed=None, cameras=tuple(views),
+            motion_mask=None, steering_angle=0.0 if seen else None,
+            distance_m=2.0 if seen else None, sectors=LaserSectors(3.0, 3.0, 3.0, 1.0, 1.0),
+            rule=None, linear=lin, angular=ang,
+        )  # fmt: skip
+        self.frame += 1
+        return result
+
+
+def drive(world: FakeWorld, tmp_path: Path | None = None, **kw) -> tuple[FollowRun, FakeFollower]:
+    follower = FakeFollower()
+    tracks = FollowTracksWriter(tmp_path / "f.csv") if tmp_path is not None else None
+    run = FollowRun(follower, world, truth_type=FakeTruth, tracks=tracks, **kw)
+    for message in world.stream():
+        run.handle(message)
+    run.finish()
+    if tracks is not None:
+        tracks.close()
+    return run, follower
+
+
+def rows(path: Path) -> list[dict[str, str]]:
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+# ---------------------------------------------------------------------------------------------
+# The run loop's rules
+
+
+def test_one_step_and_one_csv_row_per_frame_instant(tmp_path):
+    run, follower = drive(FakeWorld(), tmp_path)
+    table = rows(tmp_path / "f.csv")
+    assert tuple(table[0].keys()) == COLUMNS
+    assert [int(r["frame"]) for r in table] == list(range(40))
+    assert [int(r["stamp_ns"]) for r in table] == [k * PERIOD_NS for k in range(40)]
+    assert all(c == {"left": True, "right": True} for c in follower.calls)
+    assert table[10]["truth_distance_m"] == "2.0000" and table[10]["truth_left_visible"] == "1.000"
+    assert run.summary.frames == 40
+    # Every step publishes both pan/tilt commands and one velocity command.
+    assert len(run.commands.pan_tilt) == 80
+    assert len(run.commands.velocity) == 40
+
+
+def test_the_robot_stays_still_until_the_target_is_seen_then_moves(tmp_path):
+    world = FakeWorld()
+    run, _ = drive(world, tmp_path)
+    table = rows(tmp_path / "f.csv")
+    before = table[:5]
+    assert all(r["linear"] == "0.0000" and r["angular"] == "0.0000" for r in before)
+    assert all(r["state"] == "waiting" for r in before)
+    assert all(float(r["truth_robot_x"]) == 0.0 for r in table[:6])
+    assert all(c.linear_x == 0.0 for c in world.velocity[:5])
+    assert world.velocity[5].linear_x == 0.5
+    assert float(table[7]["truth_robot_x"]) > 0.0
+    assert run.summary.first_detection == 5 and run.summary.first_motion == 5
+    assert any("stop: waiting for a target" in e for e in run.summary.events)
+    assert any("target acquired" in e for e in run.summary.events)
+
+
+def test_a_lost_target_is_a_zero_command_at_that_step_and_an_event(tmp_path):
+    world = FakeWorld()
+    run, _ = drive(world, tmp_path)
+    table = rows(tmp_path / "f.csv")
+    assert table[29]["state"] == "following" and table[30]["state"] == "lost"
+    lost = world.velocity[30]
+    assert (lost.linear_x, lost.angular_z) == (0.0, 0.0) and lost.reason == "target lost"
+    assert table[30]["stop_reason"] == "target lost"
+    assert any(e == "frame 30: stop: target lost" for e in run.summary.events)
+    # One stop event per reason, not one per stopped step.
+    assert sum("stop: target lost" in e for e in run.summary.events) == 1
+    x = [float(r["truth_robot_x"]) for r in table]
+    assert x[30] > x[29] and x[31] == x[30]  # the stop acts from the next period
+
+
+def test_a_stale_laser_stops_the_robot_and_says_why(tmp_path):
+    world = FakeWorld(laser_until=12)
+    run, _ = drive(world, tmp_path)
+    table = rows(tmp_path / "f.csv")
+    # Last scan at frame 10 (+1 ns): frames 11..14 are within 200 ms of it, 15 is not.
+    assert table[14]["state"] == "following" and float(table[14]["linear"]) == 0.5
+    assert table[15]["state"] == "stopped" and float(table[15]["linear"]) == 0.0
+    assert table[15]["stop_reason"].startswith("stale input: laser scan 250 ms old")
+    assert world.velocity[15].reason.startswith("stale input: laser")
+    assert run.summary.stale_stops >= 1
+    assert any("stop: stale input: laser" in e for e in run.summary.events)
+
+
+def test_no_frames_while_moving_is_a_stale_stop_between_steps():
+    world = FakeWorld(frames_until=20)
+    drive(world)
+    stale = [c for c in world.velocity if c.reason.startswith("stale input: no camera frame")]
+    assert len(stale) == 1
+    assert stale[0].linear_x == 0.0 and stale[0].stamp_ns - 19 * PERIOD_NS > STALE_NS
+    assert stale[0].stamp_ns - 19 * PERIOD_NS <= STALE_NS + PERIOD_NS
+
+
+def test_a_failed_camera_steps_with_the_other_at_once():
+    world = FakeWorld(failed="right", fail_at=10)
+    run, follower = drive(world)
+    assert follower.calls[9] == {"left": True, "right": True}
+    assert all(c == {"left": True, "right": False} for c in follower.calls[10:])
+    assert len(follower.calls) == 40
+    assert any("camera right failed" in e for e in run.summary.events)
+    assert world.velocity[15].linear_x == 0.5
+
+
+def test_the_same_world_gives_the_same_csv(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    drive(FakeWorld(), a)
+    drive(FakeWorld(), b)
+    assert (a / "f.csv").read_text() == (b / "f.csv").read_text()
