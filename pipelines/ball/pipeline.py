@@ -24,7 +24,10 @@ class BallPipelineConfig:
     ball_radius_m: float = 0.11
     background: tuple[str, ...] = ("green", "white")
     acd_period_frames: int = 150  # re-run ACD every 5 s at 30 fps, for lighting drift
-    acd_switch_score: float = 0.6  # a re-run changes colour only for a winner at least this good
+    # A re-run changes colour only for a winner at least this good. ACD's score is 1 - roundness
+    # evidence x colour contrast: a whole ball on the simulated field scores about 0.8, the best
+    # blob of a view without a ball 0.99 and more.
+    acd_switch_score: float = 0.9
     acd_keep_coverage: float = 0.7  # ... and only if the colour in use sees less of the ball
     max_range_m: float = 11.0  # farther, a ball is a few pixels: anything of its hue could be it
     max_missed_frames: int = 30  # coast this long (1 s at 30 fps) before the ball is lost
