@@ -22,7 +22,12 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
 
     run = commands.add_parser("run", help="run a pipeline on a source and log it to Rerun")
-    run.add_argument("--pipeline", choices=["ball"], default="ball", help="which paper's tracker")
+    run.add_argument(
+        "--pipeline",
+        choices=["ball", "follow"],
+        default="ball",
+        help="which paper's tracker: ball (paper 1) or follow (paper 2, closed loop in the sim)",
+    )
     run.add_argument("--scenario", default=None, help="simulator scenario (see `scenarios`)")
     run.add_argument(
         "--source", default="sim", help="sim (default), sim:SCENARIO, or video:PATH (a video file)"
@@ -64,21 +69,33 @@ def main(argv: list[str] | None = None) -> int:
 def list_scenarios() -> int:
     from drivers.sim import DEFAULT_SCENARIO, SCENARIOS
 
-    width = max(len(name) for name in SCENARIOS)
-    for name, info in SCENARIOS.items():
-        default = " (default)" if name == DEFAULT_SCENARIO else ""
-        print(f"{name:<{width}}  {info.duration_s:5.1f} s  {info.description}{default}")
+    rows = [
+        (name, "ball", info.duration_s, info.description, name == DEFAULT_SCENARIO)
+        for name, info in SCENARIOS.items()
+    ]
+    try:
+        from drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FOLLOW_SCENARIOS
+    except ImportError:  # the indoor simulator is not installed in this tree
+        FOLLOW_SCENARIOS, DEFAULT_FOLLOW_SCENARIO = {}, ""
+    rows += [
+        (name, "follow", info.duration_s, info.description, name == DEFAULT_FOLLOW_SCENARIO)
+        for name, info in FOLLOW_SCENARIOS.items()
+    ]
+    width = max(len(r[0]) for r in rows)
+    for name, pipeline, duration, description, default in rows:
+        tag = " (default)" if default else ""
+        print(f"{name:<{width}}  --pipeline {pipeline:<6}  {duration:5.1f} s  {description}{tag}")
     return 0
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from app.session import prepare_ball_run
+    from app.session import prepare_ball_run, prepare_follow_run
 
     if args.frames is not None and args.frames <= 0:
         raise UserError(f"--frames must be positive, got {args.frames}")
     if not 0 <= args.ball_hue <= 179:
         raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {args.ball_hue}")
-    session = prepare_ball_run(args)
+    session = prepare_follow_run(args) if args.pipeline == "follow" else prepare_ball_run(args)
     summary = asyncio.run(session.execute())
     session.report(summary)
     return 130 if summary.interrupted == "SIGINT" else 0

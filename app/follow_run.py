@@ -124,6 +124,7 @@ class FollowRun:
         camera_ids: tuple[str, ...] = ("left", "right"),
         to_pan_tilt: Callable[[PanTiltState], Any] = _identity,
         to_laser: Callable[[LaserScan], Any] = _identity,
+        to_odometry: Callable[[Odometry], Any] = _identity,
         truth_type: type | None = None,
         sink: RerunSink | None = None,
         tracks: FollowTracksWriter | None = None,
@@ -137,6 +138,7 @@ class FollowRun:
         self.camera_ids = camera_ids
         self.to_pan_tilt = to_pan_tilt
         self.to_laser = to_laser
+        self.to_odometry = to_odometry
         self.truth_type = truth_type
         self.sink = sink
         self.tracks = tracks
@@ -156,7 +158,7 @@ class FollowRun:
         self._stop_reason: str | None = None
         self._state: FollowState | None = None
         self._rule: int | None = None
-        self._seeded = False
+        self._pipeline_stop: str | None = None
         self._out: _Out | None = None
         self._pending_events: list[str] = []
 
@@ -183,7 +185,9 @@ class FollowRun:
             self._laser = message
             self.pipeline.on_laser(self.to_laser(message))
         elif isinstance(message, Odometry):
-            pass  # the follower steers by the cameras; odometry is not used (the sim's truth is)
+            on_odometry = getattr(self.pipeline, "on_odometry", None)
+            if on_odometry is not None:  # tells the follower whether the robot is still
+                on_odometry(self.to_odometry(message))
         self._watchdog()
 
     def finish(self) -> None:
@@ -250,7 +254,8 @@ class FollowRun:
             self._publish(VelocityCommand.stop(stamp, stop_reason))
             if stop_reason != self._stop_reason:
                 self.summary.stops += 1
-                self._app_event(f"stop: {stop_reason}")
+                if not any(e.startswith("stop") for e in result.events):
+                    self._app_event(f"stop: {stop_reason}")  # the pipeline did not say it
                 self._stop_reason = stop_reason
         self._moving = moving
 
@@ -271,7 +276,10 @@ class FollowRun:
         elif state == FollowState.LOST:
             reason = "target lost"
         elif state == FollowState.STOPPED:
-            reason = "the pipeline stopped"
+            said = [e.removeprefix("stop: ") for e in result.events if e.startswith("stop: ")]
+            if said:
+                self._pipeline_stop = said[-1]
+            reason = self._pipeline_stop or "the pipeline stopped"
         else:
             reason = ""
         if reason:
@@ -331,12 +339,6 @@ class FollowRun:
             and "acquired" not in said
         ):
             self._app_event("target acquired")
-        if result.seed is not None and not self._seeded and "colour" not in said:
-            self._app_event(
-                f"colour learned: hue {result.seed.hue_deg:.0f} deg, "
-                f"intensity {result.seed.intensity:.0f}"
-            )
-        self._seeded = result.seed is not None
         if result.rule is not None and result.rule != self._rule and "rule" not in said:
             self._app_event(f"rule {result.rule} fired: {RULE_TEXT.get(result.rule, '')}")
         if result.rule is None and self._rule is not None and "rule" not in said:

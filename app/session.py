@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from app import __version__
 from app.config import ConfigError, WorldConfig, load_pipeline_config, load_world
@@ -130,3 +132,140 @@ def prepare_ball_run(args: argparse.Namespace) -> BallSession:
 def _log_ball_frame(recording, item) -> None:
     result, image, truth = item
     ball_blueprint.log_frame(recording, result, image, truth)
+
+
+# --------------------------------------------------------------------------------------------
+# The follower (paper 2): closed loop in the indoor simulator
+
+KNOWN_HUE_HALF_WIDTH_DEG = 15.0  # the paper's example: a T-shirt's hue 310-340, intensity 125-145
+KNOWN_INTENSITY_HALF_WIDTH = 15.0
+
+
+@dataclass
+class FollowSession:
+    spec: SourceSpec
+    messages: AsyncIterator
+    follow_run: Any
+    sink: RerunSink | None
+    tracks: Any
+    save: Path | None
+
+    async def execute(self) -> Any:
+        try:
+            return await run(self.follow_run, self.messages)
+        finally:
+            if self.tracks is not None:
+                self.tracks.close()
+            if self.sink is not None:
+                self.sink.close()
+
+    def report(self, summary: Any) -> None:
+        states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
+        clearance = (
+            f"; min clearance {summary.min_clearance_m:.2f} m, {summary.collisions} collisions"
+            if math.isfinite(summary.min_clearance_m)
+            else ""
+        )
+        print(
+            f"tracklens: {summary.frames} frames from {self.spec} in {summary.wall_s:.1f} s "
+            f"(pipeline {summary.ms_per_frame():.2f} ms/frame); target seen in "
+            f"{summary.detections}; {states or 'no frames'}; {summary.stops} stops"
+            f" ({summary.stale_stops} for stale inputs){clearance}"
+        )
+        if self.sink is not None and self.sink.dropped:
+            print(f"tracklens: {self.sink.dropped} log items dropped (the viewer fell behind)")
+        if summary.interrupted:
+            print(f"tracklens: stopped by {summary.interrupted}; outputs closed cleanly")
+        if self.tracks is not None:
+            print(f"tracklens: wrote {self.tracks.path}")
+        if self.save is not None:
+            print(f"tracklens: wrote {self.save}; open it with: rerun {self.save}")
+
+
+def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]:
+    """A predetermined colour's hue and intensity ranges about its rendered H and I."""
+    h, i = KNOWN_HUE_HALF_WIDTH_DEG, KNOWN_INTENSITY_HALF_WIDTH
+    hue = ((hue_deg - h) % 360.0, (hue_deg + h) % 360.0)
+    return hue, (max(intensity - i, 0.0), min(intensity + i, 255.0))
+
+
+def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
+    from app.follow_csv import FollowTracksWriter
+    from app.follow_run import STALE_NS, FollowRun, make_log_fn
+    from app.sources import follow_cameras_from_sim, follow_layouts_from_sim, follow_readers
+    from blueprints import follow as follow_blueprint
+    from pipelines.follow.pipeline import FollowConfig, FollowPipeline
+
+    try:
+        from drivers.sim.indoor import (
+            DEFAULT_FOLLOW_SCENARIO,
+            FOLLOW_SCENARIOS,
+            FollowSimulator,
+            FollowTruth,
+        )
+    except ImportError as e:
+        raise UserError(f"the indoor simulator is not available: {e}") from None
+    try:
+        spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_FOLLOW_SCENARIO)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    if spec.kind != "sim":
+        raise UserError(f"--pipeline follow runs on the simulator only (sim:SCENARIO), not {spec}")
+    if spec.target not in FOLLOW_SCENARIOS:
+        known = ", ".join(FOLLOW_SCENARIOS)
+        raise UserError(f"unknown follow scenario '{spec.target}' (known: {known})")
+    if args.config is not None or args.camera_config is not None:
+        raise UserError("--config and --camera-config are for the ball pipeline")
+    sim = FollowSimulator(spec.target, seed=args.seed)
+    info = sim.info
+    timeout_s = STALE_NS / 1e9
+    known: dict[str, Any] = {}
+    if info.known_colour:
+        hue, intensity = known_colour_ranges(info.target.hue_deg, info.target.intensity)
+        known = {"known_hue_deg": hue, "known_intensity": intensity}
+    config = FollowConfig(**known, laser_timeout_s=timeout_s, camera_timeout_s=timeout_s)
+    pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
+    layouts = follow_layouts_from_sim(sim.cameras)
+
+    sink = None
+    save = None if args.no_rerun else args.save
+    if not args.no_rerun:
+        recording = open_recording(
+            APPLICATION_ID,
+            save=save,
+            connect=args.connect,
+            blueprint=follow_blueprint.blueprint(),
+            properties={
+                "tracklens_version": __version__,
+                "pipeline": "follow",
+                "source": str(spec),
+                "seed": str(args.seed),
+                "known_colour": str(info.known_colour),
+                "target_hue_deg": f"{info.target.hue_deg:.0f}",
+                "target_intensity": f"{info.target.intensity:.0f}",
+            },
+            recording_name=f"follow on {spec}",
+        )
+        follow_blueprint.log_static(
+            recording, follow_blueprint.SectorLayout(safety_m=config.laser.safety_m)
+        )
+        sink = RerunSink(recording, make_log_fn(layouts))
+    tracks = FollowTracksWriter(args.tracks_out) if args.tracks_out else None
+    to_pan_tilt, to_laser, to_odometry = follow_readers()
+    follow_run = FollowRun(
+        pipeline,
+        sim,
+        to_pan_tilt=to_pan_tilt,
+        to_laser=to_laser,
+        to_odometry=to_odometry,
+        truth_type=FollowTruth,
+        sink=sink,
+        tracks=tracks,
+        max_frames=args.frames,
+        layouts=layouts,
+        laser_x_m=sim.laser.x_m,
+    )
+    messages = replay(sim.stream(), realtime=args.realtime)
+    if save is not None and save.suffix != ".rrd":
+        print(f"tracklens: warning: {save} does not end in .rrd", file=sys.stderr)
+    return FollowSession(spec, messages, follow_run, sink, tracks, save)

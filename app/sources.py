@@ -12,7 +12,7 @@ import time
 from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
 
-from drivers.messages import CameraFrame, Odometry
+from drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
 from drivers.sim import BallTruth, SimCamera
 from pipelines.ball.ground_plane import PinholeCamera
 
@@ -68,3 +68,55 @@ async def replay(messages: Iterable[SimMessage], *, realtime: bool = False) -> A
         elif i % YIELD_EVERY == 0:
             await asyncio.sleep(0)
         yield message
+
+
+# --------------------------------------------------------------------------------------------
+# The follower: the indoor simulator's specs and messages in the pipeline's terms
+
+
+def follow_cameras_from_sim(specs) -> tuple:
+    """The pipeline's CameraGeometry of each simulated pan/tilt camera (PanTiltCameraSpec)."""
+    from pipelines.follow.pipeline import CameraGeometry
+
+    return tuple(
+        CameraGeometry(
+            camera_id=s.camera_id,
+            width=s.width,
+            height=s.height,
+            fx=s.fx,
+            fy=s.fy,
+            cx=s.cx,
+            cy=s.cy,
+            y_m=s.y_m,
+            pan_min=s.pan_limits[0],
+            pan_max=s.pan_limits[1],
+            tilt_min=s.tilt_limits[0],
+            tilt_max=s.tilt_limits[1],
+            x_m=s.x_m,
+        )
+        for s in specs
+    )
+
+
+def follow_layouts_from_sim(specs) -> tuple:
+    """How the blueprint draws each camera (image size, mount)."""
+    from blueprints.follow import CameraLayout
+
+    return tuple(CameraLayout(s.camera_id, s.width, s.height, s.x_m, s.y_m) for s in specs)
+
+
+def follow_readers():
+    """Converters from drivers messages to the follower's readings: (pan/tilt, laser, odometry)."""
+    from pipelines.follow.laser import LaserReading
+    from pipelines.follow.pipeline import OdometryReading, PanTiltReading
+
+    def pan_tilt(m: PanTiltState) -> PanTiltReading:
+        return PanTiltReading(m.stamp_ns, m.camera_id, m.pan, m.tilt, m.ok)
+
+    def laser(m: LaserScan) -> LaserReading:
+        return LaserReading(m.stamp_ns, m.angle_min, m.angle_increment, m.ranges, m.range_max)
+
+    def odometry(m: Odometry) -> OdometryReading:
+        return OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
+
+    return pan_tilt, laser, odometry

@@ -12,7 +12,8 @@ Entity tree (all under `follow/`, plus `events`):
   static), `cameras` (each camera's optical axis at its measured pan), `laser` (scan points),
   `sectors` (front, left, right wedges out to their nearest range: green clear, red within the
   safety distance), `command` (the published velocity as an arrow: 1 s of travel, turned by 1 s of
-  the turn rate), `target` (the triangulated estimate), `truth` (the simulator's target).
+  the turn rate), `target` (the triangulated estimate: `target_xy`, else the
+  distance along the steering angle), `truth` (the simulator's target).
 - `follow/plots`: `pan/{left,right}`, `tilt/{left,right}`, `steering` (deg, left +),
   `speed/{linear,angular}`, `sectors/{front,left,right,safety}` (m), `distance/{estimate,truth}`,
   `clearance` (m, truth).
@@ -557,12 +558,16 @@ def _log_topdown(
         ),
     )
 
-    if result.distance_m is None or result.steering_angle is None:
-        rec.log(TD_TARGET, _CLEAR)
-    else:
+    if result.target_xy is not None:  # the two pans' rays triangulated
+        p = np.array([result.target_xy], dtype=np.float64)
+        d = float(np.hypot(*p[0]))
+        rec.log(TD_TARGET, rr.Points2D(topdown(p), labels=f"target triangulated {d:.2f} m"))
+    elif result.distance_m is not None and result.steering_angle is not None:
         d, phi = result.distance_m, result.steering_angle
         p = np.array([[d * math.cos(phi), d * math.sin(phi)]])
         rec.log(TD_TARGET, rr.Points2D(topdown(p), labels=f"target estimate {d:.2f} m"))
+    else:
+        rec.log(TD_TARGET, _CLEAR)
 
     if truth is None:
         rec.log(TD_TRUTH, _CLEAR)

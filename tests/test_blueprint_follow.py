@@ -82,6 +82,7 @@ def result(
         linear=linear,
         angular=angular,
         events=events,
+        target_xy=(2.2, 0.5) if frame == 2 else None,
     )
 
 
@@ -233,6 +234,8 @@ def test_topdown_laser_sectors_command_target_truth(recording):
     np.testing.assert_allclose(
         target, topdown(np.array([2.5 * math.cos(phi), 2.5 * math.sin(phi)])), atol=1e-5
     )
+    triangulated = recording.value_at(follow.TD_TARGET, "Points2D:positions", 2)[0]
+    np.testing.assert_allclose(triangulated, topdown(np.array([2.2, 0.5])), atol=1e-5)
     assert recording.frames_with(follow.TD_TRUTH, "Clear:is_recursive") == [5]
     assert recording.frames_with(follow.TD_CAMERAS, "LineStrips2D:strips") == ALL
     assert {"/" + follow.TD_ROBOT, "/" + follow.TD_GRID} <= recording.entities()

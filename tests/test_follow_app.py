@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import csv
 import math
+import subprocess
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from app.follow_csv import COLUMNS, FollowTracksWriter
 from app.follow_run import STALE_NS, FollowRun
@@ -251,3 +254,238 @@ def test_the_same_world_gives_the_same_csv(tmp_path):
     drive(FakeWorld(), a)
     drive(FakeWorld(), b)
     assert (a / "f.csv").read_text() == (b / "f.csv").read_text()
+
+
+# ---------------------------------------------------------------------------------------------
+# `tracklens run --pipeline follow` on the indoor simulator (closed loop), read back
+
+
+def _indoor():
+    pytest.importorskip("drivers.sim.indoor")
+    pytest.importorskip("pipelines.follow.pipeline")
+
+
+@pytest.fixture(scope="module")
+def cli_run(tmp_path_factory) -> Path:
+    _indoor()
+    out = tmp_path_factory.mktemp("follow")
+    result = subprocess.run(
+        [
+            sys.executable, "-m", "app.cli", "run", "--pipeline", "follow",
+            "--scenario", "known_colour", "--frames", "150",
+            "--tracks-out", "f.csv", "--save", "f.rrd",
+        ],
+        cwd=out, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "rerun f.rrd" in result.stdout
+    return out
+
+
+def test_cli_writes_one_row_per_frame_with_the_columns(cli_run):
+    table = rows(cli_run / "f.csv")
+    assert tuple(table[0].keys()) == COLUMNS
+    assert [int(r["frame"]) for r in table] == list(range(150))
+    assert all(r["state"] in {s.value for s in FollowState} for r in table)
+    assert all(r["truth_distance_m"] and r["truth_clearance_m"] for r in table)
+
+
+def test_cli_robot_moves_after_the_target_is_seen_and_not_before(cli_run):
+    table = rows(cli_run / "f.csv")
+    seen = [r["left_detected"] == "1" or r["right_detected"] == "1" for r in table]
+    moving = [float(r["linear"]) != 0.0 or float(r["angular"]) != 0.0 for r in table]
+    first = seen.index(True)
+    assert not any(moving[:first])
+    assert sum(moving[first:]) > 100
+    x0, y0 = float(table[0]["truth_robot_x"]), float(table[0]["truth_robot_y"])
+    for r in table[: first + 1]:  # the first command acts from the next step
+        assert (float(r["truth_robot_x"]), float(r["truth_robot_y"])) == (x0, y0)
+    x, y = float(table[-1]["truth_robot_x"]), float(table[-1]["truth_robot_y"])
+    assert math.hypot(x - x0, y - y0) > 1.0
+
+
+def test_cli_rrd_has_images_regions_grid_laser_and_command(cli_run):
+    from blueprints import follow
+    from tests.rrd import Recording
+
+    rec = Recording(cli_run / "f.rrd")
+    frames = list(range(150))
+    for cid in ("left", "right"):
+        assert rec.frames_with(follow.image_entity(cid), "EncodedImage:blob") == frames
+        assert len(rec.frames_with(follow.region_entity(cid), "SegmentationImage:buffer")) > 140
+        assert rec.frames_with(follow.grid_entity(cid), "Boxes2D:centers") == frames
+    assert rec.frames_with(follow.TD_LASER, "Points2D:positions") == frames
+    assert rec.frames_with(follow.TD_COMMAND, "Arrows2D:vectors") == frames
+    assert rec.frames_with(follow.TD_SECTORS, "LineStrips2D:strips") == frames
+    assert len(rec.frames_with(follow.TD_TARGET, "Points2D:positions")) > 100
+    assert rec.frames_with(follow.TD_TRUTH, "Points2D:positions") == frames
+    texts = [t[0] for t in rec.values(follow.EVENTS, "TextLog:text") if t]
+    assert "target acquired" in texts
+    assert rec.values("__properties/tracklens", "pipeline", static=True) == [["follow"]]
+
+
+def test_scenarios_lists_the_follow_scenarios_with_their_pipeline(tmp_path):
+    _indoor()
+    result = subprocess.run(
+        [sys.executable, "-m", "app.cli", "scenarios"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 0
+    lines = {line.split()[0]: line for line in result.stdout.splitlines()}
+    assert "--pipeline ball" in lines["exp1"]
+    assert "--pipeline follow" in lines["known_colour"]
+    assert "--pipeline follow" in lines["camera_failure"]
+
+
+def test_an_unknown_follow_scenario_is_a_user_error(tmp_path):
+    _indoor()
+    result = subprocess.run(
+        [sys.executable, "-m", "app.cli", "run", "--pipeline", "follow", "--scenario", "exp1"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 2
+    assert result.stderr.startswith("tracklens: error:") and "known_colour" in result.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# The issue's acceptance tests: every scenario, closed loop, to its end
+
+
+class _Rows:
+    """A tracks writer that keeps the rows in memory."""
+
+    def __init__(self) -> None:
+        self.rows: list[dict[str, str]] = []
+
+    def write(self, result, stop_reason, truth) -> None:
+        from app.follow_csv import row
+
+        self.rows.append(dict(zip(COLUMNS, row(result, stop_reason, truth), strict=True)))
+
+
+def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[str, str]]:
+    """Run a scenario to its end in process (no Rerun); `blind_from`: from that frame on both
+    cameras see a flat grey image (the target is gone for the follower, not for the truth)."""
+    from app.follow_run import STALE_NS, FollowRun
+    from app.session import known_colour_ranges
+    from app.sources import follow_cameras_from_sim, follow_readers
+    from pipelines.follow.pipeline import FollowConfig, FollowPipeline
+
+    indoor = pytest.importorskip("drivers.sim.indoor")
+    FollowTruth = indoor.FollowTruth
+    sim = indoor.FollowSimulator(scenario, seed=0)
+    known = {}
+    if sim.info.known_colour:
+        h, i = known_colour_ranges(sim.info.target.hue_deg, sim.info.target.intensity)
+        known = {"known_hue_deg": h, "known_intensity": i}
+    timeout = STALE_NS / 1e9
+    config = FollowConfig(**known, laser_timeout_s=timeout, camera_timeout_s=timeout)
+    pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
+    pt, las, odo = follow_readers()
+    tracks = _Rows()
+    run = FollowRun(
+        pipeline, sim, to_pan_tilt=pt, to_laser=las, to_odometry=odo, truth_type=FollowTruth,
+        tracks=tracks, laser_x_m=sim.laser.x_m,
+    )  # fmt: skip
+    frame = 0
+    for message in sim.stream():
+        if isinstance(message, FollowTruth):
+            frame = message.frame + 1
+        if blind_from is not None and isinstance(message, CameraFrame) and frame >= blind_from:
+            message = CameraFrame(
+                message.stamp_ns, message.camera_id, np.full_like(message.image, 128)
+            )
+        run.handle(message)
+    run.finish()
+    return tracks.rows
+
+
+_RUNS: dict[tuple[str, int | None], list[dict[str, str]]] = {}
+
+
+def scenario_rows(scenario: str, blind_from: int | None = None) -> list[dict[str, str]]:
+    _indoor()
+    key = (scenario, blind_from)
+    if key not in _RUNS:
+        _RUNS[key] = closed_loop(scenario, blind_from=blind_from)
+    return _RUNS[key]
+
+
+def _visible(r: dict[str, str]) -> float:
+    return max(float(r["truth_left_visible"] or 0.0), float(r["truth_right_visible"] or 0.0))
+
+
+def _scenarios() -> list[str]:
+    try:
+        from drivers.sim.indoor import FOLLOW_SCENARIOS
+    except ImportError:
+        return ["known_colour"]
+    return list(FOLLOW_SCENARIOS)
+
+
+@pytest.mark.parametrize("scenario", _scenarios())
+def test_the_target_stays_in_view_of_a_camera_in_95_percent_of_frames(scenario):
+    table = scenario_rows(scenario)
+    in_view = sum(_visible(r) > 0.0 for r in table) / len(table)
+    assert in_view >= 0.95, f"{scenario}: target in view in {in_view:.1%} of {len(table)} frames"
+
+
+def test_obstacles_no_collision_and_clearance_of_40_cm():
+    table = scenario_rows("obstacles")
+    collisions = [int(r["frame"]) for r in table if r["truth_collided"] == "1"]
+    assert collisions == []
+    low = min(table, key=lambda r: float(r["truth_clearance_m"]))
+    assert float(low["truth_clearance_m"]) >= 0.4, (
+        f"min clearance {float(low['truth_clearance_m']):.3f} m at frame {low['frame']}: sectors "
+        f"front {low['front_m']} left {low['left_m']} right {low['right_m']} (laser ranges), "
+        f"rule {low['rule'] or 'none'}, state {low['state']}"
+    )
+
+
+def test_the_robot_stops_within_one_control_period_of_losing_the_target():
+    blind = 200
+    table = scenario_rows("known_colour", blind_from=blind)
+    assert float(table[blind - 1]["linear"]) > 0.0  # following before
+    lost = next(
+        k for k in range(blind, len(table))
+        if table[k]["left_detected"] == "0" and table[k]["right_detected"] == "0"
+    )  # fmt: skip
+    assert lost == blind
+    # The step that finds the target gone publishes the stop: 0 periods late.
+    assert float(table[lost]["linear"]) == 0.0 and float(table[lost]["angular"]) == 0.0
+    assert table[lost]["state"] == "lost" and table[lost]["stop_reason"] == "target lost"
+    assert all(float(r["linear"]) == 0.0 and float(r["angular"]) == 0.0 for r in table[lost:])
+
+
+def test_camera_failure_keeps_following_with_one_camera():
+    _indoor()
+    from drivers.sim.indoor import FOLLOW_SCENARIOS
+
+    info = FOLLOW_SCENARIOS["camera_failure"]
+    table = scenario_rows("camera_failure")
+    fail = next(k for k, r in enumerate(table) if r[f"{info.failing_camera}_detected"] != "1")
+    after = table[fail:]
+    assert int(table[fail]["stamp_ns"]) - int(table[0]["stamp_ns"]) >= info.fail_at_s * 1e9 - 4e7
+    other = "left" if info.failing_camera == "right" else "right"
+    assert sum(r[f"{other}_detected"] == "1" for r in after) / len(after) >= 0.95
+    assert sum(r["state"] in ("following", "avoiding") for r in after) / len(after) >= 0.95
+    x0, y0 = float(after[0]["truth_robot_x"]), float(after[0]["truth_robot_y"])
+    x1, y1 = float(after[-1]["truth_robot_x"]), float(after[-1]["truth_robot_y"])
+    assert math.hypot(x1 - x0, y1 - y0) > 2.0
+
+
+def test_the_same_seed_gives_the_same_csv(tmp_path):
+    _indoor()
+    outs = []
+    for name in ("a", "b"):
+        result = subprocess.run(
+            [
+                sys.executable, "-m", "app.cli", "run", "--pipeline", "follow",
+                "--scenario", "known_colour", "--frames", "40", "--no-rerun",
+                "--tracks-out", f"{name}.csv",
+            ],
+            cwd=tmp_path, capture_output=True, text=True, timeout=600,
+        )  # fmt: skip
+        assert result.returncode == 0, result.stderr
+        outs.append((tmp_path / f"{name}.csv").read_text())
+    assert outs[0] == outs[1]
