@@ -53,7 +53,9 @@ class SkidSteerBase:
         self.cmd_v = max(-MAX_SPEED, min(MAX_SPEED, float(v)))
         self.cmd_w = max(-MAX_TURN_RATE, min(MAX_TURN_RATE, float(w)))
 
-    def advance(self, dt: float) -> None:
+    def advance(self, dt: float, check: bool = True) -> None:
+        """Integrate over dt; ``check=False`` skips the contact test (the caller knows the
+        footprint cannot reach an obstacle within dt)."""
         n = max(1, math.ceil(dt / SUBSTEP_S - 1e-9))
         h = dt / n
         for _ in range(n):
@@ -64,7 +66,7 @@ class SkidSteerBase:
             if vm == 0.0 and wm == 0.0:
                 continue
             nxt = arc(self.pose, vm, wm, h)
-            if self._blocked(nxt):
+            if check and self._blocked(nxt):
                 self.v = self.w = 0.0
                 self.contact = True
             else:

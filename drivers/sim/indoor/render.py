@@ -116,7 +116,7 @@ def _split_wall(wall: Wall, piece: float = 3.0) -> list[Face]:
     return out + faces[1:]
 
 
-def _circle(c: np.ndarray, r: float, n: int = 10) -> np.ndarray:
+def _circle(c: np.ndarray, r: float, n: int = 6) -> np.ndarray:
     a = np.arange(n) * (2 * math.pi / n)
     return np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a)])
 
@@ -136,8 +136,10 @@ class StaticWorld:
             t += 1
         for s in solids:
             faces += [(f, t, -1) for f in s.faces()]
-            edges.append(polygon_edges(s.footprint))
-            owner.append(np.full(len(s.footprint), t))
+            # the paint order needs only a coarse outline: round ones as hexagons
+            fp = s.footprint[::2] if len(s.footprint) > 6 else s.footprint
+            edges.append(polygon_edges(fp))
+            owner.append(np.full(len(fp), t))
             centres.append(s.centre)
             t += 1
         self.n_things = t

@@ -28,7 +28,7 @@ class FollowScenario:
 
 def target_colour(bgr: BGR) -> TargetColour:
     h, i = hsi(tuple(c * NOMINAL_FACTOR for c in bgr))
-    return TargetColour(round(h, 1), round(i, 1))
+    return TargetColour(round(float(h), 1), round(float(i), 1))
 
 
 def cone(x: float, y: float) -> list[Solid]:

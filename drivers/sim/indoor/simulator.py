@@ -33,9 +33,20 @@ from .person import FOOTPRINT_RADIUS, Person
 from .render import IndoorRenderer, StaticWorld, person_frame
 from .scenarios import DEFAULT_FOLLOW_SCENARIO, FollowScenario, build
 from .solids import polygon_edges, wall_edges
-from .specs import LASER, LEFT_CAMERA, ODOM_RATE_HZ, RIGHT_CAMERA, PanTiltCameraSpec
+from .specs import (
+    LASER,
+    LEFT_CAMERA,
+    MAX_SPEED,
+    MAX_TURN_RATE,
+    ODOM_RATE_HZ,
+    RIGHT_CAMERA,
+    ROBOT_LENGTH_M,
+    ROBOT_WIDTH_M,
+    PanTiltCameraSpec,
+)
 
 N_NOISE_FRAMES = 7
+CORNER_RADIUS = 0.5 * math.hypot(ROBOT_LENGTH_M, ROBOT_WIDTH_M)
 ODOM_PERIOD_NS = round(1e9 / ODOM_RATE_HZ)
 
 Message = CameraFrame | PanTiltState | LaserScan | Odometry | FollowTruth
@@ -85,7 +96,12 @@ class FollowSimulator:
     def _advance(self, offset_ns: int) -> None:
         dt = (offset_ns - self._t_ns) / 1e9
         if dt > 0:
-            self.base.advance(dt)
+            # the footprint moves at most (v_max + corner radius * w_max) * dt: no contact test
+            # is needed while the clearance is larger than that
+            reach = (MAX_SPEED + CORNER_RADIUS * MAX_TURN_RATE) * dt + 0.01
+            moving = self.base.v or self.base.w or self.base.cmd_v or self.base.cmd_w
+            check = bool(moving) and clearance(self.obstacles, self.base.pose) <= reach
+            self.base.advance(dt, check)
             for h in self.heads.values():
                 h.advance(dt)
             self._t_ns = offset_ns
