@@ -139,55 +139,84 @@ def sectors_of(points, fill=np.inf) -> LaserSectors:
     return SPLIT.sectors(scan(points, fill))
 
 
-def test_sector_minima_ignore_invalid():
+def body_gap(deg: float, r: float) -> float:
+    """How far a return at (deg, r) lies from the robot's outline: the rectangle from the laser
+    back 0.55 m, 0.20 m either side of the centre line."""
+    x, y = r * math.cos(D(deg)), r * math.sin(D(deg))
+    dx = max(x, -0.55 - x, 0.0)
+    dy = max(abs(y) - 0.20, 0.0)
+    return math.hypot(dx, dy)
+
+
+def at(deg: float, gap: float) -> dict[float, float]:
+    """The beam at deg with the range that puts its return `gap` metres from the outline."""
+    lo, hi = 0.0, 30.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if body_gap(deg, mid) < gap else (lo, mid)
+    return {deg: 0.5 * (lo + hi)}
+
+
+def test_sector_minima_are_clearances_from_the_outline_and_ignore_invalid():
     s = sectors_of({0: 2.0, 10: np.nan, 20: 0.0, 45: 1.5, 60: -1.0, -60: 0.9, -45: 30.0})
-    assert s.front_m == pytest.approx(2.0)
-    assert s.left_m == pytest.approx(1.5)
-    assert s.right_m == pytest.approx(0.9)  # 30.0 is range_max: no echo
+    assert s.front_m == pytest.approx(2.0)  # straight ahead the outline starts at the laser
+    assert s.left_m == pytest.approx(body_gap(45, 1.5))
+    assert s.right_m == pytest.approx(body_gap(-60, 0.9))  # 30.0 is range_max: no echo
+    assert s.right_m < 0.9 - 0.15  # a side return is nearer the robot's side than the laser
     assert s.left_lateral_m == pytest.approx(1.5 * math.sin(D(45)))
     assert s.right_lateral_m == pytest.approx(0.9 * math.sin(D(60)))
     empty = sectors_of({}, fill=np.nan)
     assert math.isinf(empty.front_m) and math.isinf(empty.left_lateral_m)
 
 
+# Standing still the rules fire at the safety distance, 0.40 m from the body.
+
+
 def test_rule_1_obstacle_right_turns_left_until_clear():
     av = Avoider(LaserConfig())
-    a = av.step(sectors_of({-60: 0.3}))
+    a = av.step(sectors_of(at(-60, 0.3)))
     assert (a.rule, a.turn, a.fired) == (1, TURN_LEFT, True)
-    a = av.step(sectors_of({-70: 0.38}))
+    a = av.step(sectors_of(at(-70, 0.38)))
     assert (a.rule, a.fired) == (1, False)
-    assert av.step(sectors_of({-80: 0.45})).rule is None
+    assert av.step(sectors_of(at(-80, 0.45))).rule is None
 
 
 def test_rule_2_obstacle_left_turns_right():
     av = Avoider(LaserConfig())
-    a = av.step(sectors_of({50: 0.35}))
+    a = av.step(sectors_of(at(50, 0.35)))
     assert (a.rule, a.turn) == (2, TURN_RIGHT)
-    assert av.step(sectors_of({50: 0.5})).rule is None
+    assert av.step(sectors_of(at(50, 0.45))).rule is None
 
 
 def test_rule_3_gap_wide_enough_straight_else_right():
     av = Avoider(LaserConfig())
-    # posts at 90 and -90 degrees, 0.3 m each side: projections 0.3 > 0.2: straight through
+    # posts at 88 and -88 degrees, 0.3 m: 0.1 m from each side, projections 0.3 > 0.2: straight
     a = av.step(sectors_of({88: 0.3, -88: 0.3}))
     assert (a.rule, a.turn) == (3, STRAIGHT)
     av = Avoider(LaserConfig())
-    # at 35 degrees, 0.3 m: projection 0.17 < 0.2: turn right until left > 40 cm
+    # at 35 degrees, 0.3 m: projection 0.17 < 0.2: turn right until left is clear
     a = av.step(sectors_of({35: 0.3, -80: 0.3}))
     assert (a.rule, a.turn) == (3, TURN_RIGHT)
-    assert av.step(sectors_of({30: 0.38, -80: 0.3})).rule == 3  # left still under 40 cm
+    assert av.step(sectors_of({**at(30, 0.38), -80: 0.3})).rule == 3  # left still too close
     # left now clear: rule 3 is done; the right obstacle alone is rule 1's
     a = av.step(sectors_of({-80: 0.3}))
     assert (a.rule, a.turn, a.fired) == (1, TURN_LEFT, True)
-    assert av.step(sectors_of({-80: 0.45})).rule is None
+    assert av.step(sectors_of(at(-80, 0.45))).rule is None
+
+
+def test_rules_fire_earlier_the_faster_the_robot_drives():
+    """At 0.6 m/s a rule fires 0.3 m (0.5 s of travel) before the safety distance."""
+    assert Avoider(LaserConfig()).step(sectors_of(at(-60, 0.6)), speed=0.0).rule is None
+    assert Avoider(LaserConfig()).step(sectors_of(at(-60, 0.6)), speed=0.6).rule == 1
+    assert Avoider(LaserConfig()).step(sectors_of(at(-60, 0.75)), speed=0.6).rule is None
 
 
 def test_rule_4_front_obstacle_turns_right_until_front_and_left_clear():
     av = Avoider(LaserConfig())
     a = av.step(sectors_of({0: 0.3}))
     assert (a.rule, a.turn, a.fired) == (4, TURN_RIGHT, True)
-    assert av.step(sectors_of({35: 0.35})).rule == 4  # moved into the left sector: keep turning
-    assert av.step(sectors_of({70: 0.6})).rule is None
+    assert av.step(sectors_of(at(35, 0.35))).rule == 4  # moved into the left sector: keep turning
+    assert av.step(sectors_of(at(70, 0.6))).rule is None
 
 
 def test_front_has_priority():
@@ -201,22 +230,25 @@ SC = SteeringConfig()
 
 
 def test_steering_mapping():
-    assert steer(0.0, None, SC) == (pytest.approx(0.7), pytest.approx(0.0))
+    V = SC.max_linear
+    assert steer(0.0, None, SC) == (pytest.approx(V), pytest.approx(0.0))
     v, w = steer(D(30), None, SC)
-    assert v == pytest.approx(0.7 * math.cos(D(30)))
+    assert v == pytest.approx(V * math.cos(D(30)))
     assert w == pytest.approx(v * math.tan(D(30)) / SC.look_ahead_m)  # |y| = |x| tan(phi), / L
     v, w = steer(D(-30), None, SC)
     assert w < 0
     v, w = steer(D(90), None, SC)
-    assert v == pytest.approx(0.0, abs=1e-9) and w == pytest.approx(1.0)
+    assert v == pytest.approx(0.0, abs=1e-9)
+    assert w == pytest.approx(min(V / SC.look_ahead_m, SC.max_angular))
     assert steer(D(80), None, SC)[1] <= SC.max_angular
 
 
 def test_following_distance():
-    assert steer(0.0, 2.0, SC)[0] == pytest.approx(0.7)
-    assert steer(0.0, 1.0, SC)[0] == pytest.approx(0.35)
+    assert steer(0.0, 2.0, SC)[0] == pytest.approx(SC.max_linear)
+    assert steer(0.0, 1.0, SC)[0] == pytest.approx(SC.max_linear / 2)  # half way 1.2 -> 0.8 m
     assert steer(0.0, 0.8, SC)[0] == 0.0
-    assert steer(D(20), 0.7, SC) == (0.0, pytest.approx(0.7 * math.sin(D(20)) / 0.7))
+    turn = SC.max_linear * math.sin(D(20)) / SC.look_ahead_m
+    assert steer(D(20), 0.7, SC) == (0.0, pytest.approx(turn))
 
 
 @pytest.mark.parametrize("target", [(1.2, 0.0), (2.0, 0.5), (0.9, -0.4), (4.0, 1.0)])
@@ -263,3 +295,14 @@ def test_triangulation_rejects_diverging_rays():
     assert triangulate(left, D(10), right, D(-10)) is None  # rays diverge
     assert triangulate(left, 0.0, right, 0.0) is None  # parallel
     assert triangulate(left, D(170), right, D(-170)) is None  # behind
+
+
+def test_the_targets_own_legs_are_not_an_obstacle():
+    """Returns within 0.5 m of the triangulated target are the target, not rule 4's obstacle."""
+    legs = {-2: 0.5, 2: 0.5}  # two returns 0.5 m ahead of the laser
+    assert sectors_of(legs).front_m == pytest.approx(0.5, abs=0.01)
+    target = (LaserConfig().x_m + 0.55, 0.0)  # robot frame: the laser is 0.2 m ahead
+    masked = SPLIT.sectors(scan(legs), target_xy=target)
+    assert math.isinf(masked.front_m)
+    elsewhere = SPLIT.sectors(scan({**legs, 60: 0.6}), target_xy=target)
+    assert elsewhere.left_m == pytest.approx(body_gap(60, 0.6))

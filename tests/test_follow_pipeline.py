@@ -17,7 +17,10 @@ from pipelines.follow.pipeline import (
     PanTiltReading,
 )
 from pipelines.follow.result import FollowState
+from pipelines.follow.steering import SteeringConfig
 from tests.test_follow_vision import hsi_to_bgr
+
+V = SteeringConfig().max_linear  # full speed
 
 W, H, FX = 320, 240, 277.0
 CAMS = (
@@ -76,8 +79,8 @@ def test_waits_then_follows_a_known_colour():
     assert all(v.detected and v.pixels == 40 * 60 for v in r.cameras)
     assert r.distance_m == pytest.approx(2.0, rel=0.02)
     assert r.target_xy[0] == pytest.approx(2.0, rel=0.02)
-    assert r.linear == pytest.approx(0.7, abs=0.01) and abs(r.angular) < 0.02
-    assert r.sectors.front_m == pytest.approx(5.0) and r.rule is None
+    assert r.linear == pytest.approx(V, abs=0.01) and abs(r.angular) < 0.02
+    assert 4.8 < r.sectors.front_m <= 5.0 and r.rule is None  # a clear 5 m room
     # the left camera sees the target right of centre (it is at y = +0.175)
     left, right = r.cameras
     assert left.centroid[0] > 160 > right.centroid[0]
@@ -100,7 +103,7 @@ def test_target_to_the_left_turns_left_and_pans_left():
 def test_holds_the_following_distance():
     p = FollowPipeline(KNOWN, CAMS)
     assert step(p, 0, (0.7, 0.0)).linear == 0.0
-    assert step(p, 33 * MS, (1.0, 0.0)).linear == pytest.approx(0.35, abs=0.03)
+    assert step(p, 33 * MS, (1.0, 0.0)).linear == pytest.approx(V / 2, abs=0.03)
 
 
 def test_stops_without_laser_and_on_a_stale_one():
@@ -123,7 +126,7 @@ def test_front_obstacle_rule_4_half_speed():
     r = step(p, 0, (2.0, 0.0), laser=clear_scan(0, {0: 0.3, 5: 0.32}))
     assert r.state is FollowState.AVOIDING and r.rule == 4
     assert "rule 4 fired" in r.events
-    assert r.linear == pytest.approx(0.35, abs=0.01) and r.angular < 0
+    assert r.linear == pytest.approx(V / 2, abs=0.01) and r.angular < 0  # half speed
     r = step(p, 33 * MS, (2.0, 0.0), laser=clear_scan(0, {0: 0.3}))
     assert r.rule == 4 and "rule 4 fired" not in r.events
     r = step(p, 66 * MS, (2.0, 0.0))

@@ -1,10 +1,20 @@
 """Laser sectors and the four avoidance rules, paper 2 section 4 (figure 7).
 
 The scan is split into front, left and right sectors (angles from the robot's x axis, left
-positive; defaults: front +-30 degrees, left 30..90, right -90..-30) and each reports its
-nearest valid range; NaN, inf, zero, negative and >= range_max returns (no echo) are ignored,
-an empty sector is inf. The lateral projections (rule 3) are |r sin(theta)| of the left and
-right sectors' nearest points.
+positive; defaults: front +-30 degrees, left 30..90, right -90..-30) and each reports how close
+its nearest return comes to the robot; NaN, inf, zero, negative and >= range_max returns (no
+echo) are ignored, an empty sector is inf. The lateral projections (rule 3) are |r sin(theta)|
+of the left and right sectors' nearest points.
+
+Departure: the paper compares raw ranges with its 40 cm "safety distance from the robot". A range
+is measured from the laser on the robot's centre line, 20 cm from its sides, so an obstacle
+beside the robot at a 40 cm range is 20 cm from its body. Here a return's distance is measured
+from the robot's outline (a rectangle behind the laser, `half_width_m` either side), which is
+what the safety distance is about; and a rule fires early by the distance the robot covers in
+`reaction_s` at its speed (the next scan, then the base reversing its turn), so that the
+clearance itself stays above 40 cm. Beyond the paper, returns within `target_radius_m` of the
+target's triangulated place are the target's legs, not an obstacle (the paper's rule 4 assumes
+the robot stopped before it got that close; a margin that grows with speed would not).
 
 The rules, with the 40 cm safety distance and the 20 cm half width; half speed while
 avoiding (the caller halves the speed):
@@ -48,7 +58,11 @@ class LaserConfig:
     right_deg: tuple[float, float] = (-90.0, -30.0)
     safety_m: float = 0.40  # the paper's safety distance
     half_width_m: float = 0.20  # the paper's laser-centre-to-robot-edge distance (rule 3)
-    turn_rate: float = 0.6  # rad/s while a rule turns the robot
+    body_rear_m: float = 0.55  # how far the robot's outline reaches behind the laser
+    reaction_s: float = 0.5  # fire this many seconds of travel before the safety distance
+    x_m: float = 0.2  # the laser's place ahead of the robot frame's origin
+    target_radius_m: float = 0.5  # returns this close to the tracked target are the target
+    turn_rate: float = 1.0  # rad/s while a rule turns the robot
 
 
 TURN_LEFT, STRAIGHT, TURN_RIGHT = 1, 0, -1
@@ -83,23 +97,43 @@ class SectorSplitter:
 
         c = self.config
         self._masks = (inside(c.front_deg), inside(c.left_deg), inside(c.right_deg))
-        self._abs_sin = np.abs(np.sin(angles))
+        self._cos, self._sin = np.cos(angles), np.sin(angles)
+        self._abs_sin = np.abs(self._sin)
         self._key = key
 
-    def sectors(self, scan: LaserReading) -> LaserSectors:
+    def _from_body(self, r: np.ndarray) -> np.ndarray:
+        """Distance of each return from the robot's outline: x in [-body_rear_m, 0] behind the
+        laser, |y| <= half_width_m."""
+        c = self.config
+        x, y = r * self._cos, r * self._sin
+        dx = np.maximum(np.maximum(x, -c.body_rear_m - x), 0.0)
+        dy = np.maximum(np.abs(y) - c.half_width_m, 0.0)
+        return np.hypot(dx, dy)
+
+    def sectors(
+        self, scan: LaserReading, target_xy: tuple[float, float] | None = None
+    ) -> LaserSectors:
+        """The sectors of a scan; target_xy (robot frame, m) masks out the target's returns."""
         self._prepare(scan)
         r = np.asarray(scan.ranges, dtype=np.float64)
         valid = np.isfinite(r) & (r > 0.0) & (r < scan.range_max)
+        if target_xy is not None:
+            tx, ty = target_xy[0] - self.config.x_m, target_xy[1]
+            with np.errstate(invalid="ignore"):
+                near = np.hypot(r * self._cos - tx, r * self._sin - ty)
+            valid &= ~(near < self.config.target_radius_m)
         r = np.where(valid, r, np.inf)
+        with np.errstate(invalid="ignore"):
+            gap = np.where(valid, self._from_body(np.where(valid, r, 0.0)), np.inf)
         front, left, right = self._masks
         out = []
         for m in (front, left, right):
-            sub = np.where(m, r, np.inf)
+            sub = np.where(m, gap, np.inf)
             k = int(np.argmin(sub))
             out.append((float(sub[k]), k))
         (f, _), (lft, kl), (rgt, kr) = out
-        lat_l = lft * float(self._abs_sin[kl]) if math.isfinite(lft) else math.inf
-        lat_r = rgt * float(self._abs_sin[kr]) if math.isfinite(rgt) else math.inf
+        lat_l = float(r[kl] * self._abs_sin[kl]) if math.isfinite(lft) else math.inf
+        lat_r = float(r[kr] * self._abs_sin[kr]) if math.isfinite(rgt) else math.inf
         return LaserSectors(f, lft, rgt, lat_l, lat_r)
 
 
@@ -114,8 +148,7 @@ class Avoider:
     def reset(self) -> None:
         self.rule, self.turn = None, STRAIGHT
 
-    def _exited(self, s: LaserSectors) -> bool:
-        d = self.config.safety_m
+    def _exited(self, s: LaserSectors, d: float) -> bool:
         if self.rule == 1:
             return s.right_m > d
         if self.rule == 2:
@@ -124,17 +157,22 @@ class Avoider:
             return not (s.left_m < d and s.right_m < d)  # through the gap
         return s.left_m > d and s.front_m > d  # 3 (turning right) and 4
 
-    def step(self, s: LaserSectors) -> Avoidance:
-        if self.rule is not None and not self._exited(s):
+    def trigger_m(self, speed: float) -> float:
+        """The distance from the body at which a rule fires and ends, at this forward speed."""
+        return self.config.safety_m + self.config.reaction_s * max(speed, 0.0)
+
+    def step(self, s: LaserSectors, speed: float = 0.0) -> Avoidance:
+        """The rule in force for these sectors, the robot driving forward at `speed` m/s."""
+        d = self.trigger_m(speed)
+        if self.rule is not None and not self._exited(s, d):
             return Avoidance(self.rule, self.turn, False)
-        rule, turn = self._choose(s)
+        rule, turn = self._choose(s, d)
         fired = rule is not None and (rule, turn) != (self.rule, self.turn)
         self.rule, self.turn = rule, turn
         return Avoidance(rule, turn, fired)
 
-    def _choose(self, s: LaserSectors) -> tuple[int | None, int]:
+    def _choose(self, s: LaserSectors, d: float) -> tuple[int | None, int]:
         c = self.config
-        d = c.safety_m
         if s.front_m < d:
             return 4, TURN_RIGHT
         if s.left_m < d and s.right_m < d:

@@ -179,7 +179,9 @@ class FollowPipeline:
                 return
 
     def on_laser(self, reading: LaserReading) -> LaserSectors:
-        self.sectors = self._splitter.sectors(reading)
+        fix = self._fix if self._recent_distance(reading.stamp_ns) is not None else None
+        target = None if fix is None else (fix.x, fix.y)
+        self.sectors = self._splitter.sectors(reading, target)
         self._laser_stamp = reading.stamp_ns
         return self.sectors
 
@@ -540,7 +542,7 @@ class FollowPipeline:
         linear, angular = steer(phi if phi is not None else 0.0, distance, cfg.steering)
         rule = None
         if self.sectors is not None and linear > 0.0:
-            avoid = self._avoider.step(self.sectors)
+            avoid = self._avoider.step(self.sectors, linear)
             if avoid.rule is not None:
                 rule = avoid.rule
                 if avoid.fired:

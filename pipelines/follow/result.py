@@ -47,7 +47,8 @@ class CameraView:
 
 @dataclass(frozen=True)
 class LaserSectors:
-    """The laser split into front, left and right sectors: their nearest ranges, m."""
+    """The laser split into front, left and right sectors: how close each sector's nearest
+    return comes to the robot's outline, m."""
 
     front_m: float
     left_m: float

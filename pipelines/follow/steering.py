@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class SteeringConfig:
-    max_linear: float = 0.7  # m/s
+    max_linear: float = 0.9  # m/s
     max_angular: float = 1.2  # rad/s
     look_ahead_m: float = 0.7  # L
     follow_m: float = 1.2  # triangulated range at and beyond which the speed is full
