@@ -356,11 +356,20 @@ class _Rows:
 
     def __init__(self) -> None:
         self.rows: list[dict[str, str]] = []
+        self.last = None
 
     def write(self, result, stop_reason, truth) -> None:
         from app.follow_csv import row
 
         self.rows.append(dict(zip(COLUMNS, row(result, stop_reason, truth), strict=True)))
+        self.last = result
+
+
+def _iou(region: np.ndarray | None, truth: np.ndarray) -> float:
+    if region is None:
+        return 0.0
+    union = np.logical_or(region, truth).sum()
+    return float(np.logical_and(region, truth).sum() / union) if union else 0.0
 
 
 def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[str, str]]:
@@ -396,6 +405,11 @@ def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[st
                 message.stamp_ns, message.camera_id, np.full_like(message.image, 128)
             )
         run.handle(message)
+        if isinstance(message, FollowTruth) and tracks.last is not None:
+            # The step this truth belongs to was written just now: score its grown regions.
+            row = tracks.rows[-1]
+            for view, cam in zip(tracks.last.cameras, message.cameras, strict=True):
+                row[f"{cam.camera_id}_iou"] = _iou(view.region, cam.target_mask)
     run.finish()
     return tracks.rows
 
@@ -423,36 +437,56 @@ def _scenarios() -> list[str]:
     return list(FOLLOW_SCENARIOS)
 
 
-# Known failures, measured (see the messages); not weakened: they pass when the cause is fixed.
-UNKNOWN_COLOUR_LEARNS_THE_JEANS = pytest.mark.xfail(
-    reason="pipeline: the colour learned from motion is the jeans (H 216, I 62; the legs move "
-    "most), not the shirt the truth calls the target; closing in on the jeans at 0.8 m the shirt "
-    "leaves both views (83% of frames in view)",
-    strict=False,
-)
-OBSTACLES_TOO_CLOSE = pytest.mark.xfail(
-    reason="pipeline: the 40 cm safety distance is a laser range (laser on the centre line, "
-    "0.20 m from the robot's sides), the clearance is from the robot's body: rule 1 fires at a "
-    "right range < 0.40 m, which is < 0.20 m from the body (min clearance 0.12 m, frame 268)",
-    strict=False,
-)
-
-
-def _in_view_cases() -> list:
-    return [
-        pytest.param(s, marks=UNKNOWN_COLOUR_LEARNS_THE_JEANS) if s == "unknown_colour" else s
-        for s in _scenarios()
+@pytest.mark.parametrize("scenario", _scenarios())
+def test_region_growing_matches_the_truth_mask(scenario):
+    """IoU of the grown region against the simulator's mask of the target garment, on every
+    frame where a camera sees most of it (the issue's figure: at least 0.9)."""
+    table = scenario_rows(scenario)
+    ious = [
+        r[f"{cam}_iou"]
+        for r in table
+        for cam in ("left", "right")
+        if f"{cam}_iou" in r and float(r[f"truth_{cam}_visible"] or 0.0) > 0.5
     ]
+    assert len(ious) > 0.5 * len(table)
+    assert np.median(ious) >= 0.9, f"{scenario}: median IoU {np.median(ious):.3f}"
 
 
-@pytest.mark.parametrize("scenario", _in_view_cases())
+def test_unknown_colour_learns_the_movers_colour():
+    _indoor()
+    from app.sources import follow_cameras_from_sim, follow_readers
+    from drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
+    from pipelines.follow.hsi import hue_distance_deg
+    from pipelines.follow.pipeline import FollowConfig, FollowPipeline
+
+    sim = FollowSimulator("unknown_colour", seed=0)
+    pipeline = FollowPipeline(FollowConfig(), follow_cameras_from_sim(sim.cameras))
+    to_pan_tilt, to_laser, _ = follow_readers()
+    frames: dict[str, np.ndarray] = {}
+    for m in sim.stream(4.0):
+        if isinstance(m, PanTiltState):
+            pipeline.on_pan_tilt(to_pan_tilt(m))
+        elif isinstance(m, LaserScan):
+            pipeline.on_laser(to_laser(m))
+        elif isinstance(m, CameraFrame):
+            frames[m.camera_id] = m.image
+            if len(frames) == 2:
+                result = pipeline.on_frames(m.stamp_ns, frames)
+                frames = {}
+                if result.seed is not None:
+                    break
+    assert result.seed is not None, "no colour learned in 4 s"
+    target = FOLLOW_SCENARIOS["unknown_colour"].target
+    assert hue_distance_deg(result.seed.hue_deg, target.hue_deg) <= 10.0
+
+
+@pytest.mark.parametrize("scenario", _scenarios())
 def test_the_target_stays_in_view_of_a_camera_in_95_percent_of_frames(scenario):
     table = scenario_rows(scenario)
     in_view = sum(_visible(r) > 0.0 for r in table) / len(table)
     assert in_view >= 0.95, f"{scenario}: target in view in {in_view:.1%} of {len(table)} frames"
 
 
-@OBSTACLES_TOO_CLOSE
 def test_obstacles_no_collision_and_clearance_of_40_cm():
     table = scenario_rows("obstacles")
     collisions = [int(r["frame"]) for r in table if r["truth_collided"] == "1"]

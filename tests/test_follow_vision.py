@@ -199,11 +199,24 @@ def test_moved_blob_gives_motion_and_its_colour():
     assert res.moving and res.fraction >= 0.02
     x, y, w, h = res.roi
     assert x <= 60 and x + w >= 170 and y <= 80 and y + h >= 180
-    learned = learn_colour(to_hsi(b), res.roi, MotionConfig())
+    learned = learn_colour(to_hsi(b), res.roi, MotionConfig(), GrowConfig())
     assert hue_distance_deg(learned.seed.hue_deg, 140) <= 4
     assert abs(learned.seed.intensity - 110) <= 3
     u, v = learned.seed_px
     assert 100 < u < 169 and 80 < v < 179  # inside the shirt where it is now
+
+
+def test_of_two_colours_in_the_mover_the_larger_region_is_learned():
+    """Trousers fill most of the region of interest, but the shirt is the larger region."""
+    rng = np.random.default_rng(4)
+    img = textured(rng)
+    img[20:120, 60:200] = hsi_to_bgr(350, 0.7, 70)  # shirt: 100 x 140
+    img[120:230, 100:160] = hsi_to_bgr(218, 0.6, 60)  # trousers: 110 x 60
+    roi = (90, 90, 80, 140)  # the legs moved: the box holds mostly trousers (2400 vs 6600 px)
+    learned = learn_colour(to_hsi(img), roi, MotionConfig(), GrowConfig())
+    assert hue_distance_deg(learned.seed.hue_deg, 350) <= 4
+    only_legs = learn_colour(to_hsi(img), (100, 125, 60, 100), MotionConfig(), GrowConfig())
+    assert hue_distance_deg(only_legs.seed.hue_deg, 218) <= 4  # one colour: that one
 
 
 def test_static_scene_and_noise_give_no_motion():

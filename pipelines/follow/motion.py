@@ -4,7 +4,8 @@ Motion: the grayscale frame 0.3 s before is subtracted from this one, a 5x5 medi
 lone pixels, and there is motion when at least 2 % of the pixels changed. The region of
 interest is the bounding box of the changed pixels (one mover, as in the paper's results),
 grown by a margin. The hue and intensity histograms of that region give the seed colour
-(their most frequent values) and the seed pixel is the one whose 8 neighbours best match them.
+(their most frequent values) and the seed pixel is the one whose 8 neighbours best match them;
+of several strong colours in it, the one whose grown region is largest (see `learn_colour`).
 
 Departures, and why:
 - "Changed" is a difference above `diff_threshold` grey levels, not "different than zero":
@@ -26,12 +27,13 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
 
 from pipelines.follow.hsi import HUE_STEP_DEG, HUE_UNITS, HsiImage
+from pipelines.follow.region_growing import ColourModel, GrowConfig, grow_region
 from pipelines.follow.result import Seed
 
 
@@ -45,6 +47,7 @@ class MotionConfig:
     roi_margin_px: int = 6
     min_saturation: int = 40  # as GrowConfig.min_saturation
     hue_smooth_deg: float = 6.0  # +- triangle on the hue histogram
+    mode_share: float = 0.3  # a hue peak this fraction of the highest is a candidate colour
     intensity_smooth: int = 4  # +- triangle on the intensity histogram
     max_buffer: int = 64  # frames kept while waiting for one 0.3 s old
 
@@ -122,44 +125,84 @@ def _smooth(hist: np.ndarray, half: int, circular: bool) -> np.ndarray:
 
 
 def learn_colour(
-    hsi: HsiImage,
-    roi: tuple[int, int, int, int],
-    config: MotionConfig,
-    hue_tolerance_deg: float = 20.0,
-    intensity_tolerance: float = 20.0,
+    hsi: HsiImage, roi: tuple[int, int, int, int], config: MotionConfig, grow: GrowConfig
 ) -> LearnedColour | None:
-    """The seed colour and pixel of the region of interest (None: no chromatic pixel in it)."""
+    """The seed colour and pixel of the region of interest (None: no chromatic pixel in it).
+
+    The paper takes the most frequent hue. A walking person's region of interest holds two
+    colours at least (shirt and trousers), and the legs, which move most, can outnumber the
+    shirt there; the paper's closing remark, train on the mover "that occupy greater portion of
+    the image", is applied to the colours instead: each strong mode of the hue histogram is
+    grown over the whole image, and the colour whose region is largest is learned.
+    """
     x, y, w, h = roi
     planes = hsi.planes[y : y + h, x : x + w]
-    hue = planes[..., 0]
-    sat = planes[..., 1]
-    inten = planes[..., 2]
-    chromatic = sat >= config.min_saturation
+    chromatic = planes[..., 1] >= config.min_saturation
     if not chromatic.any():
         return None
-    hue_hist = np.bincount(hue[chromatic], minlength=HUE_UNITS)[:HUE_UNITS].astype(np.float64)
+    hue_hist = np.bincount(planes[..., 0][chromatic], minlength=HUE_UNITS)[:HUE_UNITS]
     half_h = round(config.hue_smooth_deg / HUE_STEP_DEG)
-    mode_unit = int(np.argmax(_smooth(hue_hist, half_h, circular=True)))
-    hue_deg = mode_unit * HUE_STEP_DEG
+    smoothed = _smooth(hue_hist.astype(np.float64), half_h, circular=True)
+    best, best_pixels = None, -1
+    for mode_unit in _hue_modes(smoothed, grow.hue_tolerance_deg, config.mode_share):
+        learned = _colour_at(planes, chromatic, mode_unit, (x, y), config, grow)
+        if learned is None:
+            continue
+        model = ColourModel.around(learned.seed, grow.hue_tolerance_deg, grow.intensity_tolerance)
+        region = grow_region(hsi, learned.seed_px, model, grow)
+        pixels = 0 if region is None else region.pixels
+        if pixels > best_pixels:
+            best, best_pixels = replace(learned, roi=roi), pixels
+    return best
 
+
+def _hue_modes(smoothed: np.ndarray, tolerance_deg: float, share: float) -> list[int]:
+    """Peaks of the circular hue histogram at least `share` of the highest, strongest first,
+    each more than two merge windows from a stronger one (a different colour)."""
+    peaks = np.flatnonzero((smoothed >= np.roll(smoothed, 1)) & (smoothed > np.roll(smoothed, -1)))
+    peaks = sorted(peaks.tolist(), key=lambda k: -smoothed[k])
+    if not peaks:
+        return [int(np.argmax(smoothed))]
+    apart = 2.0 * tolerance_deg / HUE_STEP_DEG
+    kept: list[int] = []
+    for k in peaks:
+        if smoothed[k] < share * smoothed[peaks[0]]:
+            break
+        d = [min(abs(k - j), HUE_UNITS - abs(k - j)) for j in kept]
+        if all(dd > apart for dd in d):
+            kept.append(k)
+    return kept
+
+
+def _colour_at(
+    planes: np.ndarray,
+    chromatic: np.ndarray,
+    mode_unit: int,
+    origin: tuple[int, int],
+    config: MotionConfig,
+    grow: GrowConfig,
+) -> LearnedColour | None:
+    """The seed of one hue mode: the intensity mode of that hue's pixels, and the pixel whose
+    8 neighbours best match both (the paper's seed criterion)."""
+    hue, inten = planes[..., 0], planes[..., 2]
     d = np.abs(hue.astype(np.int16) - mode_unit) % HUE_UNITS
     hue_dist_deg = np.minimum(d, HUE_UNITS - d).astype(np.float32) * HUE_STEP_DEG
-    of_hue = chromatic & (hue_dist_deg <= hue_tolerance_deg)
+    of_hue = chromatic & (hue_dist_deg <= grow.hue_tolerance_deg)
     int_hist = np.bincount(inten[of_hue], minlength=256).astype(np.float64)
     intensity = float(np.argmax(_smooth(int_hist, config.intensity_smooth, circular=False)))
-
     # Seed pixel: the best mean match over the pixel and its 8 neighbours (a box filter of a
     # per-pixel cost: 0 at the modes, 1 at the edge of the merge window, capped at 2).
-    cost = hue_dist_deg / hue_tolerance_deg + np.abs(inten.astype(np.float32) - intensity) / (
-        intensity_tolerance
+    cost = hue_dist_deg / grow.hue_tolerance_deg + np.abs(inten.astype(np.float32) - intensity) / (
+        grow.intensity_tolerance
     )
     cost = np.where(chromatic, np.minimum(cost, 2.0), 2.0).astype(np.float32)
     mean_cost = cv2.blur(cost, (3, 3), borderType=cv2.BORDER_REPLICATE)
     k = int(np.argmin(mean_cost))
     if mean_cost.flat[k] > 1.0:
         return None
-    v, u = divmod(k, w)
-    return LearnedColour(Seed(hue_deg, intensity), (x + u, y + v), roi)
+    v, u = divmod(k, planes.shape[1])
+    seed = Seed(mode_unit * HUE_STEP_DEG, intensity)
+    return LearnedColour(seed, (origin[0] + u, origin[1] + v), (0, 0, 0, 0))
 
 
 def hue_shift_deg(a: Seed, b: Seed) -> float:

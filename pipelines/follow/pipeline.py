@@ -287,9 +287,7 @@ class FollowPipeline:
             if learned_here or not res.moving or res.roi is None:
                 continue
             grow = self.config.grow
-            learned = learn_colour(
-                hsi, res.roi, self.config.motion, grow.hue_tolerance_deg, grow.intensity_tolerance
-            )
+            learned = learn_colour(hsi, res.roi, self.config.motion, grow)
             if learned is None:
                 continue
             old = self.model
@@ -336,9 +334,7 @@ class FollowPipeline:
         for i, (cam, hsi) in enumerate(zip(self._cams, hsis, strict=True)):
             if hsi is None or cam.bbox is None:
                 continue
-            learned = learn_colour(
-                hsi, cam.bbox, cfg.motion, grow.hue_tolerance_deg, grow.intensity_tolerance
-            )
+            learned = learn_colour(hsi, cam.bbox, cfg.motion, grow)
             if learned is None:
                 continue
             if hue_shift_deg(learned.seed, self.model.seed) > cfg.relearn_max_hue_shift_deg:
