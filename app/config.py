@@ -1,8 +1,9 @@
 """TOML configuration, checked against the dataclasses it fills before anything starts.
 
 Two files: `--camera-config` (the camera, the ball, the background colours: what the world is)
-and `--config` (tuning of the pipeline stages). A wrong or missing key is a ConfigError that
-names the file and the dotted key.
+and `--config` (tuning of the pipeline stages: a [ball] table for paper 1, a [follow] table for
+paper 2, each with a sub-table per stage). A wrong or missing key is a ConfigError that names
+the file and the dotted key.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pipelines.ball.ground_plane import PinholeCamera
 from pipelines.ball.odm import OdmConfig
 from pipelines.ball.pipeline import BallPipelineConfig
 from pipelines.ball.tracker import TrackerConfig
+from pipelines.follow.pipeline import FollowConfig
 
 T = TypeVar("T")
 
@@ -72,7 +74,7 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
     """Parse `--config`: a [ball] table with [ball.acd], [ball.odm], [ball.tracker] sub-tables."""
     data = read_toml(path) if path is not None else {}
     if path is not None:
-        _reject_unknown(data, {"ball"}, path, "")
+        _reject_unknown(data, PIPELINE_TABLES, path, "")
     ball = _table(data, "ball", path) if path is not None else {}
     base = BallPipelineConfig(ball_radius_m=world.ball_radius_m, background=world.background)
     if path is None:
@@ -88,6 +90,25 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
     for key, value in scalars.items():
         overrides[key] = _coerce(value, hints[key], path, f"ball.{key}")
     return dataclasses.replace(base, **overrides)
+
+
+def load_follow_config(path: Path | None, defaults: dict[str, Any]) -> FollowConfig:
+    """Parse `--config` for the follower: a [follow] table (known_hue_deg = [lo, hi] and
+    known_intensity = [lo, hi] for a known colour) with sub-tables [follow.grow],
+    [follow.motion], [follow.pantilt], [follow.laser], [follow.steering]. `defaults` (the
+    scenario's colour, the app's stale limits) apply where the file says nothing."""
+    data = read_toml(path) if path is not None else {}
+    if path is not None:
+        _reject_unknown(data, PIPELINE_TABLES, path, "")
+    table = _table(data, "follow", path)
+    try:
+        config = _build(FollowConfig, table, path, "follow")
+        return dataclasses.replace(config, **{k: v for k, v in defaults.items() if k not in table})
+    except ValueError as e:
+        raise ConfigError(f"{path}: [follow]: {e}") from None
+
+
+PIPELINE_TABLES = {"ball", "follow"}
 
 
 def _table(data: dict[str, Any], key: str, path: Path | None, *, required: bool = False) -> dict:
@@ -159,4 +180,6 @@ def _coerce(value: Any, hint: Any, path: Path, key: str) -> Any:
         return value
     if hint is Any:
         return value
+    if dataclasses.is_dataclass(hint) and isinstance(value, dict):
+        return _build(hint, value, path, key)
     raise ConfigError(f"{path}: {key} cannot be set from a config file")

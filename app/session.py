@@ -11,7 +11,13 @@ from pathlib import Path
 from typing import Any
 
 from app import __version__
-from app.config import ConfigError, WorldConfig, load_pipeline_config, load_world
+from app.config import (
+    ConfigError,
+    WorldConfig,
+    load_follow_config,
+    load_pipeline_config,
+    load_world,
+)
 from app.errors import UserError
 from app.rerun_sink import RerunSink, open_recording
 from app.runner import BallRun, RunSummary, SourceError, run
@@ -194,7 +200,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     from app.follow_run import STALE_NS, FollowRun, make_log_fn
     from app.sources import follow_cameras_from_sim, follow_layouts_from_sim, follow_readers
     from blueprints import follow as follow_blueprint
-    from pipelines.follow.pipeline import FollowConfig, FollowPipeline
+    from pipelines.follow.pipeline import FollowPipeline
 
     try:
         from drivers.sim.indoor import (
@@ -214,16 +220,19 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     if spec.target not in FOLLOW_SCENARIOS:
         known = ", ".join(FOLLOW_SCENARIOS)
         raise UserError(f"unknown follow scenario '{spec.target}' (known: {known})")
-    if args.config is not None or args.camera_config is not None:
-        raise UserError("--config and --camera-config are for the ball pipeline")
+    if args.camera_config is not None:
+        raise UserError("--camera-config is for the ball pipeline")
     sim = FollowSimulator(spec.target, seed=args.seed)
     info = sim.info
     timeout_s = STALE_NS / 1e9
-    known: dict[str, Any] = {}
+    defaults: dict[str, Any] = {"laser_timeout_s": timeout_s, "camera_timeout_s": timeout_s}
     if info.known_colour:
         hue, intensity = known_colour_ranges(info.target.hue_deg, info.target.intensity)
-        known = {"known_hue_deg": hue, "known_intensity": intensity}
-    config = FollowConfig(**known, laser_timeout_s=timeout_s, camera_timeout_s=timeout_s)
+        defaults |= {"known_hue_deg": hue, "known_intensity": intensity}
+    try:
+        config = load_follow_config(args.config, defaults)
+    except ConfigError as e:
+        raise UserError(str(e)) from None
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
     layouts = follow_layouts_from_sim(sim.cameras)
 

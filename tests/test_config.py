@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from app.config import ConfigError, load_pipeline_config, load_world
+from app.config import ConfigError, load_follow_config, load_pipeline_config, load_world
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -97,4 +97,36 @@ def test_bad_pipeline_configs(tmp_path: Path, text: str, word: str) -> None:
     path = write(tmp_path, text, "p.toml")
     with pytest.raises(ConfigError) as err:
         load_pipeline_config(path, world)
+    assert str(path) in str(err.value) and word in str(err.value)
+
+
+def test_follow_config_sets_a_known_colour_and_stage_tuning(tmp_path: Path) -> None:
+    text = (
+        "[follow]\nknown_hue_deg = [340.0, 10.0]\nknown_intensity = [45.0, 80.0]\n"
+        "[follow.steering]\nmax_linear = 0.6\n[follow.laser]\nsafety_m = 0.5\n"
+    )
+    config = load_follow_config(write(tmp_path, text, "f.toml"), {"laser_timeout_s": 0.2})
+    assert config.known_hue_deg == (340.0, 10.0) and config.known_intensity == (45.0, 80.0)
+    assert config.steering.max_linear == 0.6 and config.laser.safety_m == 0.5
+    assert config.laser_timeout_s == 0.2  # the app's default where the file is silent
+
+
+def test_follow_config_file_overrides_the_apps_defaults(tmp_path: Path) -> None:
+    path = write(tmp_path, "[follow]\nlaser_timeout_s = 0.1\n", "f.toml")
+    assert load_follow_config(path, {"laser_timeout_s": 0.2}).laser_timeout_s == 0.1
+
+
+@pytest.mark.parametrize(
+    ("text", "word"),
+    [
+        ("[follow.laser]\nsafety = 0.5\n", "unknown key 'follow.laser.safety'"),
+        ("[follow]\nknown_hue_deg = [340.0, 10.0]\n", "give both or neither"),
+        ("[follow.steering]\nmax_linear = 'fast'\n", "follow.steering.max_linear"),
+        ("[chase]\n", "unknown key 'chase'"),
+    ],
+)
+def test_bad_follow_configs(tmp_path: Path, text: str, word: str) -> None:
+    path = write(tmp_path, text, "f.toml")
+    with pytest.raises(ConfigError) as err:
+        load_follow_config(path, {})
     assert str(path) in str(err.value) and word in str(err.value)
