@@ -36,6 +36,7 @@ bench: $(STAMP)
 	$(BIN)/python -m bench.bench_logging
 	$(BIN)/python -m bench.table1_range
 	$(BIN)/python -m bench.bench_follow
+	$(BIN)/python -m bench.bench_sim_indoor
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache
