@@ -110,21 +110,10 @@ def prepare_ball_run(args: argparse.Namespace) -> BallSession:
     pipeline = BallPipeline(config, world.camera)
     sink = None
     save = None if args.no_rerun else args.save
-    if not args.no_rerun:
-        recording = open_recording(
-            APPLICATION_ID,
-            save=save,
-            connect=args.connect,
-            blueprint=ball_blueprint.blueprint(),
-            properties={
-                "tracklens_version": __version__,
-                "pipeline": args.pipeline,
-                "source": str(spec),
-                "seed": str(args.seed),
-                "ball_hue": str(args.ball_hue) if sim is not None else "",
-            },
-            recording_name=f"ball on {spec}",
-        )
+    recording = _open_recording(
+        args, spec, ball_blueprint.blueprint(), {"ball_hue": str(args.ball_hue) if sim else ""}
+    )
+    if recording is not None:
         ball_blueprint.log_static(recording, world.camera)
         sink = RerunSink(recording, _log_ball_frame)
     tracks = TracksWriter(args.tracks_out) if args.tracks_out else None
@@ -133,6 +122,28 @@ def prepare_ball_run(args: argparse.Namespace) -> BallSession:
     if save is not None and save.suffix != ".rrd":
         print(f"tracklens: warning: {save} does not end in .rrd", file=sys.stderr)
     return BallSession(spec, messages, ball_run, sink, tracks, save)
+
+
+def _open_recording(
+    args: argparse.Namespace, spec: SourceSpec, blueprint: Any, properties: dict[str, str]
+) -> Any:
+    """The run's Rerun recording (None with --no-rerun), with the properties every run carries."""
+    if args.no_rerun:
+        return None
+    return open_recording(
+        APPLICATION_ID,
+        save=args.save,
+        connect=args.connect,
+        blueprint=blueprint,
+        properties={
+            "tracklens_version": __version__,
+            "pipeline": args.pipeline,
+            "source": str(spec),
+            "seed": str(args.seed),
+            **properties,
+        },
+        recording_name=f"{args.pipeline} on {spec}",
+    )
 
 
 def _log_ball_frame(recording, item) -> None:
@@ -238,23 +249,17 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
 
     sink = None
     save = None if args.no_rerun else args.save
-    if not args.no_rerun:
-        recording = open_recording(
-            APPLICATION_ID,
-            save=save,
-            connect=args.connect,
-            blueprint=follow_blueprint.blueprint(),
-            properties={
-                "tracklens_version": __version__,
-                "pipeline": "follow",
-                "source": str(spec),
-                "seed": str(args.seed),
-                "known_colour": str(info.known_colour),
-                "target_hue_deg": f"{info.target.hue_deg:.0f}",
-                "target_intensity": f"{info.target.intensity:.0f}",
-            },
-            recording_name=f"follow on {spec}",
-        )
+    recording = _open_recording(
+        args,
+        spec,
+        follow_blueprint.blueprint(),
+        {
+            "known_colour": str(info.known_colour),
+            "target_hue_deg": f"{info.target.hue_deg:.0f}",
+            "target_intensity": f"{info.target.intensity:.0f}",
+        },
+    )
+    if recording is not None:
         follow_blueprint.log_static(
             recording, follow_blueprint.SectorLayout(safety_m=config.laser.safety_m)
         )
