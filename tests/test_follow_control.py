@@ -306,3 +306,15 @@ def test_the_targets_own_legs_are_not_an_obstacle():
     assert math.isinf(masked.front_m)
     elsewhere = SPLIT.sectors(scan({**legs, 60: 0.6}), target_xy=target)
     assert elsewhere.left_m == pytest.approx(body_gap(60, 0.6))
+
+
+def test_the_nearest_return_along_one_cameras_ray():
+    """With one camera left the target is the nearest laser return along its ray."""
+    cam = (0.0, -0.175)  # the right camera, robot frame
+    legs_at = (2.0, -0.175)  # straight ahead of it, 2 m
+    deg = math.degrees(math.atan2(legs_at[1], legs_at[0] - LaserConfig().x_m))
+    r = math.hypot(legs_at[0] - LaserConfig().x_m, legs_at[1])
+    reading = scan({round(deg): r, 40: 1.0})  # and a wall post off the ray
+    x, y = SPLIT.nearest_on_ray(reading, cam, 0.0)
+    assert math.hypot(x - legs_at[0], y - legs_at[1]) < 0.05
+    assert SPLIT.nearest_on_ray(scan({40: 1.0}), cam, 0.0) is None

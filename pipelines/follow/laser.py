@@ -101,6 +101,28 @@ class SectorSplitter:
         self._abs_sin = np.abs(self._sin)
         self._key = key
 
+    def nearest_on_ray(
+        self,
+        scan: LaserReading,
+        origin: tuple[float, float],
+        azimuth: float,
+        width_m: float = 0.3,
+    ) -> tuple[float, float] | None:
+        """The nearest return (robot frame) within width_m of a ray from origin (robot frame)
+        at azimuth: with one camera left, where along its ray the target stands."""
+        self._prepare(scan)
+        r = np.asarray(scan.ranges, dtype=np.float64)
+        valid = np.isfinite(r) & (r > 0.0) & (r < scan.range_max)
+        x = self.config.x_m + np.where(valid, r, 0.0) * self._cos - origin[0]
+        y = np.where(valid, r, 0.0) * self._sin - origin[1]
+        dx, dy = math.cos(azimuth), math.sin(azimuth)
+        along, across = x * dx + y * dy, np.abs(x * dy - y * dx)
+        hit = valid & (along > 0.0) & (across < width_m)
+        if not hit.any():
+            return None
+        k = int(np.argmin(np.where(hit, along, np.inf)))
+        return float(x[k] + origin[0]), float(y[k] + origin[1])
+
     def _from_body(self, r: np.ndarray) -> np.ndarray:
         """Distance of each return from the robot's outline: x in [-body_rear_m, 0] behind the
         laser, |y| <= half_width_m."""

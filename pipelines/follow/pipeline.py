@@ -166,6 +166,9 @@ class FollowPipeline:
         self._last_command = (0.0, 0.0)
         self._fix: TargetFix | None = None
         self._fix_ns: int | None = None
+        self._ray: tuple[tuple[float, float], float] | None = None  # one camera's (origin, az)
+        self._ray_ns: int | None = None
+        self._laser_target: tuple[float, float] | None = None  # the target as the laser sees it
         self._frames_since_seen: int | None = None
         self._stop_reason: str | None = None
         self._frame = -1
@@ -179,9 +182,8 @@ class FollowPipeline:
                 return
 
     def on_laser(self, reading: LaserReading) -> LaserSectors:
-        fix = self._fix if self._recent_distance(reading.stamp_ns) is not None else None
-        target = None if fix is None else (fix.x, fix.y)
-        self.sectors = self._splitter.sectors(reading, target)
+        self._laser_target = self._target_for_laser(reading)
+        self.sectors = self._splitter.sectors(reading, self._laser_target)
         self._laser_stamp = reading.stamp_ns
         return self.sectors
 
@@ -403,6 +405,7 @@ class FollowPipeline:
             b = seeing[0]
             a = 1 - b
             ga, gb = self.geometry[a], self.geometry[b]
+            self._ray, self._ray_ns = ((gb.x_m, gb.y_m), azimuths[b]), stamp_ns
             recent = self._fix_ns is not None and (stamp_ns - self._fix_ns) * 1e-9 <= (
                 cfg.range_memory_s
             )
@@ -535,6 +538,9 @@ class FollowPipeline:
             return 0.0, 0.0, None
 
         distance = fix.distance_m if fix is not None else self._recent_distance(stamp_ns)
+        if distance is None and self._laser_target is not None:
+            # One camera: no triangulation, but the laser's range along its ray.
+            distance = math.hypot(*self._laser_target)
         linear, angular = steer(phi if phi is not None else 0.0, distance, cfg.steering)
         rule = None
         if self.sectors is not None and linear > 0.0:
@@ -549,6 +555,18 @@ class FollowPipeline:
             self._avoider.reset()
         self.state = FollowState.AVOIDING if rule is not None else FollowState.FOLLOWING
         return linear, angular, rule
+
+    def _target_for_laser(self, reading: LaserReading) -> tuple[float, float] | None:
+        """Where the target stands, so that the laser does not take it for an obstacle: the
+        recent triangulated fix, or with one camera the nearest return along its ray."""
+        if self._recent_distance(reading.stamp_ns) is not None and self._fix is not None:
+            return self._fix.x, self._fix.y
+        if self._ray is None or self._ray_ns is None:
+            return None
+        if (reading.stamp_ns - self._ray_ns) * 1e-9 > self.config.pantilt.range_memory_s:
+            return None
+        origin, azimuth = self._ray
+        return self._splitter.nearest_on_ray(reading, origin, azimuth)
 
     def _recent_distance(self, stamp_ns: int) -> float | None:
         if self._fix is None or self._fix_ns is None:
