@@ -24,7 +24,7 @@ from drivers.messages import CameraFrame, Odometry
 from drivers.sim import BallTruth
 from pipelines.ball.pipeline import BallPipeline
 from pipelines.ball.result import BallFrameResult
-from pipelines.ball.tracker import OdometryReading
+from pipelines.odometry import OdometryReading
 
 
 class SourceError(Exception):

@@ -108,7 +108,8 @@ def follow_layouts_from_sim(specs) -> tuple:
 def follow_readers():
     """Converters from drivers messages to the follower's readings: (pan/tilt, laser, odometry)."""
     from pipelines.follow.laser import LaserReading
-    from pipelines.follow.pipeline import OdometryReading, PanTiltReading
+    from pipelines.follow.pipeline import PanTiltReading
+    from pipelines.odometry import OdometryReading
 
     def pan_tilt(m: PanTiltState) -> PanTiltReading:
         return PanTiltReading(m.stamp_ns, m.camera_id, m.pan, m.tilt, m.ok)

@@ -28,7 +28,8 @@ from drivers.sim import BallSimulator, BallTruth
 from pipelines.ball.acd import AcdConfig, detect_colour
 from pipelines.ball.odm import OdmConfig, detect_ball
 from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
-from pipelines.ball.tracker import BallTracker, OdometryReading, TrackerConfig
+from pipelines.ball.tracker import BallTracker, TrackerConfig
+from pipelines.odometry import OdometryReading
 
 
 def percentiles(samples_s: list[float]) -> str:

@@ -19,7 +19,7 @@ from drivers.messages import CameraFrame, Odometry
 from drivers.sim import BallSimulator, BallTruth
 from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 from pipelines.ball.result import TrackState
-from pipelines.ball.tracker import OdometryReading
+from pipelines.odometry import OdometryReading
 
 COLOURS = {
     "red": 0,

@@ -13,7 +13,7 @@ from pipelines.ball.ground_plane import PinholeCamera
 from pipelines.ball.odm import OdmConfig, detect_ball
 from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 from pipelines.ball.result import BallFrameResult, TrackState
-from pipelines.ball.tracker import OdometryReading
+from pipelines.odometry import OdometryReading
 
 
 def run_scenario(

@@ -16,7 +16,8 @@ from pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
 from pipelines.ball.ground_plane import PinholeCamera
 from pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
 from pipelines.ball.result import BallFrameResult, Innovation, TrackState
-from pipelines.ball.tracker import BallTracker, OdometryReading, TrackerConfig
+from pipelines.ball.tracker import BallTracker, TrackerConfig
+from pipelines.odometry import OdometryReading
 
 
 @dataclass(frozen=True)

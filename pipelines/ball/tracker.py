@@ -21,22 +21,10 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 
 from pipelines.ball.result import Innovation, TrackEstimate
+from pipelines.odometry import OdometryReading
 
 H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])  # eq. (4): we measure position only
 _J = np.array([[0.0, 1.0], [-1.0, 0.0]])  # d R(-a) / da = R(-a) @ _J
-
-
-@dataclass(frozen=True)
-class OdometryReading:
-    """A pose of the base in its odometry frame and its velocity in the robot frame."""
-
-    stamp_ns: int
-    x: float
-    y: float
-    theta: float
-    vx: float = 0.0
-    vy: float = 0.0
-    omega: float = 0.0
 
 
 @dataclass(frozen=True)

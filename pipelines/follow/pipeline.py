@@ -63,6 +63,7 @@ from pipelines.follow.result import (
 )
 from pipelines.follow.steering import SteeringConfig, steer
 from pipelines.follow.triangulation import TargetFix, centroid_azimuth, triangulate
+from pipelines.odometry import OdometryReading
 
 
 @dataclass(frozen=True)
@@ -93,17 +94,6 @@ class PanTiltReading:
     pan: float  # rad, left positive
     tilt: float  # rad, up positive
     ok: bool = True  # False: the camera has failed (its frames are ignored)
-
-
-@dataclass(frozen=True)
-class OdometryReading:
-    stamp_ns: int
-    x: float
-    y: float
-    theta: float
-    vx: float = 0.0
-    vy: float = 0.0
-    omega: float = 0.0
 
 
 @dataclass(frozen=True)
