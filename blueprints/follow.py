@@ -28,11 +28,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from blueprints.archetypes import CLEAR, encode_jpeg, scalar_or_clear, ui_radius
 from blueprints.common import circle_polygon, topdown
 from pipelines.follow.result import CameraView, FollowState, FollowStepResult
 
@@ -113,11 +113,6 @@ TOPDOWN_RANGE_M = 6.0
 ROBOT_HALF_LENGTH_M = 0.275
 ROBOT_HALF_WIDTH_M = 0.20
 AXIS_LENGTH_M = 2.0  # drawn length of a camera's optical axis in the top-down view
-
-
-def _ui(points: float) -> float:
-    """A radius in UI points (constant on screen whatever the zoom); rerun encodes it negative."""
-    return -abs(points)
 
 
 # --------------------------------------------------------------------------------------------
@@ -298,19 +293,19 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
             (grid_entity(cid), rr.Boxes2D.from_fields(show_labels=False, draw_order=2.0)),
             (
                 centroid_entity(cid),
-                rr.Points2D.from_fields(radii=_ui(4.0), colors=CENTROID_RGB, draw_order=3.0),
+                rr.Points2D.from_fields(radii=ui_radius(4.0), colors=CENTROID_RGB, draw_order=3.0),
             ),
         ]
     out += [
-        (TD_LASER, rr.Points2D.from_fields(radii=_ui(1.5), colors=LASER_RGB, draw_order=3.0)),
-        (TD_SECTORS, rr.LineStrips2D.from_fields(radii=_ui(1.5), draw_order=2.0)),
-        (TD_CAMERAS, rr.LineStrips2D.from_fields(radii=_ui(1.0), draw_order=2.5)),
-        (TD_COMMAND, rr.Arrows2D.from_fields(radii=_ui(2.5), draw_order=6.0)),
+        (TD_LASER, rr.Points2D.from_fields(radii=ui_radius(1.5), colors=LASER_RGB, draw_order=3.0)),
+        (TD_SECTORS, rr.LineStrips2D.from_fields(radii=ui_radius(1.5), draw_order=2.0)),
+        (TD_CAMERAS, rr.LineStrips2D.from_fields(radii=ui_radius(1.0), draw_order=2.5)),
+        (TD_COMMAND, rr.Arrows2D.from_fields(radii=ui_radius(2.5), draw_order=6.0)),
         (
             TD_TARGET,
-            rr.Points2D.from_fields(radii=_ui(5.0), colors=ESTIMATE_RGB, draw_order=5.0),
+            rr.Points2D.from_fields(radii=ui_radius(5.0), colors=ESTIMATE_RGB, draw_order=5.0),
         ),
-        (TD_TRUTH, rr.Points2D.from_fields(radii=_ui(4.0), colors=TRUTH_RGB, draw_order=4.5)),
+        (TD_TRUTH, rr.Points2D.from_fields(radii=ui_radius(4.0), colors=TRUTH_RGB, draw_order=4.5)),
     ]
     return out
 
@@ -357,7 +352,7 @@ def log_static(rec: rr.RecordingStream, sectors: SectorLayout = DEFAULT_SECTORS)
         TD_GRID,
         rr.LineStrips2D(
             rings,
-            radii=_ui(0.5),
+            radii=ui_radius(0.5),
             colors=[GRID_RGB] * 6 + [SAFETY_RGB],
             labels=[f"{r} m" for r in range(1, 7)] + [f"safety {sectors.safety_m:.2f} m"],
             show_labels=False,
@@ -368,7 +363,7 @@ def log_static(rec: rr.RecordingStream, sectors: SectorLayout = DEFAULT_SECTORS)
     rec.log(
         TD_ROBOT,
         rr.LineStrips2D(
-            _robot_outline(), radii=_ui(1.5), colors=ROBOT_RGB, labels="robot", draw_order=1.0
+            _robot_outline(), radii=ui_radius(1.5), colors=ROBOT_RGB, labels="robot", draw_order=1.0
         ),
         static=True,
     )
@@ -379,15 +374,6 @@ _GRID_CACHE: dict[tuple[int, int], dict[int, tuple[float, float, float, float]]]
 
 # --------------------------------------------------------------------------------------------
 # Per frame
-
-_CLEAR = rr.Clear(recursive=False)
-
-
-def encode_jpeg(image_bgr: np.ndarray, quality: int = 80) -> bytes:
-    ok, buf = cv2.imencode(".jpg", image_bgr, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
-    if not ok:
-        raise ValueError("cv2.imencode failed on the camera frame")
-    return buf.tobytes()
 
 
 def region_classes(view: CameraView, motion: np.ndarray | None) -> np.ndarray | None:
@@ -409,13 +395,6 @@ def _deg(rad: float) -> float:
     return math.degrees(rad)
 
 
-def _scalar_or_clear(rec: rr.RecordingStream, path: str, value: float | None) -> None:
-    if value is None or not math.isfinite(value):
-        rec.log(path, _CLEAR)
-    else:
-        rec.log(path, rr.Scalars(value))
-
-
 def _cells_for(width: int, height: int) -> dict[int, tuple[float, float, float, float]]:
     key = (width, height)
     if key not in _GRID_CACHE:
@@ -435,13 +414,13 @@ def _log_grid(rec: rr.RecordingStream, view: CameraView, width: int, height: int
     for i in ids:
         if i == lit:
             colors.append(ACTIVE_RGB)
-            radii.append(_ui(3.0))
+            radii.append(ui_radius(3.0))
         elif i == 0:
             colors.append(DEAD_ZONE_RGB)
-            radii.append(_ui(1.0))
+            radii.append(ui_radius(1.0))
         else:
             colors.append(CELL_RGB)
-            radii.append(_ui(0.75))
+            radii.append(ui_radius(0.75))
         labels.append("dead zone" if i == 0 else f"region {i}")
     if lit is not None:
         dpan = _deg(view.pan_command - view.pan)
@@ -453,7 +432,7 @@ def _log_grid(rec: rr.RecordingStream, view: CameraView, width: int, height: int
         rr.Boxes2D(mins=mins, sizes=sizes, colors=colors, radii=radii, labels=labels),
     )
     if view.centroid is None:
-        rec.log(centroid_entity(view.camera_id), _CLEAR)
+        rec.log(centroid_entity(view.camera_id), CLEAR)
     else:
         u, v = view.centroid
         rec.log(
@@ -472,14 +451,14 @@ def _log_camera(
 ) -> None:
     cid = view.camera_id
     if image_bgr is None:
-        rec.log(image_entity(cid), _CLEAR)
+        rec.log(image_entity(cid), CLEAR)
     else:
         rec.log(
             image_entity(cid),
             rr.EncodedImage.from_fields(blob=encode_jpeg(image_bgr, jpeg_quality)),
         )
     cls = region_classes(view, motion)
-    rec.log(region_entity(cid), _CLEAR if cls is None else rr.SegmentationImage(cls))
+    rec.log(region_entity(cid), CLEAR if cls is None else rr.SegmentationImage(cls))
     if image_bgr is not None:
         h, w = image_bgr.shape[:2]
     elif view.region is not None:
@@ -487,8 +466,8 @@ def _log_camera(
     elif layout is not None:
         h, w = layout.height, layout.width
     else:
-        rec.log(grid_entity(cid), _CLEAR)
-        rec.log(centroid_entity(cid), _CLEAR)
+        rec.log(grid_entity(cid), CLEAR)
+        rec.log(centroid_entity(cid), CLEAR)
         return
     _log_grid(rec, view, w, h)
 
@@ -510,13 +489,13 @@ def _log_topdown(
     layout: SectorLayout,
 ) -> None:
     if laser is None or len(laser.points) == 0:
-        rec.log(TD_LASER, _CLEAR)
+        rec.log(TD_LASER, CLEAR)
     else:
         rec.log(TD_LASER, rr.Points2D(topdown(np.asarray(laser.points, np.float64))))
 
     s = result.sectors
     if s is None:
-        rec.log(TD_SECTORS, _CLEAR)
+        rec.log(TD_SECTORS, CLEAR)
     else:
         strips, colors, labels = [], [], []
         for name, (lo, hi) in sector_bounds(layout).items():
@@ -541,7 +520,7 @@ def _log_topdown(
     if axes:
         rec.log(TD_CAMERAS, rr.LineStrips2D(axes, colors=axis_colors, labels=axis_labels))
     else:
-        rec.log(TD_CAMERAS, _CLEAR)
+        rec.log(TD_CAMERAS, CLEAR)
 
     moving = abs(result.linear) > 1e-9 or abs(result.angular) > 1e-9
     vec = command_vector(result.linear, result.angular)
@@ -567,10 +546,10 @@ def _log_topdown(
         p = np.array([[d * math.cos(phi), d * math.sin(phi)]])
         rec.log(TD_TARGET, rr.Points2D(topdown(p), labels=f"target estimate {d:.2f} m"))
     else:
-        rec.log(TD_TARGET, _CLEAR)
+        rec.log(TD_TARGET, CLEAR)
 
     if truth is None:
-        rec.log(TD_TRUTH, _CLEAR)
+        rec.log(TD_TRUTH, CLEAR)
     else:
         d, b = truth.target_distance_m, truth.target_bearing_rad
         p = np.array([[d * math.cos(b), d * math.sin(b)]])
@@ -584,19 +563,19 @@ def _log_plots(
     layout: SectorLayout,
 ) -> None:
     for view in result.cameras:
-        _scalar_or_clear(rec, f"{PAN}/{view.camera_id}", _deg(view.pan))
-        _scalar_or_clear(rec, f"{TILT}/{view.camera_id}", _deg(view.tilt))
+        scalar_or_clear(rec, f"{PAN}/{view.camera_id}", _deg(view.pan))
+        scalar_or_clear(rec, f"{TILT}/{view.camera_id}", _deg(view.tilt))
     phi = result.steering_angle
-    _scalar_or_clear(rec, STEERING, None if phi is None else _deg(phi))
-    _scalar_or_clear(rec, f"{SPEED}/linear", result.linear)
-    _scalar_or_clear(rec, f"{SPEED}/angular", result.angular)
+    scalar_or_clear(rec, STEERING, None if phi is None else _deg(phi))
+    scalar_or_clear(rec, f"{SPEED}/linear", result.linear)
+    scalar_or_clear(rec, f"{SPEED}/angular", result.angular)
     s = result.sectors
     for name in ("front", "left", "right"):
-        _scalar_or_clear(rec, f"{SECTORS}/{name}", None if s is None else getattr(s, f"{name}_m"))
-    _scalar_or_clear(rec, f"{SECTORS}/safety", layout.safety_m)
-    _scalar_or_clear(rec, f"{DISTANCE}/estimate", result.distance_m)
-    _scalar_or_clear(rec, f"{DISTANCE}/truth", None if truth is None else truth.target_distance_m)
-    _scalar_or_clear(rec, CLEARANCE, None if truth is None else truth.clearance_m)
+        scalar_or_clear(rec, f"{SECTORS}/{name}", None if s is None else getattr(s, f"{name}_m"))
+    scalar_or_clear(rec, f"{SECTORS}/safety", layout.safety_m)
+    scalar_or_clear(rec, f"{DISTANCE}/estimate", result.distance_m)
+    scalar_or_clear(rec, f"{DISTANCE}/truth", None if truth is None else truth.target_distance_m)
+    scalar_or_clear(rec, CLEARANCE, None if truth is None else truth.clearance_m)
 
 
 WARN_WORDS = ("lost", "stop", "stale", "fail", "collision", "collided")

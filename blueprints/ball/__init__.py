@@ -30,9 +30,9 @@ Whatever a frame does not have (no ACD run, no detection, no track, no truth) is
 still true. Clears are logged every such frame (not only on change): the sink may drop frames.
 """
 
+from blueprints.archetypes import encode_jpeg
 from blueprints.ball.frame import (
     BallTruthView,
-    encode_jpeg,
     event_level,
     log_frame,
     mask_classes,

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import rerun as rr
 
+from blueprints.archetypes import CLEAR, encode_jpeg, scalar_or_clear
 from blueprints.ball.paths import (
     ACD_CHOSEN,
     ACD_SCORES,
@@ -65,26 +66,11 @@ class BallTruthView:
     visible_fraction: float
 
 
-_CLEAR = rr.Clear(recursive=False)
 _NIS_BOUNDS = rr.Scalars([CHI2_2_LOWER_95, CHI2_2_UPPER_95])
 
 
 def _bearing_deg(x: float, y: float) -> float:
     return math.degrees(math.atan2(y, x))
-
-
-def _scalar_or_clear(rec: rr.RecordingStream, path: str, value: float | None) -> None:
-    if value is None or not math.isfinite(value):
-        rec.log(path, _CLEAR)
-    else:
-        rec.log(path, rr.Scalars(value))
-
-
-def encode_jpeg(image_bgr: np.ndarray, quality: int = 80) -> bytes:
-    ok, buf = cv2.imencode(".jpg", image_bgr, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
-    if not ok:
-        raise ValueError("cv2.imencode failed on the camera frame")
-    return buf.tobytes()
 
 
 def mask_classes(result: BallFrameResult) -> np.ndarray | None:
@@ -113,12 +99,12 @@ def _log_camera(
 ) -> None:
     rec.log(IMAGE, rr.EncodedImage.from_fields(blob=encode_jpeg(image_bgr, jpeg_quality)))
     cls = mask_classes(result)
-    rec.log(MASK, _CLEAR if cls is None else rr.SegmentationImage(cls))
+    rec.log(MASK, CLEAR if cls is None else rr.SegmentationImage(cls))
 
     acd = result.acd
     if acd is None or not acd.candidates:
-        rec.log(CONTOURS, _CLEAR)
-        rec.log(ENCLOSING, _CLEAR)
+        rec.log(CONTOURS, CLEAR)
+        rec.log(ENCLOSING, CLEAR)
     else:
         colors = np.array([hue_rgb(c.interval.centre) for c in acd.candidates], dtype=np.uint8)
         labels = [
@@ -144,7 +130,7 @@ def _log_camera(
         )
     chosen = None if acd is None else acd.chosen
     if chosen is None:
-        rec.log(CHOSEN, _CLEAR)
+        rec.log(CHOSEN, CLEAR)
     else:
         rec.log(
             CHOSEN,
@@ -159,7 +145,7 @@ def _log_camera(
 
     det = None if result.odm is None else result.odm.detection
     if det is None:
-        rec.log(DETECTION, _CLEAR)
+        rec.log(DETECTION, CLEAR)
     else:
         hue = "" if result.hue is None else f"hue {result.hue}, "
         rec.log(
@@ -173,7 +159,7 @@ def _log_camera(
         )
 
     if truth is None or not (math.isfinite(truth.u) and math.isfinite(truth.v)):
-        rec.log(CAMERA_TRUTH, _CLEAR)
+        rec.log(CAMERA_TRUTH, CLEAR)
     else:
         r = truth.radius_px if math.isfinite(truth.radius_px) else 0.0
         rec.log(
@@ -194,7 +180,7 @@ def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
         return
     scores = np.asarray(acd.interval_scores, dtype=np.float64)
     if not np.isfinite(scores).any():
-        rec.log(ACD_SCORES, _CLEAR)
+        rec.log(ACD_SCORES, CLEAR)
     else:
         keep = np.flatnonzero(np.isfinite(scores))
         ivs = [acd.intervals[i] for i in keep]
@@ -212,7 +198,7 @@ def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
         )
     chosen = acd.chosen
     if chosen is None:
-        rec.log(ACD_CHOSEN, _CLEAR)
+        rec.log(ACD_CHOSEN, CLEAR)
     else:
         centres, half_sizes = acd_bars([chosen.interval], [chosen.score])
         rec.log(
@@ -231,9 +217,9 @@ def _log_topdown_and_plots(
 ) -> None:
     z = result.measurement
     if z is None:
-        rec.log(TD_MEASUREMENT, _CLEAR)
-        _scalar_or_clear(rec, f"{DISTANCE}/measurement", None)
-        _scalar_or_clear(rec, f"{BEARING}/measurement", None)
+        rec.log(TD_MEASUREMENT, CLEAR)
+        scalar_or_clear(rec, f"{DISTANCE}/measurement", None)
+        scalar_or_clear(rec, f"{BEARING}/measurement", None)
     else:
         zx, zy = float(z[0]), float(z[1])
         parts: list[rr.AsComponents] = [
@@ -244,15 +230,15 @@ def _log_topdown_and_plots(
                 rr.LineStrips2D([topdown(covariance_ellipse(z, result.measurement_cov, N_SIGMA))])
             )
         rec.log(TD_MEASUREMENT, *parts)
-        _scalar_or_clear(rec, f"{DISTANCE}/measurement", math.hypot(zx, zy))
-        _scalar_or_clear(rec, f"{BEARING}/measurement", _bearing_deg(zx, zy))
+        scalar_or_clear(rec, f"{DISTANCE}/measurement", math.hypot(zx, zy))
+        scalar_or_clear(rec, f"{BEARING}/measurement", _bearing_deg(zx, zy))
 
     track = result.track
     if track is None:
-        rec.log(TD_TRACK, _CLEAR)
-        rec.log(TD_COVARIANCE, _CLEAR)
-        _scalar_or_clear(rec, f"{DISTANCE}/track", None)
-        _scalar_or_clear(rec, f"{BEARING}/track", None)
+        rec.log(TD_TRACK, CLEAR)
+        rec.log(TD_COVARIANCE, CLEAR)
+        scalar_or_clear(rec, f"{DISTANCE}/track", None)
+        scalar_or_clear(rec, f"{BEARING}/track", None)
     else:
         px, py, vx, vy = (float(a) for a in np.asarray(track.x).reshape(-1)[:4])
         rgb = COASTING_RGB if result.state == TrackState.COASTING else TRACK_RGB
@@ -275,29 +261,29 @@ def _log_topdown_and_plots(
                 colors=rgb,
             ),
         )
-        _scalar_or_clear(rec, f"{DISTANCE}/track", math.hypot(px, py))
-        _scalar_or_clear(rec, f"{BEARING}/track", _bearing_deg(px, py))
+        scalar_or_clear(rec, f"{DISTANCE}/track", math.hypot(px, py))
+        scalar_or_clear(rec, f"{BEARING}/track", _bearing_deg(px, py))
 
     if truth is None:
-        rec.log(TD_TRUTH, _CLEAR)
-        _scalar_or_clear(rec, f"{DISTANCE}/truth", None)
-        _scalar_or_clear(rec, f"{BEARING}/truth", None)
+        rec.log(TD_TRUTH, CLEAR)
+        scalar_or_clear(rec, f"{DISTANCE}/truth", None)
+        scalar_or_clear(rec, f"{BEARING}/truth", None)
     else:
         rec.log(TD_TRUTH, rr.Points2D(topdown(np.array([[truth.x_m, truth.y_m]]))))
-        _scalar_or_clear(rec, f"{DISTANCE}/truth", math.hypot(truth.x_m, truth.y_m))
-        _scalar_or_clear(rec, f"{BEARING}/truth", _bearing_deg(truth.x_m, truth.y_m))
+        scalar_or_clear(rec, f"{DISTANCE}/truth", math.hypot(truth.x_m, truth.y_m))
+        scalar_or_clear(rec, f"{BEARING}/truth", _bearing_deg(truth.x_m, truth.y_m))
 
     inn = result.innovation
     if inn is None:
-        rec.log(INNOVATION, _CLEAR)
-        _scalar_or_clear(rec, f"{NIS}/nis", None)
+        rec.log(INNOVATION, CLEAR)
+        scalar_or_clear(rec, f"{NIS}/nis", None)
     else:
         y = np.asarray(inn.y, dtype=np.float64).reshape(-1)
         if np.isfinite(y[:2]).all():
             rec.log(INNOVATION, rr.Scalars(y[:2]))
         else:
-            rec.log(INNOVATION, _CLEAR)
-        _scalar_or_clear(rec, f"{NIS}/nis", float(inn.nis))
+            rec.log(INNOVATION, CLEAR)
+        scalar_or_clear(rec, f"{NIS}/nis", float(inn.nis))
     rec.log(NIS_BOUNDS, _NIS_BOUNDS)
 
 

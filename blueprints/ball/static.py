@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
+from blueprints.archetypes import ui_radius
 from blueprints.ball.paths import (
     ACD_AXIS,
     ACD_CHOSEN,
@@ -52,7 +53,6 @@ from blueprints.ball.style import (
     TRACK_RGB,
     TRUTH_RGB,
     acd_bar_height,
-    ui_radius,
 )
 from blueprints.common import (
     CHI2_2_LOWER_95,

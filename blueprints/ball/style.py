@@ -44,11 +44,6 @@ ROBOT_HALF_LENGTH_M = 0.25
 ROBOT_HALF_WIDTH_M = 0.22
 
 
-def ui_radius(points: float) -> float:
-    """A radius in UI points (constant on screen whatever the zoom); rerun encodes it negative."""
-    return -abs(points)
-
-
 def interval_width(iv: HueInterval) -> float:
     return float((iv.hi - iv.lo) % HUE_MAX + 1)
 

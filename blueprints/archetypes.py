@@ -1,0 +1,31 @@
+"""Small Rerun helpers every blueprint uses: on-screen radii, JPEG frames, scalars that clear."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import rerun as rr
+
+CLEAR = rr.Clear(recursive=False)
+
+
+def ui_radius(points: float) -> float:
+    """A radius in UI points (constant on screen whatever the zoom); rerun encodes it negative."""
+    return -abs(points)
+
+
+def encode_jpeg(image_bgr: np.ndarray, quality: int = 80) -> bytes:
+    ok, buf = cv2.imencode(".jpg", image_bgr, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    if not ok:
+        raise ValueError("cv2.imencode failed on the camera frame")
+    return buf.tobytes()
+
+
+def scalar_or_clear(rec: rr.RecordingStream, path: str, value: float | None) -> None:
+    """A plot's point at this time, or a Clear where there is none (no stale line)."""
+    if value is None or not math.isfinite(value):
+        rec.log(path, CLEAR)
+    else:
+        rec.log(path, rr.Scalars(value))
