@@ -47,10 +47,7 @@ class BallSession:
         except SourceError as e:
             raise UserError(str(e)) from None
         finally:
-            if self.tracks is not None:
-                self.tracks.close()
-            if self.sink is not None:
-                self.sink.close()
+            _close_outputs(self.tracks, self.sink)
 
     def report(self, summary: RunSummary) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
@@ -124,6 +121,14 @@ def prepare_ball_run(args: argparse.Namespace) -> BallSession:
     return BallSession(spec, messages, ball_run, sink, tracks, save)
 
 
+def _close_outputs(tracks: Any, sink: RerunSink | None) -> None:
+    """Close the CSV and the recording (its footer), however the run ended."""
+    if tracks is not None:
+        tracks.close()
+    if sink is not None:
+        sink.close()
+
+
 def _open_recording(
     args: argparse.Namespace, spec: SourceSpec, blueprint: Any, properties: dict[str, str]
 ) -> Any:
@@ -171,10 +176,7 @@ class FollowSession:
         try:
             return await run(self.follow_run, self.messages)
         finally:
-            if self.tracks is not None:
-                self.tracks.close()
-            if self.sink is not None:
-                self.sink.close()
+            _close_outputs(self.tracks, self.sink)
 
     def report(self, summary: Any) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())

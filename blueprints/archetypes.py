@@ -1,4 +1,5 @@
-"""Small Rerun helpers every blueprint uses: on-screen radii, JPEG frames, scalars that clear."""
+"""Small Rerun helpers every blueprint uses: on-screen radii, JPEG frames, scalars that clear,
+and the default blueprint around a pipeline's container."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import math
 import cv2
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 
 CLEAR = rr.Clear(recursive=False)
 
@@ -29,3 +31,15 @@ def scalar_or_clear(rec: rr.RecordingStream, path: str, value: float | None) -> 
         rec.log(path, CLEAR)
     else:
         rec.log(path, rr.Scalars(value))
+
+
+def default_blueprint(view: rrb.Container) -> rrb.Blueprint:
+    """A pipeline's container as the recording's default: time panel on `frame`, side panels
+    collapsed, no automatic views."""
+    return rrb.Blueprint(
+        view,
+        rrb.TimePanel(timeline="frame", state="expanded"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        auto_views=False,
+    )

@@ -32,7 +32,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from blueprints.archetypes import CLEAR, encode_jpeg, scalar_or_clear, ui_radius
+from blueprints.archetypes import CLEAR, default_blueprint, encode_jpeg, scalar_or_clear, ui_radius
 from blueprints.common import circle_polygon, topdown
 from pipelines.follow.result import CameraView, FollowState, FollowStepResult
 
@@ -248,13 +248,7 @@ def follow_view(camera_ids: tuple[str, ...] = CAMERA_IDS) -> rrb.Horizontal:
 
 def blueprint() -> rrb.Blueprint:
     """The full default blueprint: the follow container, the time panel on the `frame` timeline."""
-    return rrb.Blueprint(
-        follow_view(),
-        rrb.TimePanel(timeline="frame", state="expanded"),
-        rrb.BlueprintPanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-        auto_views=False,
-    )
+    return default_blueprint(follow_view())
 
 
 # --------------------------------------------------------------------------------------------

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import rerun.blueprint as rrb
 
+from blueprints.archetypes import default_blueprint
 from blueprints.ball.paths import (
     ACD,
     BEARING,
@@ -65,10 +66,4 @@ def ball_view() -> rrb.Horizontal:
 
 def blueprint() -> rrb.Blueprint:
     """The full default blueprint: the ball container, the time panel on the `frame` timeline."""
-    return rrb.Blueprint(
-        ball_view(),
-        rrb.TimePanel(timeline="frame", state="expanded"),
-        rrb.BlueprintPanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-        auto_views=False,
-    )
+    return default_blueprint(ball_view())
