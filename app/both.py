@@ -16,10 +16,10 @@ from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
 from typing import Any
 
-from app.rerun_sink import RerunSink
-from app.runner import run
-from blueprints.archetypes import tabbed_blueprint
-from blueprints.video import FrameLogger
+from tracklens.app.rerun_sink import RerunSink
+from tracklens.app.runner import run
+from tracklens.blueprints.archetypes import tabbed_blueprint
+from tracklens.blueprints.video import FrameLogger
 
 BALL, FOLLOW = "ball", "follow"
 
@@ -127,12 +127,12 @@ def _one(args: argparse.Namespace, pipeline: str, scenario: str | None) -> argpa
 
 
 def _scenarios(args: argparse.Namespace) -> tuple[str | None, str | None]:
-    from drivers.sim import SCENARIOS
-    from drivers.sim.indoor import FOLLOW_SCENARIOS
+    from tracklens.drivers.sim import SCENARIOS
+    from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS
 
     name = args.scenario
     if name is not None and name not in SCENARIOS and name not in FOLLOW_SCENARIOS:
-        from app.errors import UserError
+        from tracklens.app.errors import UserError
 
         known = ", ".join([*SCENARIOS, *FOLLOW_SCENARIOS])
         raise UserError(f"unknown scenario '{name}' (known: {known})")
@@ -152,7 +152,7 @@ class BothSession:
         return f"{self.ball.spec} and {self.follow.spec}"
 
     async def execute(self) -> BothSummary:
-        from app.session import _close_outputs, _finish_outputs
+        from tracklens.app.session import _close_outputs, _finish_outputs
 
         streams = {BALL: self.ball.messages, FOLLOW: self.follow.messages}
         start = time.perf_counter()
@@ -167,7 +167,7 @@ class BothSession:
         return summary
 
     def report(self, summary: BothSummary) -> None:
-        from app.viewing import report_drops
+        from tracklens.app.viewing import report_drops
 
         self.ball.report(summary.ball)
         self.follow.report(summary.follow)
@@ -177,10 +177,15 @@ class BothSession:
 
 
 def prepare_both_run(args: argparse.Namespace) -> BothSession:
-    from app.follow_run import make_log_fn
-    from app.session import _ball_log_fn, _open_recording, prepare_ball_run, prepare_follow_run
-    from blueprints import ball as ball_blueprint
-    from blueprints import follow as follow_blueprint
+    from tracklens.app.follow_run import make_log_fn
+    from tracklens.app.session import (
+        _ball_log_fn,
+        _open_recording,
+        prepare_ball_run,
+        prepare_follow_run,
+    )
+    from tracklens.blueprints import ball as ball_blueprint
+    from tracklens.blueprints import follow as follow_blueprint
 
     ball_scenario, follow_scenario = _scenarios(args)
     ball = prepare_ball_run(_one(args, BALL, ball_scenario))

@@ -15,11 +15,16 @@ from collections.abc import AsyncIterator, Iterable, Iterator, Mapping
 from typing import Any
 
 import numpy as np
-
-from app import health as h
-from app.health import Health
-from app.live import LinkEvent, stream_of
-from drivers.messages import SENSOR_MESSAGES, CameraFrame, LaserScan, Odometry, PanTiltState
+from tracklens.app import health as h
+from tracklens.app.health import Health
+from tracklens.app.live import LinkEvent, stream_of
+from tracklens.drivers.messages import (
+    SENSOR_MESSAGES,
+    CameraFrame,
+    LaserScan,
+    Odometry,
+    PanTiltState,
+)
 
 
 def check_stream(message: Any) -> str:

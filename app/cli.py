@@ -8,8 +8,8 @@ import os
 import sys
 from pathlib import Path
 
-from app import __version__
-from app.errors import UserError
+from tracklens.app import __version__
+from tracklens.app.errors import UserError
 
 DEFAULT_RRD = Path("tracklens.rrd")
 
@@ -163,19 +163,19 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "scenarios":
             return list_scenarios()
         if args.command == "sim-robot":
-            from app.robot_commands import sim_robot_command
+            from tracklens.app.robot_commands import sim_robot_command
 
             return sim_robot_command(args)
         if args.command == "sim-team":
-            from app.sim_team import sim_team_command
+            from tracklens.app.sim_team import sim_team_command
 
             return sim_team_command(args)
         if args.command == "record":
-            from app.robot_commands import record_command
+            from tracklens.app.robot_commands import record_command
 
             return record_command(args)
         if args.command in ("eval", "eval-images", "bench"):
-            from app.eval.commands import run_command as run_eval_command
+            from tracklens.app.eval.commands import run_command as run_eval_command
 
             return run_eval_command(args)
         code = run_command(args)
@@ -189,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
 def _exit_if_stuck(code: int) -> None:
     """`os._exit` when a viewer that stopped reading holds a rerun thread: rerun's exit handler
     would wait on it without end. The outputs (the .rrd's footer) are closed by then."""
-    from app.viewer_link import any_stuck
+    from tracklens.app.viewer_link import any_stuck
 
     if any_stuck():
         sys.stdout.flush()
@@ -198,14 +198,14 @@ def _exit_if_stuck(code: int) -> None:
 
 
 def list_scenarios() -> int:
-    from drivers.sim import DEFAULT_SCENARIO, SCENARIOS
+    from tracklens.drivers.sim import DEFAULT_SCENARIO, SCENARIOS
 
     rows = [
         (name, "ball", info.duration_s, info.description, name == DEFAULT_SCENARIO)
         for name, info in SCENARIOS.items()
     ]
     try:
-        from drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FOLLOW_SCENARIOS
+        from tracklens.drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FOLLOW_SCENARIOS
     except ImportError:  # the indoor simulator is not installed in this tree
         FOLLOW_SCENARIOS, DEFAULT_FOLLOW_SCENARIO = {}, ""
     rows += [
@@ -220,24 +220,24 @@ def list_scenarios() -> int:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from app.session import prepare_ball_run, prepare_follow_run
+    from tracklens.app.session import prepare_ball_run, prepare_follow_run
 
     if args.frames is not None and args.frames <= 0:
         raise UserError(f"--frames must be positive, got {args.frames}")
     if not 0 <= args.ball_hue <= 179:
         raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {args.ball_hue}")
-    from app import viewers
-    from app.viewing import linger
+    from tracklens.app import viewers
+    from tracklens.app.viewing import linger
 
     try:
         if args.team:
-            from app.team_session import prepare_team_run
+            from tracklens.app.team_session import prepare_team_run
 
             session = prepare_team_run(args)
         elif args.pipeline == "follow":
             session = prepare_follow_run(args)
         elif args.pipeline == "both":
-            from app.both import prepare_both_run
+            from tracklens.app.both import prepare_both_run
 
             session = prepare_both_run(args)
         else:

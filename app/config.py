@@ -15,14 +15,14 @@ import typing
 from pathlib import Path
 from typing import Any, TypeVar
 
-from drivers.ros2.keys import KeyStyle
-from drivers.ros2.topics import TopicNames
-from pipelines.ball.acd import AcdConfig
-from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.odm import OdmConfig
-from pipelines.ball.pipeline import BallPipelineConfig
-from pipelines.ball.tracker import TrackerConfig
-from pipelines.follow.pipeline import FollowConfig
+from tracklens.drivers.ros2.keys import KeyStyle
+from tracklens.drivers.ros2.topics import TopicNames
+from tracklens.pipelines.ball.acd import AcdConfig
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.odm import OdmConfig
+from tracklens.pipelines.ball.pipeline import BallPipelineConfig
+from tracklens.pipelines.ball.tracker import TrackerConfig
+from tracklens.pipelines.follow.pipeline import FollowConfig
 
 T = TypeVar("T")
 

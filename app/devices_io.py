@@ -15,14 +15,14 @@ from collections.abc import AsyncIterator, Callable
 from pathlib import Path
 from typing import Any
 
-from app.errors import UserError
-from app.health import Health
-from app.live import LiveInbox
-from drivers.camera import CameraDevice, CameraOpenError, CameraReadError
-from drivers.devices import DeviceSpec
-from drivers.messages import PanTiltCommand, VelocityCommand
-from drivers.serial.base import BaseLink, BaseProtocolError
-from drivers.serial.scip import ScipError, UrgLaser
+from tracklens.app.errors import UserError
+from tracklens.app.health import Health
+from tracklens.app.live import LiveInbox
+from tracklens.drivers.camera import CameraDevice, CameraOpenError, CameraReadError
+from tracklens.drivers.devices import DeviceSpec
+from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
+from tracklens.drivers.serial.base import BaseLink, BaseProtocolError
+from tracklens.drivers.serial.scip import ScipError, UrgLaser
 
 FAULT_BACKOFF_S = 0.05
 FILE_FPS = 30.0  # a video file read as a camera, when the spec names no fps

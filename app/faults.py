@@ -36,11 +36,16 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
-from app.checks import check_stream
-from drivers.messages import SENSOR_MESSAGES, CameraFrame, LaserScan, Odometry, PanTiltState
-from drivers.ros2.topics import RawMessage
-from drivers.ros2.types import COMPRESSED_IMAGE, TYPESTORE
+from tracklens.app.checks import check_stream
+from tracklens.drivers.messages import (
+    SENSOR_MESSAGES,
+    CameraFrame,
+    LaserScan,
+    Odometry,
+    PanTiltState,
+)
+from tracklens.drivers.ros2.topics import RawMessage
+from tracklens.drivers.ros2.types import COMPRESSED_IMAGE, TYPESTORE
 
 MESSAGE_FAULTS = (
     "drop",

@@ -10,8 +10,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.disk_guard import GuardedFile
-from pipelines.follow.result import CameraView, FollowStepResult
+from tracklens.app.disk_guard import GuardedFile
+from tracklens.pipelines.follow.result import CameraView, FollowStepResult
 
 CAMERA_IDS = ("left", "right")
 CAMERA_COLUMNS = ("detected", "u", "v", "pixels", "pan_deg", "tilt_deg", "grid")

@@ -29,13 +29,12 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-
-from app.follow_csv import FollowTracksWriter, TruthRow
-from app.health import Health
-from app.live import LinkEvent
-from app.rerun_sink import RerunSink
-from blueprints.follow import CameraLayout, FollowTruthView, LaserView
-from drivers.messages import (
+from tracklens.app.follow_csv import FollowTracksWriter, TruthRow
+from tracklens.app.health import Health
+from tracklens.app.live import LinkEvent
+from tracklens.app.rerun_sink import RerunSink
+from tracklens.blueprints.follow import CameraLayout, FollowTruthView, LaserView
+from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
     Odometry,
@@ -43,7 +42,7 @@ from drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
-from pipelines.follow.result import FollowState, FollowStepResult
+from tracklens.pipelines.follow.result import FollowState, FollowStepResult
 
 STALE_NS = 200_000_000  # a camera frame pair or a laser scan older than this is stale
 
@@ -424,7 +423,7 @@ def make_log_fn(
     layouts: tuple[CameraLayout, ...], frames: Any = None
 ) -> Callable[[Any, Any], None]:
     """The sink's log function for FollowRun's items (`frames`: a blueprints.video.FrameLogger)."""
-    from blueprints import follow as follow_blueprint
+    from tracklens.blueprints import follow as follow_blueprint
 
     def log(rec: Any, item: Any) -> None:
         result, images, laser, truth, events = item

@@ -20,7 +20,7 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import Any
 
-from drivers.messages import CameraFrame
+from tracklens.drivers.messages import CameraFrame
 
 QUEUE_LENGTH = 32
 TICK_S = 0.05

@@ -14,12 +14,12 @@ import contextlib
 from collections.abc import Iterable
 from typing import Any
 
-from app.progress import Progress
-from app.signals import stop_on_signals
-from drivers.messages import SENSOR_MESSAGES
-from drivers.recording import McapRecorder
-from drivers.ros2.topics import RawMessage, Ros2Codec
-from drivers.zenoh_link import ZenohLink
+from tracklens.app.progress import Progress
+from tracklens.app.signals import stop_on_signals
+from tracklens.drivers.messages import SENSOR_MESSAGES
+from tracklens.drivers.recording import McapRecorder
+from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.zenoh_link import ZenohLink
 
 
 def write(recorder: McapRecorder, raw: RawMessage, progress: Progress) -> None:

@@ -21,8 +21,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-
-from app.viewer_link import Introduction, Recording, ViewerLink, check_url
+from tracklens.app.viewer_link import Introduction, Recording, ViewerLink, check_url
 
 log = logging.getLogger(__name__)
 

@@ -7,15 +7,15 @@ import argparse
 import asyncio
 import sys
 
-from app.config import ConfigError, load_ros_config
-from app.errors import UserError
-from app.progress import Progress
-from app.sources import SourceSpec
-from drivers.zenoh_link import DEFAULT_ENDPOINT
+from tracklens.app.config import ConfigError, load_ros_config
+from tracklens.app.errors import UserError
+from tracklens.app.progress import Progress
+from tracklens.app.sources import SourceSpec
+from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT
 
 
 def _ros(args: argparse.Namespace):
-    from drivers.ros2.topics import Ros2Codec
+    from tracklens.drivers.ros2.topics import Ros2Codec
 
     try:
         ros = load_ros_config(args.config)
@@ -25,9 +25,9 @@ def _ros(args: argparse.Namespace):
 
 
 def sim_robot_command(args: argparse.Namespace) -> int:
-    from app.ros_io import link_name, open_link
-    from app.sim_robot import serve, simulator_for
-    from drivers.sim import DEFAULT_SCENARIO
+    from tracklens.app.ros_io import link_name, open_link
+    from tracklens.app.sim_robot import serve, simulator_for
+    from tracklens.drivers.sim import DEFAULT_SCENARIO
 
     scenario = args.scenario or DEFAULT_SCENARIO
     try:
@@ -63,10 +63,10 @@ def sim_robot_command(args: argparse.Namespace) -> int:
 
 
 def record_command(args: argparse.Namespace) -> int:
-    from app.record import record_stream, record_zenoh
-    from app.ros_io import link_name, open_link
-    from app.sim_robot import simulator_for
-    from drivers.recording import McapRecorder
+    from tracklens.app.record import record_stream, record_zenoh
+    from tracklens.app.ros_io import link_name, open_link
+    from tracklens.app.sim_robot import simulator_for
+    from tracklens.drivers.recording import McapRecorder
 
     try:
         spec = SourceSpec.parse(args.source, "")

@@ -14,15 +14,15 @@ from collections.abc import AsyncIterator, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-from app import health as h
-from app.config import RosConfig
-from app.errors import UserError
-from app.health import Health
-from app.live import LinkEvent, LiveInbox
-from drivers.messages import PanTiltCommand, VelocityCommand
-from drivers.ros2.codec import DecodeError
-from drivers.ros2.topics import RawMessage, Ros2Codec
-from drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
+from tracklens.app import health as h
+from tracklens.app.config import RosConfig
+from tracklens.app.errors import UserError
+from tracklens.app.health import Health
+from tracklens.app.live import LinkEvent, LiveInbox
+from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
+from tracklens.drivers.ros2.codec import DecodeError
+from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
 
 
 def open_link(args: argparse.Namespace, ros: RosConfig, name: str, **listen) -> ZenohLink:
@@ -101,7 +101,7 @@ class ZenohCommands:
 
 def check_recording(path: Path) -> dict:
     """The recording's summary, or a UserError naming what is wrong with the file."""
-    from drivers.recording import RecordingError, recording_summary
+    from tracklens.drivers.recording import RecordingError, recording_summary
 
     try:
         return recording_summary(path)
@@ -133,7 +133,7 @@ def decoded(raws: Iterable[RawMessage], codec: Ros2Codec, health: Health) -> Ite
 def recorded_messages(path: Path, codec: Ros2Codec, health: Health | None = None) -> Iterator[Any]:
     """A recording's messages, decoded in log-time order (see `decoded`); a cut file ends the
     replay with an event saying where."""
-    from drivers.recording import RecordingError, read_recording
+    from tracklens.drivers.recording import RecordingError, read_recording
 
     health = health or Health()
     last = [0]

@@ -19,19 +19,18 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from app.health import Health
-from app.live import LinkEvent
-from app.rerun_sink import RerunSink
-from app.signals import stop_on_signals
-from app.tracks_csv import TracksWriter
-from blueprints.ball import BallTruthView
-from drivers.messages import CameraFrame, Odometry, VelocityCommand
-from drivers.sim import BallTruth
-from pipelines.ball.gaze import GazeConfig, turn_rate
-from pipelines.ball.pipeline import BallPipeline
-from pipelines.ball.result import BallFrameResult, TrackState
-from pipelines.odometry import OdometryReading
+from tracklens.app.health import Health
+from tracklens.app.live import LinkEvent
+from tracklens.app.rerun_sink import RerunSink
+from tracklens.app.signals import stop_on_signals
+from tracklens.app.tracks_csv import TracksWriter
+from tracklens.blueprints.ball import BallTruthView
+from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
+from tracklens.drivers.sim import BallTruth
+from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
+from tracklens.pipelines.ball.pipeline import BallPipeline
+from tracklens.pipelines.ball.result import BallFrameResult, TrackState
+from tracklens.pipelines.odometry import OdometryReading
 
 STALE_NS = 200_000_000  # odometry or camera older than this is stale: the robot stops
 

@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from app import __version__
-from app import health as h
-from app.checks import InputChecks, checked
-from app.config import (
+from tracklens.app import __version__
+from tracklens.app import health as h
+from tracklens.app.checks import InputChecks, checked
+from tracklens.app.config import (
     ConfigError,
     RosConfig,
     WorldConfig,
@@ -23,20 +23,20 @@ from app.config import (
     load_ros_config,
     load_world,
 )
-from app.errors import UserError
-from app.health import Health
-from app.progress import Progress, counted
-from app.rerun_sink import RerunSink, open_recording
-from app.runner import BallRun, RunSummary, SourceError, run
-from app.sources import SourceSpec, pinhole_from_sim, replay
-from app.tracks_csv import TracksWriter
-from app.viewing import config_properties, report_drops, start_viewers
-from blueprints import ball as ball_blueprint
-from blueprints.video import FrameLogger
-from drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, DEFAULT_SCENARIO, BallSimulator
-from drivers.video import VideoFileSource, VideoOpenError
-from pipelines.ball.background import BACKGROUND_COLOURS
-from pipelines.ball.pipeline import BallPipeline
+from tracklens.app.errors import UserError
+from tracklens.app.health import Health
+from tracklens.app.progress import Progress, counted
+from tracklens.app.rerun_sink import RerunSink, open_recording
+from tracklens.app.runner import BallRun, RunSummary, SourceError, run
+from tracklens.app.sources import SourceSpec, pinhole_from_sim, replay
+from tracklens.app.tracks_csv import TracksWriter
+from tracklens.app.viewing import config_properties, report_drops, start_viewers
+from tracklens.blueprints import ball as ball_blueprint
+from tracklens.blueprints.video import FrameLogger
+from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, DEFAULT_SCENARIO, BallSimulator
+from tracklens.drivers.video import VideoFileSource, VideoOpenError
+from tracklens.pipelines.ball.background import BACKGROUND_COLOURS
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 APPLICATION_ID = "tracklens"
 
@@ -162,8 +162,8 @@ def _ros_streams(
     """For a zenoh, recorded or local-device source: (messages, the live source, the command
     port)."""
     if spec.kind == "devices":
-        from app.devices_io import BaseCommands, DeviceSource
-        from drivers.devices import parse_device_spec
+        from tracklens.app.devices_io import BaseCommands, DeviceSource
+        from tracklens.drivers.devices import parse_device_spec
 
         try:
             devices = DeviceSource(parse_device_spec(spec.target), health=health)
@@ -171,7 +171,7 @@ def _ros_streams(
             raise UserError(str(e)) from None
         commands = BaseCommands(devices.base) if devices.base is not None else None
         return devices.messages(), devices, commands
-    from app.ros_io import (
+    from tracklens.app.ros_io import (
         ZenohCommands,
         ZenohSource,
         check_recording,
@@ -179,7 +179,7 @@ def _ros_streams(
         open_link,
         recorded_messages,
     )
-    from drivers.ros2.topics import Ros2Codec
+    from tracklens.drivers.ros2.topics import Ros2Codec
 
     ros: RosConfig = load_ros_config(args.config)
     if getattr(args, "robot", None):  # one robot of a team: its topics under its namespace
@@ -370,7 +370,7 @@ def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]
 def follow_defaults(info: Any) -> dict[str, Any]:
     """The FollowConfig values a run takes from the app and the scenario (its ScenarioInfo):
     the stale limits, and the target's colour where the scenario makes it known."""
-    from app.follow_run import STALE_NS
+    from tracklens.app.follow_run import STALE_NS
 
     timeout_s = STALE_NS / 1e9
     defaults: dict[str, Any] = {"laser_timeout_s": timeout_s, "camera_timeout_s": timeout_s}
@@ -381,14 +381,18 @@ def follow_defaults(info: Any) -> dict[str, Any]:
 
 
 def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
-    from app.follow_csv import FollowTracksWriter
-    from app.follow_run import FollowRun, make_log_fn
-    from app.sources import follow_cameras_from_sim, follow_layouts_from_sim, follow_readers
-    from blueprints import follow as follow_blueprint
-    from pipelines.follow.pipeline import FollowPipeline
+    from tracklens.app.follow_csv import FollowTracksWriter
+    from tracklens.app.follow_run import FollowRun, make_log_fn
+    from tracklens.app.sources import (
+        follow_cameras_from_sim,
+        follow_layouts_from_sim,
+        follow_readers,
+    )
+    from tracklens.blueprints import follow as follow_blueprint
+    from tracklens.pipelines.follow.pipeline import FollowPipeline
 
     try:
-        from drivers.sim.indoor import (
+        from tracklens.drivers.sim.indoor import (
             DEFAULT_FOLLOW_SCENARIO,
             FOLLOW_SCENARIOS,
             FollowSimulator,

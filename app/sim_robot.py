@@ -16,13 +16,13 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.live import stream_of
-from app.progress import Progress
-from app.signals import stop_on_signals
-from drivers.messages import SENSOR_MESSAGES, CameraFrame, PanTiltCommand, VelocityCommand
-from drivers.ros2.codec import DecodeError
-from drivers.ros2.topics import RawMessage, Ros2Codec
-from drivers.zenoh_link import ZenohLink
+from tracklens.app.live import stream_of
+from tracklens.app.progress import Progress
+from tracklens.app.signals import stop_on_signals
+from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, PanTiltCommand, VelocityCommand
+from tracklens.drivers.ros2.codec import DecodeError
+from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.zenoh_link import ZenohLink
 
 BASE_TIMEOUT_S = 0.5  # the base's own watchdog: no velocity command for this long, it stops
 LATE_S = 0.1  # a frame rendered this late (an overloaded machine) is not sent
@@ -42,8 +42,8 @@ class RobotSummary:
 
 def simulator_for(scenario: str, seed: int, **ball: Any) -> Any:
     """The ball or the indoor simulator, by the scenario's name."""
-    from drivers.sim import SCENARIOS, BallSimulator
-    from drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
+    from tracklens.drivers.sim import SCENARIOS, BallSimulator
+    from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
 
     if scenario in SCENARIOS:
         return BallSimulator(scenario, seed=seed, **ball)

@@ -25,16 +25,16 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.live import stream_of
-from app.progress import Progress
-from app.signals import stop_on_signals
-from drivers.messages import SENSOR_MESSAGES
-from drivers.ros2.topics import Ros2Codec
-from drivers.sim import DEFAULT_CAMERA, BallSimulator, BallTruth
-from drivers.sim.team import build_team, robot_names
-from drivers.team_link import TruthPublisher
-from drivers.team_message import SimBallTruth
-from drivers.zenoh_link import ZenohLink
+from tracklens.app.live import stream_of
+from tracklens.app.progress import Progress
+from tracklens.app.signals import stop_on_signals
+from tracklens.drivers.messages import SENSOR_MESSAGES
+from tracklens.drivers.ros2.topics import Ros2Codec
+from tracklens.drivers.sim import DEFAULT_CAMERA, BallSimulator, BallTruth
+from tracklens.drivers.sim.team import build_team, robot_names
+from tracklens.drivers.team_link import TruthPublisher
+from tracklens.drivers.team_message import SimBallTruth
+from tracklens.drivers.zenoh_link import ZenohLink
 
 DEFAULT_TEAM_FPS = 10.0
 
@@ -138,7 +138,7 @@ async def serve_team(
 
 def _wait_for_trackers(router: ZenohLink, n: int, timeout_s: float = 60.0) -> None:
     """Hold the simulator's clock until `n` trackers are alive (so none misses the start)."""
-    from app.errors import UserError
+    from tracklens.app.errors import UserError
 
     alive: set[str] = set()
     changed = threading.Condition()
@@ -157,10 +157,10 @@ def _wait_for_trackers(router: ZenohLink, n: int, timeout_s: float = 60.0) -> No
 
 def sim_team_command(args: Any) -> int:
     """`tracklens sim-team`: a router on `--listen`, a peer session per robot connected to it."""
-    from app.config import ConfigError, load_ros_config
-    from app.errors import UserError
-    from drivers.ros2.keys import KeyStyle
-    from drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLinkError, session_config
+    from tracklens.app.config import ConfigError, load_ros_config
+    from tracklens.app.errors import UserError
+    from tracklens.drivers.ros2.keys import KeyStyle
+    from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLinkError, session_config
 
     try:
         sims = team_simulators(args.scenario, args.robots, args.seed, args.fps)

@@ -13,9 +13,9 @@ import time
 from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
 
-from drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
-from drivers.sim import BallTruth, SimCamera
-from pipelines.ball.ground_plane import PinholeCamera
+from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
+from tracklens.drivers.sim import BallTruth, SimCamera
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 SimMessage = CameraFrame | Odometry | BallTruth
 YIELD_EVERY = 8  # let the event loop breathe (signals, other tasks) every few messages
@@ -87,7 +87,7 @@ async def replay(messages: Iterable[SimMessage], *, realtime: bool = False) -> A
 
 def follow_cameras_from_sim(specs) -> tuple:
     """The pipeline's CameraGeometry of each simulated pan/tilt camera (PanTiltCameraSpec)."""
-    from pipelines.follow.pipeline import CameraGeometry
+    from tracklens.pipelines.follow.pipeline import CameraGeometry
 
     return tuple(
         CameraGeometry(
@@ -111,16 +111,16 @@ def follow_cameras_from_sim(specs) -> tuple:
 
 def follow_layouts_from_sim(specs) -> tuple:
     """How the blueprint draws each camera (image size, mount)."""
-    from blueprints.follow import CameraLayout
+    from tracklens.blueprints.follow import CameraLayout
 
     return tuple(CameraLayout(s.camera_id, s.width, s.height, s.x_m, s.y_m) for s in specs)
 
 
 def follow_readers():
     """Converters from drivers messages to the follower's readings: (pan/tilt, laser, odometry)."""
-    from pipelines.follow.laser import LaserReading
-    from pipelines.follow.pipeline import PanTiltReading
-    from pipelines.odometry import OdometryReading
+    from tracklens.pipelines.follow.laser import LaserReading
+    from tracklens.pipelines.follow.pipeline import PanTiltReading
+    from tracklens.pipelines.odometry import OdometryReading
 
     def pan_tilt(m: PanTiltState) -> PanTiltReading:
         return PanTiltReading(m.stamp_ns, m.camera_id, m.pan, m.tilt, m.ok)

@@ -17,19 +17,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
-from app.runner import BallRun
-from app.team_csv import TeamTracksWriter
-from blueprints import team as team_blueprint
-from drivers.messages import CameraFrame, Odometry
-from drivers.team_link import TeamLink
-from drivers.team_message import SimBallTruth, TeamBallMessage
-from pipelines.ball.pose_drift import PoseDrift
-from pipelines.ball.result import BallFrameResult, TrackState
-from pipelines.ball.team import Estimate, to_field
-from pipelines.ball.team_fusion import TeamFusion, TeamFusionResult, Verdict
-from pipelines.ball.tracker import extrapolate
-from pipelines.odometry import OdometryReading
+from tracklens.app.runner import BallRun
+from tracklens.app.team_csv import TeamTracksWriter
+from tracklens.blueprints import team as team_blueprint
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.team_link import TeamLink
+from tracklens.drivers.team_message import SimBallTruth, TeamBallMessage
+from tracklens.pipelines.ball.pose_drift import PoseDrift
+from tracklens.pipelines.ball.result import BallFrameResult, TrackState
+from tracklens.pipelines.ball.team import Estimate, to_field
+from tracklens.pipelines.ball.team_fusion import TeamFusion, TeamFusionResult, Verdict
+from tracklens.pipelines.ball.tracker import extrapolate
+from tracklens.pipelines.odometry import OdometryReading
 
 OWN_STATES = (TrackState.TRACKING, TrackState.COASTING)
 TRUTHS_KEPT = 90

@@ -9,15 +9,15 @@ from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
 from typing import Any
 
-from app.errors import UserError
-from app.runner import RunSummary
-from app.session import BallSession, prepare_ball_run
-from app.team_csv import TeamTracksWriter
-from app.team_run import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
-from blueprints import team as team_blueprint
-from drivers.team_link import TeamLink, check_robot_name
-from drivers.team_message import TeamBallMessage, TeamMessageError
-from drivers.zenoh_link import DEFAULT_ENDPOINT
+from tracklens.app.errors import UserError
+from tracklens.app.runner import RunSummary
+from tracklens.app.session import BallSession, prepare_ball_run
+from tracklens.app.team_csv import TeamTracksWriter
+from tracklens.app.team_run import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
+from tracklens.blueprints import team as team_blueprint
+from tracklens.drivers.team_link import TeamLink, check_robot_name
+from tracklens.drivers.team_message import TeamBallMessage, TeamMessageError
+from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT
 
 
 class TeamMode:

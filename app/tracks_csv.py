@@ -6,8 +6,8 @@ import csv
 from collections.abc import Callable
 from pathlib import Path
 
-from app.disk_guard import GuardedFile
-from pipelines.ball.result import BallFrameResult
+from tracklens.app.disk_guard import GuardedFile
+from tracklens.pipelines.ball.result import BallFrameResult
 
 COLUMNS = (
     "frame", "stamp_ns", "detected", "u", "v", "radius_px", "x_m", "y_m",

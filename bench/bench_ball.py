@@ -20,16 +20,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rerun as rr
-
-from app.sources import pinhole_from_sim
-from blueprints import ball as ball_blueprint
-from drivers.messages import CameraFrame, Odometry
-from drivers.sim import BallSimulator, BallTruth
-from pipelines.ball.acd import AcdConfig, detect_colour
-from pipelines.ball.odm import OdmConfig, detect_ball
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
-from pipelines.ball.tracker import BallTracker, TrackerConfig
-from pipelines.odometry import OdometryReading
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.blueprints import ball as ball_blueprint
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.sim import BallSimulator, BallTruth
+from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
+from tracklens.pipelines.odometry import OdometryReading
 
 
 def percentiles(samples_s: list[float]) -> str:

@@ -20,9 +20,9 @@ import cv2
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipelines.ball.acd import AcdConfig, HueInterval, detect_colour
-from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.odm import OdmConfig, detect_ball
+from tracklens.pipelines.ball.acd import AcdConfig, HueInterval, detect_colour
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 SIM_CAMERA = PinholeCamera(640, 480, 320.0, 320.0, 320.0, 240.0, 0.80, 40.0)
@@ -38,7 +38,7 @@ def best_ms(fn, repeat: int) -> float:
 
 
 def sim_frames():
-    from drivers.sim import render_still
+    from tracklens.drivers.sim import render_still
 
     frames = []
     for i, (d, hue) in enumerate(((1.0, 0), (3.0, 20), (6.0, 110), (2.0, 150), (4.0, 170))):

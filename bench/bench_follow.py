@@ -17,11 +17,20 @@ from collections.abc import Callable
 
 import cv2
 import numpy as np
-
-from pipelines.follow.hsi import to_hsi
-from pipelines.follow.laser import Avoider, LaserConfig, LaserReading, SectorSplitter
-from pipelines.follow.pipeline import CameraGeometry, FollowConfig, FollowPipeline, PanTiltReading
-from pipelines.follow.region_growing import ColourModel, GrowConfig, find_seed_pixel, grow_region
+from tracklens.pipelines.follow.hsi import to_hsi
+from tracklens.pipelines.follow.laser import Avoider, LaserConfig, LaserReading, SectorSplitter
+from tracklens.pipelines.follow.pipeline import (
+    CameraGeometry,
+    FollowConfig,
+    FollowPipeline,
+    PanTiltReading,
+)
+from tracklens.pipelines.follow.region_growing import (
+    ColourModel,
+    GrowConfig,
+    find_seed_pixel,
+    grow_region,
+)
 
 SHIRT_BGR = (150, 60, 170)  # hue about 325, intensity about 127
 TROUSERS_BGR = (90, 60, 40)

@@ -20,12 +20,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rerun as rr
-
-from blueprints import ball
-from pipelines.ball.acd import AcdResult, Candidate, HueInterval
-from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.odm import Detection, OdmResult
-from pipelines.ball.result import BallFrameResult, Innovation, TrackEstimate, TrackState
+from tracklens.blueprints import ball
+from tracklens.pipelines.ball.acd import AcdResult, Candidate, HueInterval
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.odm import Detection, OdmResult
+from tracklens.pipelines.ball.result import BallFrameResult, Innovation, TrackEstimate, TrackState
 
 W, H = 640, 480
 

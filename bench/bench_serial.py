@@ -8,9 +8,15 @@ from __future__ import annotations
 
 import time
 
-from drivers.messages import Odometry
-from drivers.serial.base import format_odometry, parse_line
-from drivers.serial.scip import UrgLaser, UrgParameters, parse_response, scan_from_response
+from tracklens.drivers.messages import Odometry
+from tracklens.drivers.serial.base import format_odometry, parse_line
+from tracklens.drivers.serial.scip import (
+    UrgLaser,
+    UrgParameters,
+    parse_response,
+    scan_from_response,
+)
+
 from tests.serial_peers import FakeUrg, PtyPeer
 
 REPEATS = 2000

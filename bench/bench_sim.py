@@ -16,10 +16,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from drivers.messages import CameraFrame
-from drivers.sim import SCENARIOS, BallSimulator
-from drivers.sim.lighting import LightDrift
-from drivers.sim.noise import noise_frames
+from tracklens.drivers.messages import CameraFrame
+from tracklens.drivers.sim import SCENARIOS, BallSimulator
+from tracklens.drivers.sim.lighting import LightDrift
+from tracklens.drivers.sim.noise import noise_frames
 
 SECONDS = 6.0
 

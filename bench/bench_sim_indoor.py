@@ -19,10 +19,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from drivers.messages import PanTiltCommand, PanTiltState, VelocityCommand
-from drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator, FollowTruth
-from drivers.sim.indoor.camera import camera_pose
-from drivers.sim.indoor.render import person_frame
+from tracklens.drivers.messages import PanTiltCommand, PanTiltState, VelocityCommand
+from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator, FollowTruth
+from tracklens.drivers.sim.indoor.camera import camera_pose
+from tracklens.drivers.sim.indoor.render import person_frame
 
 SECONDS = 8.0
 

@@ -17,13 +17,12 @@ import time
 from collections import defaultdict
 
 import numpy as np
-
-from blueprints.video import VIDEO_MODES, FrameLogger
-from drivers.messages import CameraFrame
+from tracklens.blueprints.video import VIDEO_MODES, FrameLogger
+from tracklens.drivers.messages import CameraFrame
 
 
 def ball_frames(n: int) -> dict[str, list[np.ndarray]]:
-    from drivers.sim import DEFAULT_SCENARIO, BallSimulator
+    from tracklens.drivers.sim import DEFAULT_SCENARIO, BallSimulator
 
     images = []
     for message in BallSimulator(DEFAULT_SCENARIO).stream():
@@ -35,7 +34,7 @@ def ball_frames(n: int) -> dict[str, list[np.ndarray]]:
 
 
 def follow_frames(n: int) -> dict[str, list[np.ndarray]]:
-    from drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FollowSimulator
+    from tracklens.drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FollowSimulator
 
     out: dict[str, list[np.ndarray]] = defaultdict(list)
     for message in FollowSimulator(DEFAULT_FOLLOW_SCENARIO).stream():

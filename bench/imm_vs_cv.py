@@ -25,14 +25,13 @@ from itertools import pairwise
 
 import cv2
 import numpy as np
-
-from app.sources import pinhole_from_sim
-from drivers.messages import CameraFrame, Odometry
-from drivers.sim import BallSimulator, BallTruth
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, make_tracker
-from pipelines.ball.result import BallFrameResult
-from pipelines.ball.tracker import TrackerConfig
-from pipelines.odometry import OdometryReading
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.sim import BallSimulator, BallTruth
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, make_tracker
+from tracklens.pipelines.ball.result import BallFrameResult
+from tracklens.pipelines.ball.tracker import TrackerConfig
+from tracklens.pipelines.odometry import OdometryReading
 
 MODELS = ("cv", "imm")
 MANOEUVRE_DV = 0.2  # m/s of truth velocity change in one frame: a kick or a stop

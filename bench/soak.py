@@ -29,20 +29,20 @@ import traceback
 from collections import Counter
 from pathlib import Path
 
-from app.checks import InputChecks, checked
-from app.faults import Fault, FaultInjector, repeated
-from app.health import Health
-from app.live import LinkEvent, LiveInbox
-from app.rerun_sink import RerunSink, open_recording
-from app.ros_io import decoded
-from app.runner import STALE_NS, BallRun
-from app.sources import pinhole_from_sim
-from app.tracks_csv import TracksWriter
-from blueprints import ball as ball_blueprint
-from drivers.messages import SENSOR_MESSAGES, CameraFrame, VelocityCommand
-from drivers.ros2.topics import Ros2Codec
-from drivers.sim import BallSimulator
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.app.checks import InputChecks, checked
+from tracklens.app.faults import Fault, FaultInjector, repeated
+from tracklens.app.health import Health
+from tracklens.app.live import LinkEvent, LiveInbox
+from tracklens.app.rerun_sink import RerunSink, open_recording
+from tracklens.app.ros_io import decoded
+from tracklens.app.runner import STALE_NS, BallRun
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.app.tracks_csv import TracksWriter
+from tracklens.blueprints import ball as ball_blueprint
+from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, VelocityCommand
+from tracklens.drivers.ros2.topics import Ros2Codec
+from tracklens.drivers.sim import BallSimulator
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 
 IMAGE_TOPIC = "camera/image_raw/compressed"
 WARM_UP_S = 30.0

@@ -13,13 +13,12 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-
-from app.sources import pinhole_from_sim
-from drivers.messages import CameraFrame, Odometry
-from drivers.sim import BallSimulator, BallTruth
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
-from pipelines.ball.result import TrackState
-from pipelines.odometry import OdometryReading
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.sim import BallSimulator, BallTruth
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.result import TrackState
+from tracklens.pipelines.odometry import OdometryReading
 
 COLOURS = {
     "red": 0,

@@ -12,15 +12,14 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from app.config import WorldConfig, load_pipeline_config
-from app.sim_team import _merged, field_truth, team_simulators
-from app.sources import pinhole_from_sim
-from app.team_run import TeamBallRun, TeamHeard
-from drivers.sim import BallTruth
-from drivers.sim.team import TEAM_SCENARIOS
-from drivers.team_message import TeamBallMessage, decode_estimate, encode_estimate
-from pipelines.ball.pipeline import BallPipeline
+from tracklens.app.config import WorldConfig, load_pipeline_config
+from tracklens.app.sim_team import _merged, field_truth, team_simulators
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.app.team_run import TeamBallRun, TeamHeard
+from tracklens.drivers.sim import BallTruth
+from tracklens.drivers.sim.team import TEAM_SCENARIOS
+from tracklens.drivers.team_message import TeamBallMessage, decode_estimate, encode_estimate
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 FPS = 10.0
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "tuning" / "team.toml"

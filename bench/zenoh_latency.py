@@ -22,12 +22,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-
-from drivers.messages import CameraFrame, LaserScan, Odometry
-from drivers.ros2.keys import KeyStyle
-from drivers.ros2.topics import RawMessage, Ros2Codec
-from drivers.sim import BallSimulator
-from drivers.zenoh_link import ZenohLink, session_config
+from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry
+from tracklens.drivers.ros2.keys import KeyStyle
+from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.sim import BallSimulator
+from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
 
 def restamped(raw: RawMessage, stamp_ns: int) -> RawMessage:
@@ -72,7 +71,7 @@ def main() -> None:
     link.subscribe(codec.publications(), on_command)
     link.announce("robot")
     outputs = ["--save", args.save] if args.save else ["--no-rerun"]
-    command = [sys.executable, "-m", "app.cli", "run", "--source", "zenoh"]
+    command = [sys.executable, "-m", "tracklens.app.cli", "run", "--source", "zenoh"]
     command += ["--zenoh-connect", endpoint]
     tracker = subprocess.Popen(
         [*command, *outputs],

@@ -17,10 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-
-from blueprints.archetypes import default_blueprint, scalar_or_clear, ui_radius
-from blueprints.ball.layout import ball_view
-from blueprints.common import covariance_ellipse
+from tracklens.blueprints.archetypes import default_blueprint, scalar_or_clear, ui_radius
+from tracklens.blueprints.ball.layout import ball_view
+from tracklens.blueprints.common import covariance_ellipse
 
 ROOT = "ball/team"
 FIELD = f"{ROOT}/field"

@@ -17,8 +17,7 @@ from typing import Any
 
 import numpy as np
 import rerun as rr
-
-from blueprints.archetypes import CLEAR, encode_jpeg
+from tracklens.blueprints.archetypes import CLEAR, encode_jpeg
 
 VIDEO_MODES = ("jpeg", "h264", "raw")
 DEFAULT_FPS = 30

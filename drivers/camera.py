@@ -13,8 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import cv2
-
-from drivers.messages import CameraFrame
+from tracklens.drivers.messages import CameraFrame
 
 
 class CameraOpenError(Exception):

@@ -12,8 +12,7 @@ import re
 from collections.abc import Callable
 
 import zenoh
-
-from drivers.team_message import (
+from tracklens.drivers.team_message import (
     SimBallTruth,
     TeamBallMessage,
     TeamMessageError,
@@ -22,7 +21,7 @@ from drivers.team_message import (
     encode_estimate,
     encode_truth,
 )
-from drivers.zenoh_link import ALIVE_PREFIX
+from tracklens.drivers.zenoh_link import ALIVE_PREFIX
 
 TEAM_PREFIX = "team"
 TRUTH_KEY = "sim/ball/truth"

@@ -7,8 +7,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
-
-from drivers.messages import CameraFrame
+from tracklens.drivers.messages import CameraFrame
 
 # FFmpeg prints its own complaints to stderr; this module reports failures itself, once.
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")

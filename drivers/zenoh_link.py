@@ -16,16 +16,15 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 import zenoh
-
-from drivers.ros2.keys import (
+from tracklens.drivers.ros2.keys import (
     KeyStyle,
     parse_rmw_attachment,
     rmw_attachment,
     subscribe_key,
     topic_key,
 )
-from drivers.ros2.topics import RawMessage
-from drivers.ros2.types import COMPRESSED_IMAGE, IMAGE
+from tracklens.drivers.ros2.topics import RawMessage
+from tracklens.drivers.ros2.types import COMPRESSED_IMAGE, IMAGE
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 ALIVE_PREFIX = "tracklens/alive"  # liveliness: tracklens/alive/<role>/<name>

@@ -18,10 +18,9 @@ from collections import deque
 from typing import Protocol
 
 import numpy as np
-
-from drivers.messages import Odometry, VelocityCommand
-from drivers.serial import base
-from drivers.serial.scip import TIMESTAMP_WRAP_MS, encode_chars, scip_checksum
+from tracklens.drivers.messages import Odometry, VelocityCommand
+from tracklens.drivers.serial import base
+from tracklens.drivers.serial.scip import TIMESTAMP_WRAP_MS, encode_chars, scip_checksum
 
 
 class FakeDevice(Protocol):

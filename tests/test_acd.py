@@ -6,8 +6,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-
-from pipelines.ball.acd import (
+from tracklens.pipelines.ball.acd import (
     AcdConfig,
     AcdResult,
     HueInterval,
@@ -16,13 +15,13 @@ from pipelines.ball.acd import (
     hue_distance,
     hue_windows,
 )
-from pipelines.ball.background import (
+from tracklens.pipelines.ball.background import (
     BACKGROUND_COLOURS,
     background_mask,
     foreground_mask,
     remove_background,
 )
-from pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 SIM_CAMERA = PinholeCamera(640, 480, 320.0, 320.0, 320.0, 240.0, 0.80, 40.0)
 BALL_RADIUS_M = 0.11
@@ -241,7 +240,9 @@ BALL_HUES = (0, 8, 16, 24, 32, 96, 104, 112, 120, 132, 144, 156, 168, 176)
 
 @pytest.fixture(scope="module")
 def render():
-    sim = pytest.importorskip("drivers.sim", reason="the simulator (drivers.sim) is not there")
+    sim = pytest.importorskip(
+        "tracklens.drivers.sim", reason="the simulator (drivers.sim) is not there"
+    )
     return sim.render_still
 
 

@@ -11,9 +11,8 @@ from pathlib import Path
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-
-from drivers.messages import Odometry, VelocityCommand
-from drivers.serial.base import (
+from tracklens.drivers.messages import Odometry, VelocityCommand
+from tracklens.drivers.serial.base import (
     BaseHello,
     BaseLink,
     BaseProtocolError,
@@ -23,6 +22,7 @@ from drivers.serial.base import (
     parse_command,
     parse_line,
 )
+
 from tests.serial_peers import FakeBase, PtyPeer
 
 HOST_T0 = 3_000_000_000

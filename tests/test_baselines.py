@@ -5,9 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-
-from pipelines.baselines.camshift import CamShiftConfig, CamShiftTracker
-from pipelines.baselines.hough import HoughConfig, detect_circle
+from tracklens.pipelines.baselines.camshift import CamShiftConfig, CamShiftTracker
+from tracklens.pipelines.baselines.hough import HoughConfig, detect_circle
 
 GREEN = (40, 140, 40)
 ORANGE = (0, 120, 255)

@@ -10,10 +10,9 @@ import numpy as np
 import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
-
-from app.rerun_sink import RerunSink, open_recording
-from blueprints import ball
-from blueprints.common import (
+from tracklens.app.rerun_sink import RerunSink, open_recording
+from tracklens.blueprints import ball
+from tracklens.blueprints.common import (
     CHI2_2_LOWER_95,
     CHI2_2_UPPER_95,
     circle_polygon,
@@ -23,10 +22,11 @@ from blueprints.common import (
     hue_rgb,
     topdown,
 )
-from pipelines.ball.acd import AcdResult, Candidate, HueInterval
-from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.odm import Detection, OdmResult
-from pipelines.ball.result import BallFrameResult, Innovation, TrackEstimate, TrackState
+from tracklens.pipelines.ball.acd import AcdResult, Candidate, HueInterval
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.odm import Detection, OdmResult
+from tracklens.pipelines.ball.result import BallFrameResult, Innovation, TrackEstimate, TrackState
+
 from tests.rrd import Recording
 
 W, H = 320, 240

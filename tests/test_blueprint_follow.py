@@ -9,11 +9,17 @@ import cv2
 import numpy as np
 import pytest
 import rerun.blueprint as rrb
+from tracklens.app.rerun_sink import RerunSink, open_recording
+from tracklens.blueprints import follow
+from tracklens.blueprints.common import topdown
+from tracklens.pipelines.follow.result import (
+    CameraView,
+    FollowState,
+    FollowStepResult,
+    LaserSectors,
+    Seed,
+)
 
-from app.rerun_sink import RerunSink, open_recording
-from blueprints import follow
-from blueprints.common import topdown
-from pipelines.follow.result import CameraView, FollowState, FollowStepResult, LaserSectors, Seed
 from tests.rrd import Recording
 
 W, H = 320, 240
@@ -283,7 +289,7 @@ def test_the_default_blueprint_opens_on_frame(rrd):
 
 
 def test_follow_view_is_a_container_that_composes_into_tabs():
-    from blueprints import ball
+    from tracklens.blueprints import ball
 
     view = follow.follow_view()
     assert isinstance(view, rrb.Container)

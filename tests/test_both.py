@@ -11,7 +11,16 @@ from tests.test_viewing import TABS, containers
 
 
 def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -> None:
-    command = [sys.executable, "-m", "app.cli", "run", "--pipeline", "both", "--frames", "30"]
+    command = [
+        sys.executable,
+        "-m",
+        "tracklens.app.cli",
+        "run",
+        "--pipeline",
+        "both",
+        "--frames",
+        "30",
+    ]
     run = subprocess.run(
         [*command, "--scenario", "obstacles", "--save", "both.rrd"],
         cwd=tmp_path,
@@ -35,7 +44,16 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
 
 def test_an_unknown_scenario_for_both_is_a_clear_error(tmp_path: Path) -> None:
     run = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--pipeline", "both", "--scenario", "nope"],
+        [
+            sys.executable,
+            "-m",
+            "tracklens.app.cli",
+            "run",
+            "--pipeline",
+            "both",
+            "--scenario",
+            "nope",
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,

@@ -9,9 +9,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-
-from drivers.camera import CameraDevice, CameraOpenError, CameraReadError
-from drivers.video import VideoFileSource
+from tracklens.drivers.camera import CameraDevice, CameraOpenError, CameraReadError
+from tracklens.drivers.video import VideoFileSource
 
 FRAMES, W, H = 6, 64, 48
 

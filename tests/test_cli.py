@@ -10,13 +10,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-
-from app.tracks_csv import COLUMNS
+from tracklens.app.tracks_csv import COLUMNS
 
 
 def tracklens(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "app.cli", *args],
+        [sys.executable, "-m", "tracklens.app.cli", *args],
         cwd=cwd,
         capture_output=True,
         text=True,

@@ -5,8 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
-from app.config import ConfigError, load_follow_config, load_pipeline_config, load_world
+from tracklens.app.config import ConfigError, load_follow_config, load_pipeline_config, load_world
 
 REPO = Path(__file__).resolve().parents[1]
 

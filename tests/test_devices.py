@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import pytest
-
-from drivers.devices import CameraSpec, DeviceSpec, SerialSpec, parse_device_spec
+from tracklens.drivers.devices import CameraSpec, DeviceSpec, SerialSpec, parse_device_spec
 
 
 def test_device_spec_with_camera_laser_and_base() -> None:

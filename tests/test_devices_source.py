@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 
 import cv2
+from tracklens.drivers.messages import CameraFrame
+from tracklens.drivers.sim import BallSimulator
 
-from drivers.messages import CameraFrame
-from drivers.sim import BallSimulator
 from tests.serial_peers import FakeBase, FakeUrg, PtyPeer
 
 
@@ -42,7 +42,7 @@ def test_camera_laser_and_base_drive_a_run_and_the_base_gets_its_commands(tmp_pa
     base = GarbledBase(rate_hz=50.0)
     with PtyPeer(FakeUrg()) as laser, PtyPeer(base) as base_port:
         source = f"camera:{video}+laser:{laser.path}+base:{base_port.path}"
-        command = [sys.executable, "-m", "app.cli", "run", "--source", source]
+        command = [sys.executable, "-m", "tracklens.app.cli", "run", "--source", source]
         run = subprocess.run(
             [*command, "--frames", "40", "--no-rerun"],
             cwd=tmp_path,
@@ -62,7 +62,15 @@ def test_camera_laser_and_base_drive_a_run_and_the_base_gets_its_commands(tmp_pa
 
 def test_a_missing_device_is_a_clear_error(tmp_path: Path) -> None:
     run = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--source", "laser:/dev/ttyNOPE", "--no-rerun"],
+        [
+            sys.executable,
+            "-m",
+            "tracklens.app.cli",
+            "run",
+            "--source",
+            "laser:/dev/ttyNOPE",
+            "--no-rerun",
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,

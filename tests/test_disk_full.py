@@ -13,12 +13,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from tracklens.app import health as h
+from tracklens.app.health import Health
+from tracklens.app.session import disk_reporter
+from tracklens.app.tracks_csv import COLUMNS, TracksWriter
+from tracklens.drivers.recording import RecordingError, read_recording
 
-from app import health as h
-from app.health import Health
-from app.session import disk_reporter
-from app.tracks_csv import COLUMNS, TracksWriter
-from drivers.recording import RecordingError, read_recording
 from tests.rrd import Recording
 from tests.test_live import Port, ball_run
 
@@ -54,7 +54,7 @@ def tracklens(
     *args: str, cwd: Path, limit_bytes: int, env: dict[str, str] | None = None
 ) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "app.cli", *args],
+        [sys.executable, "-m", "tracklens.app.cli", *args],
         cwd=cwd,
         capture_output=True,
         text=True,

@@ -8,10 +8,9 @@ from pathlib import Path
 
 import cv2
 import pytest
-
-from app.cli import main
-from app.eval.images import ball_boxes, find_labelled_images, score_folder
-from drivers.sim import render_still
+from tracklens.app.cli import main
+from tracklens.app.eval.images import ball_boxes, find_labelled_images, score_folder
+from tracklens.drivers.sim import render_still
 
 
 def _label(truth, w: int, h: int, shift_px: float = 0.0) -> str:

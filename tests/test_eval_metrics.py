@@ -6,8 +6,7 @@ import math
 
 import numpy as np
 import pytest
-
-from app.eval import metrics
+from tracklens.app.eval import metrics
 
 
 def test_longest_stretch_bridges_short_gaps_only():

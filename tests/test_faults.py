@@ -7,17 +7,17 @@ import math
 from pathlib import Path
 
 import pytest
+from tracklens.app import health as h
+from tracklens.app.checks import InputChecks, checked_sync
+from tracklens.app.cli import main
+from tracklens.app.faults import Fault, FaultInjector
+from tracklens.app.follow_run import FollowRun
+from tracklens.app.health import Health
+from tracklens.app.ros_io import decoded, recorded_messages
+from tracklens.drivers.recording import McapRecorder
+from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.ros2.types import TYPESTORE
 
-from app import health as h
-from app.checks import InputChecks, checked_sync
-from app.cli import main
-from app.faults import Fault, FaultInjector
-from app.follow_run import FollowRun
-from app.health import Health
-from app.ros_io import decoded, recorded_messages
-from drivers.recording import McapRecorder
-from drivers.ros2.topics import RawMessage, Ros2Codec
-from drivers.ros2.types import TYPESTORE
 from tests.test_follow_app import PERIOD_NS, FakeFollower, FakeTruth, FakeWorld
 from tests.test_live import Port, ball_run
 

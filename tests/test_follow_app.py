@@ -12,10 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from app.follow_csv import COLUMNS, FollowTracksWriter
-from app.follow_run import STALE_NS, FollowRun
-from drivers.messages import (
+from tracklens.app.follow_csv import COLUMNS, FollowTracksWriter
+from tracklens.app.follow_run import STALE_NS, FollowRun
+from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
     Odometry,
@@ -23,7 +22,12 @@ from drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
-from pipelines.follow.result import CameraView, FollowState, FollowStepResult, LaserSectors
+from tracklens.pipelines.follow.result import (
+    CameraView,
+    FollowState,
+    FollowStepResult,
+    LaserSectors,
+)
 
 # ---------------------------------------------------------------------------------------------
 # A scripted world and a scripted follower
@@ -261,8 +265,8 @@ def test_the_same_world_gives_the_same_csv(tmp_path):
 
 
 def _indoor():
-    pytest.importorskip("drivers.sim.indoor")
-    pytest.importorskip("pipelines.follow.pipeline")
+    pytest.importorskip("tracklens.drivers.sim.indoor")
+    pytest.importorskip("tracklens.pipelines.follow.pipeline")
 
 
 @pytest.fixture(scope="module")
@@ -271,7 +275,7 @@ def cli_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("follow")
     result = subprocess.run(
         [
-            sys.executable, "-m", "app.cli", "run", "--pipeline", "follow",
+            sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow",
             "--scenario", "known_colour", "--frames", "150",
             "--tracks-out", "f.csv", "--save", "f.rrd",
         ],
@@ -305,7 +309,8 @@ def test_cli_robot_moves_after_the_target_is_seen_and_not_before(cli_run):
 
 
 def test_cli_rrd_has_images_regions_grid_laser_and_command(cli_run):
-    from blueprints import follow
+    from tracklens.blueprints import follow
+
     from tests.rrd import Recording
 
     rec = Recording(cli_run / "f.rrd")
@@ -327,7 +332,7 @@ def test_cli_rrd_has_images_regions_grid_laser_and_command(cli_run):
 def test_scenarios_lists_the_follow_scenarios_with_their_pipeline(tmp_path):
     _indoor()
     result = subprocess.run(
-        [sys.executable, "-m", "app.cli", "scenarios"],
+        [sys.executable, "-m", "tracklens.app.cli", "scenarios"],
         cwd=tmp_path, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert result.returncode == 0
@@ -340,7 +345,8 @@ def test_scenarios_lists_the_follow_scenarios_with_their_pipeline(tmp_path):
 def test_an_unknown_follow_scenario_is_a_user_error(tmp_path):
     _indoor()
     result = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--pipeline", "follow", "--scenario", "exp1"],
+        [sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow",
+         "--scenario", "exp1"],
         cwd=tmp_path, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert result.returncode == 2
@@ -359,7 +365,7 @@ class _Rows:
         self.last = None
 
     def write(self, result, stop_reason, truth) -> None:
-        from app.follow_csv import row
+        from tracklens.app.follow_csv import row
 
         self.rows.append(dict(zip(COLUMNS, row(result, stop_reason, truth), strict=True)))
         self.last = result
@@ -375,12 +381,12 @@ def _iou(region: np.ndarray | None, truth: np.ndarray) -> float:
 def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[str, str]]:
     """Run a scenario to its end in process (no Rerun); `blind_from`: from that frame on both
     cameras see a flat grey image (the target is gone for the follower, not for the truth)."""
-    from app.follow_run import FollowRun
-    from app.session import follow_defaults
-    from app.sources import follow_cameras_from_sim, follow_readers
-    from pipelines.follow.pipeline import FollowConfig, FollowPipeline
+    from tracklens.app.follow_run import FollowRun
+    from tracklens.app.session import follow_defaults
+    from tracklens.app.sources import follow_cameras_from_sim, follow_readers
+    from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 
-    indoor = pytest.importorskip("drivers.sim.indoor")
+    indoor = pytest.importorskip("tracklens.drivers.sim.indoor")
     FollowTruth = indoor.FollowTruth
     sim = indoor.FollowSimulator(scenario, seed=0)
     config = FollowConfig(**follow_defaults(sim.info))
@@ -426,7 +432,7 @@ def _visible(r: dict[str, str]) -> float:
 
 def _scenarios() -> list[str]:
     try:
-        from drivers.sim.indoor import FOLLOW_SCENARIOS
+        from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS
     except ImportError:
         return ["known_colour"]
     return list(FOLLOW_SCENARIOS)
@@ -449,10 +455,10 @@ def test_region_growing_matches_the_truth_mask(scenario):
 
 def test_unknown_colour_learns_the_movers_colour():
     _indoor()
-    from app.sources import follow_cameras_from_sim, follow_readers
-    from drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
-    from pipelines.follow.hsi import hue_distance_deg
-    from pipelines.follow.pipeline import FollowConfig, FollowPipeline
+    from tracklens.app.sources import follow_cameras_from_sim, follow_readers
+    from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
+    from tracklens.pipelines.follow.hsi import hue_distance_deg
+    from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 
     sim = FollowSimulator("unknown_colour", seed=0)
     pipeline = FollowPipeline(FollowConfig(), follow_cameras_from_sim(sim.cameras))
@@ -511,7 +517,7 @@ def test_the_robot_stops_within_one_control_period_of_losing_the_target():
 
 def test_camera_failure_keeps_following_with_one_camera():
     _indoor()
-    from drivers.sim.indoor import FOLLOW_SCENARIOS
+    from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS
 
     info = FOLLOW_SCENARIOS["camera_failure"]
     table = scenario_rows("camera_failure")
@@ -532,7 +538,7 @@ def test_the_same_seed_gives_the_same_csv(tmp_path):
     for name in ("a", "b"):
         result = subprocess.run(
             [
-                sys.executable, "-m", "app.cli", "run", "--pipeline", "follow",
+                sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow",
                 "--scenario", "known_colour", "--frames", "40", "--no-rerun",
                 "--tracks-out", f"{name}.csv",
             ],

@@ -6,8 +6,7 @@ import math
 
 import numpy as np
 import pytest
-
-from pipelines.follow.laser import (
+from tracklens.pipelines.follow.laser import (
     STRAIGHT,
     TURN_LEFT,
     TURN_RIGHT,
@@ -16,7 +15,7 @@ from pipelines.follow.laser import (
     LaserReading,
     SectorSplitter,
 )
-from pipelines.follow.pantilt import (
+from tracklens.pipelines.follow.pantilt import (
     Limits,
     PanTiltConfig,
     failover_pan,
@@ -26,9 +25,9 @@ from pipelines.follow.pantilt import (
     region_step,
     shared_tilt_command,
 )
-from pipelines.follow.result import LaserSectors
-from pipelines.follow.steering import SteeringConfig, steer
-from pipelines.follow.triangulation import centroid_azimuth, triangulate
+from tracklens.pipelines.follow.result import LaserSectors
+from tracklens.pipelines.follow.steering import SteeringConfig, steer
+from tracklens.pipelines.follow.triangulation import centroid_azimuth, triangulate
 
 W, H = 320, 240
 PT = PanTiltConfig()

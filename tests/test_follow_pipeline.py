@@ -6,18 +6,18 @@ import math
 
 import numpy as np
 import pytest
-
-from pipelines.follow.hsi import hue_distance_deg
-from pipelines.follow.laser import LaserReading
-from pipelines.follow.pipeline import (
+from tracklens.pipelines.follow.hsi import hue_distance_deg
+from tracklens.pipelines.follow.laser import LaserReading
+from tracklens.pipelines.follow.pipeline import (
     CameraGeometry,
     FollowConfig,
     FollowPipeline,
     OdometryReading,
     PanTiltReading,
 )
-from pipelines.follow.result import FollowState
-from pipelines.follow.steering import SteeringConfig
+from tracklens.pipelines.follow.result import FollowState
+from tracklens.pipelines.follow.steering import SteeringConfig
+
 from tests.test_follow_vision import hsi_to_bgr
 
 V = SteeringConfig().max_linear  # full speed

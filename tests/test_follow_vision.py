@@ -5,16 +5,15 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-
-from pipelines.follow.hsi import bgr_to_hsi_exact, hue_distance_deg, to_hsi
-from pipelines.follow.motion import MotionConfig, MotionDetector, learn_colour
-from pipelines.follow.region_growing import (
+from tracklens.pipelines.follow.hsi import bgr_to_hsi_exact, hue_distance_deg, to_hsi
+from tracklens.pipelines.follow.motion import MotionConfig, MotionDetector, learn_colour
+from tracklens.pipelines.follow.region_growing import (
     ColourModel,
     GrowConfig,
     find_seed_pixel,
     grow_region,
 )
-from pipelines.follow.result import Seed
+from tracklens.pipelines.follow.result import Seed
 
 
 def hsi_to_bgr(h_deg: float, s: float, i: float) -> tuple[int, int, int]:

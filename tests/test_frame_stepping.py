@@ -12,8 +12,8 @@ import subprocess
 import sys
 
 import pytest
+from tracklens.blueprints import ball, follow
 
-from blueprints import ball, follow
 from tests.rrd import Recording
 
 CLEAR = "Clear:is_recursive"
@@ -31,7 +31,7 @@ def recordings(tmp_path_factory) -> dict[str, Recording]:
     procs = {}
     for name, args in runs.items():
         tmp = tmp_path_factory.mktemp(name)
-        cmd = [sys.executable, "-m", "app.cli", "run", "--save", "run.rrd", *args]
+        cmd = [sys.executable, "-m", "tracklens.app.cli", "run", "--save", "run.rrd", *args]
         procs[name] = (tmp, subprocess.Popen(cmd, cwd=tmp, stderr=subprocess.PIPE, text=True))
     out = {}
     for name, (tmp, proc) in procs.items():

@@ -10,9 +10,8 @@ from pathlib import Path
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from app.checks import InputChecks
-from app.config import (
+from tracklens.app.checks import InputChecks
+from tracklens.app.config import (
     ConfigError,
     WorldConfig,
     load_follow_config,
@@ -20,15 +19,20 @@ from app.config import (
     load_ros_config,
     load_world,
 )
-from app.health import Health
-from app.live import LinkEvent
-from app.sources import pinhole_from_sim
-from drivers.messages import CameraFrame, LaserScan, Odometry
-from drivers.recording import McapRecorder, RecordingError, read_recording
-from drivers.ros2.topics import RawMessage
-from drivers.serial.scip import ScipError, UrgParameters, parse_response, scan_from_response
-from drivers.sim import DEFAULT_CAMERA
-from pipelines.ball.pipeline import BallPipeline
+from tracklens.app.health import Health
+from tracklens.app.live import LinkEvent
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry
+from tracklens.drivers.recording import McapRecorder, RecordingError, read_recording
+from tracklens.drivers.ros2.topics import RawMessage
+from tracklens.drivers.serial.scip import (
+    ScipError,
+    UrgParameters,
+    parse_response,
+    scan_from_response,
+)
+from tracklens.drivers.sim import DEFAULT_CAMERA
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 FUZZ = settings(
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]

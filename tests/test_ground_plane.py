@@ -6,8 +6,7 @@ import math
 
 import numpy as np
 import pytest
-
-from pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 CAMERA = PinholeCamera(640, 480, 320.0, 320.0, 320.0, 240.0, 0.80, 40.0)
 
@@ -65,7 +64,7 @@ def test_expected_radius_on_the_optical_axis_is_f_tan_alpha() -> None:
 @pytest.mark.parametrize("distance", [1.0, 3.0, 6.0])
 def test_expected_radius_matches_the_simulator(distance: float) -> None:
     """The simulator renders the exact silhouette with its own optics: the two must agree."""
-    from drivers.sim import render_still
+    from tracklens.drivers.sim import render_still
 
     still = render_still(distance, 10.0, ball_hue=110, clutter=False)
     radius = CAMERA.expected_radius_px(still.truth.u, still.truth.v, 0.11)

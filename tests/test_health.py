@@ -11,19 +11,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tracklens.app import health as h
+from tracklens.app.checks import InputChecks
+from tracklens.app.cli import main
+from tracklens.app.disk_guard import GuardedFile
+from tracklens.app.faults import Fault, FaultInjector
+from tracklens.app.health import Health, decode_fault_kind
+from tracklens.app.live import LinkEvent
+from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
+from tracklens.drivers.ros2 import codec
+from tracklens.drivers.ros2.codec import DecodeError
+from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.ros2.types import IMAGE, TYPESTORE
 
-from app import health as h
-from app.checks import InputChecks
-from app.cli import main
-from app.disk_guard import GuardedFile
-from app.faults import Fault, FaultInjector
-from app.health import Health, decode_fault_kind
-from app.live import LinkEvent
-from drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
-from drivers.ros2 import codec
-from drivers.ros2.codec import DecodeError
-from drivers.ros2.topics import RawMessage, Ros2Codec
-from drivers.ros2.types import IMAGE, TYPESTORE
 from tests.rrd import Recording
 
 

@@ -12,17 +12,17 @@ import numpy as np
 import pytest
 import rerun as rr
 from scipy.linalg import expm
+from tracklens.app.config import ConfigError, load_pipeline_config, load_world
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.blueprints import ball
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.sim import BallSimulator, BallTruth
+from tracklens.pipelines.ball.imm import ImmTracker, markov_matrix, stationary_probabilities
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.result import IMM_MODELS, BallFrameResult, TrackState
+from tracklens.pipelines.ball.tracker import BallTracker, ImmConfig, TrackerConfig, rotation
+from tracklens.pipelines.odometry import OdometryReading
 
-from app.config import ConfigError, load_pipeline_config, load_world
-from app.sources import pinhole_from_sim
-from blueprints import ball
-from drivers.messages import CameraFrame, Odometry
-from drivers.sim import BallSimulator, BallTruth
-from pipelines.ball.imm import ImmTracker, markov_matrix, stationary_probabilities
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
-from pipelines.ball.result import IMM_MODELS, BallFrameResult, TrackState
-from pipelines.ball.tracker import BallTracker, ImmConfig, TrackerConfig, rotation
-from pipelines.odometry import OdometryReading
 from tests.rrd import Recording
 
 STEP_NS = 30_000_000

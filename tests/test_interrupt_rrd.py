@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 from rerun.chunk import RrdReader
+from tracklens.blueprints import ball
 
-from blueprints import ball
 from tests.rrd import Recording
 
 
@@ -27,7 +27,7 @@ def interrupted(tmp_path_factory) -> dict[signal.Signals, tuple[Path, int, str, 
     procs = {}
     for sig in (signal.SIGTERM, signal.SIGINT):
         path = tmp_path_factory.mktemp(sig.name) / "run.rrd"
-        cmd = [sys.executable, "-m", "app.cli", "run", "--realtime", "--save", str(path)]
+        cmd = [sys.executable, "-m", "tracklens.app.cli", "run", "--realtime", "--save", str(path)]
         procs[sig] = (
             path,
             subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),

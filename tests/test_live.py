@@ -6,13 +6,12 @@ import asyncio
 import threading
 
 import numpy as np
-
-from app.live import LinkEvent, LiveInbox, Tick
-from app.runner import BallRun
-from app.sources import pinhole_from_sim
-from drivers.messages import CameraFrame, Odometry, VelocityCommand
-from drivers.sim import BallSimulator
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.app.live import LinkEvent, LiveInbox, Tick
+from tracklens.app.runner import BallRun
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
+from tracklens.drivers.sim import BallSimulator
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 
 
 def frame(stamp: int, camera: str = "ball") -> CameraFrame:

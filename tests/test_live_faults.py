@@ -12,12 +12,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from tracklens.app.checks import InputChecks, checked
+from tracklens.app.faults import Fault, FaultInjector
+from tracklens.app.health import Health
+from tracklens.app.live import LiveInbox
+from tracklens.drivers.messages import CameraFrame, VelocityCommand
 
-from app.checks import InputChecks, checked
-from app.faults import Fault, FaultInjector
-from app.health import Health
-from app.live import LiveInbox
-from drivers.messages import CameraFrame, VelocityCommand
 from tests.test_live import ball_run
 from tests.test_zenoh import free_endpoint
 
@@ -111,7 +111,7 @@ def test_a_live_camera_gap_of_2_s_stops_the_robot_within_200_ms_and_it_resumes()
 
 def tracklens(*args: str, cwd: Path) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "app.cli", *args],
+        [sys.executable, "-m", "tracklens.app.cli", *args],
         cwd=cwd,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

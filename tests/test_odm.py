@@ -6,9 +6,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-
-from pipelines.ball.acd import HueInterval
-from pipelines.ball.odm import OdmConfig, detect_ball
+from tracklens.pipelines.ball.acd import HueInterval
+from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
 BALL_HUE = 20
 INTERVAL = HueInterval(BALL_HUE - 9, BALL_HUE + 9)
@@ -16,7 +15,9 @@ INTERVAL = HueInterval(BALL_HUE - 9, BALL_HUE + 9)
 
 @pytest.fixture(scope="module")
 def render():
-    sim = pytest.importorskip("drivers.sim", reason="the simulator (drivers.sim) is not there")
+    sim = pytest.importorskip(
+        "tracklens.drivers.sim", reason="the simulator (drivers.sim) is not there"
+    )
     return sim.render_still
 
 

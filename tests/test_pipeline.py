@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from app.sources import pinhole_from_sim
-from drivers.messages import CameraFrame, Odometry
-from drivers.sim import BallSimulator, BallTruth, render_still
-from pipelines.ball.acd import AcdConfig, detect_colour
-from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.odm import OdmConfig, detect_ball
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
-from pipelines.ball.result import BallFrameResult, TrackState
-from pipelines.odometry import OdometryReading
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.sim import BallSimulator, BallTruth, render_still
+from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.result import BallFrameResult, TrackState
+from tracklens.pipelines.odometry import OdometryReading
 
 
 def run_scenario(

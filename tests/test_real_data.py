@@ -16,11 +16,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-
-from app.eval.images import find_labelled_images, outcomes, summarise
-from app.eval.metrics import point_in_box
-from pipelines.ball.acd import AcdConfig, consensus, detect_colour
-from pipelines.ball.odm import OdmConfig, detect_ball
+from tracklens.app.eval.images import find_labelled_images, outcomes, summarise
+from tracklens.app.eval.metrics import point_in_box
+from tracklens.pipelines.ball.acd import AcdConfig, consensus, detect_colour
+from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 ROBOCUP = DATA / "robocup_ml" / "20230709" / "r5"

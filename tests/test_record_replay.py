@@ -8,13 +8,14 @@ import sys
 import time
 from pathlib import Path
 
-from drivers.recording import read_recording
+from tracklens.drivers.recording import read_recording
+
 from tests.test_zenoh import free_endpoint
 
 
 def tracklens(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "app.cli", *args],
+        [sys.executable, "-m", "tracklens.app.cli", *args],
         cwd=cwd,
         capture_output=True,
         text=True,
@@ -60,13 +61,22 @@ def test_a_missing_or_foreign_recording_is_a_clear_error(tmp_path: Path) -> None
 def test_recording_a_live_robot_until_sigterm_leaves_a_valid_file(tmp_path: Path) -> None:
     endpoint = free_endpoint()
     robot = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "sim-robot", "--scenario", "exp1", "--listen", endpoint],
+        [
+            sys.executable,
+            "-m",
+            "tracklens.app.cli",
+            "sim-robot",
+            "--scenario",
+            "exp1",
+            "--listen",
+            endpoint,
+        ],
         cwd=tmp_path,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     try:
-        command = [sys.executable, "-m", "app.cli", "record", "--zenoh-connect", endpoint]
+        command = [sys.executable, "-m", "tracklens.app.cli", "record", "--zenoh-connect", endpoint]
         recorder = subprocess.Popen(
             [*command, "--out", "live.mcap"],
             cwd=tmp_path,

@@ -15,13 +15,23 @@ from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer as Writer2
 from rosbags.typesys import Stores, get_typestore
-
-from drivers.messages import LaserScan, Odometry, PanTiltCommand, PanTiltState, VelocityCommand
-from drivers.recording import McapRecorder, RecordingError, read_recording, recording_summary
-from drivers.ros2 import codec
-from drivers.ros2.topics import RawMessage, Ros2Codec
-from drivers.ros2.types import ODOMETRY, TYPESTORE, msgdef
-from drivers.sim import BallSimulator, BallTruth
+from tracklens.drivers.messages import (
+    LaserScan,
+    Odometry,
+    PanTiltCommand,
+    PanTiltState,
+    VelocityCommand,
+)
+from tracklens.drivers.recording import (
+    McapRecorder,
+    RecordingError,
+    read_recording,
+    recording_summary,
+)
+from tracklens.drivers.ros2 import codec
+from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.ros2.types import ODOMETRY, TYPESTORE, msgdef
+from tracklens.drivers.sim import BallSimulator, BallTruth
 
 
 @pytest.fixture(scope="module")

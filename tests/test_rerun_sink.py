@@ -12,8 +12,7 @@ import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
-
-from app.rerun_sink import RerunSink, open_recording
+from tracklens.app.rerun_sink import RerunSink, open_recording
 
 
 def disabled_recording() -> rr.RecordingStream:

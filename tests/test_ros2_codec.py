@@ -13,8 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-from drivers.messages import (
+from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
     Odometry,
@@ -22,10 +21,15 @@ from drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
-from drivers.ros2 import codec
-from drivers.ros2.codec import DecodeError
-from drivers.ros2.topics import RawMessage, Ros2Codec, TopicNames, topic_names_from_mapping
-from drivers.ros2.types import (
+from tracklens.drivers.ros2 import codec
+from tracklens.drivers.ros2.codec import DecodeError
+from tracklens.drivers.ros2.topics import (
+    RawMessage,
+    Ros2Codec,
+    TopicNames,
+    topic_names_from_mapping,
+)
+from tracklens.drivers.ros2.types import (
     COMPRESSED_IMAGE,
     IMAGE,
     JOINT_STATE,

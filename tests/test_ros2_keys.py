@@ -8,10 +8,8 @@ import pytest
 import zenoh
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from zenoh.ext import Int64, z_serialize
-
-from drivers.ros2.codec import DecodeError
-from drivers.ros2.keys import (
+from tracklens.drivers.ros2.codec import DecodeError
+from tracklens.drivers.ros2.keys import (
     ATTACHMENT_SIZE,
     KeyStyle,
     RmwAttachment,
@@ -21,7 +19,8 @@ from drivers.ros2.keys import (
     subscribe_key,
     topic_key,
 )
-from drivers.ros2.types import IMAGE, ODOMETRY, TWIST, normalize_type, type_hash
+from tracklens.drivers.ros2.types import IMAGE, ODOMETRY, TWIST, normalize_type, type_hash
+from zenoh.ext import Int64, z_serialize
 
 STRING = "std_msgs/msg/String"
 STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"

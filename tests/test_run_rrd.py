@@ -6,8 +6,8 @@ import subprocess
 import sys
 
 import pytest
+from tracklens.blueprints import ball
 
-from blueprints import ball
 from tests.rrd import Recording
 
 FRAMES = 60
@@ -17,7 +17,16 @@ FRAMES = 60
 def recording(tmp_path_factory) -> Recording:
     out = tmp_path_factory.mktemp("run")
     result = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--frames", str(FRAMES), "--save", "run.rrd"],
+        [
+            sys.executable,
+            "-m",
+            "tracklens.app.cli",
+            "run",
+            "--frames",
+            str(FRAMES),
+            "--save",
+            "run.rrd",
+        ],
         cwd=out,
         capture_output=True,
         text=True,

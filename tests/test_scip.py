@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-
-from drivers.serial.scip import (
+from tracklens.drivers.serial.scip import (
     ScipError,
     UrgLaser,
     UrgParameters,
@@ -22,6 +21,7 @@ from drivers.serial.scip import (
     parse_response,
     scip_checksum,
 )
+
 from tests.serial_peers import FakeUrg, PtyPeer, SocketPeer, fake_ranges_mm
 
 STEP = 2 * math.pi / 1024

@@ -18,7 +18,7 @@ from tests.viewer_tools import headless_viewer, stop
 
 
 def start_serving(tmp_path) -> tuple[subprocess.Popen, str, str, psutil.Process]:
-    cmd = [sys.executable, "-m", "app.cli", "run", "--serve", "--realtime"]
+    cmd = [sys.executable, "-m", "tracklens.app.cli", "run", "--serve", "--realtime"]
     cmd += ["--source", "sim:range", "--save", str(tmp_path / "run.rrd")]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     web_url = grpc_url = ""

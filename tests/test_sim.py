@@ -11,9 +11,8 @@ from itertools import pairwise
 import cv2
 import numpy as np
 import pytest
-
-from drivers.messages import CameraFrame, Odometry
-from drivers.sim import (
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.sim import (
     DEFAULT_CAMERA,
     DEFAULT_SCENARIO,
     SCENARIOS,

@@ -8,8 +8,7 @@ import math
 
 import numpy as np
 import pytest
-
-from drivers.messages import (
+from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
     Odometry,
@@ -17,16 +16,16 @@ from drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
-from drivers.sim.indoor import (
+from tracklens.drivers.sim.indoor import (
     DEFAULT_FOLLOW_SCENARIO,
     FOLLOW_SCENARIOS,
     FollowSimulator,
     FollowTruth,
 )
-from drivers.sim.indoor.clearance import Obstacles, clearance
-from drivers.sim.indoor.laser import scan
-from drivers.sim.indoor.person import TORSO_CENTRE_Z
-from drivers.sim.indoor.solids import box
+from tracklens.drivers.sim.indoor.clearance import Obstacles, clearance
+from tracklens.drivers.sim.indoor.laser import scan
+from tracklens.drivers.sim.indoor.person import TORSO_CENTRE_Z
+from tracklens.drivers.sim.indoor.solids import box
 
 
 def _stamp(msg) -> int:

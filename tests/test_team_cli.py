@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import pytest
-
-from app.cli import main
+from tracklens.app.cli import main
 
 
 @pytest.mark.parametrize(

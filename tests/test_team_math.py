@@ -7,17 +7,16 @@ import math
 
 import numpy as np
 import pytest
-
-from pipelines.ball.pose_drift import PoseDrift
-from pipelines.ball.team import (
+from tracklens.pipelines.ball.pose_drift import PoseDrift
+from tracklens.pipelines.ball.team import (
     Estimate,
     covariance_fault,
     covariance_intersection,
     predict,
     to_field,
 )
-from pipelines.ball.team_fusion import TeamFusion, TeamFusionConfig, Verdict
-from pipelines.odometry import OdometryReading
+from tracklens.pipelines.ball.team_fusion import TeamFusion, TeamFusionConfig, Verdict
+from tracklens.pipelines.odometry import OdometryReading
 
 RNG_SEED = 7
 

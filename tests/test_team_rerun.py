@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from tracklens.app.rerun_sink import RerunSink, open_recording
+from tracklens.app.team_session import TeamMode
+from tracklens.blueprints import team as team_blueprint
 
-from app.rerun_sink import RerunSink, open_recording
-from app.team_session import TeamMode
-from blueprints import team as team_blueprint
 from tests.rrd import Recording
 
 

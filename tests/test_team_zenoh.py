@@ -13,11 +13,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from tracklens.drivers.sim.team import TEAM_SCENARIOS
+from tracklens.drivers.team_link import TRUTH_KEY, estimate_key
+from tracklens.drivers.team_message import TeamBallMessage, decode_truth, encode_estimate
+from tracklens.drivers.zenoh_link import session_config
 
-from drivers.sim.team import TEAM_SCENARIOS
-from drivers.team_link import TRUTH_KEY, estimate_key
-from drivers.team_message import TeamBallMessage, decode_truth, encode_estimate
-from drivers.zenoh_link import session_config
 from tests.test_zenoh import free_endpoint, tracklens, wait_for
 
 LEASE_S = 10.0  # zenoh's default transport lease: a silent peer is dropped within it

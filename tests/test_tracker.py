@@ -8,8 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.stats import chi2
-
-from pipelines.ball.tracker import (
+from tracklens.pipelines.ball.tracker import (
     BallTracker,
     OdometryReading,
     TrackerConfig,

@@ -15,8 +15,8 @@ import time
 import cv2
 import numpy as np
 import pytest
+from tracklens.blueprints import ball
 
-from blueprints import ball
 from tests.viewer_tools import headless_viewer
 
 FRAME = 40
@@ -26,7 +26,7 @@ FRAME = 40
 def viewer_on_frame(tmp_path_factory):
     out = tmp_path_factory.mktemp("screenshot")
     done = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--frames", "60", "--save", "run.rrd"],
+        [sys.executable, "-m", "tracklens.app.cli", "run", "--frames", "60", "--save", "run.rrd"],
         cwd=out,
         capture_output=True,
         text=True,

@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 
 import pytest
+from tracklens.blueprints import ball
 
-from blueprints import ball
 from tests.rrd import Recording
 from tests.viewer_tools import disable_analytics, free_port, rerun_binary, stop
 
@@ -76,7 +76,15 @@ def stalled_run(tmp_path_factory):
     late_port = free_port()
     late_url = f"rerun+http://127.0.0.1:{late_port}/proxy"
     stalled_url = f"rerun+http://127.0.0.1:{stalled.port}/proxy"
-    cmd = [sys.executable, "-m", "app.cli", "run", "--source", f"sim:{SCENARIO}", "--realtime"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "tracklens.app.cli",
+        "run",
+        "--source",
+        f"sim:{SCENARIO}",
+        "--realtime",
+    ]
     cmd += ["--save", "run.rrd", "--connect", late_url, "--connect", stalled_url]
     proc = subprocess.Popen(cmd, cwd=out, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     samples: list[tuple[float, float]] = []

@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun as rr
+from tracklens.app.viewing import config_properties, warn_if_exposed
+from tracklens.blueprints.archetypes import tabbed_blueprint
+from tracklens.blueprints.ball import ball_view
+from tracklens.blueprints.follow import follow_view
+from tracklens.blueprints.video import FrameLogger
 
-from app.viewing import config_properties, warn_if_exposed
-from blueprints.archetypes import tabbed_blueprint
-from blueprints.ball import ball_view
-from blueprints.follow import follow_view
-from blueprints.video import FrameLogger
 from tests.rrd import Recording
 
 TABS = 1  # ContainerBlueprint:container_kind of rrb.Tabs
@@ -99,7 +99,17 @@ def test_a_config_file_is_carried_with_its_hash(tmp_path):
 def test_every_recording_carries_its_properties_and_name(tmp_path):
     (tmp_path / "tuning.toml").write_text("# tuning\n")
     done = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--frames", "3", "--save", "p.rrd", *CONFIG],
+        [
+            sys.executable,
+            "-m",
+            "tracklens.app.cli",
+            "run",
+            "--frames",
+            "3",
+            "--save",
+            "p.rrd",
+            *CONFIG,
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -125,7 +135,7 @@ def test_every_recording_carries_its_properties_and_name(tmp_path):
 def test_spawn_without_a_display_is_a_clear_error(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     done = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--frames", "2", "--spawn"],
+        [sys.executable, "-m", "tracklens.app.cli", "run", "--frames", "2", "--spawn"],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -145,7 +155,16 @@ def test_binding_beyond_loopback_warns(capsys):
 
 def test_a_connect_url_rerun_does_not_take_is_a_clear_error(tmp_path):
     done = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--save", "x.rrd", "--connect", "localhost:9876"],
+        [
+            sys.executable,
+            "-m",
+            "tracklens.app.cli",
+            "run",
+            "--save",
+            "x.rrd",
+            "--connect",
+            "localhost:9876",
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -161,7 +180,7 @@ def test_the_h264_stream_in_a_recording_decodes_to_the_camera_frames(tmp_path):
     import av
 
     done = subprocess.run(
-        [sys.executable, "-m", "app.cli", "run", "--frames", "40", "--video", "h264"],
+        [sys.executable, "-m", "tracklens.app.cli", "run", "--frames", "40", "--video", "h264"],
         cwd=tmp_path,
         capture_output=True,
         text=True,

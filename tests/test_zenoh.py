@@ -11,11 +11,10 @@ import time
 from pathlib import Path
 
 import pytest
-
-from drivers.messages import Odometry, VelocityCommand
-from drivers.ros2.keys import KeyStyle
-from drivers.ros2.topics import RawMessage, Ros2Codec
-from drivers.zenoh_link import ZenohLink, session_config
+from tracklens.drivers.messages import Odometry, VelocityCommand
+from tracklens.drivers.ros2.keys import KeyStyle
+from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
 
 def free_endpoint() -> str:
@@ -67,7 +66,7 @@ def test_a_link_carries_cdr_samples_and_tells_who_is_alive(style: KeyStyle) -> N
 
 def tracklens(*args: str, cwd: Path) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "app.cli", *args],
+        [sys.executable, "-m", "tracklens.app.cli", *args],
         cwd=cwd,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -82,7 +81,7 @@ def test_sim_robot_and_tracker_close_the_loop_across_processes(tmp_path: Path) -
     )
     try:
         time.sleep(1.0)
-        command = [sys.executable, "-m", "app.cli", "run", "--source", "zenoh"]
+        command = [sys.executable, "-m", "tracklens.app.cli", "run", "--source", "zenoh"]
         command += ["--zenoh-connect", endpoint, "--frames", "100", "--no-rerun"]
         run = subprocess.run(
             [*command, "--tracks-out", "t.csv"],
@@ -118,7 +117,7 @@ def test_the_follower_drives_the_sim_robot_and_its_cameras_across_processes(
     )  # fmt: skip
     try:
         time.sleep(1.0)
-        command = [sys.executable, "-m", "app.cli", "run", "--pipeline", "follow"]
+        command = [sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow"]
         command += ["--scenario", "known_colour", "--source", "zenoh", "--zenoh-connect", endpoint]
         run = subprocess.run(
             [*command, "--frames", "60", "--no-rerun"],

@@ -6,8 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-
-from drivers.zenoh_link import ZenohLinkError, session_config
+from tracklens.drivers.zenoh_link import ZenohLinkError, session_config
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "configs" / "zenoh-locked-down.json5"
 

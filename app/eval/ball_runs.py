@@ -6,13 +6,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from app.sources import pinhole_from_sim
-from drivers.messages import CameraFrame, Odometry
-from drivers.sim import BallSimulator, BallTruth
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
-from pipelines.ball.result import BallFrameResult, TrackState
-from pipelines.odometry import OdometryReading
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.sim import BallSimulator, BallTruth
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.result import BallFrameResult, TrackState
+from tracklens.pipelines.odometry import OdometryReading
 
 
 @dataclass(frozen=True)

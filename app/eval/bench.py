@@ -23,20 +23,19 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rerun as rr
-
-from app.eval.ball_runs import to_reading
-from app.sources import pinhole_from_sim
-from blueprints import ball as ball_blueprint
-from drivers.messages import CameraFrame, Odometry
-from drivers.sim import BallSimulator, BallTruth
-from pipelines.ball.acd import AcdConfig, detect_colour
-from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.odm import OdmConfig, detect_ball
-from pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
-from pipelines.ball.tracker import BallTracker, TrackerConfig
-from pipelines.baselines.camshift import CamShiftConfig, CamShiftTracker
-from pipelines.baselines.hough import HoughConfig, detect_circle
-from pipelines.odometry import OdometryReading
+from tracklens.app.eval.ball_runs import to_reading
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.blueprints import ball as ball_blueprint
+from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.sim import BallSimulator, BallTruth
+from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
+from tracklens.pipelines.baselines.camshift import CamShiftConfig, CamShiftTracker
+from tracklens.pipelines.baselines.hough import HoughConfig, detect_circle
+from tracklens.pipelines.odometry import OdometryReading
 
 Point = tuple[float, float] | None
 # The process's CPU time: the machine is shared, and wall time would count other processes' load.

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.errors import UserError
+from tracklens.app.errors import UserError
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -22,8 +22,8 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def eval_command(suite: str, out: Path) -> int:
-    from app.eval.evaluate import run_eval
-    from app.eval.suites import get_suite
+    from tracklens.app.eval.evaluate import run_eval
+    from tracklens.app.eval.suites import get_suite
 
     get_suite(suite)  # an unknown name fails before anything runs
     results = run_eval(suite, out)
@@ -35,8 +35,7 @@ def eval_command(suite: str, out: Path) -> int:
 def eval_images_command(folder: Path, out: Path) -> int:
     import cv2
     from tqdm import tqdm
-
-    from app.eval.images import MODES, find_labelled_images, format_table, score_folder
+    from tracklens.app.eval.images import MODES, find_labelled_images, format_table, score_folder
 
     cv2.setNumThreads(1)  # ms per image on one core, as on the robot
     total = len(find_labelled_images(folder)) * len(MODES)
@@ -51,7 +50,7 @@ def eval_images_command(folder: Path, out: Path) -> int:
 
 
 def bench_command(frames: int, scenario: str, out: Path | None) -> int:
-    from app.eval.bench import format_bench, run_bench
+    from tracklens.app.eval.bench import format_bench, run_bench
 
     result = run_bench(frames, scenario)
     print(format_bench(result))

@@ -9,9 +9,8 @@ from pathlib import Path
 
 import cv2
 from tqdm import tqdm
-
-from app.eval import plots, report, sections
-from app.eval.suites import get_suite
+from tracklens.app.eval import plots, report, sections
+from tracklens.app.eval.suites import get_suite
 
 
 def run_eval(suite_name: str, out_dir: Path) -> dict:

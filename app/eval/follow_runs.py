@@ -6,13 +6,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from app.follow_csv import TruthRow
-from app.follow_run import FollowRun
-from app.session import follow_defaults
-from app.sources import follow_cameras_from_sim, follow_readers
-from pipelines.follow.pipeline import FollowConfig, FollowPipeline
-from pipelines.follow.result import FollowState, FollowStepResult
+from tracklens.app.follow_csv import TruthRow
+from tracklens.app.follow_run import FollowRun
+from tracklens.app.session import follow_defaults
+from tracklens.app.sources import follow_cameras_from_sim, follow_readers
+from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
+from tracklens.pipelines.follow.result import FollowState, FollowStepResult
 
 
 @dataclass(frozen=True)
@@ -41,7 +40,7 @@ class _Steps:
 
 
 def run_follow(scenario: str, *, seed: int = 0, duration_s: float | None = None) -> FollowRunRecord:
-    from drivers.sim.indoor import FollowSimulator, FollowTruth
+    from tracklens.drivers.sim.indoor import FollowSimulator, FollowTruth
 
     sim = FollowSimulator(scenario, seed=seed)
     config = FollowConfig(**follow_defaults(sim.info))

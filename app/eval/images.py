@@ -15,9 +15,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-
-from app.eval.metrics import Box, HitCounts, score_detections
-from pipelines.ball.acd import AcdConfig, AcdResult, detect_colour
+from tracklens.app.eval.metrics import Box, HitCounts, score_detections
+from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, detect_colour
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 BALL_CLASS = 0

@@ -16,10 +16,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import rerun as rr
-
-from app.eval import metrics
-from app.eval.ball_runs import BallRunRecord
-from app.eval.follow_runs import FollowRunRecord
+from tracklens.app.eval import metrics
+from tracklens.app.eval.ball_runs import BallRunRecord
+from tracklens.app.eval.follow_runs import FollowRunRecord
 
 
 def _shade_hidden(ax, rec: BallRunRecord) -> None:

@@ -8,14 +8,13 @@ from collections.abc import Callable
 from dataclasses import asdict
 
 import numpy as np
-
-from app.eval import metrics
-from app.eval.ball_runs import BallRunRecord, run_ball
-from app.eval.follow_runs import FollowRunRecord, run_follow
-from app.eval.suites import COLOURS, Suite
-from app.sources import pinhole_from_sim
-from drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, render_still
-from pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.app.eval import metrics
+from tracklens.app.eval.ball_runs import BallRunRecord, run_ball
+from tracklens.app.eval.follow_runs import FollowRunRecord, run_follow
+from tracklens.app.eval.suites import COLOURS, Suite
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, render_still
+from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
 
 Tick = Callable[[str], None]
 ACD_MODES = {"default": AcdConfig(), "literal": AcdConfig(mode="literal")}

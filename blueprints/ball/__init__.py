@@ -31,18 +31,18 @@ Whatever a frame does not have (no ACD run, no detection, no track, no truth) is
 still true. Clears are logged every such frame (not only on change): the sink may drop frames.
 """
 
-from blueprints.archetypes import encode_jpeg
-from blueprints.ball.frame import (
+from tracklens.blueprints.archetypes import encode_jpeg
+from tracklens.blueprints.ball.frame import (
     BallTruthView,
     event_level,
     log_frame,
     mask_classes,
 )
-from blueprints.ball.layout import (
+from tracklens.blueprints.ball.layout import (
     ball_view,
     blueprint,
 )
-from blueprints.ball.paths import (
+from tracklens.blueprints.ball.paths import (
     ACD,
     ACD_AXIS,
     ACD_CHOSEN,
@@ -74,11 +74,11 @@ from blueprints.ball.paths import (
     TOPDOWN,
     TURN_COMMAND,
 )
-from blueprints.ball.static import (
+from tracklens.blueprints.ball.static import (
     camera_footprint,
     log_static,
 )
-from blueprints.ball.style import (
+from tracklens.blueprints.ball.style import (
     ACD_BAR_SCALE,
     ACD_GRID_SCORES,
     BOUND_RGB,

@@ -8,9 +8,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import rerun as rr
-
-from blueprints.archetypes import CLEAR, scalar_or_clear
-from blueprints.ball.paths import (
+from tracklens.blueprints.archetypes import CLEAR, scalar_or_clear
+from tracklens.blueprints.ball.paths import (
     ACD_CHOSEN,
     ACD_SCORES,
     BEARING,
@@ -33,7 +32,7 @@ from blueprints.ball.paths import (
     TD_TRUTH,
     TURN_COMMAND,
 )
-from blueprints.ball.style import (
+from tracklens.blueprints.ball.style import (
     CLASS_BALL,
     CLASS_FOREGROUND,
     COASTING_RGB,
@@ -41,7 +40,7 @@ from blueprints.ball.style import (
     TRACK_RGB,
     acd_bars,
 )
-from blueprints.common import (
+from tracklens.blueprints.common import (
     CHI2_2_LOWER_95,
     CHI2_2_UPPER_95,
     closed,
@@ -49,8 +48,8 @@ from blueprints.common import (
     hue_rgb,
     topdown,
 )
-from blueprints.video import FrameLogger
-from pipelines.ball.result import IMM_MODELS, BallFrameResult, TrackState
+from tracklens.blueprints.video import FrameLogger
+from tracklens.pipelines.ball.result import IMM_MODELS, BallFrameResult, TrackState
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import rerun.blueprint as rrb
-
-from blueprints.archetypes import default_blueprint
-from blueprints.ball.paths import (
+from tracklens.blueprints.archetypes import default_blueprint
+from tracklens.blueprints.ball.paths import (
     ACD,
     BEARING,
     CAMERA,
@@ -17,11 +16,11 @@ from blueprints.ball.paths import (
     TOPDOWN,
     TURN_COMMAND,
 )
-from blueprints.ball.style import (
+from tracklens.blueprints.ball.style import (
     ACD_BAR_SCALE,
     TOPDOWN_RANGE_M,
 )
-from pipelines.ball.acd import HUE_MAX
+from tracklens.pipelines.ball.acd import HUE_MAX
 
 
 def ball_view() -> rrb.Horizontal:

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import rerun as rr
-
-from blueprints.archetypes import ui_radius
-from blueprints.ball.paths import (
+from tracklens.blueprints.archetypes import ui_radius
+from tracklens.blueprints.ball.paths import (
     ACD_AXIS,
     ACD_CHOSEN,
     ACD_SCORES,
@@ -32,7 +31,7 @@ from blueprints.ball.paths import (
     TD_TRACK,
     TD_TRUTH,
 )
-from blueprints.ball.style import (
+from tracklens.blueprints.ball.style import (
     ACD_BAR_SCALE,
     ACD_GRID_SCORES,
     BOUND_RGB,
@@ -56,7 +55,7 @@ from blueprints.ball.style import (
     TRUTH_RGB,
     acd_bar_height,
 )
-from blueprints.common import (
+from tracklens.blueprints.common import (
     CHI2_2_LOWER_95,
     CHI2_2_UPPER_95,
     circle_polygon,
@@ -64,10 +63,10 @@ from blueprints.common import (
     hue_rgb,
     topdown,
 )
-from blueprints.video import FrameLogger
-from pipelines.ball.acd import HUE_MAX
-from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.result import IMM_MODELS
+from tracklens.blueprints.video import FrameLogger
+from tracklens.pipelines.ball.acd import HUE_MAX
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.result import IMM_MODELS
 
 
 def _robot_outline() -> list[np.ndarray]:

@@ -5,9 +5,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from blueprints.ball.paths import CAMERA_TRUTH, CHOSEN, CONTOURS, DETECTION, ENCLOSING, IMAGE, MASK
-from pipelines.ball.acd import HUE_MAX, HueInterval
+from tracklens.blueprints.ball.paths import (
+    CAMERA_TRUTH,
+    CHOSEN,
+    CONTOURS,
+    DETECTION,
+    ENCLOSING,
+    IMAGE,
+    MASK,
+)
+from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval
 
 N_SIGMA = 2.0
 # Probability mass inside the n-sigma ellipse of a 2D Gaussian: 1 - exp(-n^2 / 2).

@@ -27,17 +27,17 @@ What a step does not have (no region, no centroid, no laser, no estimate, no tru
 with `rr.Clear(recursive=False)` at that frame, every such frame (the sink may drop frames).
 """
 
-from blueprints.follow.frame import (
+from tracklens.blueprints.follow.frame import (
     WARN_WORDS,
     event_level,
     log_frame,
     region_classes,
 )
-from blueprints.follow.layout import (
+from tracklens.blueprints.follow.layout import (
     blueprint,
     follow_view,
 )
-from blueprints.follow.paths import (
+from tracklens.blueprints.follow.paths import (
     CAMERA_IDS,
     CLEARANCE,
     DISTANCE,
@@ -64,10 +64,10 @@ from blueprints.follow.paths import (
     image_entity,
     region_entity,
 )
-from blueprints.follow.static import (
+from tracklens.blueprints.follow.static import (
     log_static,
 )
-from blueprints.follow.style import (
+from tracklens.blueprints.follow.style import (
     ACTIVE_RGB,
     AXIS_LENGTH_M,
     CAMERA_RGB,
@@ -100,7 +100,7 @@ from blueprints.follow.style import (
     sector_bounds,
     sector_wedge,
 )
-from blueprints.follow.views import (
+from tracklens.blueprints.follow.views import (
     DEFAULT_SECTORS,
     CameraLayout,
     FollowTruthView,

@@ -6,10 +6,9 @@ import math
 
 import numpy as np
 import rerun as rr
-
-from blueprints.archetypes import CLEAR, scalar_or_clear, ui_radius
-from blueprints.common import topdown
-from blueprints.follow.paths import (
+from tracklens.blueprints.archetypes import CLEAR, scalar_or_clear, ui_radius
+from tracklens.blueprints.common import topdown
+from tracklens.blueprints.follow.paths import (
     CLEARANCE,
     DISTANCE,
     EVENTS,
@@ -29,7 +28,7 @@ from blueprints.follow.paths import (
     image_entity,
     region_entity,
 )
-from blueprints.follow.style import (
+from tracklens.blueprints.follow.style import (
     ACTIVE_RGB,
     AXIS_LENGTH_M,
     CAMERA_RGB,
@@ -48,15 +47,15 @@ from blueprints.follow.style import (
     sector_bounds,
     sector_wedge,
 )
-from blueprints.follow.views import (
+from tracklens.blueprints.follow.views import (
     DEFAULT_SECTORS,
     CameraLayout,
     FollowTruthView,
     LaserView,
     SectorLayout,
 )
-from blueprints.video import FrameLogger
-from pipelines.follow.result import CameraView, FollowStepResult
+from tracklens.blueprints.video import FrameLogger
+from tracklens.pipelines.follow.result import CameraView, FollowStepResult
 
 _GRID_CACHE: dict[tuple[int, int], dict[int, tuple[float, float, float, float]]] = {}
 

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import rerun.blueprint as rrb
-
-from blueprints.archetypes import default_blueprint
-from blueprints.follow.paths import (
+from tracklens.blueprints.archetypes import default_blueprint
+from tracklens.blueprints.follow.paths import (
     CAMERA_IDS,
     DISTANCE,
     EVENTS,
@@ -17,7 +16,7 @@ from blueprints.follow.paths import (
     TOPDOWN,
     camera_root,
 )
-from blueprints.follow.style import TOPDOWN_RANGE_M
+from tracklens.blueprints.follow.style import TOPDOWN_RANGE_M
 
 
 def follow_view(camera_ids: tuple[str, ...] = CAMERA_IDS) -> rrb.Horizontal:

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import rerun as rr
-
-from blueprints.archetypes import ui_radius
-from blueprints.common import circle_polygon, topdown
-from blueprints.follow.paths import (
+from tracklens.blueprints.archetypes import ui_radius
+from tracklens.blueprints.common import circle_polygon, topdown
+from tracklens.blueprints.follow.paths import (
     CAMERA_IDS,
     CLEARANCE,
     DISTANCE,
@@ -31,7 +30,7 @@ from blueprints.follow.paths import (
     image_entity,
     region_entity,
 )
-from blueprints.follow.style import (
+from tracklens.blueprints.follow.style import (
     CAMERA_RGB,
     CENTROID_RGB,
     CLASS_BACKGROUND,
@@ -49,8 +48,8 @@ from blueprints.follow.style import (
     SAFETY_RGB,
     TRUTH_RGB,
 )
-from blueprints.follow.views import DEFAULT_SECTORS, SectorLayout
-from blueprints.video import FrameLogger
+from tracklens.blueprints.follow.views import DEFAULT_SECTORS, SectorLayout
+from tracklens.blueprints.video import FrameLogger
 
 
 def _robot_outline() -> list[np.ndarray]:

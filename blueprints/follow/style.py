@@ -6,8 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from blueprints.follow.views import SectorLayout
+from tracklens.blueprints.follow.views import SectorLayout
 
 # Region classes (the SegmentationImage's values).
 CLASS_BACKGROUND = 0

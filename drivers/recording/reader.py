@@ -19,9 +19,8 @@ from mcap.reader import SeekingReader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.highlevel import AnyReader
-
-from drivers.ros2.topics import RawMessage
-from drivers.ros2.types import TYPESTORE
+from tracklens.drivers.ros2.topics import RawMessage
+from tracklens.drivers.ros2.types import TYPESTORE
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 ROSBAG1_MAGIC = b"#ROSBAG V2.0\n"

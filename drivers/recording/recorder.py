@@ -11,9 +11,8 @@ from pathlib import Path
 from types import TracebackType
 
 from mcap.writer import CompressionType, Writer
-
-from drivers.ros2.topics import RawMessage
-from drivers.ros2.types import msgdef, normalize_type, type_hash
+from tracklens.drivers.ros2.topics import RawMessage
+from tracklens.drivers.ros2.types import msgdef, normalize_type, type_hash
 
 PROFILE = "ros2"
 LIBRARY = "tracklens"

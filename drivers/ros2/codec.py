@@ -12,8 +12,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-
-from drivers.messages import (
+from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
     Odometry,

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from drivers.messages import (
+from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
     Odometry,

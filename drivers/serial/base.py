@@ -27,9 +27,9 @@ from dataclasses import dataclass, replace
 from functools import reduce
 from operator import xor
 
-from drivers.messages import Odometry, VelocityCommand
-from drivers.serial.clock import DeviceClock
-from drivers.serial.lines import LineReader, open_port
+from tracklens.drivers.messages import Odometry, VelocityCommand
+from tracklens.drivers.serial.clock import DeviceClock
+from tracklens.drivers.serial.lines import LineReader, open_port
 
 log = logging.getLogger(__name__)
 

@@ -18,10 +18,9 @@ from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-
-from drivers.messages import LaserScan
-from drivers.serial.clock import DeviceClock
-from drivers.serial.lines import LineReader, open_port
+from tracklens.drivers.messages import LaserScan
+from tracklens.drivers.serial.clock import DeviceClock
+from tracklens.drivers.serial.lines import LineReader, open_port
 
 log = logging.getLogger(__name__)
 

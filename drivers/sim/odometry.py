@@ -12,8 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from drivers.messages import Odometry
+from tracklens.drivers.messages import Odometry
 
 TRANS_VAR_PER_M = 0.02**2  # m^2 per metre travelled
 ROT_VAR_PER_RAD = math.radians(1.0) ** 2  # rad^2 per radian turned

@@ -6,8 +6,7 @@ import math
 from collections.abc import Iterator
 
 import numpy as np
-
-from drivers.messages import CameraFrame, Odometry, VelocityCommand
+from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 
 from .boxes import Box
 from .camera import DEFAULT_CAMERA, SimCamera

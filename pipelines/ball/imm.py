@@ -57,9 +57,8 @@ import math
 
 import numpy as np
 from filterpy.kalman import IMMEstimator, KalmanFilter
-
-from pipelines.ball.result import IMM_MODELS, Innovation, TrackEstimate
-from pipelines.ball.tracker import (
+from tracklens.pipelines.ball.result import IMM_MODELS, Innovation, TrackEstimate
+from tracklens.pipelines.ball.tracker import (
     H,
     TrackerConfig,
     extrapolate,
@@ -70,7 +69,7 @@ from pipelines.ball.tracker import (
     transition,
     white_noise_acceleration,
 )
-from pipelines.odometry import OdometryReading
+from tracklens.pipelines.odometry import OdometryReading
 
 
 def markov_matrix(dt: float, cv_mean_stay_s: float, manoeuvre_mean_stay_s: float) -> np.ndarray:

@@ -22,9 +22,8 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-
-from pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness
-from pipelines.ball.background import boxes_for
+from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness
+from tracklens.pipelines.ball.background import boxes_for
 
 
 @dataclass(frozen=True)

@@ -11,14 +11,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
-from pipelines.ball.ground_plane import PinholeCamera
-from pipelines.ball.imm import ImmTracker
-from pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
-from pipelines.ball.result import BallFrameResult, Innovation, TrackState
-from pipelines.ball.tracker import BallTracker, TrackerConfig
-from pipelines.odometry import OdometryReading
+from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.imm import ImmTracker
+from tracklens.pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
+from tracklens.pipelines.ball.result import BallFrameResult, Innovation, TrackState
+from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
+from tracklens.pipelines.odometry import OdometryReading
 
 
 @dataclass(frozen=True)

@@ -18,9 +18,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from pipelines.ball.tracker import pose_delta, rotation
-from pipelines.odometry import OdometryReading
+from tracklens.pipelines.ball.tracker import pose_delta, rotation
+from tracklens.pipelines.odometry import OdometryReading
 
 _DR = np.array([[0.0, -1.0], [1.0, 0.0]])
 

@@ -6,9 +6,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 import numpy as np
-
-from pipelines.ball.acd import AcdResult, HueInterval
-from pipelines.ball.odm import OdmResult
+from tracklens.pipelines.ball.acd import AcdResult, HueInterval
+from tracklens.pipelines.ball.odm import OdmResult
 
 IMM_MODELS = ("cv", "manoeuvre")  # the keys of BallFrameResult.mode_probabilities
 

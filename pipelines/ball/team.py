@@ -31,8 +31,7 @@ from typing import Literal
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
-
-from pipelines.ball.tracker import rotation
+from tracklens.pipelines.ball.tracker import rotation
 
 Criterion = Literal["trace", "det"]
 _DR = np.array([[0.0, -1.0], [1.0, 0.0]])  # dR(theta)/dtheta = R(theta) @ _DR

@@ -16,8 +16,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 import numpy as np
-
-from pipelines.ball.team import (
+from tracklens.pipelines.ball.team import (
     Criterion,
     Estimate,
     Fused,

@@ -19,9 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
-
-from pipelines.ball.result import Innovation, TrackEstimate
-from pipelines.odometry import OdometryReading
+from tracklens.pipelines.ball.result import Innovation, TrackEstimate
+from tracklens.pipelines.odometry import OdometryReading
 
 H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])  # eq. (4): we measure position only
 _J = np.array([[0.0, 1.0], [-1.0, 0.0]])  # d R(-a) / da = R(-a) @ _J

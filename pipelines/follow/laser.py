@@ -36,8 +36,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from pipelines.follow.result import LaserSectors
+from tracklens.pipelines.follow.result import LaserSectors
 
 
 @dataclass(frozen=True)

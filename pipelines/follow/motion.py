@@ -31,10 +31,9 @@ from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
-
-from pipelines.follow.hsi import HUE_STEP_DEG, HUE_UNITS, HsiImage
-from pipelines.follow.region_growing import ColourModel, GrowConfig, grow_region
-from pipelines.follow.result import Seed
+from tracklens.pipelines.follow.hsi import HUE_STEP_DEG, HUE_UNITS, HsiImage
+from tracklens.pipelines.follow.region_growing import ColourModel, GrowConfig, grow_region
+from tracklens.pipelines.follow.result import Seed
 
 
 @dataclass(frozen=True)

@@ -29,17 +29,22 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from pipelines.follow.hsi import HsiImage, to_hsi
-from pipelines.follow.laser import STRAIGHT, Avoider, LaserConfig, LaserReading, SectorSplitter
-from pipelines.follow.motion import (
+from tracklens.pipelines.follow.hsi import HsiImage, to_hsi
+from tracklens.pipelines.follow.laser import (
+    STRAIGHT,
+    Avoider,
+    LaserConfig,
+    LaserReading,
+    SectorSplitter,
+)
+from tracklens.pipelines.follow.motion import (
     MotionConfig,
     MotionDetector,
     MotionResult,
     hue_shift_deg,
     learn_colour,
 )
-from pipelines.follow.pantilt import (
+from tracklens.pipelines.follow.pantilt import (
     Limits,
     PanTiltConfig,
     failover_pan,
@@ -48,22 +53,22 @@ from pipelines.follow.pantilt import (
     pan_command,
     shared_tilt_command,
 )
-from pipelines.follow.region_growing import (
+from tracklens.pipelines.follow.region_growing import (
     ColourModel,
     GrowConfig,
     Region,
     find_seed_pixel,
     grow_region,
 )
-from pipelines.follow.result import (
+from tracklens.pipelines.follow.result import (
     CameraView,
     FollowState,
     FollowStepResult,
     LaserSectors,
 )
-from pipelines.follow.steering import SteeringConfig, steer
-from pipelines.follow.triangulation import TargetFix, centroid_azimuth, triangulate
-from pipelines.odometry import OdometryReading
+from tracklens.pipelines.follow.steering import SteeringConfig, steer
+from tracklens.pipelines.follow.triangulation import TargetFix, centroid_azimuth, triangulate
+from tracklens.pipelines.odometry import OdometryReading
 
 
 @dataclass(frozen=True)

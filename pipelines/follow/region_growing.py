@@ -32,9 +32,8 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-
-from pipelines.follow.hsi import HUE_STEP_DEG, HUE_UNITS, HsiImage
-from pipelines.follow.result import Seed
+from tracklens.pipelines.follow.hsi import HUE_STEP_DEG, HUE_UNITS, HsiImage
+from tracklens.pipelines.follow.result import Seed
 
 _KERNEL_3x3 = np.ones((3, 3), np.uint8)
 

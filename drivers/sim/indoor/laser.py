@@ -6,8 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from drivers.messages import LaserScan
+from tracklens.drivers.messages import LaserScan
 
 from .raycast import cast
 from .solids import Solid, polygon_edges

@@ -9,8 +9,7 @@ import math
 from collections.abc import Iterator
 
 import numpy as np
-
-from drivers.messages import (
+from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
     Odometry,

@@ -24,13 +24,13 @@ mask, the hue quantised once; each hue window's mask is a lookup on it) and one 
 `Candidate` and `AcdResult` (`result.py`).
 """
 
-from pipelines.ball.acd.config import MODES, AcdConfig
-from pipelines.ball.acd.consensus import consensus
-from pipelines.ball.acd.default import blob_roundness
-from pipelines.ball.acd.hues import HUE_MAX, HueInterval, hue_distance, hue_windows
-from pipelines.ball.acd.masks import blurred_hsv
-from pipelines.ball.acd.result import AcdResult, Candidate
-from pipelines.ball.acd.sweep import detect_colour
+from tracklens.pipelines.ball.acd.config import MODES, AcdConfig
+from tracklens.pipelines.ball.acd.consensus import consensus
+from tracklens.pipelines.ball.acd.default import blob_roundness
+from tracklens.pipelines.ball.acd.hues import HUE_MAX, HueInterval, hue_distance, hue_windows
+from tracklens.pipelines.ball.acd.masks import blurred_hsv
+from tracklens.pipelines.ball.acd.result import AcdResult, Candidate
+from tracklens.pipelines.ball.acd.sweep import detect_colour
 
 __all__ = [
     "HUE_MAX",

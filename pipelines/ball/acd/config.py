@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from pipelines.ball.acd.hues import HUE_MAX
+from tracklens.pipelines.ball.acd.hues import HUE_MAX
 
 MODES = ("default", "literal")
 

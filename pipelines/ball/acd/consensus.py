@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from pipelines.ball.acd.hues import HueInterval, hue_distance
-from pipelines.ball.acd.result import AcdResult
+from tracklens.pipelines.ball.acd.hues import HueInterval, hue_distance
+from tracklens.pipelines.ball.acd.result import AcdResult
 
 
 def consensus(

@@ -27,9 +27,8 @@ from dataclasses import replace
 
 import cv2
 import numpy as np
-
-from pipelines.ball.acd.config import AcdConfig
-from pipelines.ball.acd.result import Candidate
+from tracklens.pipelines.ball.acd.config import AcdConfig
+from tracklens.pipelines.ball.acd.result import Candidate
 
 
 def colour_factor(chroma: float, contrast: float, config: AcdConfig) -> float:

@@ -22,12 +22,11 @@ from collections.abc import Sequence
 
 import cv2
 import numpy as np
-
-from pipelines.ball.acd.config import AcdConfig
-from pipelines.ball.acd.hues import HueInterval
-from pipelines.ball.acd.literal import relative_error
-from pipelines.ball.acd.result import Candidate
-from pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.acd.config import AcdConfig
+from tracklens.pipelines.ball.acd.hues import HueInterval
+from tracklens.pipelines.ball.acd.literal import relative_error
+from tracklens.pipelines.ball.acd.result import Candidate
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 
 def blob_roundness(

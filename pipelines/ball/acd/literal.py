@@ -11,9 +11,8 @@ import math
 
 import cv2
 import numpy as np
-
-from pipelines.ball.acd.hues import HueInterval
-from pipelines.ball.acd.result import Candidate
+from tracklens.pipelines.ball.acd.hues import HueInterval
+from tracklens.pipelines.ball.acd.result import Candidate
 
 
 def relative_error(radius: float, area: float) -> float:

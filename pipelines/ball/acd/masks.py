@@ -13,10 +13,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-
-from pipelines.ball.acd.config import AcdConfig
-from pipelines.ball.acd.hues import HUE_MAX, HueInterval, hue_windows
-from pipelines.ball.background import foreground_mask
+from tracklens.pipelines.ball.acd.config import AcdConfig
+from tracklens.pipelines.ball.acd.hues import HUE_MAX, HueInterval, hue_windows
+from tracklens.pipelines.ball.background import foreground_mask
 
 
 @dataclass(frozen=True)

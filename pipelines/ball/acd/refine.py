@@ -6,10 +6,9 @@ import math
 
 import cv2
 import numpy as np
-
-from pipelines.ball.acd.config import AcdConfig
-from pipelines.ball.acd.hues import HUE_MAX, HueInterval
-from pipelines.ball.acd.result import Candidate
+from tracklens.pipelines.ball.acd.config import AcdConfig
+from tracklens.pipelines.ball.acd.hues import HUE_MAX, HueInterval
+from tracklens.pipelines.ball.acd.result import Candidate
 
 
 def refined_interval(

@@ -6,8 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from pipelines.ball.acd.hues import HueInterval
+from tracklens.pipelines.ball.acd.hues import HueInterval
 
 
 @dataclass(frozen=True)

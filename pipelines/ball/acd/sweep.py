@@ -17,15 +17,14 @@ from dataclasses import replace
 
 import cv2
 import numpy as np
-
-from pipelines.ball.acd.config import AcdConfig
-from pipelines.ball.acd.contrast import colour_scored
-from pipelines.ball.acd.default import default_candidates
-from pipelines.ball.acd.literal import literal_candidates
-from pipelines.ball.acd.masks import window_tables, work_frame
-from pipelines.ball.acd.refine import refined_interval
-from pipelines.ball.acd.result import AcdResult, Candidate
-from pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.acd.config import AcdConfig
+from tracklens.pipelines.ball.acd.contrast import colour_scored
+from tracklens.pipelines.ball.acd.default import default_candidates
+from tracklens.pipelines.ball.acd.literal import literal_candidates
+from tracklens.pipelines.ball.acd.masks import window_tables, work_frame
+from tracklens.pipelines.ball.acd.refine import refined_interval
+from tracklens.pipelines.ball.acd.result import AcdResult, Candidate
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 
 def detect_colour(
