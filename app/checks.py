@@ -2,10 +2,12 @@
 
 The pipelines stay pure and trust their inputs; these checks make that safe. Per stream (a
 camera, the odometry, the laser, a pan/tilt unit): the stamp must move forward (a stamp that
-goes backwards or repeats is dropped), odometry must be finite, a scan must have at least one
-finite range and the length of the stream's first scan, an image must be non-empty BGR uint8
-of its camera's size (the configured one, else the stream's first). A message that fails is
-replaced by the event that tells it (when Health says it is worth telling) or by nothing.
+goes backwards or repeats is dropped) and, live, not be ahead of the local clock
+(`app.time_sanity`; a live run's ticks are re-stamped from the admitted stamps); odometry
+must be finite, a scan must have at least one finite range and the length of the stream's
+first scan, an image must be non-empty BGR uint8 of its camera's size (the configured one,
+else the stream's first). A message that fails is replaced by the event that tells it (when
+Health says it is worth telling) or by nothing.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from typing import Any
 import numpy as np
 from tracklens.app import health as h
 from tracklens.app.health import Health
-from tracklens.app.live import LinkEvent, stream_of
+from tracklens.app.live import LinkEvent, Tick, stream_of
+from tracklens.app.time_sanity import Rebased, Refused, TimeSanity
 from tracklens.drivers.messages import (
     SENSOR_MESSAGES,
     CameraFrame,
@@ -38,11 +41,16 @@ class InputChecks:
     """Checks sensor messages in arrival order; other messages (truth, ticks, events) pass."""
 
     def __init__(
-        self, health: Health, *, frame_sizes: Mapping[str, tuple[int, int]] | None = None
+        self,
+        health: Health,
+        *,
+        frame_sizes: Mapping[str, tuple[int, int]] | None = None,
+        time: TimeSanity | None = None,
     ) -> None:
         self.health = health
         self._sizes = dict(frame_sizes or {})  # camera_id -> (width, height)
-        self._last_stamp: dict[str, int] = {}
+        self.time = time or TimeSanity()
+        self.events: list[LinkEvent] = []  # told by a check that let its message through
         self.newest_ns = 0  # the newest good stamp (where the run's summary goes on the timeline)
         self._scan_length: dict[str, int] = {}
 
@@ -52,12 +60,14 @@ class InputChecks:
         content = self._content_problem(message)
         if content is not None:
             return content
-        last = self._last_stamp.get(stream)
         stamp = message.stamp_ns
-        if last is not None and stamp <= last:
-            kind = h.TIME_REPEATED if stamp == last else h.TIME_BACKWARDS
-            return kind, f"stamp {stamp} ns after {last} ns ({(stamp - last) / 1e6:+.1f} ms)"
-        self._last_stamp[stream] = stamp
+        verdict = self.time.judge(stream, stamp)
+        if isinstance(verdict, Refused):
+            return verdict.kind, verdict.detail
+        if isinstance(verdict, Rebased):
+            text = self.health.fault(stream, h.TIME_REBASED, verdict.detail)
+            if text is not None:
+                self.events.append(LinkEvent(stamp, text, "WARN"))
         self.newest_ns = max(self.newest_ns, stamp)
         if isinstance(message, CameraFrame) and message.camera_id not in self._sizes:
             height, width = message.image.shape[:2]
@@ -103,7 +113,11 @@ class InputChecks:
         return None
 
     def admit(self, message: Any) -> Any | None:
-        """The message if it is good; else the event telling its fault, or None."""
+        """The message if it is good; else the event telling its fault, or None. A live
+        run's tick is re-stamped with the clock of the admitted stamps."""
+        if isinstance(message, Tick) and self.time.live:
+            now = self.time.now_ns()
+            return message if now is None else Tick(now)
         if not isinstance(message, SENSOR_MESSAGES):
             return message
         problem = self.problem(message)
@@ -111,13 +125,22 @@ class InputChecks:
             return message
         kind, detail = problem
         text = self.health.fault(check_stream(message), kind, detail)
-        return None if text is None else LinkEvent(message.stamp_ns, text, "WARN")
+        return None if text is None else LinkEvent(self._trusted_ns(message), text, "WARN")
+
+    def _trusted_ns(self, refused: Any) -> int:
+        """When a refused message's event happened: by the admitted stamps, never its own
+        (a stamp from 2038 must not move the run's clock)."""
+        now = self.time.now_ns() if self.time.live else None
+        if now is not None:
+            return now
+        return self.newest_ns or refused.stamp_ns
 
 
 def checked_sync(messages: Iterable[Any], checks: InputChecks) -> Iterator[Any]:
     """`messages` with the bad ones replaced by their events (for tests and benchmarks)."""
     for message in messages:
         admitted = checks.admit(message)
+        yield from _told(checks)
         if admitted is not None:
             yield admitted
 
@@ -126,5 +149,13 @@ async def checked(messages: AsyncIterator[Any], checks: InputChecks) -> AsyncIte
     """A run's source with the bad messages replaced by their events."""
     async for message in messages:
         admitted = checks.admit(message)
+        for event in _told(checks):
+            yield event
         if admitted is not None:
             yield admitted
+
+
+def _told(checks: InputChecks) -> list[LinkEvent]:
+    """The events the checks told while letting a message through (taken once)."""
+    events, checks.events = checks.events, []
+    return events

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import math
 import os
 import sys
 from pathlib import Path
@@ -79,6 +80,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--ball-saturation", type=int, default=230, help="simulated ball saturation")
     run.add_argument("--light", type=float, default=1.0, help="simulated light level (1 normal)")
     run.add_argument("--realtime", action="store_true", help="pace replay by the stamps")
+    run.add_argument(
+        "--clock-tolerance-ms",
+        type=float,
+        metavar="MS",
+        help="a live message stamped further ahead of the local clock is refused (default 500)",
+    )
     run.add_argument("--robot", metavar="ID", help="the robot's name: its topics' namespace")
     run.add_argument(
         "--team", action="store_true", help="team tracking on zenoh (with --robot; docs/team.md)"
@@ -224,6 +231,9 @@ def run_command(args: argparse.Namespace) -> int:
 
     if args.frames is not None and args.frames <= 0:
         raise UserError(f"--frames must be positive, got {args.frames}")
+    tolerance = args.clock_tolerance_ms
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
+        raise UserError(f"--clock-tolerance-ms must be a finite number >= 0, got {tolerance}")
     if not 0 <= args.ball_hue <= 179:
         raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {args.ball_hue}")
     from tracklens.app import viewers

@@ -20,6 +20,7 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import Any
 
+from tracklens.app.time_sanity import FUTURE_TOLERANCE_NS
 from tracklens.drivers.messages import CameraFrame
 
 QUEUE_LENGTH = 32
@@ -94,8 +95,8 @@ class LiveInbox:
         if not isinstance(message, LinkEvent):
             self.received[stream] += 1
         stamp = getattr(message, "stamp_ns", None)
-        if isinstance(stamp, int):
-            self._clock_offset_ns = stamp - arrived_ns
+        if isinstance(stamp, int) and stamp - time.time_ns() <= FUTURE_TOLERANCE_NS:
+            self._clock_offset_ns = stamp - arrived_ns  # a stamp from the future moves nothing
         if isinstance(message, CameraFrame):
             if message.camera_id in self._frames:
                 self.dropped[stream] += 1

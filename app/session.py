@@ -29,6 +29,7 @@ from tracklens.app.progress import Progress, counted
 from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.app.runner import BallRun, RunSummary, SourceError, run
 from tracklens.app.sources import SourceSpec, pinhole_from_sim, replay
+from tracklens.app.time_sanity import for_source
 from tracklens.app.tracks_csv import TracksWriter
 from tracklens.app.viewing import config_properties, report_drops, start_viewers
 from tracklens.blueprints import ball as ball_blueprint
@@ -252,7 +253,9 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     )
     if messages is None:
         messages = replay(stream, realtime=args.realtime)
-    checks = InputChecks(health)
+    checks = InputChecks(
+        health, time=for_source(spec.kind, getattr(args, "clock_tolerance_ms", None))
+    )
     if save is not None and save.suffix != ".rrd":
         print(f"tracklens: warning: {save} does not end in .rrd", file=sys.stderr)
     return BallSession(spec, checked(messages, checks), ball_run, sink, tracks, save, live, checks)
@@ -467,7 +470,11 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     )
     if messages is None:
         messages = replay(sim.stream(), realtime=args.realtime)
-    checks = InputChecks(health, frame_sizes={c.camera_id: (c.width, c.height) for c in layouts})
+    checks = InputChecks(
+        health,
+        frame_sizes={c.camera_id: (c.width, c.height) for c in layouts},
+        time=for_source(spec.kind, getattr(args, "clock_tolerance_ms", None)),
+    )
     if save is not None and save.suffix != ".rrd":
         print(f"tracklens: warning: {save} does not end in .rrd", file=sys.stderr)
     session = FollowSession(spec, checked(messages, checks), follow_run, sink, tracks, save, live)

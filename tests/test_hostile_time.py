@@ -1,0 +1,181 @@
+"""Hostile stamps: a message from the future, a stream whose clock jumps, a frozen stream.
+
+Each attack is refused and counted; the run keeps its own idea of time (the admitted stamps
+and the local clock), so a frozen stream still stops the robot within 200 ms."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from tracklens.app import health as h
+from tracklens.app.checks import InputChecks, checked_sync
+from tracklens.app.health import Health
+from tracklens.app.live import LinkEvent, Tick
+from tracklens.app.time_sanity import Rebased, Refused, TimeSanity, for_source
+from tracklens.drivers.messages import CameraFrame, Odometry
+
+from tests.test_live_faults import tracklens
+from tests.test_zenoh import free_endpoint
+
+YEAR_2037_NS = 2_145_000_000 * 1_000_000_000  # fits ROS's int32 seconds
+
+
+class FakeClock:
+    def __init__(self, start_ns: int) -> None:
+        self.ns = start_ns
+
+    def __call__(self) -> int:
+        return self.ns
+
+
+def odometry(stamp_ns: int) -> Odometry:
+    return Odometry(stamp_ns, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def test_a_live_stamp_from_the_future_is_refused_and_the_real_ones_go_on():
+    wall = FakeClock(1_700_000_000 * 10**9)
+    health = Health()
+    checks = InputChecks(health, time=TimeSanity(live=True, wall_ns=wall))
+    now = wall.ns
+    messages = [odometry(now), odometry(YEAR_2037_NS), odometry(now + 10**7), odometry(now + 2e7)]
+    messages[-1] = odometry(now + 20_000_000)
+    out = list(checked_sync(messages, checks))
+    assert [m.stamp_ns for m in out if isinstance(m, Odometry)] == [
+        now,
+        now + 10**7,
+        now + 2 * 10**7,
+    ]
+    event = next(m for m in out if isinstance(m, LinkEvent))
+    assert "years ahead of the local clock" in event.text
+    assert health.fault_count("Odometry", h.TIME_FUTURE) == 1
+    assert health.fault_count("Odometry", h.TIME_BACKWARDS) == 0  # the bad one set no bar
+    # within the tolerance is fine (clocks a little apart), beyond it is not
+    assert checks.time.judge("LaserScan", now + 400_000_000) is None
+    assert isinstance(checks.time.judge("LaserScan", now + 600_000_000), Refused)
+
+
+def test_a_recorded_source_keeps_its_own_clock():
+    sanity = for_source("mcap")
+    assert not sanity.live
+    assert sanity.judge("Odometry", YEAR_2037_NS) is None  # a recording's stamps are its own
+    assert for_source("zenoh").live and for_source("devices", 100).future_tolerance_ns == 10**8
+
+
+def test_a_stream_whose_clock_jumps_back_is_refused_then_rebased_with_an_event():
+    health = Health()
+    checks = InputChecks(health)
+    before = [odometry(100_000_000_000 + i * 10**7) for i in range(5)]
+    after = [odometry(1_000_000_000 + i * 10**7) for i in range(8)]  # the robot's clock reset
+    out = list(checked_sync(before + after, checks))
+    kept = [m.stamp_ns for m in out if isinstance(m, Odometry)]
+    assert kept == [m.stamp_ns for m in before] + [m.stamp_ns for m in after[4:]]
+    assert health.fault_count("Odometry", h.TIME_BACKWARDS) == 4  # refused while unproven
+    assert health.fault_count("Odometry", h.TIME_REBASED) == 1
+    assert any(
+        "re-based: its stamps jumped -99.0 s" in m.text for m in out if isinstance(m, LinkEvent)
+    )
+
+
+def test_stamps_that_only_go_back_and_forth_are_never_rebased():
+    sanity = TimeSanity()
+    assert sanity.judge("s", 10_000) is None
+    verdicts = [sanity.judge("s", 9_000 - (i % 2) * 500) for i in range(20)]  # not moving on
+    assert all(isinstance(v, Refused) for v in verdicts)
+    assert not any(isinstance(v, Rebased) for v in verdicts)
+
+
+def test_a_live_tick_carries_the_admitted_clock_not_a_refused_stamp():
+    wall, mono = FakeClock(1_700_000_000 * 10**9), FakeClock(5 * 10**9)
+    checks = InputChecks(Health(), time=TimeSanity(live=True, wall_ns=wall, monotonic_ns=mono))
+    assert checks.admit(Tick(123)) == Tick(123)  # nothing admitted yet: the inbox's estimate
+    frame = CameraFrame(wall.ns, "ball", np.zeros((2, 2, 3), np.uint8))
+    assert checks.admit(frame) is frame
+    assert isinstance(checks.admit(odometry(YEAR_2037_NS)), LinkEvent)
+    mono.ns += 250_000_000  # a quarter of a second later, nothing else came
+    assert checks.admit(Tick(YEAR_2037_NS)) == Tick(wall.ns + 250_000_000)
+
+
+def test_a_live_run_with_odometry_from_the_future_stops_when_odometry_freezes():
+    """The 2038 odometry is refused; when real odometry then stops, frames see it stale."""
+    from tests.test_live import ball_run
+    from tests.test_live_faults import TimedPort
+
+    port = TimedPort()
+    run, sim = ball_run(port)  # type: ignore[arg-type]
+    messages = [m for m in sim.stream(duration_s=5.0) if type(m).__name__ != "BallTruth"]
+    offset = time.time_ns() - messages[-1].stamp_ns  # as if the run ended now
+    checks = InputChecks(run.health, time=TimeSanity(live=True))
+    attack_at, frozen_at = messages[0].stamp_ns + 2.5e9, messages[0].stamp_ns + 3.5e9
+    attacked = False
+    for message in messages:
+        if isinstance(message, Odometry) and message.stamp_ns >= frozen_at:
+            continue  # odometry freezes
+        stamped = type(message)(**{**_fields(message), "stamp_ns": message.stamp_ns + offset})
+        if not attacked and message.stamp_ns >= attack_at:
+            attacked = True
+            for m in checked_sync([odometry(YEAR_2037_NS)], checks):
+                run.handle(m)
+        for m in checked_sync([stamped], checks):
+            run.handle(m)
+    reasons = [c.reason for _, c in port.sent if c.angular_z == 0.0]
+    assert any(r.startswith("stale input: odometry") for r in reasons), reasons
+    stale = [c for _, c in port.sent if c.reason.startswith("stale input: odometry")]
+    first_stop = stale[0].stamp_ns - offset
+    assert 0 < first_stop - frozen_at <= 200_000_000 + 40_000_000  # the next frame after 200 ms
+    assert run.health.fault_count("Odometry", h.TIME_FUTURE) == 1
+    assert run.health.longest_stop_ns < 200_000_000
+
+
+def _connect(endpoint: str):
+    """An attacker's zenoh client on the robot's router, once the router listens."""
+    from tracklens.drivers.ros2.keys import KeyStyle
+    from tracklens.drivers.zenoh_link import ZenohLink, ZenohLinkError, session_config
+
+    deadline = time.monotonic() + 30
+    while True:
+        try:
+            config = session_config(mode="client", connect=[endpoint])
+            return ZenohLink.open(config, KeyStyle("bridge"), "attacker")
+        except ZenohLinkError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+
+
+def _fields(message):
+    return {name: getattr(message, name) for name in message.__dataclass_fields__}
+
+
+def test_over_loopback_stamps_from_2037_are_refused_and_the_run_reaches_its_frames(tmp_path: Path):
+    from tracklens.drivers.ros2.topics import Ros2Codec
+
+    endpoint = free_endpoint()
+    robot = tracklens("sim-robot", "--scenario", "exp1", "--listen", endpoint, cwd=tmp_path)
+    tracker = tracklens(
+        "run", "--source", "zenoh", "--zenoh-connect", endpoint, "--no-rerun", "--frames", "120",
+        cwd=tmp_path,
+    )  # fmt: skip
+    attacker = None
+    try:
+        attacker = _connect(endpoint)
+        time.sleep(2.0)  # the tracker is up and running
+        codec = Ros2Codec()
+        image = np.zeros((480, 640, 3), np.uint8)
+        for message in (odometry(YEAR_2037_NS), CameraFrame(YEAR_2037_NS, "ball", image)):
+            for raw in codec.encode(message):
+                attacker.publish(raw)
+        out, err = tracker.communicate(timeout=90)
+    finally:
+        if attacker is not None:
+            attacker.close()
+        for process in (robot, tracker):
+            if process.poll() is None:
+                process.kill()
+            process.wait()
+    assert tracker.returncode == 0, err
+    assert "120 frames from zenoh" in out, out
+    assert "1 x stamp ahead of the local clock on Odometry" in out, out
+    assert "1 x stamp ahead of the local clock on frame/ball" in out, out
+    assert "time went backwards" not in out, out
