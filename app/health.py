@@ -19,6 +19,7 @@ DECODE_ERROR = "decode error"
 EMPTY_MESSAGE = "empty message"
 WRONG_TYPE = "wrong ROS type"
 CORRUPT_IMAGE = "corrupt image"
+IMAGE_TOO_LARGE = "image too large"
 WRONG_ENCODING = "wrong encoding"
 WRONG_SIZE = "wrong size"
 NON_FINITE = "non-finite values"
@@ -38,9 +39,10 @@ def decode_fault_kind(error: Exception) -> str:
     """The kind of a DecodeError, from what its message says (drivers.ros2.codec's wording)."""
     text = str(error)
     for kind, marks in (
+        (IMAGE_TOO_LARGE, ("image too large",)),
         (EMPTY_MESSAGE, ("empty payload", "empty image")),
         (WRONG_TYPE, ("carries",)),
-        (CORRUPT_IMAGE, ("corrupt", "does not decode")),
+        (CORRUPT_IMAGE, ("corrupt", "does not decode", "image header")),
         (WRONG_ENCODING, ("unsupported encoding", "unsupported format")),
         (WRONG_SIZE, ("bytes, height", "step")),
         (SCAN_WRONG_LENGTH, ("ranges but",)),

@@ -20,7 +20,6 @@ from tracklens.app.errors import UserError
 from tracklens.app.health import Health
 from tracklens.app.live import LinkEvent, LiveInbox
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
-from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
 
@@ -58,7 +57,7 @@ class ZenohSource:
         def on_raw(raw: RawMessage) -> None:
             try:
                 decoded = self.codec.decode(raw)
-            except DecodeError as e:
+            except Exception as e:  # nothing escapes into zenoh's thread
                 event = decode_fault(self.health, raw, e)
                 if event is not None:
                     inbox.event(event.text, event.level)
@@ -123,11 +122,13 @@ def decoded(raws: Iterable[RawMessage], codec: Ros2Codec, health: Health) -> Ite
                 yield LinkEvent(raw.stamp_ns, text, "WARN")
             continue
         try:
-            yield from codec.decode(raw)
-        except DecodeError as e:
+            decoded = codec.decode(raw)
+        except Exception as e:  # a decoder's bug is a counted fault too
             event = decode_fault(health, raw, e)
             if event is not None:
                 yield event
+            continue
+        yield from decoded
 
 
 def recorded_messages(path: Path, codec: Ros2Codec, health: Health | None = None) -> Iterator[Any]:

@@ -158,10 +158,13 @@ def _world_for(
 
 
 def _ros_streams(
-    args: argparse.Namespace, spec: SourceSpec, health: Health
+    args: argparse.Namespace,
+    spec: SourceSpec,
+    health: Health,
+    camera_sizes: dict[str, tuple[int, int]] | None = None,
 ) -> tuple[Any, Any, Any]:
     """For a zenoh, recorded or local-device source: (messages, the live source, the command
-    port)."""
+    port). `camera_sizes` (camera id -> configured width, height) bound the images decoded."""
     if spec.kind == "devices":
         from tracklens.app.devices_io import BaseCommands, DeviceSource
         from tracklens.drivers.devices import parse_device_spec
@@ -180,12 +183,14 @@ def _ros_streams(
         open_link,
         recorded_messages,
     )
+    from tracklens.drivers.ros2.image_limits import ImageLimits
     from tracklens.drivers.ros2.topics import Ros2Codec
 
     ros: RosConfig = load_ros_config(args.config)
     if getattr(args, "robot", None):  # one robot of a team: its topics under its namespace
         ros = dataclasses.replace(ros, namespace=args.robot)
-    codec = Ros2Codec(ros.topics)
+    limits = {c: ImageLimits.for_camera(w, h) for c, (w, h) in (camera_sizes or {}).items()}
+    codec = Ros2Codec(ros.topics, image_limits=limits)
     if spec.kind == "mcap":
         path = Path(spec.target)
         summary = check_recording(path)
@@ -223,7 +228,8 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
             )
         config = load_pipeline_config(args.config, world)
         if sim is None and stream is None:  # a robot, a recording or devices: opened last
-            messages, live, commands = _ros_streams(args, spec, health)
+            size = {"ball": (world.camera.width, world.camera.height)}
+            messages, live, commands = _ros_streams(args, spec, health, size)
             if team is not None:
                 messages = team.messages(live, messages)
     except (ConfigError, VideoOpenError, ValueError) as e:
@@ -426,7 +432,8 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         messages = live = None
         commands: Any = sim
         if spec.kind != "sim":
-            messages, live, commands = _ros_streams(args, spec, health)
+            sizes = {c.camera_id: (c.width, c.height) for c in sim.cameras}
+            messages, live, commands = _ros_streams(args, spec, health, sizes)
     except ConfigError as e:
         raise UserError(str(e)) from None
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))

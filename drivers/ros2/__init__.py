@@ -2,6 +2,7 @@
 rmw_zenoh attachment. No zenoh import here: the transport builds on this."""
 
 from .codec import DecodeError
+from .image_limits import ImageLimits
 from .keys import (
     KeyStyle,
     RmwAttachment,
@@ -15,6 +16,7 @@ from .types import msgdef, type_hash
 
 __all__ = [
     "DecodeError",
+    "ImageLimits",
     "KeyStyle",
     "RawMessage",
     "RmwAttachment",

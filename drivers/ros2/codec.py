@@ -21,6 +21,7 @@ from tracklens.drivers.messages import (
     VelocityCommand,
 )
 
+from .image_limits import ImageHeaderError, ImageLimits, compressed_size
 from .types import COMPRESSED_IMAGE, IMAGE, JOINT_STATE, LASER_SCAN, ODOMETRY, TWIST, TYPESTORE
 
 _NS = 1_000_000_000
@@ -114,18 +115,30 @@ def encode_image(
     return _serialize(msg, IMAGE)
 
 
-def decode_image(data: bytes, ros_type: str, camera_id: str) -> CameraFrame:
+def decode_image(
+    data: bytes, ros_type: str, camera_id: str, limits: ImageLimits | None = None
+) -> CameraFrame:
     """An Image (bgr8, rgb8, mono8, bgra8, rgba8) or CompressedImage (jpeg, png) as a BGR
-    uint8 CameraFrame."""
+    uint8 CameraFrame. Its size, from the header, must be within `limits` (the hard limits by
+    default) before a pixel is decoded."""
+    limits = limits or ImageLimits()
     if ros_type == IMAGE:
         msg = _deserialize(data, IMAGE)
+        _check_size(limits, msg.width, msg.height, IMAGE)
         image = _raw_to_bgr(msg)
     elif ros_type == COMPRESSED_IMAGE:
         msg = _deserialize(data, COMPRESSED_IMAGE)
-        image = _compressed_to_bgr(msg)
+        image = _compressed_to_bgr(msg, limits)
     else:
         raise DecodeError(f"camera {camera_id!r}: {ros_type} is not {IMAGE} or {COMPRESSED_IMAGE}")
     return CameraFrame(_stamp_ns(msg.header, ros_type), camera_id, image)
+
+
+def _check_size(limits: ImageLimits, width: int, height: int, ros_type: str) -> None:
+    try:
+        limits.check(width, height, ros_type)
+    except ImageHeaderError as e:
+        raise DecodeError(str(e)) from None
 
 
 def _raw_to_bgr(msg: Any) -> np.ndarray:
@@ -152,7 +165,7 @@ def _raw_to_bgr(msg: Any) -> np.ndarray:
     return cv2.cvtColor(pixels, conversion)
 
 
-def _compressed_to_bgr(msg: Any) -> np.ndarray:
+def _compressed_to_bgr(msg: Any, limits: ImageLimits) -> np.ndarray:
     fmt = msg.format.lower()
     raw = bytes(msg.data)
     if "jpeg" in fmt or "jpg" in fmt:
@@ -164,7 +177,17 @@ def _compressed_to_bgr(msg: Any) -> np.ndarray:
             raise DecodeError(f"{COMPRESSED_IMAGE}: corrupt PNG (no signature)")
     else:
         raise DecodeError(f"{COMPRESSED_IMAGE}: unsupported format {msg.format!r} (jpeg, png)")
-    image = cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), cv2.IMREAD_COLOR)
+    try:
+        width, height = compressed_size(raw, COMPRESSED_IMAGE)
+    except ImageHeaderError as e:
+        raise DecodeError(str(e)) from None
+    _check_size(limits, width, height, COMPRESSED_IMAGE)
+    try:
+        image = cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), cv2.IMREAD_COLOR)
+    except cv2.error as e:
+        raise DecodeError(
+            f"{COMPRESSED_IMAGE}: {msg.format!r} data does not decode ({e})"
+        ) from None
     if image is None or image.size == 0:
         raise DecodeError(f"{COMPRESSED_IMAGE}: {msg.format!r} data does not decode")
     return image

@@ -10,7 +10,7 @@ decodes to one message per camera.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,6 +25,7 @@ from tracklens.drivers.messages import (
 
 from . import codec
 from .codec import DecodeError
+from .image_limits import ImageLimits
 from .keys import ros_name
 from .types import (
     COMPRESSED_IMAGE,
@@ -120,9 +121,17 @@ _Decoder = Callable[[RawMessage], list[Decoded]]
 class Ros2Codec:
     """tracklens messages <-> RawMessages on the topics of ``topics``."""
 
-    def __init__(self, topics: TopicNames = DEFAULT_TOPICS, *, jpeg_quality: int = 90) -> None:
+    def __init__(
+        self,
+        topics: TopicNames = DEFAULT_TOPICS,
+        *,
+        jpeg_quality: int = 90,
+        image_limits: Mapping[str, ImageLimits] | None = None,
+    ) -> None:
+        """`image_limits`: per camera id, the largest image decoded (the hard limits else)."""
         self.topics = topics
         self.jpeg_quality = jpeg_quality
+        limits = dict(image_limits or {})
         self._routes: dict[str, tuple[str, _Decoder]] = {
             topics.odom: (ODOMETRY, lambda r: [codec.decode_odometry(r.data)]),
             topics.scan: (LASER_SCAN, lambda r: [codec.decode_laser_scan(r.data)]),
@@ -138,10 +147,11 @@ class Ros2Codec:
         }
         for camera_id in CAMERA_IDS:
             base = topics.camera_topic(camera_id)
-            self._routes[base] = (IMAGE, _image_decoder(IMAGE, camera_id))
+            limit = limits.get(camera_id, ImageLimits())
+            self._routes[base] = (IMAGE, _image_decoder(IMAGE, camera_id, limit))
             self._routes[f"{base}/{COMPRESSED_SUFFIX}"] = (
                 COMPRESSED_IMAGE,
-                _image_decoder(COMPRESSED_IMAGE, camera_id),
+                _image_decoder(COMPRESSED_IMAGE, camera_id, limit),
             )
 
     def encode(self, message: object) -> list[RawMessage]:
@@ -202,5 +212,5 @@ class Ros2Codec:
         return [(self.topics.cmd_vel, TWIST), (self.topics.pan_tilt_command, JOINT_STATE)]
 
 
-def _image_decoder(ros_type: str, camera_id: str) -> _Decoder:
-    return lambda raw: [codec.decode_image(raw.data, ros_type, camera_id)]
+def _image_decoder(ros_type: str, camera_id: str, limits: ImageLimits) -> _Decoder:
+    return lambda raw: [codec.decode_image(raw.data, ros_type, camera_id, limits)]
