@@ -11,6 +11,7 @@ from pathlib import Path
 
 from tracklens.app import __version__
 from tracklens.app.errors import UserError
+from tracklens.app.output_paths import check_outputs
 
 DEFAULT_RRD = Path("tracklens.rrd")
 
@@ -167,6 +168,7 @@ def _zenoh_arguments(parser: argparse.ArgumentParser, *, connect: bool) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        check_outputs(args)
         if args.command == "scenarios":
             return list_scenarios()
         if args.command == "sim-robot":
@@ -226,11 +228,29 @@ def list_scenarios() -> int:
     return 0
 
 
+def check_viewing(args: argparse.Namespace) -> None:
+    """--serve, --spawn, --connect and --bind: a UserError where they cannot work together."""
+    import ipaddress
+
+    if args.no_rerun:
+        asked = [f"--{k}" for k in ("serve", "spawn", "connect") if getattr(args, k)]
+        if asked:
+            raise UserError(f"{' and '.join(asked)} show the Rerun log, which --no-rerun turns off")
+    if args.bind is not None:
+        try:
+            ipaddress.ip_address(args.bind)
+        except ValueError:
+            raise UserError(
+                f"--bind {args.bind!r} is not an IP address (127.0.0.1, ::1, or this host's own)"
+            ) from None
+
+
 def run_command(args: argparse.Namespace) -> int:
     from tracklens.app.session import prepare_ball_run, prepare_follow_run
 
     if args.frames is not None and args.frames <= 0:
         raise UserError(f"--frames must be positive, got {args.frames}")
+    check_viewing(args)
     tolerance = args.clock_tolerance_ms
     if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
         raise UserError(f"--clock-tolerance-ms must be a finite number >= 0, got {tolerance}")

@@ -4,6 +4,8 @@ Two files: `--camera-config` (the camera, the ball, the background colours: what
 and `--config` (tuning of the pipeline stages: a [ball] table for paper 1, a [follow] table for
 paper 2, each with a sub-table per stage; a [ros] table for how a robot's topics are named and
 keyed on zenoh). A wrong or missing key is a ConfigError that names the file and the dotted key.
+Every number must be finite and in its field's range (`pipelines.ranges`: >= 0 unless the
+field's metadata says otherwise); an error names the file, the key, the value and the range.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from tracklens.pipelines.ball.odm import OdmConfig
 from tracklens.pipelines.ball.pipeline import BallPipelineConfig
 from tracklens.pipelines.ball.tracker import TrackerConfig
 from tracklens.pipelines.follow.pipeline import FollowConfig
+from tracklens.pipelines.ranges import Range, range_of, ranged
 
 T = TypeVar("T")
 
@@ -36,7 +39,7 @@ class WorldConfig:
     """What `--camera-config` describes."""
 
     camera: PinholeCamera
-    ball_radius_m: float = 0.11
+    ball_radius_m: float = ranged(0.11, gt=0)
     background: tuple[str, ...] = ("green", "white")
 
 
@@ -47,7 +50,7 @@ class RosConfig:
 
     key_style: str = "bridge"
     namespace: str = ""
-    domain_id: int = 0
+    domain_id: int = ranged(0, ge=0, le=232)  # ROS 2's domain ids
     topics: TopicNames = dataclasses.field(default_factory=TopicNames)
 
     def keys(self) -> KeyStyle:
@@ -78,13 +81,10 @@ def load_world(path: Path) -> WorldConfig:
     background = _table(data, "background", path)
     _reject_unknown(background, {"colors"}, path, "background.")
     radius = _coerce(ball.get("radius_m", 0.11), float, path, "ball.radius_m")
+    _check_range(radius, _field(WorldConfig, "ball_radius_m"), path, "ball.radius_m")
     colours = _coerce(
         background.get("colors", ["green", "white"]), tuple[str, ...], path, "background.colors"
     )
-    if radius <= 0:
-        raise ConfigError(f"{path}: ball.radius_m must be positive, got {radius}")
-    if camera.width <= 0 or camera.height <= 0 or camera.fx <= 0 or camera.fy <= 0:
-        raise ConfigError(f"{path}: camera width, height, fx and fy must be positive")
     return WorldConfig(camera, radius, colours)
 
 
@@ -107,6 +107,7 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
     hints = typing.get_type_hints(BallPipelineConfig)
     for key, value in scalars.items():
         overrides[key] = _coerce(value, hints[key], path, f"ball.{key}")
+        _check_range(overrides[key], _field(BallPipelineConfig, key), path, f"ball.{key}")
     config = dataclasses.replace(base, **overrides)
     try:  # what the stages would refuse at their first frame, refused before anything starts
         config.acd.resolved()
@@ -180,12 +181,28 @@ def _build(cls: type[T], table: dict[str, Any], path: Path, prefix: str) -> T:
     for name, f in fields.items():
         if name in table:
             kwargs[name] = _coerce(table[name], hints[name], path, f"{prefix}.{name}")
+            _check_range(kwargs[name], f, path, f"{prefix}.{name}")
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise ConfigError(f"{path}: missing key '{prefix}.{name}'")
     try:
         return cls(**kwargs)
     except ValueError as e:  # the dataclass's own checks
         raise ConfigError(f"{path}: [{prefix}]: {e}") from None
+
+
+def _field(cls: type, name: str) -> dataclasses.Field:
+    return next(f for f in dataclasses.fields(cls) if f.name == name)
+
+
+def _check_range(value: Any, f: dataclasses.Field, path: Path, key: str) -> None:
+    """Every number in `value` (a number, or a list of them) finite and in field f's range."""
+    allowed: Range = range_of(f)
+    numbers = value if isinstance(value, tuple) else (value,)
+    for number in numbers:
+        if isinstance(number, bool) or not isinstance(number, int | float):
+            continue
+        if not allowed.contains(number):
+            raise ConfigError(f"{path}: {key} = {value!r} is out of range ({allowed})")
 
 
 def _coerce(value: Any, hint: Any, path: Path, key: str) -> Any:

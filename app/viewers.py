@@ -100,9 +100,10 @@ def has_display() -> bool:
 
 
 def free_port(host: str, preferred: int) -> int:
-    """`preferred` if it can be bound on `host`, else a port the kernel picks."""
+    """`preferred` if it can be bound on `host` (IPv4 or IPv6), else a port the kernel picks."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
     for port in (preferred, 0):
-        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        with socket.socket(family, socket.SOCK_STREAM) as s:
             try:
                 s.bind((host, port))
             except OSError:
@@ -117,8 +118,8 @@ def serve(bind: str = LOOPBACK) -> ViewerProcess:
     host = bind if bind not in ("0.0.0.0", "::") else LOOPBACK
     grpc_port = free_port(_probe_host(bind), GRPC_PORT)
     web_port = free_port(_probe_host(bind), WEB_PORT)
-    grpc_url = f"rerun+http://{host}:{grpc_port}/proxy"
-    web_url = f"http://{host}:{web_port}/?url={urllib.parse.quote(grpc_url, safe='')}"
+    grpc_url = f"rerun+http://{_url_host(host)}:{grpc_port}/proxy"
+    web_url = f"http://{_url_host(host)}:{web_port}/?url={urllib.parse.quote(grpc_url, safe='')}"
     args = [
         binary,
         "--serve-web",
@@ -144,7 +145,7 @@ def spawn(bind: str = LOOPBACK) -> ViewerProcess:
     binary = rerun_binary()
     host = bind if bind not in ("0.0.0.0", "::") else LOOPBACK
     port = free_port(_probe_host(bind), GRPC_PORT)
-    grpc_url = f"rerun+http://{host}:{port}/proxy"
+    grpc_url = f"rerun+http://{_url_host(host)}:{port}/proxy"
     args = [
         binary,
         "--bind",
@@ -170,6 +171,11 @@ atexit.register(stop_all)
 
 def _probe_host(bind: str) -> str:
     return "" if bind in ("0.0.0.0", "::") else bind
+
+
+def _url_host(host: str) -> str:
+    """A host as a URL names it: an IPv6 address in brackets."""
+    return f"[{host}]" if ":" in host else host
 
 
 def _die_with_parent() -> None:  # runs in the child between fork and exec

@@ -23,6 +23,8 @@ class VideoFileSource:
     def __init__(self, path: Path, camera_id: str = "ball") -> None:
         self.path = path
         self.camera_id = camera_id
+        if path.is_dir():
+            raise VideoOpenError(f"{path}: is a folder, not a video file (video:FILE)")
         if not path.is_file():
             raise VideoOpenError(f"{path}: no such file")
         capture = cv2.VideoCapture(str(path))

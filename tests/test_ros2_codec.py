@@ -277,7 +277,11 @@ def raw_image(**overrides) -> bytes:
         (b"", COMPRESSED_IMAGE, "empty payload"),
         (b"\x00\x01\x00\x00\x01", IMAGE, "not valid CDR"),
         (compressed(jpeg_bytes()[: len(jpeg_bytes()) // 2]), COMPRESSED_IMAGE, "corrupt JPEG"),
-        (compressed(b"\xff\xd8" + bytes(100) + b"\xff\xd9"), COMPRESSED_IMAGE, "corrupt image header"),
+        (
+            compressed(b"\xff\xd8" + bytes(100) + b"\xff\xd9"),
+            COMPRESSED_IMAGE,
+            "corrupt image header",
+        ),
         (compressed(b"GIF89a"), COMPRESSED_IMAGE, "corrupt JPEG"),
         (compressed(jpeg_bytes(), "theora"), COMPRESSED_IMAGE, "unsupported format 'theora'"),
         (raw_image(data=np.zeros(17, np.uint8)), IMAGE, "17 bytes"),

@@ -13,18 +13,19 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from tracklens.pipelines.ranges import ranged
 
 
 @dataclass(frozen=True)
 class PinholeCamera:
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    mount_height_m: float
-    pitch_deg: float
+    width: int = ranged(gt=0)
+    height: int = ranged(gt=0)
+    fx: float = ranged(gt=0)
+    fy: float = ranged(gt=0)
+    cx: float = ranged()
+    cy: float = ranged()
+    mount_height_m: float = ranged(gt=0)
+    pitch_deg: float = ranged(gt=-90, lt=90)
 
     @cached_property
     def rotation(self) -> np.ndarray:

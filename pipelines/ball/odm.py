@@ -24,6 +24,7 @@ import cv2
 import numpy as np
 from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness
 from tracklens.pipelines.ball.background import boxes_for
+from tracklens.pipelines.ranges import ranged
 
 
 @dataclass(frozen=True)
@@ -44,10 +45,10 @@ class OdmResult:
 @dataclass(frozen=True)
 class OdmConfig:
     mode: str = "default"  # "default" (best ball-like blob) or "literal" (all pixels, the paper)
-    s_min: int = 60  # S and V bounds: keep them equal to the AcdConfig's
-    v_min: int = 50
-    s_max: int = 255
-    v_max: int = 255
+    s_min: int = ranged(60, ge=0, le=255)  # S and V bounds: keep them equal to the AcdConfig's
+    v_min: int = ranged(50, ge=0, le=255)
+    s_max: int = ranged(255, ge=0, le=255)
+    v_max: int = ranged(255, ge=0, le=255)
     blur_ksize: int = 1  # a box blur before HSV (1: none). Off by default: the opening is the
     # paper's noise removal, a 3x3 blur cost 0.15 ms of a 640x480 frame and changed neither the
     # simulator centroids (< 1 px) nor ball2's (24/24, errors within 0.3 px)
@@ -57,7 +58,8 @@ class OdmConfig:
     prior_roundness: float = 0.4
     roi_half_px: int = 96  # with predicted_px: process only this square around it (0: never)
     roi_fallback: bool = True  # nothing found in the window: search the whole frame
-    distance_sigma_px: float = 48.0  # default mode: Gaussian weight on the distance to predicted_px
+    # default mode: Gaussian weight on the distance to predicted_px
+    distance_sigma_px: float = ranged(48.0, gt=0)
 
 
 def hue_mask(hsv: np.ndarray, interval: HueInterval, config: OdmConfig) -> np.ndarray:

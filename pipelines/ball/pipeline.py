@@ -18,19 +18,22 @@ from tracklens.pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect
 from tracklens.pipelines.ball.result import BallFrameResult, Innovation, TrackState
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
 from tracklens.pipelines.odometry import OdometryReading
+from tracklens.pipelines.ranges import ranged
 
 
 @dataclass(frozen=True)
 class BallPipelineConfig:
-    ball_radius_m: float = 0.11
+    ball_radius_m: float = ranged(0.11, gt=0)
     background: tuple[str, ...] = ("green", "white")
-    acd_period_frames: int = 150  # re-run ACD every 5 s at 30 fps, for lighting drift
+    acd_period_frames: int = ranged(150, gt=0)  # re-run ACD every 5 s at 30 fps, for lighting drift
     # A re-run changes colour only for a winner at least this good. ACD's score is 1 - roundness
     # evidence x colour contrast: a whole ball on the simulated field scores about 0.8, the best
     # blob of a view without a ball 0.99 and more.
     acd_switch_score: float = 0.9
-    acd_keep_coverage: float = 0.7  # ... and only if the colour in use sees less of the ball
-    max_range_m: float = 11.0  # farther, a ball is a few pixels: anything of its hue could be it
+    # ... and only if the colour in use sees less of the ball
+    acd_keep_coverage: float = ranged(0.7, ge=0, le=1)
+    # farther, a ball is a few pixels: anything of its hue could be it
+    max_range_m: float = ranged(11.0, gt=0)
     max_missed_frames: int = 30  # coast this long (1 s at 30 fps) before the ball is lost
     restart_after_rejections: int = 5  # this many gated-out measurements in a row restart the track
     acd: AcdConfig = field(default_factory=AcdConfig)

@@ -21,6 +21,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from tracklens.pipelines.ball.result import Innovation, TrackEstimate
 from tracklens.pipelines.odometry import OdometryReading
+from tracklens.pipelines.ranges import ranged
 
 H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])  # eq. (4): we measure position only
 _J = np.array([[0.0, 1.0], [-1.0, 0.0]])  # d R(-a) / da = R(-a) @ _J
@@ -35,9 +36,10 @@ class ImmConfig:
     in the config. Its near-constant-velocity model is this module's filter (`accel_sigma`);
     the manoeuvre model is the same filter with a high white-noise acceleration."""
 
-    manoeuvre_accel_sigma: float = 20.0  # m/s^2: a kick or a stop, a velocity jump in ~0.1 s
-    cv_mean_stay_s: float = 2.0  # mean time between two manoeuvres
-    manoeuvre_mean_stay_s: float = 0.1  # mean length of a manoeuvre
+    # m/s^2: a kick or a stop, a velocity jump in ~0.1 s
+    manoeuvre_accel_sigma: float = ranged(20.0, gt=0)
+    cv_mean_stay_s: float = ranged(2.0, gt=0)  # mean time between two manoeuvres
+    manoeuvre_mean_stay_s: float = ranged(0.1, gt=0)  # mean length of a manoeuvre
 
     def __post_init__(self) -> None:
         if not self.manoeuvre_accel_sigma >= 0.0:
@@ -51,13 +53,16 @@ class ImmConfig:
 
 @dataclass(frozen=True)
 class TrackerConfig:
-    accel_sigma: float = 1.0  # m/s^2: the ball's white-noise acceleration (the paper's Q)
-    odom_translation_sigma: float = 0.02  # m of error per m driven
-    odom_rotation_sigma: float = 0.02  # rad of error per rad turned
-    initial_velocity_sigma: float = 1.5  # m/s, the unseen velocity of a new track
-    pixel_sigma: float = 0.5  # px, ODM centroid noise; the ground plane turns it into R
+    # m/s^2: the ball's white-noise acceleration (the paper's Q)
+    accel_sigma: float = ranged(1.0, gt=0)
+    odom_translation_sigma: float = ranged(0.02, gt=0)  # m of error per m driven
+    odom_rotation_sigma: float = ranged(0.02, gt=0)  # rad of error per rad turned
+    initial_velocity_sigma: float = ranged(1.5, gt=0)  # m/s, the unseen velocity of a new track
+    # px, ODM centroid noise; the ground plane turns it into R
+    pixel_sigma: float = ranged(0.5, gt=0)
     measurement_floor_m: float = 0.01  # m, added to R's diagonal (ball not exactly on the ground)
-    gate_nis: float = 18.4  # reject a measurement whose NIS exceeds chi2(2) at 99.99 %
+    # reject a measurement whose NIS exceeds chi2(2) at 99.99 %
+    gate_nis: float = ranged(18.4, gt=0)
     # "imm" (pipelines.ball.imm: this filter and a manoeuvre model; docs/imm.md has the figures
     # that made it the default) or "cv" (this module's filter alone, the paper's)
     model: str = "imm"

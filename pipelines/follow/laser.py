@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from tracklens.pipelines.follow.result import LaserSectors
+from tracklens.pipelines.ranges import ranged
 
 
 @dataclass(frozen=True)
@@ -52,16 +53,16 @@ class LaserReading:
 
 @dataclass(frozen=True)
 class LaserConfig:
-    front_deg: tuple[float, float] = (-30.0, 30.0)
-    left_deg: tuple[float, float] = (30.0, 90.0)
-    right_deg: tuple[float, float] = (-90.0, -30.0)
-    safety_m: float = 0.40  # the paper's safety distance
+    front_deg: tuple[float, float] = ranged((-30.0, 30.0), ge=-180, le=180)
+    left_deg: tuple[float, float] = ranged((30.0, 90.0), ge=-180, le=180)
+    right_deg: tuple[float, float] = ranged((-90.0, -30.0), ge=-180, le=180)
+    safety_m: float = ranged(0.40, gt=0)  # the paper's safety distance
     half_width_m: float = 0.20  # the paper's laser-centre-to-robot-edge distance (rule 3)
     body_rear_m: float = 0.55  # how far the robot's outline reaches behind the laser
     reaction_s: float = 0.5  # fire this many seconds of travel before the safety distance
-    x_m: float = 0.2  # the laser's place ahead of the robot frame's origin
+    x_m: float = ranged(0.2)  # the laser's place ahead of the robot frame's origin
     target_radius_m: float = 0.5  # returns this close to the tracked target are the target
-    turn_rate: float = 1.0  # rad/s while a rule turns the robot
+    turn_rate: float = ranged(1.0, gt=0)  # rad/s while a rule turns the robot
 
 
 TURN_LEFT, STRAIGHT, TURN_RIGHT = 1, 0, -1

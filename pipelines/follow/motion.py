@@ -34,21 +34,25 @@ import numpy as np
 from tracklens.pipelines.follow.hsi import HUE_STEP_DEG, HUE_UNITS, HsiImage
 from tracklens.pipelines.follow.region_growing import ColourModel, GrowConfig, grow_region
 from tracklens.pipelines.follow.result import Seed
+from tracklens.pipelines.ranges import ranged
 
 
 @dataclass(frozen=True)
 class MotionConfig:
-    interval_s: float = 0.3  # the paper's time between the two frames
-    max_interval_s: float = 0.5  # no reference frame this recent: no verdict (a gap in the stream)
-    diff_threshold: int = 12  # grey levels a pixel must change by to count as moving
+    interval_s: float = ranged(0.3, gt=0)  # the paper's time between the two frames
+    # no reference frame this recent: no verdict (a gap in the stream)
+    max_interval_s: float = ranged(0.5, gt=0)
+    # grey levels a pixel must change by to count as moving
+    diff_threshold: int = ranged(12, ge=0, le=255)
     median_ksize: int = 5  # the paper's 5x5 median
-    min_fraction: float = 0.02  # the paper's 2 % of the pixels
+    min_fraction: float = ranged(0.02, ge=0, le=1)  # the paper's 2 % of the pixels
     roi_margin_px: int = 6
-    min_saturation: int = 40  # as GrowConfig.min_saturation
+    min_saturation: int = ranged(40, ge=0, le=255)  # as GrowConfig.min_saturation
     hue_smooth_deg: float = 6.0  # +- triangle on the hue histogram
-    mode_share: float = 0.3  # a hue peak this fraction of the highest is a candidate colour
+    # a hue peak this fraction of the highest is a candidate colour
+    mode_share: float = ranged(0.3, ge=0, le=1)
     intensity_smooth: int = 4  # +- triangle on the intensity histogram
-    max_buffer: int = 64  # frames kept while waiting for one 0.3 s old
+    max_buffer: int = ranged(64, gt=0)  # frames kept while waiting for one 0.3 s old
 
 
 @dataclass(frozen=True)

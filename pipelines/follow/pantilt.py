@@ -44,6 +44,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from tracklens.pipelines.ranges import ranged
+
 # Region -> (pan direction, tilt direction, outer): +1 left/up, -1 right/down.
 REGION_DIRECTIONS: dict[int, tuple[int, int, bool]] = {
     0: (0, 0, False),
@@ -76,10 +78,11 @@ _INNER = {
 
 @dataclass(frozen=True)
 class PanTiltConfig:
-    inner_pan_step_deg: float = 7.0  # regions 1-8
-    outer_pan_step_deg: float = 12.0  # regions 9-14
-    tilt_step_deg: float = 5.4  # top and bottom rows
-    outer_fraction: float = 0.2  # width of each outer column, of the image width
+    inner_pan_step_deg: float = ranged(7.0, gt=0)  # regions 1-8
+    outer_pan_step_deg: float = ranged(12.0, gt=0)  # regions 9-14
+    tilt_step_deg: float = ranged(5.4, gt=0)  # top and bottom rows
+    # width of each outer column, of the image width
+    outer_fraction: float = ranged(0.2, gt=0, lt=0.5)
     settle_tol_deg: float = 1.0  # a new step only once within this of the last command
     ahead_deg: float = 15.0  # failover: mirror when the seeing camera's |pan| is within this
     range_memory_s: float = 1.0  # failover by the last triangulated range while this recent

@@ -69,6 +69,7 @@ from tracklens.pipelines.follow.result import (
 from tracklens.pipelines.follow.steering import SteeringConfig, steer
 from tracklens.pipelines.follow.triangulation import TargetFix, centroid_azimuth, triangulate
 from tracklens.pipelines.odometry import OdometryReading
+from tracklens.pipelines.ranges import ranged
 
 
 @dataclass(frozen=True)
@@ -105,22 +106,23 @@ class PanTiltReading:
 class FollowConfig:
     # A known colour: its hue range (degrees, counter-clockwise, (350, 10) wraps) and intensity
     # range; both None: learn it from the first moving object.
-    known_hue_deg: tuple[float, float] | None = None
-    known_intensity: tuple[float, float] | None = None
+    known_hue_deg: tuple[float, float] | None = ranged(None, ge=0, le=360)
+    known_intensity: tuple[float, float] | None = ranged(None, ge=0, le=255)
     grow: GrowConfig = field(default_factory=GrowConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
     pantilt: PanTiltConfig = field(default_factory=PanTiltConfig)
     laser: LaserConfig = field(default_factory=LaserConfig)
     steering: SteeringConfig = field(default_factory=SteeringConfig)
-    avoid_speed_factor: float = 0.5  # the paper: "the velocity of the robot reduces to half"
+    # the paper: "the velocity of the robot reduces to half"
+    avoid_speed_factor: float = ranged(0.5, ge=0, le=1)
     require_laser: bool = True  # no laser scan (or a stale one): the robot does not move
-    laser_timeout_s: float = 0.5
-    camera_timeout_s: float = 0.5
+    laser_timeout_s: float = ranged(0.5, gt=0)
+    camera_timeout_s: float = ranged(0.5, gt=0)
     still_linear: float = 0.02  # m/s: odometry below this (and ...) the robot is still
     still_angular: float = 0.02  # rad/s
     relearn_frames: int = 15  # learned colour: try the last region's box this many frames
     relearn_max_hue_shift_deg: float = 30.0  # ... accepting a new colour this close to the old
-    max_range_m: float = 15.0  # triangulations beyond are rejected
+    max_range_m: float = ranged(15.0, gt=0)  # triangulations beyond are rejected
 
     def __post_init__(self) -> None:
         if (self.known_hue_deg is None) != (self.known_intensity is None):

@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 from tracklens.pipelines.follow.hsi import HUE_STEP_DEG, HUE_UNITS, HsiImage
 from tracklens.pipelines.follow.result import Seed
+from tracklens.pipelines.ranges import ranged
 
 _KERNEL_3x3 = np.ones((3, 3), np.uint8)
 
@@ -84,9 +85,11 @@ class ColourModel:
 
 @dataclass(frozen=True)
 class GrowConfig:
-    hue_tolerance_deg: float = 20.0  # the paper's +-20 about the seed's hue (circular)
-    intensity_tolerance: float = 20.0  # ... and intensity
-    min_saturation: int = 40  # HSV S 0..255 below which a pixel has no hue (0: paper-literal)
+    # the paper's +-20 about the seed's hue (circular)
+    hue_tolerance_deg: float = ranged(20.0, gt=0, le=180)
+    intensity_tolerance: float = ranged(20.0, gt=0, le=255)  # ... and intensity
+    # HSV S 0..255 below which a pixel has no hue (0: paper-literal)
+    min_saturation: int = ranged(40, ge=0, le=255)
     min_pixels: int = 30  # a smaller region is not a target
 
 

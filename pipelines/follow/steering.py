@@ -19,12 +19,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from tracklens.pipelines.ranges import ranged
+
 
 @dataclass(frozen=True)
 class SteeringConfig:
-    max_linear: float = 0.9  # m/s
-    max_angular: float = 1.2  # rad/s
-    look_ahead_m: float = 0.7  # L
+    max_linear: float = ranged(0.9, gt=0)  # m/s
+    max_angular: float = ranged(1.2, gt=0)  # rad/s
+    look_ahead_m: float = ranged(0.7, gt=0)  # L
     follow_m: float = 1.2  # triangulated range at and beyond which the speed is full
     stop_m: float = 0.8  # ... and at which the robot stops
 

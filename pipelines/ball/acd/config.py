@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from tracklens.pipelines.ball.acd.hues import HUE_MAX
+from tracklens.pipelines.ranges import ranged
 
 MODES = ("default", "literal")
 
@@ -16,22 +17,27 @@ class AcdConfig:
 
     mode: str = "default"  # "default" (improved) or "literal" (the paper, kept for comparison)
     background: tuple[str, ...] = ("green", "white")  # removed before the sweep (background.py)
-    s_min: int = 60  # the fixed S and V bounds of every window (paper: "constant")
-    v_min: int = 50
-    s_max: int = 255
-    v_max: int = 255
+    # the fixed S and V bounds of every window (paper: "constant")
+    s_min: int = ranged(60, ge=0, le=255)
+    v_min: int = ranged(50, ge=0, le=255)
+    s_max: int = ranged(255, ge=0, le=255)
+    v_max: int = ranged(255, ge=0, le=255)
     blur_ksize: int = 5  # Gaussian blur at full resolution (scaled with work_scale)
     min_area_px: float = 12.0  # blobs under this many full-resolution px^2 are noise
-    window: int | None = None  # hue window width: literal 10 (the paper), default 20
-    step: int | None = None  # a window starts every `step` hues: literal 10, default 5
-    work_scale: float | None = None  # the sweep's image scale: literal 1.0, default 0.5
+    # hue window width: literal 10 (the paper), default 20
+    window: int | None = ranged(None, gt=0, le=180)
+    # a window starts every `step` hues: literal 10, default 5
+    step: int | None = ranged(None, gt=0, le=180)
+    # the sweep's image scale: literal 1.0, default 0.5
+    work_scale: float | None = ranged(None, gt=0, le=1)
     # Default mode only:
     evidence_area_px: float = 50.0  # A0: pseudo-area of the roundness prior (full-res px^2)
     prior_roundness: float = 0.4  # q0: roundness assumed for a blob too small to tell
-    radius_log_sigma: float = 0.4  # spread of ln(r / r_expected) (about x1.5) with a camera
+    # spread of ln(r / r_expected) (about x1.5) with a camera
+    radius_log_sigma: float = ranged(0.4, gt=0)
     radius_floor: float = 0.05  # the geometric factor never drops below this
     refine_interval: bool = True  # narrow the chosen window to the blob's own hues
-    refine_quantiles: tuple[float, float] = (0.05, 0.95)
+    refine_quantiles: tuple[float, float] = ranged((0.05, 0.95), ge=0, le=1)
     refine_margin: int = 4  # hues added either side of the quantiles (shading and tint move them)
     refine_min_width: int = 10
     max_candidates: int = 64  # default mode keeps only this many best in `candidates`
