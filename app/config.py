@@ -221,6 +221,15 @@ def _coerce(value: Any, hint: Any, path: Path, key: str) -> Any:
         if not isinstance(value, list):
             raise ConfigError(f"{path}: {key} must be a list, got {type(value).__name__}")
         args = typing.get_args(hint)
+        if args and args[-1] is not Ellipsis:  # a fixed length: tuple[float, float]
+            if len(value) != len(args):
+                raise ConfigError(
+                    f"{path}: {key} must be a list of {len(args)}, got {len(value)} items"
+                )
+            return tuple(
+                _coerce(v, a, path, f"{key}[{i}]")
+                for i, (v, a) in enumerate(zip(value, args, strict=True))
+            )
         item = args[0] if args else Any
         return tuple(_coerce(v, item, path, f"{key}[{i}]") for i, v in enumerate(value))
     if hint is float:

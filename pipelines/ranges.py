@@ -1,7 +1,10 @@
 """The allowed range of a config dataclass's numeric field, kept in the field's metadata.
 
-Every number a config sets must be finite; unless its field says otherwise with `ranged(...)`,
-it must also be >= 0 (`DEFAULT_RANGE`): a count, a size, a time, a sigma. The app checks a
+Every number a config sets must be finite and within +-1e6 (`LIMIT`: nothing a robot is
+tuned by is larger, and squares of it stay far from overflow); unless its field says otherwise
+with `ranged(...)`, it must also be >= 0 (`DEFAULT_RANGE`): a count, a size, a time, a sigma.
+"Positive" (`gt=0`) means at least 1e-6 (`TINY`): a sigma of 1e-250 squares to zero.
+The app checks a
 config file's values against these ranges before anything runs (app.config), and the error
 names the key, the value and the range.
 """
@@ -14,6 +17,8 @@ from dataclasses import dataclass
 from typing import Any
 
 RANGE_KEY = "range"
+LIMIT = 1e6
+TINY = 1e-6
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,8 +47,7 @@ class Range:
         return f"finite, in {left}{lo}, {hi}{right}"
 
 
-DEFAULT_RANGE = Range(lo=0.0)
-ANY_FINITE = Range()
+DEFAULT_RANGE = Range(lo=0.0, hi=LIMIT)
 
 
 def ranged(
@@ -54,13 +58,17 @@ def ranged(
     lt: float | None = None,
     le: float | None = None,
 ) -> Any:
-    """A dataclass field whose numbers must be finite and within the given bounds (no bound
-    given: any finite number)."""
+    """A dataclass field whose numbers must be finite and within the given bounds (a bound not
+    given: +-LIMIT)."""
     if (gt is not None and ge is not None) or (lt is not None and le is not None):
         raise ValueError("give one lower bound (gt or ge) and one upper bound (lt or le)")
+    if gt == 0:
+        gt, ge = None, TINY
+    lo = gt if gt is not None else ge
+    hi = lt if lt is not None else le
     allowed = Range(
-        lo=gt if gt is not None else ge,
-        hi=lt if lt is not None else le,
+        lo=-LIMIT if lo is None else lo,
+        hi=LIMIT if hi is None else hi,
         lo_open=gt is not None,
         hi_open=lt is not None,
     )

@@ -50,7 +50,7 @@ def test_camera_config_values(tmp_path: Path) -> None:
         (CAMERA.replace("fx = 377.0\n", ""), ["missing key 'camera.fx'"]),
         (CAMERA.replace("fy = 377.0", 'fy = "wide"'), ["camera.fy", "number"]),
         (CAMERA.replace("pitch_deg", "pitch"), ["unknown key 'camera.pitch'"]),
-        (CAMERA.replace("radius_m = 0.11", "radius_m = -1.0"), ["ball.radius_m", "(0, inf)"]),
+        (CAMERA.replace("radius_m = 0.11", "radius_m = -1.0"), ["ball.radius_m", "[1e-06, 1e+06]"]),
         (CAMERA.replace('colors = ["green", "white"]', 'colors = "green"'), ["background.colors"]),
         (CAMERA + "\n[lens]\nk1 = 0.1\n", ["unknown key 'lens'"]),
         ("[camera\nwidth = 1", ["not valid TOML"]),

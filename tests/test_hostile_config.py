@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
 import typing
 from pathlib import Path
@@ -55,12 +56,12 @@ def world_with(tmp_path: Path, key: str, value: str) -> Path:
 @pytest.mark.parametrize(
     ("key", "value", "shown", "allowed"),
     [
-        ("fx", "nan", "nan", "(0, inf)"),
-        ("mount_height_m", "nan", "nan", "(0, inf)"),
-        ("mount_height_m", "-0.8", "-0.8", "(0, inf)"),
+        ("fx", "nan", "nan", "[1e-06, 1e+06]"),
+        ("mount_height_m", "nan", "nan", "[1e-06, 1e+06]"),
+        ("mount_height_m", "-0.8", "-0.8", "[1e-06, 1e+06]"),
         ("pitch_deg", "95", "95.0", "(-90, 90)"),
         ("pitch_deg", "inf", "inf", "(-90, 90)"),
-        ("width", "-640", "-640", "(0, inf)"),
+        ("width", "-640", "-640", "[1e-06, 8192]"),
     ],
 )
 def test_an_insane_camera_is_a_config_error_naming_file_key_value_and_range(
@@ -75,11 +76,11 @@ def test_an_insane_camera_is_a_config_error_naming_file_key_value_and_range(
 @pytest.mark.parametrize(
     ("table", "key", "value", "allowed"),
     [
-        ("ball.tracker", "accel_sigma", "nan", "(0, inf)"),
-        ("ball.tracker", "gate_nis", "-1", "(0, inf)"),
-        ("ball", "max_missed_frames", "-5", "[0, inf)"),
+        ("ball.tracker", "accel_sigma", "nan", "[1e-06, 1e+06]"),
+        ("ball.tracker", "gate_nis", "-1", "[1e-06, 1e+06]"),
+        ("ball", "max_missed_frames", "-5", "[0, 1e+06]"),
         ("ball.acd", "s_min", "300", "[0, 255]"),
-        ("ball.tracker.imm", "cv_mean_stay_s", "0", "(0, inf)"),
+        ("ball.tracker.imm", "cv_mean_stay_s", "0", "[1e-06, 1e+06]"),
     ],
 )
 def test_insane_tuning_is_a_config_error(tmp_path: Path, table: str, key: str, value: str, allowed):
@@ -105,7 +106,7 @@ def test_follow_and_ros_ranges(tmp_path: Path):
 
 
 def test_a_range_is_told_as_it_is_checked():
-    assert str(DEFAULT_RANGE) == "finite, in [0, inf)"
+    assert str(DEFAULT_RANGE) == "finite, in [0, 1e+06]"
     assert str(Range(-90, 90, True, True)) == "finite, in (-90, 90)"
     assert Range(0, 1).contains(1.0) and not Range(0, 1, hi_open=True).contains(1.0)
     assert not Range().contains(math.nan) and not Range().contains(-math.inf)
@@ -194,7 +195,9 @@ def settings_file(tmp_path: Path, key: str, value: typing.Any) -> Path:
 
 
 @settings(
-    max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=int(os.environ.get("FUZZ_EXAMPLES", 300)),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(choice=st.sampled_from(FIELDS), value=VALUE)
 def test_fuzz_every_config_field_loads_and_runs_or_is_a_config_error(tmp_path, choice, value):

@@ -18,8 +18,8 @@ from tracklens.pipelines.ranges import ranged
 
 @dataclass(frozen=True)
 class PinholeCamera:
-    width: int = ranged(gt=0)
-    height: int = ranged(gt=0)
+    width: int = ranged(gt=0, le=8192)
+    height: int = ranged(gt=0, le=8192)
     fx: float = ranged(gt=0)
     fy: float = ranged(gt=0)
     cx: float = ranged()

@@ -49,13 +49,17 @@ class OdmConfig:
     v_min: int = ranged(50, ge=0, le=255)
     s_max: int = ranged(255, ge=0, le=255)
     v_max: int = ranged(255, ge=0, le=255)
-    blur_ksize: int = 1  # a box blur before HSV (1: none). Off by default: the opening is the
+    blur_ksize: int = ranged(
+        1, ge=0, le=99
+    )  # a box blur before HSV (1: none). Off by default: the opening is the
     # paper's noise removal, a 3x3 blur cost 0.15 ms of a 640x480 frame and changed neither the
     # simulator centroids (< 1 px) nor ball2's (24/24, errors within 0.3 px)
-    open_ksize: int = 3  # the paper's "removing noise": an elliptical opening (0: none)
+    open_ksize: int = ranged(
+        3, ge=0, le=99
+    )  # the paper's "removing noise": an elliptical opening (0: none)
     min_area_px: float = 12.0  # default mode: smaller blobs are ignored
     evidence_area_px: float = 50.0  # roundness prior, as in AcdConfig
-    prior_roundness: float = 0.4
+    prior_roundness: float = ranged(0.4, ge=0, le=1)
     roi_half_px: int = 96  # with predicted_px: process only this square around it (0: never)
     roi_fallback: bool = True  # nothing found in the window: search the whole frame
     # default mode: Gaussian weight on the distance to predicted_px

@@ -44,7 +44,7 @@ class MotionConfig:
     max_interval_s: float = ranged(0.5, gt=0)
     # grey levels a pixel must change by to count as moving
     diff_threshold: int = ranged(12, ge=0, le=255)
-    median_ksize: int = 5  # the paper's 5x5 median
+    median_ksize: int = ranged(5, ge=0, le=99)  # the paper's 5x5 median
     min_fraction: float = ranged(0.02, ge=0, le=1)  # the paper's 2 % of the pixels
     roi_margin_px: int = 6
     min_saturation: int = ranged(40, ge=0, le=255)  # as GrowConfig.min_saturation

@@ -22,7 +22,9 @@ class AcdConfig:
     v_min: int = ranged(50, ge=0, le=255)
     s_max: int = ranged(255, ge=0, le=255)
     v_max: int = ranged(255, ge=0, le=255)
-    blur_ksize: int = 5  # Gaussian blur at full resolution (scaled with work_scale)
+    blur_ksize: int = ranged(
+        5, ge=0, le=99
+    )  # Gaussian blur at full resolution (scaled with work_scale)
     min_area_px: float = 12.0  # blobs under this many full-resolution px^2 are noise
     # hue window width: literal 10 (the paper), default 20
     window: int | None = ranged(None, gt=0, le=180)
@@ -32,24 +34,32 @@ class AcdConfig:
     work_scale: float | None = ranged(None, gt=0, le=1)
     # Default mode only:
     evidence_area_px: float = 50.0  # A0: pseudo-area of the roundness prior (full-res px^2)
-    prior_roundness: float = 0.4  # q0: roundness assumed for a blob too small to tell
+    prior_roundness: float = ranged(
+        0.4, ge=0, le=1
+    )  # q0: roundness assumed for a blob too small to tell
     # spread of ln(r / r_expected) (about x1.5) with a camera
     radius_log_sigma: float = ranged(0.4, gt=0)
-    radius_floor: float = 0.05  # the geometric factor never drops below this
+    radius_floor: float = ranged(0.05, ge=0, le=1)  # the geometric factor never drops below this
     refine_interval: bool = True  # narrow the chosen window to the blob's own hues
     refine_quantiles: tuple[float, float] = ranged((0.05, 0.95), ge=0, le=1)
     refine_margin: int = 4  # hues added either side of the quantiles (shading and tint move them)
     refine_min_width: int = 10
-    max_candidates: int = 64  # default mode keeps only this many best in `candidates`
-    open_ksize: int = 0  # default mode: opening of the foreground mask, full-res px (0: none;
+    max_candidates: int = ranged(64, gt=0)  # default mode keeps only this many best in `candidates`
+    open_ksize: int = ranged(
+        0, ge=0, le=99
+    )  # default mode: opening of the foreground mask, full-res px (0: none;
     # on the RoboCup images a 3x3 opening cost 6 of 25 hits and saved no time)
     colour_evidence: bool = True  # default mode: the chroma and contrast factors
-    contrast_ref: float = 160.0  # 8-bit Lab distance to the ring at and above which it is 1
+    contrast_ref: float = ranged(
+        160.0, gt=0
+    )  # 8-bit Lab distance to the ring at and above which it is 1
     chroma_ref: float = 0.0  # mean S V / 255 at and above which a chroma factor is 1 (0: none;
     # it helped on the RoboCup images only with a weaker contrast measure, and failed ball2)
     colour_power: float = 1.0  # the colour factor is raised to this (its weight against shape)
     max_scored: int = 256  # at most this many distinct blobs get their contrast (time bound)
-    ring_frac: float = 0.5  # ring width, a fraction of the blob's radius (at least 2 work px)
+    ring_frac: float = ranged(
+        0.5, gt=0
+    )  # ring width, a fraction of the blob's radius (at least 2 work px)
 
     def resolved(self) -> tuple[int, int, float]:
         """(window, step, work_scale) for this mode."""
