@@ -131,6 +131,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     commands.add_parser("scenarios", help="list the simulator's scenarios")
 
+    keys = commands.add_parser(
+        "keys", help="make a TLS CA and a certificate per robot or tracker (docs/zenoh.md)"
+    )
+    keys.add_argument("dir", type=Path, help="the folder for ca.pem and NAME.pem / NAME-key.pem")
+    keys.add_argument("names", nargs="+", help="host names: one certificate each")
+    keys.add_argument(
+        "--also", action="append", metavar="NAME", help="another name or IP in every certificate"
+    )
+
     ev = commands.add_parser(
         "eval", help="score the trackers on simulator scenarios (docs/RESULTS.md)"
     )
@@ -171,6 +180,10 @@ def main(argv: list[str] | None = None) -> int:
         check_outputs(args)
         if args.command == "scenarios":
             return list_scenarios()
+        if args.command == "keys":
+            from tracklens.app.keys import keys_command
+
+            return keys_command(args)
         if args.command == "sim-robot":
             from tracklens.app.robot_commands import sim_robot_command
 
