@@ -92,6 +92,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--team", action="store_true", help="team tracking on zenoh (with --robot; docs/team.md)"
     )
     run.add_argument("--team-out", type=Path, help="with --team: one CSV row per frame")
+    run.add_argument(
+        "--team-members",
+        metavar="A,B,C",
+        help="with --team: the team's robot names; estimates from any other are refused",
+    )
     _zenoh_arguments(run, connect=True)
 
     team = commands.add_parser(

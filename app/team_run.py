@@ -162,7 +162,7 @@ class TeamBallRun(BallRun):
         )
         previous = self._last_verdict.get(heard.robot)
         self._last_verdict[heard.robot] = verdict
-        if verdict is Verdict.REJECTED and previous is not Verdict.REJECTED:
+        if verdict in (Verdict.REJECTED, Verdict.REFUSED) and previous is not verdict:
             self._warn(now, f"team estimate from {heard.robot} rejected: {reason}")
         elif verdict in (Verdict.LATE, Verdict.DUPLICATE) and self.verdicts[verdict] == 1:
             self._event(now, f"team estimate from {heard.robot} ignored ({verdict}): {reason}")
@@ -198,6 +198,7 @@ class TeamBallRun(BallRun):
         else:
             at = extrapolate(odometry, result.stamp_ns)
             pose = (at.x, at.y, at.theta)
+        self.fusion.reference = own  # what a team-mate's estimate is judged against
         fusion = self.fusion.fuse(result.stamp_ns, own, self.robot)
         used, x, P = "none", None, None
         if own is not None and result.state is TrackState.TRACKING:

@@ -18,13 +18,15 @@ from tracklens.blueprints import team as team_blueprint
 from tracklens.drivers.team_link import TeamLink, check_robot_name
 from tracklens.drivers.team_message import TeamBallMessage, TeamMessageError
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT
+from tracklens.pipelines.ball.team_fusion import TeamFusion, TeamFusionConfig
 
 
 class TeamMode:
     """The hooks `prepare_ball_run` calls for a team run."""
 
-    def __init__(self, robot: str, team_out: Any) -> None:
+    def __init__(self, robot: str, team_out: Any, members: tuple[str, ...] = ()) -> None:
         self.robot = robot
+        self.members = members  # the team's robot names (empty: anyone who joins)
         self.team_tracks = TeamTracksWriter(team_out) if team_out is not None else None
         self.link: TeamLink | None = None
         self.run: TeamBallRun | None = None
@@ -52,8 +54,14 @@ class TeamMode:
         return _team_messages(live, messages, self.link)
 
     def make_run(self, *args: Any, **kwargs: Any) -> TeamBallRun:
+        fusion = TeamFusion(TeamFusionConfig(members=self.members))
         self.run = TeamBallRun(
-            *args, robot=self.robot, link=self.link, team_tracks=self.team_tracks, **kwargs
+            *args,
+            robot=self.robot,
+            link=self.link,
+            fusion=fusion,
+            team_tracks=self.team_tracks,
+            **kwargs,
         )
         return self.run
 
@@ -141,7 +149,13 @@ def prepare_team_run(args: argparse.Namespace) -> TeamSession:
         raise UserError(str(e)) from None
     if args.zenoh_connect is None and args.zenoh_config is None:
         args.zenoh_connect = DEFAULT_ENDPOINT  # a client of the field's router (sim-team's)
-    mode = TeamMode(args.robot, args.team_out)
+    members = tuple(m for m in (getattr(args, "team_members", None) or "").split(",") if m)
+    try:
+        for member in members:
+            check_robot_name(member)
+    except ValueError as e:
+        raise UserError(f"--team-members: {e}") from None
+    mode = TeamMode(args.robot, args.team_out, members)
     try:
         return TeamSession(prepare_ball_run(args, team=mode), mode)
     except BaseException:

@@ -210,3 +210,29 @@ def test_pose_drift_grows_with_motion_only_and_swings_sideways() -> None:
     assert grown[0, 0] > start[0, 0] and grown[2, 2] > start[2, 2]
     assert grown[1, 1] > grown[0, 0]  # the heading error adds to the lateral error
     assert covariance_fault(grown, 3) is None
+
+
+# -- hostile team-mates ----------------------------------------------------------------------
+
+
+def _estimate(stamp_ns: int, x: float, y: float, sigma: float = 0.05) -> Estimate:
+    return Estimate(stamp_ns, np.array([x, y, 0.0, 0.0]), np.diag([sigma**2] * 2 + [0.01] * 2))
+
+
+def test_a_robot_not_in_the_team_is_refused_and_an_outlier_is_rejected_and_dropped():
+    fusion = TeamFusion(TeamFusionConfig(members=("robot1", "robot2", "robot3")))
+    pose, cov = (0.0, 0.0, 0.0), np.diag([1e-4, 1e-4, 1e-5])
+    verdict, reason = fusion.receive("robot9", _estimate(10, 1.0, 1.0), pose, cov, 10)
+    assert verdict is Verdict.REFUSED and "'robot9' is not one of the team" in reason
+    fusion.reference = _estimate(10, 2.0, 1.0)  # this robot sees the ball at (2, 1)
+    assert fusion.receive("robot2", _estimate(10, 2.05, 1.0), pose, cov, 10)[0] is Verdict.ACCEPTED
+    verdict, reason = fusion.receive("robot3", _estimate(11, 8.0, -3.0), pose, cov, 11)
+    assert verdict is Verdict.REJECTED and "contradicts the team" in reason
+    assert set(fusion.current(11)) == {"robot2"}
+    # robot2, once accepted, then lies: rejected and dropped from the fusion
+    verdict, _ = fusion.receive("robot2", _estimate(12, 6.0, 4.0), pose, cov, 12)
+    assert verdict is Verdict.REJECTED and fusion.current(12) == {}
+    # an uncertain estimate is not a contradiction: its covariance covers the distance
+    fusion.reference = None
+    uncertain = _estimate(13, 8.0, -3.0, 5.0)
+    assert fusion.receive("robot3", uncertain, pose, cov, 13)[0] is Verdict.ACCEPTED
