@@ -16,6 +16,7 @@ from typing import Any
 
 from tracklens.app import health as h
 from tracklens.app.config import RosConfig
+from tracklens.app.decode_worker import DecodeWorker
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
 from tracklens.app.live import LinkEvent, LiveInbox
@@ -43,13 +44,15 @@ def decode_fault(health: Health, raw: RawMessage, error: Exception) -> LinkEvent
 
 
 class ZenohSource:
-    """The robot's sensor topics, decoded on zenoh's threads and handed to the loop."""
+    """The robot's sensor topics, decoded on a worker thread (app.decode_worker) and handed to
+    the loop."""
 
     def __init__(self, link: ZenohLink, codec: Ros2Codec, health: Health | None = None) -> None:
         self.link = link
         self.codec = codec
         self.health = health or Health()
         self.inbox: LiveInbox | None = None
+        self.decoder: DecodeWorker | None = None
 
     async def messages(self) -> AsyncIterator[Any]:
         inbox = self.inbox = LiveInbox(asyncio.get_running_loop())
@@ -72,7 +75,8 @@ class ZenohSource:
             text = self.health.fault("zenoh", h.ROBOT_GONE, f"robot {name} (zenoh liveliness)")
             inbox.event(text or f"robot {name} is gone (zenoh liveliness)", "WARN")
 
-        self.link.subscribe(self.codec.subscriptions(), on_raw)
+        self.decoder = DecodeWorker(on_raw)  # off zenoh's threads: a slow decode holds nothing
+        self.link.subscribe(self.codec.subscriptions(), self.decoder.submit)
         self.link.watch("robot", on_robot)
         self.link.announce("tracker")
         async for message in inbox:
@@ -80,6 +84,8 @@ class ZenohSource:
 
     def close(self) -> None:
         self.link.close()
+        if self.decoder is not None:
+            self.decoder.close()
 
 
 class ZenohCommands:

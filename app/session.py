@@ -109,6 +109,8 @@ def _finish_outputs(session: Any, frames: int) -> None:
     if live is not None and live.inbox is not None:
         for stream, n in live.inbox.dropped.items():
             health.loss(stream, "dropped (newer ones came first)", n)
+        for topic, n in getattr(getattr(live, "decoder", None), "dropped", {}).items():
+            health.loss(topic, "dropped before decoding (newer ones came first)", n)
     if tracks is not None:
         health.loss(str(tracks.path), "CSV rows lost", tracks.rows_lost)
     if sink is not None:

@@ -150,3 +150,33 @@ def test_over_loopback_a_bomb_is_refused_and_counted_and_the_run_reaches_its_fra
     assert tracker.returncode == 0, err
     assert "90 frames from zenoh" in out, out
     assert "2 x image too large on camera/image_raw/compressed" in out, out
+
+
+def test_decoding_is_off_the_callback_thread_newest_image_wins_order_kept():
+    import threading
+
+    from tracklens.app.decode_worker import DecodeWorker
+
+    release = threading.Event()
+    handled: list[tuple[str, int]] = []
+
+    def slow(raw: RawMessage) -> None:
+        release.wait(5)  # a decode that takes long
+        handled.append((raw.topic, raw.stamp_ns))
+
+    worker = DecodeWorker(slow)
+    start = time.perf_counter()
+    image = "camera/image_raw/compressed"
+    worker.submit(RawMessage(image, COMPRESSED_IMAGE, 0, b""))  # taken at once, held in `slow`
+    time.sleep(0.1)
+    for i in range(1, 4):
+        worker.submit(RawMessage(image, COMPRESSED_IMAGE, i, b""))
+        worker.submit(RawMessage("odom", "nav_msgs/msg/Odometry", 10 + i, b""))
+    assert time.perf_counter() - start < 1.0  # submit never waits for a decode
+    release.set()
+    deadline = time.monotonic() + 5
+    while len(handled) < 5 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    worker.close()
+    assert handled == [(image, 0), ("odom", 11), ("odom", 12), (image, 3), ("odom", 13)]
+    assert worker.dropped == {image: 2}
