@@ -19,17 +19,20 @@ Message faults (stream as `app.checks.check_stream` names it, e.g. "frame/ball",
     short_scan    the scan loses its last 10 ranges
     camera_fails  a pan/tilt camera reports ok=False and sends no frames
     burst         a frame comes as 4 frames 2 ms apart (images faster than a pipeline takes them)
+    future        the stamp is in December 2037 (hostile: a clock far ahead)
 Raw faults (stream: the topic):
     corrupt_jpeg  the CompressedImage's JPEG is cut in half (a valid CDR message)
     truncate      the CDR payload is cut in half
     empty         the payload is empty
     wrong_type    the message claims another ROS type
+    bomb          the CompressedImage's JPEG header claims 20000x20000 pixels (hostile)
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import struct
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -58,8 +61,11 @@ MESSAGE_FAULTS = (
     "short_scan",
     "camera_fails",
     "burst",
+    "future",
 )
-RAW_FAULTS = ("corrupt_jpeg", "truncate", "empty", "wrong_type")
+RAW_FAULTS = ("corrupt_jpeg", "truncate", "empty", "wrong_type", "bomb")
+FUTURE_NS = 2_145_000_000 * 1_000_000_000  # a stamp in December 2037 (ROS's int32 seconds)
+BOMB_SIDE = 20000  # the decompression bomb's claimed width and height
 BACKWARDS_NS = 100_000_000
 BURST = 4
 BURST_STEP_NS = 2_000_000
@@ -172,6 +178,8 @@ class FaultInjector:
             return [dataclasses.replace(m, stamp_ns=stamp)]
         if kind == "nan":
             return [_with_nan(m)]
+        if kind == "future":
+            return [dataclasses.replace(m, stamp_ns=FUTURE_NS)]
         if kind in ("resize", "grey", "burst"):
             return _image_fault(kind, _expect(m, CameraFrame, kind))
         if kind in ("no_returns", "short_scan"):
@@ -210,6 +218,16 @@ def _image_fault(kind: str, frame: CameraFrame) -> list[CameraFrame]:
     ]
 
 
+def _bomb(jpeg: bytes) -> bytes:
+    """The JPEG with its frame header (SOF0) claiming BOMB_SIDE x BOMB_SIDE pixels."""
+    data = bytearray(jpeg)
+    sof = data.find(b"\xff\xc0")
+    if sof < 0:
+        raise ValueError("fault bomb needs a baseline JPEG (an SOF0 marker)")
+    data[sof + 5 : sof + 9] = struct.pack(">HH", BOMB_SIDE, BOMB_SIDE)
+    return bytes(data)
+
+
 def _raw_fault(kind: str, raw: RawMessage) -> RawMessage:
     if kind == "empty":
         return dataclasses.replace(raw, data=b"")
@@ -218,7 +236,8 @@ def _raw_fault(kind: str, raw: RawMessage) -> RawMessage:
     if kind == "wrong_type":
         return dataclasses.replace(raw, ros_type=WRONG_TYPE)
     if raw.ros_type != COMPRESSED_IMAGE:
-        raise TypeError(f"fault corrupt_jpeg applies to a {COMPRESSED_IMAGE}, not {raw.ros_type}")
+        raise TypeError(f"fault {kind} applies to a {COMPRESSED_IMAGE}, not {raw.ros_type}")
     msg = TYPESTORE.deserialize_cdr(raw.data, COMPRESSED_IMAGE)
-    cut = dataclasses.replace(msg, data=msg.data[: len(msg.data) // 2])
+    data = _bomb(bytes(msg.data)) if kind == "bomb" else msg.data[: len(msg.data) // 2]
+    cut = dataclasses.replace(msg, data=np.frombuffer(data, np.uint8))
     return dataclasses.replace(raw, data=bytes(TYPESTORE.serialize_cdr(cut, COMPRESSED_IMAGE)))

@@ -8,7 +8,8 @@ times the stops) and the outputs (a Rerun sink on a disabled recording, a CSV in
 folder). Every `--period` seconds the schedule repeats: the camera stops for 2 s, NaN odometry,
 stamps backwards and repeated, wrong-size and wrong-encoding images, a corrupt JPEG, a cut and an
 empty payload, a wrong ROS type, a burst of frames faster than the pipeline takes them, the
-odometry stops for 0.5 s.
+odometry stops for 0.5 s; and hostile input: odometry and an image stamped in 2037, a JPEG
+whose header claims 20000x20000 pixels (a decompression bomb).
 
     python -m bench.soak [--minutes 10] [--period 30] [--seed 0]
 
@@ -37,6 +38,7 @@ from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.app.ros_io import decoded
 from tracklens.app.runner import STALE_NS, BallRun
 from tracklens.app.sources import pinhole_from_sim
+from tracklens.app.time_sanity import TimeSanity
 from tracklens.app.tracks_csv import TracksWriter
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, VelocityCommand
@@ -60,6 +62,9 @@ CYCLE = (
     Fault("wrong_type", "odom", 11.5, 0.1),
     Fault("burst", "frame/ball", 12.0, 1.0),  # 120 frames a second for 1 s
     Fault("drop", "Odometry", 19.0, 0.5),  # the odometry stops
+    Fault("future", "Odometry", 21.0),  # hostile: a stamp in 2037
+    Fault("future", "frame/ball", 21.5),
+    Fault("bomb", IMAGE_TOPIC, 22.0),  # hostile: a JPEG claiming 20000x20000
 )
 
 
@@ -171,14 +176,17 @@ async def soak(minutes: float, period_s: float, seed: int, folder: Path) -> dict
         properties={},
         recording_name="soak",
     )
-    sink = RerunSink(rec, lambda rec, item: ball_blueprint.log_frame(rec, *item))
+    sink = RerunSink(
+        rec,
+        lambda rec, item: ball_blueprint.log_frame(rec, *item[:3], turn_rate=item[3]),
+    )  # an item is (result, image, truth view, turn rate), as the ball run submits it
     tracks = TracksWriter(folder / "soak.csv")
     inbox = LiveInbox(asyncio.get_running_loop())
     health = Health()
     robot = Robot(inbox, health, minutes, period_s, seed)
     port = TimedPort(robot.last_push)
     run = BallRun(pipeline, "soak", sink, tracks, commands=port, health=health)
-    checks = InputChecks(health)
+    checks = InputChecks(health, time=TimeSanity(live=True))  # a live source's checks
     memory = {"at start": rss_mib()}
     crashes: list[str] = []
     started = time.monotonic()
