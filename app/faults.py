@@ -237,7 +237,10 @@ def _raw_fault(kind: str, raw: RawMessage) -> RawMessage:
         return dataclasses.replace(raw, ros_type=WRONG_TYPE)
     if raw.ros_type != COMPRESSED_IMAGE:
         raise TypeError(f"fault {kind} applies to a {COMPRESSED_IMAGE}, not {raw.ros_type}")
-    msg = TYPESTORE.deserialize_cdr(raw.data, COMPRESSED_IMAGE)
+    try:
+        msg = TYPESTORE.deserialize_cdr(raw.data, COMPRESSED_IMAGE)
+    except Exception:  # broken already (another fault cut it): left as it is
+        return raw
     data = _bomb(bytes(msg.data)) if kind == "bomb" else msg.data[: len(msg.data) // 2]
     cut = dataclasses.replace(msg, data=np.frombuffer(data, np.uint8))
     return dataclasses.replace(raw, data=bytes(TYPESTORE.serialize_cdr(cut, COMPRESSED_IMAGE)))

@@ -62,9 +62,9 @@ CYCLE = (
     Fault("wrong_type", "odom", 11.5, 0.1),
     Fault("burst", "frame/ball", 12.0, 1.0),  # 120 frames a second for 1 s
     Fault("drop", "Odometry", 19.0, 0.5),  # the odometry stops
-    Fault("future", "Odometry", 21.0),  # hostile: a stamp in 2037
-    Fault("future", "frame/ball", 21.5),
-    Fault("bomb", IMAGE_TOPIC, 22.0),  # hostile: a JPEG claiming 20000x20000
+    Fault("future", "Odometry", 14.0),  # hostile: a stamp in 2037
+    Fault("future", "frame/ball", 14.5),
+    Fault("bomb", IMAGE_TOPIC, 15.0),  # hostile: a JPEG claiming 20000x20000
 )
 
 
@@ -137,9 +137,12 @@ class Robot(threading.Thread):
     def _publish(self) -> None:
         t0 = time.monotonic()
         first: int | None = None
+        pace_ns = 0  # the stamp the robot's pace follows: a hostile one far ahead does not move it
         for message in self.faults.stream(self.laps()):
             first = message.stamp_ns if first is None else first
-            due = t0 + (message.stamp_ns - first) / 1e9
+            if message.stamp_ns - max(pace_ns, first) < 1_000_000_000:
+                pace_ns = message.stamp_ns
+            due = t0 + (pace_ns - first) / 1e9
             if due - t0 > self.duration_s or self._stopped.is_set():
                 return
             time.sleep(max(due - time.monotonic(), 0.0))
