@@ -65,6 +65,7 @@ MESSAGE_FAULTS = (
 )
 RAW_FAULTS = ("corrupt_jpeg", "truncate", "empty", "wrong_type", "bomb")
 FUTURE_NS = 2_145_000_000 * 1_000_000_000  # a stamp in December 2037 (ROS's int32 seconds)
+CLOCK_JUMP_NS = 3600 * 1_000_000_000  # a stamp this far ahead is hostile: not the schedule's
 BOMB_SIDE = 20000  # the decompression bomb's claimed width and height
 BACKWARDS_NS = 100_000_000
 BURST = 4
@@ -108,6 +109,7 @@ class FaultInjector:
         self.faults = sorted(faults, key=lambda f: f.at_s)
         self.applied: Counter[str] = Counter()
         self._start_ns: int | None = None
+        self._clock_ns = 0  # the newest plausible stamp: the schedule's clock
         self._done: set[int] = set()  # one-shot faults already applied
         self._first = 0  # faults before this one are over
         self._last: dict[str, int] = {}  # stream -> the last stamp delivered
@@ -126,8 +128,10 @@ class FaultInjector:
         else:
             return [message]
         if self._start_ns is None:
-            self._start_ns = message.stamp_ns
-        t_s = (message.stamp_ns - self._start_ns) / 1e9
+            self._start_ns = self._clock_ns = message.stamp_ns
+        if message.stamp_ns - self._clock_ns < CLOCK_JUMP_NS:  # a hostile stamp moves nothing
+            self._clock_ns = max(self._clock_ns, message.stamp_ns)
+        t_s = (self._clock_ns - self._start_ns) / 1e9
         out = [message]
         while self._first < len(self.faults) and self._over(self._first, t_s):
             self._first += 1
@@ -147,7 +151,8 @@ class FaultInjector:
             self.applied[fault.kind] += 1
             out = [changed for m in out for changed in self._change(fault, m, key)]
         for m in out:
-            self._last[key] = m.stamp_ns
+            if m.stamp_ns - self._clock_ns < CLOCK_JUMP_NS:
+                self._last[key] = m.stamp_ns
         return out
 
     def _over(self, i: int, t_s: float) -> bool:
