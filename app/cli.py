@@ -135,6 +135,27 @@ def build_parser() -> argparse.ArgumentParser:
     images.add_argument(
         "--out", type=Path, default=Path("out/eval-images"), help="where images.json goes"
     )
+    video = commands.add_parser(
+        "eval-video", help="score the ball run on a video against per-frame labels"
+    )
+    video.add_argument("video", type=Path, help="a video file OpenCV reads")
+    video.add_argument(
+        "--labels", type=Path, required=True, help="CSV: frame,u,v,radius_px,visible"
+    )
+    video.add_argument("--camera-config", type=Path, help="the camera's TOML (as for run)")
+    video.add_argument("--config", type=Path, help="pipeline tuning TOML (as for run)")
+    video.add_argument(
+        "--out", type=Path, default=Path("out/eval-video"), help="where video.json goes"
+    )
+    train = commands.add_parser(
+        "train", help="train the learned ball scorer on ../shared/data (needs the train extra)"
+    )
+    train.add_argument(
+        "--data", type=Path, default=Path("../shared/data"), help="robocup_ml and ball_videos"
+    )
+    train.add_argument("--out", type=Path, help="the .onnx to write (default: the shipped one)")
+    train.add_argument("--folds", type=int, default=5, help="cross-day folds (default 5)")
+    train.add_argument("--epochs", type=int, default=8, help="epochs a network (default 8)")
     bench = commands.add_parser("bench", help="ms per frame per stage, against baselines")
     bench.add_argument("--frames", type=int, default=300, help="frames to time (default 300)")
     bench.add_argument("--scenario", default="exp3", help="ball scenario the frames come from")
@@ -174,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
             from tracklens.app.robot_commands import record_command
 
             return record_command(args)
-        if args.command in ("eval", "eval-images", "bench"):
+        if args.command in ("eval", "eval-images", "eval-video", "bench", "train"):
             from tracklens.app.eval.commands import run_command as run_eval_command
 
             return run_eval_command(args)

@@ -76,7 +76,7 @@ def test_default_windows_overlap_and_wrap() -> None:
 
 def test_mode_resolution_and_errors() -> None:
     assert AcdConfig(mode="literal").resolved() == (10, 10, 1.0)
-    assert AcdConfig().resolved() == (20, 5, 0.5)
+    assert AcdConfig(mode="rules").resolved() == (20, 5, 0.5)
     with pytest.raises(ValueError, match="unknown ACD mode"):
         AcdConfig(mode="fancy").resolved()
 
@@ -139,7 +139,7 @@ def _shapes_image() -> np.ndarray:
     return img
 
 
-@pytest.mark.parametrize("mode", ["literal", "default"])
+@pytest.mark.parametrize("mode", ["literal", "rules"])
 def test_roundest_contour_wins(mode: str) -> None:
     res = detect_colour(_shapes_image(), AcdConfig(mode=mode))
     assert res.chosen is not None
@@ -149,7 +149,7 @@ def test_roundest_contour_wins(mode: str) -> None:
     assert res.chosen.radius == pytest.approx(18.5, abs=1.5)
     # Every shape was a candidate; the square is the runner-up under the paper's rule. (The
     # default keeps only the blobs it had to score for contrast: the shape-only rule keeps all.)
-    cfg = AcdConfig(mode=mode) if mode == "literal" else AcdConfig(colour_evidence=False)
+    cfg = AcdConfig(mode=mode) if mode == "literal" else AcdConfig(mode="rules", colour_evidence=False)
     shape_only = detect_colour(_shapes_image(), cfg)
     hues = {h for c in shape_only.candidates for h in (0, 110, 25, 150) if c.interval.contains(h)}
     assert hues == {0, 110, 25, 150}
@@ -162,9 +162,9 @@ def test_contrast_prefers_a_ball_unlike_its_surroundings() -> None:
     img = np.full((240, 320, 3), bgr_of(60, 165, 140), np.uint8)
     cv2.circle(img, (80, 120), 24, bgr_of(38, 120, 120), -1)
     cv2.circle(img, (230, 120), 16, bgr_of(12), -1)
-    shape = detect_colour(img, AcdConfig(colour_evidence=False))
+    shape = detect_colour(img, AcdConfig(mode="rules", colour_evidence=False))
     assert shape.interval is not None and shape.interval.contains(38)
-    res = detect_colour(img, AcdConfig())
+    res = detect_colour(img, AcdConfig(mode="rules"))
     assert res.interval is not None and res.interval.contains(12)
     c = res.chosen
     assert c is not None and abs(c.centre[0] - 230) < 2.0 and 0.0 < c.colour_factor <= 1.0
@@ -193,34 +193,34 @@ def test_default_sees_a_ring_is_not_a_disk() -> None:
     cv2.ellipse(img, (230, 120), (12, 10), 0, 0, 360, bgr_of(100), -1)
     img[108:133, 218:243][np.hypot(*np.mgrid[-12:13, -12:13]) > 12.5] = bgr_of(60, 165, 140)
     literal = detect_colour(img, AcdConfig(mode="literal"))
-    default = detect_colour(img, AcdConfig())
+    default = detect_colour(img, AcdConfig(mode="rules"))
     assert literal.interval is not None and literal.interval.contains(170)
     assert default.interval is not None and default.interval.contains(100)
 
 
 def test_nothing_to_find() -> None:
     img = np.full((120, 160, 3), bgr_of(60, 165, 140), np.uint8)
-    for mode in ("literal", "default"):
+    for mode in ("literal", "rules"):
         res = detect_colour(img, AcdConfig(mode=mode))
         assert res.chosen is None and res.interval is None and not res.candidates
         assert np.isinf(res.interval_scores).all()
 
 
 def test_refined_interval_centres_on_the_blobs_hue() -> None:
-    res = detect_colour(_shapes_image(), AcdConfig())
+    res = detect_colour(_shapes_image(), AcdConfig(mode="rules"))
     assert res.refined is not None and res.chosen is not None
     assert res.interval == res.refined
     width = (res.refined.hi - res.refined.lo) % 180 + 1
     assert 10 <= width <= 20
     assert res.refined.contains(0)
     assert hue_distance(res.refined.centre, 0.0) <= 2.0
-    unrefined = detect_colour(_shapes_image(), AcdConfig(refine_interval=False))
+    unrefined = detect_colour(_shapes_image(), AcdConfig(mode="rules", refine_interval=False))
     assert unrefined.refined is None and unrefined.interval == unrefined.chosen.interval
 
 
 def test_consensus_over_frames() -> None:
     def result(iv: HueInterval | None) -> AcdResult:
-        return AcdResult("default", (), np.zeros(0), (), None, np.zeros((1, 1), np.uint8), iv)
+        return AcdResult("rules", (), np.zeros(0), (), None, np.zeros((1, 1), np.uint8), iv)
 
     votes = [result(HueInterval(40, 52)), result(None), result(HueInterval(5, 14))]
     votes += [result(HueInterval(42, 55)), result(HueInterval(176, 8))]
@@ -251,7 +251,7 @@ def render():
 @pytest.mark.parametrize("hue", BALL_HUES)
 def test_default_finds_the_ball_hue(render, hue: int, distance_m: float, light: float) -> None:
     frame = render(distance_m, 0.0, ball_hue=hue, light=light, seed=hue)
-    res = detect_colour(frame.image, AcdConfig())
+    res = detect_colour(frame.image, AcdConfig(mode="rules"))
     assert res.interval is not None, "nothing survived the sweep"
     assert res.interval.contains(hue), f"chose {res.interval} for hue {hue}"
     assert res.chosen is not None
@@ -263,7 +263,7 @@ def test_default_finds_the_ball_hue(render, hue: int, distance_m: float, light: 
 @pytest.mark.parametrize("distance_m", [1.0, 3.0, 6.0])
 def test_camera_prior_matches_the_ball(render, distance_m: float) -> None:
     frame = render(distance_m, 10.0, ball_hue=120, light=0.5)
-    res = detect_colour(frame.image, AcdConfig(), SIM_CAMERA, BALL_RADIUS_M)
+    res = detect_colour(frame.image, AcdConfig(mode="rules"), SIM_CAMERA, BALL_RADIUS_M)
     assert res.chosen is not None and res.interval is not None and res.interval.contains(120)
     assert res.chosen.expected_radius_px == pytest.approx(frame.truth.radius_px, rel=0.15)
     assert res.chosen.radius == pytest.approx(frame.truth.radius_px, rel=0.2)
@@ -277,6 +277,6 @@ def test_literal_is_cut_by_its_window_edges(render) -> None:
         frame = render(6.0, 0.0, ball_hue=hue)
         lit = detect_colour(frame.image, AcdConfig(mode="literal"))
         misses += lit.interval is None or not lit.interval.contains(hue)
-        dflt = detect_colour(frame.image, AcdConfig())
+        dflt = detect_colour(frame.image, AcdConfig(mode="rules"))
         assert dflt.interval is not None and dflt.interval.contains(hue)
     assert misses >= 1

@@ -73,7 +73,7 @@ def test_robocup_default_beats_literal(robocup) -> None:
     (The default's candidates are only the blobs it had to score, see `pipelines.ball.acd`.)"""
     n = len(robocup)
     literal = _score(robocup, AcdConfig(mode="literal"))
-    default = _score(robocup, AcdConfig())
+    default = _score(robocup, AcdConfig(mode="rules"))
     for name, s in (("literal", literal), ("default", default)):
         print(
             f"\nrobocup r5 ACD {name}: chosen in the ball box {s['hits']}/{n}, "
@@ -131,7 +131,7 @@ def test_ball2_found_within_its_radius() -> None:
     frames = _ball2_frames({int(r["frame"]) for r in rows} | set(ACD_FRAMES))
     assert len(frames) == len({int(r["frame"]) for r in rows} | set(ACD_FRAMES))
     background = ("white",)
-    acd = AcdConfig(background=background)
+    acd = AcdConfig(mode="rules", background=background)
     results = [detect_colour(frames[k], acd) for k in ACD_FRAMES]
     interval = consensus(results)
     print(f"\nball2 ACD per frame: {[str(r.interval) for r in results]} -> {interval}")

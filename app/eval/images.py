@@ -8,6 +8,7 @@ lies in a ball box; any other chosen blob is a false detection.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -15,12 +16,16 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from tracklens.app.eval.metrics import Box, HitCounts, score_detections
+from tracklens.app.eval.metrics import Box, HitCounts, point_in_box, score_detections
 from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, detect_colour
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 BALL_CLASS = 0
-MODES: dict[str, AcdConfig] = {"literal": AcdConfig(mode="literal"), "default": AcdConfig()}
+MODES: dict[str, AcdConfig] = {
+    "literal": AcdConfig(mode="literal"),
+    "rules": AcdConfig(mode="rules"),
+    "default": AcdConfig(),
+}
 
 
 @dataclass(frozen=True)
@@ -75,6 +80,16 @@ def ball_boxes(label_file: Path, width: int, height: int) -> list[Box]:
 
 
 @dataclass(frozen=True)
+class CandidateScore:
+    """One scored candidate of an image: where, how big, and its mode's score."""
+
+    centre: tuple[float, float]
+    radius: float
+    score: float  # the mode's ranking score, lower is better
+    confidence: float | None  # the learned scorer's P(ball) (None in the other modes)
+
+
+@dataclass(frozen=True)
 class ImageOutcome:
     """One image under one ACD mode."""
 
@@ -82,8 +97,22 @@ class ImageOutcome:
     session: str
     boxes: list[Box]
     chosen: tuple[float, float] | None  # the chosen blob's centre
-    candidates: list[tuple[float, float]]  # every scored candidate's centre
+    chosen_radius: float | None
+    confidence: float | None  # the chosen blob's (learned mode)
+    candidates: list[CandidateScore]
     ms: float
+    path: str = ""  # the image file
+
+    @property
+    def verdict(self) -> str:
+        """hit (chosen in a ball box), miss (a ball, not chosen), false (chosen, no ball), or
+        no ball (none there, none chosen)."""
+        if self.boxes:
+            inside = self.chosen is not None and any(
+                point_in_box(self.chosen, b) for b in self.boxes
+            )
+            return "hit" if inside else "miss"
+        return "false" if self.chosen is not None else "no ball"
 
 
 def run_acd(image: np.ndarray, config: AcdConfig) -> tuple[AcdResult, float]:
@@ -91,6 +120,10 @@ def run_acd(image: np.ndarray, config: AcdConfig) -> tuple[AcdResult, float]:
     t0 = time.process_time()
     result = detect_colour(image, config)
     return result, 1e3 * (time.process_time() - t0)
+
+
+def _finite(value: float) -> float | None:
+    return None if math.isnan(value) else float(value)
 
 
 def outcomes(
@@ -103,14 +136,21 @@ def outcomes(
             raise ValueError(f"{item.image}: not a readable image")
         h, w = image.shape[:2]
         result, ms = run_acd(image, config)
+        chosen = result.chosen
         out.append(
             ImageOutcome(
                 item.image.name,
                 item.session,
                 ball_boxes(item.labels, w, h),
-                None if result.chosen is None else result.chosen.centre,
-                [c.centre for c in result.candidates],
+                None if chosen is None else chosen.centre,
+                None if chosen is None else chosen.radius,
+                None if chosen is None else _finite(chosen.confidence),
+                [
+                    CandidateScore(c.centre, c.radius, c.score, _finite(c.confidence))
+                    for c in result.candidates
+                ],
                 ms,
+                str(item.image),
             )
         )
         if tick is not None:
@@ -130,18 +170,37 @@ def summarise(results: list[ImageOutcome]) -> dict:
     }
 
 
-def score_folder(root: Path, tick: Callable[[], None] | None = None) -> dict:
-    """Per mode: the totals and each session's figures."""
+def score_folder(
+    root: Path, tick: Callable[[], None] | None = None
+) -> tuple[dict, dict[str, list[ImageOutcome]]]:
+    """Per mode: the totals and each session's figures; and every image's outcome."""
     images = find_labelled_images(root)
     report: dict = {"root": str(root), "images": len(images), "modes": {}}
+    per_image: dict[str, list[ImageOutcome]] = {}
     for mode, config in MODES.items():
-        results = outcomes(images, config, tick)
+        results = per_image[mode] = outcomes(images, config, tick)
         sessions = sorted({r.session for r in results})
         report["modes"][mode] = {
             "total": summarise(results),
             "sessions": {s: summarise([r for r in results if r.session == s]) for s in sessions},
         }
-    return report
+    return report, per_image
+
+
+def outcome_line(mode: str, r: ImageOutcome) -> dict:
+    """One JSON line of `images.jsonl`."""
+    return {
+        "image": r.path or r.name,
+        "session": r.session,
+        "mode": mode,
+        "verdict": r.verdict,
+        "chosen": None if r.chosen is None else [round(r.chosen[0], 2), round(r.chosen[1], 2)],
+        "radius": None if r.chosen_radius is None else round(r.chosen_radius, 2),
+        "confidence": None if r.confidence is None else round(r.confidence, 4),
+        "ball_boxes": [[round(v, 1) for v in b] for b in r.boxes],
+        "candidates": len(r.candidates),
+        "ms": round(r.ms, 2),
+    }
 
 
 def format_table(report: dict) -> str:

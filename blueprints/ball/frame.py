@@ -49,6 +49,7 @@ from tracklens.blueprints.common import (
     topdown,
 )
 from tracklens.blueprints.video import FrameLogger
+from tracklens.pipelines.ball.acd import Candidate
 from tracklens.pipelines.ball.result import IMM_MODELS, BallFrameResult, TrackState
 
 
@@ -92,6 +93,13 @@ def mask_classes(result: BallFrameResult) -> np.ndarray | None:
     return fg if ball is None else cv2.max(fg, ball)
 
 
+def candidate_label(c: Candidate) -> str:
+    """A candidate's label: its P(ball) where the learned scorer gave one, else its score."""
+    if not math.isnan(c.confidence):
+        return f"P(ball) {c.confidence:.2f}, hue {c.interval}, r {c.radius:.0f}px"
+    return f"hue {c.interval}: err {c.relative_error:.3f}, score {c.score:.3f}, r {c.radius:.0f}px"
+
+
 def _log_camera(
     rec: rr.RecordingStream,
     result: BallFrameResult,
@@ -109,10 +117,7 @@ def _log_camera(
         rec.log(ENCLOSING, CLEAR)
     else:
         colors = np.array([hue_rgb(c.interval.centre) for c in acd.candidates], dtype=np.uint8)
-        labels = [
-            f"hue {c.interval}: err {c.relative_error:.3f}, score {c.score:.3f}, r {c.radius:.0f}px"
-            for c in acd.candidates
-        ]
+        labels = [candidate_label(c) for c in acd.candidates]
         rec.log(
             CONTOURS,
             rr.LineStrips2D(
@@ -139,8 +144,7 @@ def _log_camera(
             rr.Ellipses2D(
                 centers=[chosen.centre],
                 half_sizes=[(chosen.radius, chosen.radius)],
-                labels=f"ACD chosen: hue {chosen.interval}, err {chosen.relative_error:.3f} "
-                f"({acd.mode})",
+                labels=f"ACD chosen: {candidate_label(chosen)} ({acd.mode})",
             ),
             rr.LineStrips2D([closed(chosen.contour)]),
         )

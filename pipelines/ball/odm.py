@@ -33,6 +33,7 @@ class Detection:
     radius_px: float  # minimum enclosing circle radius of the detected blob
     area_px: float  # m00 of the detected blob
     contour: np.ndarray = field(repr=False)  # (N, 2) int32 outline of the detected blob
+    confidence: float | None = None  # the learned scorer's P(ball), where the pipeline asked it
 
 
 @dataclass(frozen=True)

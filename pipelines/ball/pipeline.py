@@ -8,10 +8,11 @@ pre-determined time interval") and whenever the ball is lost. The tracker coasts
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
+from tracklens.pipelines.ball.acd.ballness import blob_confidence, default_scorer
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.imm import ImmTracker
 from tracklens.pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
@@ -33,6 +34,10 @@ class BallPipelineConfig:
     max_range_m: float = 11.0  # farther, a ball is a few pixels: anything of its hue could be it
     max_missed_frames: int = 30  # coast this long (1 s at 30 fps) before the ball is lost
     restart_after_rejections: int = 5  # this many gated-out measurements in a row restart the track
+    # Beyond the paper: with the learned ACD (mode "default"), every ODM detection is scored by
+    # the same network; below its threshold (times this while a track runs, which a ball
+    # partly hidden or blurred by motion may still continue) it is no detection.
+    keep_track_confidence: float = 0.5
     acd: AcdConfig = field(default_factory=AcdConfig)
     odm: OdmConfig = field(default_factory=OdmConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -58,6 +63,9 @@ class BallPipeline:
         self._rejections = 0
         self._was_lost = False
         self._last_detection_area: float | None = None
+        self.scorer = default_scorer() if config.acd.mode == "default" else None
+        self._no_ball_told = False
+        self._refused_told = False
 
     def on_odometry(self, reading: OdometryReading) -> None:
         self.tracker.on_odometry(reading)
@@ -83,6 +91,8 @@ class BallPipeline:
             background=self.config.background,
             predicted_px=predicted,
         )
+        if self.scorer is not None:
+            odm = self._confirmed(image, odm, events)
         self._last_detection_area = None if odm.detection is None else odm.detection.area_px
         measurement, cov = self._ground_measurement(odm)
         innovation = None
@@ -122,7 +132,10 @@ class BallPipeline:
 
     def _colour_detection(self, image: np.ndarray, events: list[str]) -> AcdResult:
         self._last_acd_frame = self._frame
-        acd = detect_colour(image, self.config.acd, self.camera, self.config.ball_radius_m)
+        acd = detect_colour(
+            image, self.config.acd, self.camera, self.config.ball_radius_m, self.scorer
+        )
+        self._tell_no_ball(acd, events)
         found = acd.interval
         if found is None or found == self.hue:
             return acd
@@ -133,6 +146,41 @@ class BallPipeline:
         )
         self.hue = found
         return acd
+
+    def _tell_no_ball(self, acd: AcdResult, events: list[str]) -> None:
+        """Once per streak of sweeps that found no candidate confident enough: "no ball"."""
+        if acd.chosen is not None or acd.threshold is None:
+            self._no_ball_told = False
+            return
+        if self._no_ball_told:
+            return
+        self._no_ball_told = True
+        best = max((c.confidence for c in acd.candidates), default=None)
+        scored = f"best P(ball) {best:.2f} of {len(acd.candidates)} candidates"
+        events.append(
+            f"no ball: {scored if best is not None else 'no candidate'} "
+            f"(threshold {acd.threshold:.2f})"
+        )
+
+    def _confirmed(self, image: np.ndarray, odm: OdmResult, events: list[str]) -> OdmResult:
+        """The ODM's detection with its P(ball); None below the threshold (see the config)."""
+        det = odm.detection
+        if det is None or self.scorer is None:
+            return odm
+        p, _, _ = blob_confidence(self.scorer, image, det.contour)
+        needed = self.scorer.meta.threshold
+        if self.tracker.active:
+            needed *= self.config.keep_track_confidence
+        if p >= needed:
+            self._refused_told = False
+            return replace(odm, detection=replace(det, confidence=p))
+        if not self._refused_told:
+            self._refused_told = True
+            events.append(
+                f"detection refused: P(ball) {p:.2f} < {needed:.2f} at "
+                f"({det.u:.0f}, {det.v:.0f}), r {det.radius_px:.0f}px"
+            )
+        return replace(odm, detection=None)
 
     def _credible(self, acd: AcdResult) -> bool:
         """Whether a re-run's winner may replace the colour in use (the first run always does).

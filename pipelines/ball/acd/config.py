@@ -7,14 +7,16 @@ from dataclasses import dataclass
 
 from tracklens.pipelines.ball.acd.hues import HUE_MAX
 
-MODES = ("default", "literal")
+MODES = ("default", "rules", "literal")
 
 
 @dataclass(frozen=True)
 class AcdConfig:
     """Settings of the sweep. ``None`` means "the mode's own value" (see `resolved`)."""
 
-    mode: str = "default"  # "default" (improved) or "literal" (the paper, kept for comparison)
+    # "default" (the learned scorer, `ballness.py`), "rules" (hand-made shape and colour cues)
+    # or "literal" (the paper, kept for comparison)
+    mode: str = "default"
     background: tuple[str, ...] = ("green", "white")  # removed before the sweep (background.py)
     s_min: int = 60  # the fixed S and V bounds of every window (paper: "constant")
     v_min: int = 50
@@ -25,7 +27,7 @@ class AcdConfig:
     window: int | None = None  # hue window width: literal 10 (the paper), default 20
     step: int | None = None  # a window starts every `step` hues: literal 10, default 5
     work_scale: float | None = None  # the sweep's image scale: literal 1.0, default 0.5
-    # Default mode only:
+    # Default and rules modes:
     evidence_area_px: float = 50.0  # A0: pseudo-area of the roundness prior (full-res px^2)
     prior_roundness: float = 0.4  # q0: roundness assumed for a blob too small to tell
     radius_log_sigma: float = 0.4  # spread of ln(r / r_expected) (about x1.5) with a camera
@@ -34,7 +36,7 @@ class AcdConfig:
     refine_quantiles: tuple[float, float] = (0.05, 0.95)
     refine_margin: int = 4  # hues added either side of the quantiles (shading and tint move them)
     refine_min_width: int = 10
-    max_candidates: int = 64  # default mode keeps only this many best in `candidates`
+    max_candidates: int = 64  # keep only this many best in `candidates` (not literal mode)
     open_ksize: int = 0  # default mode: opening of the foreground mask, full-res px (0: none;
     # on the RoboCup images a 3x3 opening cost 6 of 25 hits and saved no time)
     colour_evidence: bool = True  # default mode: the chroma and contrast factors
@@ -42,7 +44,10 @@ class AcdConfig:
     chroma_ref: float = 0.0  # mean S V / 255 at and above which a chroma factor is 1 (0: none;
     # it helped on the RoboCup images only with a weaker contrast measure, and failed ball2)
     colour_power: float = 1.0  # the colour factor is raised to this (its weight against shape)
-    max_scored: int = 256  # at most this many distinct blobs get their contrast (time bound)
+    # At most this many distinct blobs get their contrast (rules) or the network (default), the
+    # best shapes first: a time bound (on the RoboCup images the ball is among the 256 best of
+    # the 842 blobs of a median image in 95 % of them).
+    max_scored: int = 256
     ring_frac: float = 0.5  # ring width, a fraction of the blob's radius (at least 2 work px)
 
     def resolved(self) -> tuple[int, int, float]:

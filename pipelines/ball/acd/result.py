@@ -29,6 +29,7 @@ class Candidate:
     contrast: float = math.nan  # Lab distance between the blob's mean colour and its ring's
     colour_factor: float = math.nan  # min(1, contrast / contrast_ref) (x the chroma factor)
     holes: tuple[np.ndarray, ...] = field(default=(), repr=False)  # outlines of its holes
+    confidence: float = math.nan  # learned mode: the network's P(ball) (`ballness.py`)
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,8 @@ class AcdResult:
     foreground: np.ndarray = field(repr=False)  # uint8 0/1, pixels left after background removal
     # Added: the chosen blob's own hue range (default mode), which `interval` then returns.
     refined: HueInterval | None = None
+    # Learned mode: the calibrated confidence threshold; below it the frame says "no ball".
+    threshold: float | None = None
 
     @property
     def interval(self) -> HueInterval | None:

@@ -1,0 +1,85 @@
+"""The learned scorer: P(ball) of a candidate's patch, from a small CNN run through OpenCV's dnn.
+
+The network (`app.eval.ballness_train`, trained on the real RoboCup images and the hand-held
+video of ``../shared/data``) reads a `patches.candidate_patch` and returns one logit; the
+confidence is its sigmoid. ``threshold`` was calibrated on training days only: below it a
+candidate is not a ball, and a frame none of whose candidates reaches it says "no ball".
+The weights and their metadata ship beside this module (``ballness.onnx``, ``ballness.json``,
+the data's licences in ``ballness.LICENCE``).
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tracklens.pipelines.ball.acd.patches import candidate_patch
+
+MODEL_DIR = Path(__file__).resolve().parent
+DEFAULT_MODEL = MODEL_DIR / "ballness.onnx"
+
+
+@dataclass(frozen=True)
+class BallnessMeta:
+    """What the network was trained with, and its calibrated threshold."""
+
+    patch_size: int
+    context: float  # patch half-side / enclosing radius
+    threshold: float  # confidence at and above which a candidate is a ball
+
+
+class BallnessScorer:
+    """P(ball) of candidate patches. Not thread-safe (one cv2.dnn net): one scorer a thread."""
+
+    def __init__(self, onnx: bytes, meta: BallnessMeta) -> None:
+        self.meta = meta
+        self._net = cv2.dnn.readNetFromONNX(np.frombuffer(onnx, np.uint8))
+
+    @classmethod
+    def load(cls, path: Path) -> BallnessScorer:
+        """The network at `path` (.onnx) with its metadata beside it (same name, .json)."""
+        meta_path = path.with_suffix(".json")
+        try:
+            onnx = path.read_bytes()
+            raw = json.loads(meta_path.read_text())
+            meta = BallnessMeta(
+                int(raw["patch_size"]), float(raw["context"]), float(raw["threshold"])
+            )
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ValueError(f"ball scorer {path}: {exc}") from exc
+        return cls(onnx, meta)
+
+    def confidences(self, patches: np.ndarray) -> np.ndarray:
+        """(N,) float: sigmoid of the network's logit for each (4, S, S) patch."""
+        if len(patches) == 0:
+            return np.zeros(0)
+        self._net.setInput(np.ascontiguousarray(patches, np.float32))
+        logits = self._net.forward().reshape(-1).astype(np.float64)
+        return 1.0 / (1.0 + np.exp(-logits))
+
+
+_LOCAL = threading.local()
+
+
+def default_scorer() -> BallnessScorer:
+    """The shipped network, loaded once per thread (a cv2.dnn net is not thread-safe)."""
+    scorer = getattr(_LOCAL, "scorer", None)
+    if scorer is None:
+        scorer = _LOCAL.scorer = BallnessScorer.load(DEFAULT_MODEL)
+    return scorer
+
+
+def blob_confidence(
+    scorer: BallnessScorer, image_bgr: np.ndarray, contour: np.ndarray
+) -> tuple[float, tuple[float, float], float]:
+    """(P(ball), enclosing centre, enclosing radius) of one blob outline (full-res pixels), as
+    the network saw the sweep's candidates: centred on the blob's minimum enclosing circle."""
+    (u, v), r = cv2.minEnclosingCircle(contour.reshape(-1, 1, 2).astype(np.float32))
+    radius = r + 0.5  # to the outer edge of the pixels, as the sweep's candidates
+    meta = scorer.meta
+    patch = candidate_patch(image_bgr, (u, v), radius, contour, meta.patch_size, meta.context)
+    return float(scorer.confidences(patch[None])[0]), (u, v), radius

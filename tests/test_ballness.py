@@ -1,0 +1,143 @@
+"""The learned ball scorer: its patches, the shipped network through OpenCV's dnn, the default
+ACD mode's choice and its "no ball", and the training's pure parts (split, count, calibrate)."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+from tracklens.app.eval.ballness_data import Circle, ImageBlobs, LabelledFrame, label_candidate
+from tracklens.app.eval.ballness_train import Counts, calibrate, count, split_groups
+from tracklens.drivers.sim import render_still
+from tracklens.pipelines.ball.acd import AcdConfig, Candidate, HueInterval, detect_colour
+from tracklens.pipelines.ball.acd.ballness import (
+    DEFAULT_MODEL,
+    BallnessScorer,
+    blob_confidence,
+    default_scorer,
+)
+from tracklens.pipelines.ball.acd.patches import candidate_patch
+
+
+def _disk_image() -> np.ndarray:
+    img = np.full((120, 160, 3), 200, np.uint8)
+    cv2.circle(img, (80, 60), 20, (0, 0, 255), -1)
+    return img
+
+
+def test_a_patch_is_centred_on_the_circle_with_the_blob_as_its_mask() -> None:
+    contour = cv2.ellipse2Poly((80, 60), (20, 20), 0, 0, 360, 5).reshape(-1, 2)
+    patch = candidate_patch(_disk_image(), (80.0, 60.0), 20.5, contour, 20, 1.6)
+    assert patch.shape == (4, 20, 20) and patch.dtype == np.float32
+    red = patch[2] + 0.5  # BGR channel 2, back to 0..1
+    assert red[10, 10] == pytest.approx(1.0, abs=0.02)  # the disk's centre is red
+    assert red[0, 0] == pytest.approx(200 / 255, abs=0.02)  # the corner is the background
+    # The mask is the disk: about pi r^2 of the patch's (2 x 1.6 r)^2.
+    assert patch[3].mean() == pytest.approx(np.pi / (2 * 1.6) ** 2, abs=0.06)
+    assert patch[3][10, 10] == 1.0 and patch[3][0, 0] == 0.0
+
+
+def test_a_patch_off_the_image_repeats_the_border() -> None:
+    patch = candidate_patch(_disk_image(), (0.0, 0.0), 10.0, None, 20, 1.6)
+    assert np.isfinite(patch).all() and patch[3].sum() > 0
+
+
+def test_the_shipped_network_loads_with_its_metadata() -> None:
+    meta = json.loads(DEFAULT_MODEL.with_suffix(".json").read_text())
+    scorer = default_scorer()
+    assert scorer.meta.patch_size == meta["patch_size"]
+    assert 0.0 < scorer.meta.threshold < 1.0
+    assert DEFAULT_MODEL.stat().st_size < 10 * 2**20
+    p = scorer.confidences(np.zeros((3, 4, meta["patch_size"], meta["patch_size"]), np.float32))
+    assert p.shape == (3,) and ((p >= 0) & (p <= 1)).all()
+    assert len(scorer.confidences(np.zeros((0, 4, 20, 20), np.float32))) == 0
+
+
+def test_a_broken_model_file_is_a_clear_error(tmp_path) -> None:
+    bad = tmp_path / "x.onnx"
+    bad.write_bytes(b"not onnx")
+    with pytest.raises(ValueError, match=r"x\.onnx"):
+        BallnessScorer.load(bad)
+
+
+@pytest.mark.parametrize("hue", [0, 25, 60, 110, 150])
+def test_the_default_mode_finds_a_rendered_ball_of_any_hue(hue: int) -> None:
+    """A simulated ball on the field, of a hue the network never had as a label's colour."""
+    still = render_still(3.0, 0.3, ball_hue=hue, seed=1)
+    result = detect_colour(still.image, AcdConfig())
+    assert result.chosen is not None, f"hue {hue}: no ball"
+    u, v = result.chosen.centre
+    assert np.hypot(u - still.truth.u, v - still.truth.v) <= still.truth.radius_px
+    assert result.chosen.confidence >= default_scorer().meta.threshold
+    assert result.threshold == default_scorer().meta.threshold
+    assert result.interval is not None and result.interval.contains(hue)
+
+
+def test_no_ball_is_an_answer() -> None:
+    """The field with no ball: candidates are scored, none reaches the threshold."""
+    still = render_still(3.0, 0.3, ball_hue=0, seed=1, ball_visible=False)
+    result = detect_colour(still.image, AcdConfig())
+    assert result.chosen is None and result.interval is None
+    assert all(c.confidence < result.threshold for c in result.candidates)
+
+
+def test_blob_confidence_of_the_rendered_ball_beats_a_square() -> None:
+    still = render_still(3.0, 0.3, ball_hue=0, seed=1)
+    ball = detect_colour(still.image, AcdConfig()).chosen
+    assert ball is not None
+    scorer = default_scorer()
+    p_ball, centre, _ = blob_confidence(scorer, still.image, ball.contour)
+    assert np.hypot(*np.subtract(centre, ball.centre)) < 2.0
+    img = still.image.copy()
+    cv2.rectangle(img, (40, 300), (80, 340), (0, 0, 230), -1)
+    square = np.array([[40, 300], [80, 300], [80, 340], [40, 340]], np.int32)
+    p_square, _, _ = blob_confidence(scorer, img, square)
+    assert p_ball > scorer.meta.threshold > p_square
+
+
+def _candidate(u: float, v: float, r: float) -> Candidate:
+    return Candidate(HueInterval(0, 19), np.zeros((4, 2), np.int32), (u, v), r, 1.0, 0.0, 0.0)
+
+
+def test_candidate_labels_against_boxes_and_video_labels() -> None:
+    boxed = LabelledFrame("a", "d", (Circle(50, 50, 10),), ((40, 40, 60, 60),))
+    assert label_candidate(_candidate(50, 50, 10), boxed) == 1
+    assert label_candidate(_candidate(50, 50, 2), boxed) is None  # a highlight inside the ball
+    assert label_candidate(_candidate(62, 50, 10), boxed) is None  # just off the box
+    assert label_candidate(_candidate(100, 50, 10), boxed) == 0
+    video = LabelledFrame("v", "v#a", (Circle(50, 50, 10),), ())
+    assert label_candidate(_candidate(53, 50, 11), video) == 1
+    assert label_candidate(_candidate(60, 50, 10), video) is None
+    assert label_candidate(_candidate(90, 50, 10), video) == 0
+    assert label_candidate(_candidate(90, 50, 10), LabelledFrame("e", "d", (), ())) == 0
+
+
+def _blobs(group: str, has_ball: bool, hit: list[bool]) -> ImageBlobs:
+    n = len(hit)
+    return ImageBlobs("x", group, has_ball, np.zeros((n, 4, 2, 2), np.uint8), np.zeros(n), np.array(hit))
+
+
+def test_groups_split_into_balanced_folds_that_never_share_a_day() -> None:
+    images = [_blobs(g, True, [True]) for g, n in (("a", 6), ("b", 3), ("c", 3), ("d", 2)) for _ in range(n)]
+    folds = split_groups(images, 2, seed=0)
+    assert sorted(map(sorted, folds)) == [["a"], ["b", "c", "d"]] or set().union(*folds) == set("abcd")
+    assert all(not (f & g) for i, f in enumerate(folds) for g in folds[i + 1 :])
+    sizes = [sum(1 for im in images if im.group in f) for f in folds]
+    assert max(sizes) - min(sizes) <= 2
+
+
+def test_count_and_calibrate() -> None:
+    images = [
+        _blobs("d", True, [True, False]),  # the ball is blob 0
+        _blobs("d", True, [False, True]),
+        _blobs("d", False, [False]),
+    ]
+    confidences = [np.array([0.9, 0.2]), np.array([0.7, 0.3]), np.array([0.6])]
+    assert count(images, confidences, 0.5) == Counts(with_ball=2, hits=1, without_ball=1, false=1)
+    assert count(images, confidences, 0.95) == Counts(with_ball=2, hits=0, without_ball=1, false=0)
+    t = calibrate(images, confidences)
+    # Above the ball-less image's 0.6, at or below the first ball's 0.9: one hit, no false.
+    assert 0.6 < t <= 0.9
+    assert count(images, confidences, t) == Counts(2, 1, 1, 0)
