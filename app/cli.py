@@ -154,8 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--data", type=Path, default=Path("../shared/data"), help="robocup_ml and ball_videos"
     )
     train.add_argument("--out", type=Path, help="the .onnx to write (default: the shipped one)")
-    train.add_argument("--folds", type=int, default=5, help="cross-day folds (default 5)")
-    train.add_argument("--epochs", type=int, default=8, help="epochs a network (default 8)")
+    train.add_argument("--folds", type=int, default=3, help="cross-day folds (default 3)")
+    train.add_argument("--epochs", type=int, default=16, help="epochs a network (default 16)")
     bench = commands.add_parser("bench", help="ms per frame per stage, against baselines")
     bench.add_argument("--frames", type=int, default=300, help="frames to time (default 300)")
     bench.add_argument("--scenario", default="exp3", help="ball scenario the frames come from")

@@ -149,7 +149,11 @@ def test_roundest_contour_wins(mode: str) -> None:
     assert res.chosen.radius == pytest.approx(18.5, abs=1.5)
     # Every shape was a candidate; the square is the runner-up under the paper's rule. (The
     # default keeps only the blobs it had to score for contrast: the shape-only rule keeps all.)
-    cfg = AcdConfig(mode=mode) if mode == "literal" else AcdConfig(mode="rules", colour_evidence=False)
+    cfg = (
+        AcdConfig(mode=mode)
+        if mode == "literal"
+        else AcdConfig(mode="rules", colour_evidence=False)
+    )
     shape_only = detect_colour(_shapes_image(), cfg)
     hues = {h for c in shape_only.candidates for h in (0, 110, 25, 150) if c.interval.contains(h)}
     assert hues == {0, 110, 25, 150}

@@ -18,7 +18,7 @@ from tracklens.pipelines.ball.acd.ballness import (
     blob_confidence,
     default_scorer,
 )
-from tracklens.pipelines.ball.acd.patches import candidate_patch
+from tracklens.pipelines.ball.acd.patches import candidate_patch, relative_size
 
 
 def _disk_image() -> np.ndarray:
@@ -30,13 +30,16 @@ def _disk_image() -> np.ndarray:
 def test_a_patch_is_centred_on_the_circle_with_the_blob_as_its_mask() -> None:
     contour = cv2.ellipse2Poly((80, 60), (20, 20), 0, 0, 360, 5).reshape(-1, 2)
     patch = candidate_patch(_disk_image(), (80.0, 60.0), 20.5, contour, 20, 1.6)
-    assert patch.shape == (4, 20, 20) and patch.dtype == np.float32
+    assert patch.shape == (5, 20, 20) and patch.dtype == np.float32
     red = patch[2] + 0.5  # BGR channel 2, back to 0..1
     assert red[10, 10] == pytest.approx(1.0, abs=0.02)  # the disk's centre is red
     assert red[0, 0] == pytest.approx(200 / 255, abs=0.02)  # the corner is the background
     # The mask is the disk: about pi r^2 of the patch's (2 x 1.6 r)^2.
     assert patch[3].mean() == pytest.approx(np.pi / (2 * 1.6) ** 2, abs=0.06)
     assert patch[3][10, 10] == 1.0 and patch[3][0, 0] == 0.0
+    assert (patch[4] == relative_size(20.5, 120)).all()  # the size channel, constant
+    bigger = candidate_patch(_disk_image(), (80.0, 60.0), 41.0, contour, 20, 1.6)
+    assert bigger[4, 0, 0] > patch[4, 0, 0]
 
 
 def test_a_patch_off_the_image_repeats_the_border() -> None:
@@ -50,9 +53,9 @@ def test_the_shipped_network_loads_with_its_metadata() -> None:
     assert scorer.meta.patch_size == meta["patch_size"]
     assert 0.0 < scorer.meta.threshold < 1.0
     assert DEFAULT_MODEL.stat().st_size < 10 * 2**20
-    p = scorer.confidences(np.zeros((3, 4, meta["patch_size"], meta["patch_size"]), np.float32))
+    p = scorer.confidences(np.zeros((3, 5, meta["patch_size"], meta["patch_size"]), np.float32))
     assert p.shape == (3,) and ((p >= 0) & (p <= 1)).all()
-    assert len(scorer.confidences(np.zeros((0, 4, 20, 20), np.float32))) == 0
+    assert len(scorer.confidences(np.zeros((0, 5, 20, 20), np.float32))) == 0
 
 
 def test_a_broken_model_file_is_a_clear_error(tmp_path) -> None:
@@ -62,7 +65,7 @@ def test_a_broken_model_file_is_a_clear_error(tmp_path) -> None:
         BallnessScorer.load(bad)
 
 
-@pytest.mark.parametrize("hue", [0, 25, 60, 110, 150])
+@pytest.mark.parametrize("hue", [0, 25, 90, 110, 150])  # not 60: the field's green
 def test_the_default_mode_finds_a_rendered_ball_of_any_hue(hue: int) -> None:
     """A simulated ball on the field, of a hue the network never had as a label's colour."""
     still = render_still(3.0, 0.3, ball_hue=hue, seed=1)
@@ -76,8 +79,9 @@ def test_the_default_mode_finds_a_rendered_ball_of_any_hue(hue: int) -> None:
 
 
 def test_no_ball_is_an_answer() -> None:
-    """The field with no ball: candidates are scored, none reaches the threshold."""
-    still = render_still(3.0, 0.3, ball_hue=0, seed=1, ball_visible=False)
+    """The field with the ball behind the robot: candidates are scored, none reaches the
+    threshold."""
+    still = render_still(3.0, 180.0, ball_hue=0, seed=1)
     result = detect_colour(still.image, AcdConfig())
     assert result.chosen is None and result.interval is None
     assert all(c.confidence < result.threshold for c in result.candidates)
@@ -116,13 +120,27 @@ def test_candidate_labels_against_boxes_and_video_labels() -> None:
 
 def _blobs(group: str, has_ball: bool, hit: list[bool]) -> ImageBlobs:
     n = len(hit)
-    return ImageBlobs("x", group, has_ball, np.zeros((n, 4, 2, 2), np.uint8), np.zeros(n), np.array(hit))
+    return ImageBlobs(
+        "x",
+        group,
+        has_ball,
+        np.zeros((n, 4, 2, 2), np.uint8),
+        np.zeros(n),
+        np.zeros(n),
+        np.array(hit),
+    )
 
 
 def test_groups_split_into_balanced_folds_that_never_share_a_day() -> None:
-    images = [_blobs(g, True, [True]) for g, n in (("a", 6), ("b", 3), ("c", 3), ("d", 2)) for _ in range(n)]
+    images = [
+        _blobs(g, True, [True])
+        for g, n in (("a", 6), ("b", 3), ("c", 3), ("d", 2))
+        for _ in range(n)
+    ]
     folds = split_groups(images, 2, seed=0)
-    assert sorted(map(sorted, folds)) == [["a"], ["b", "c", "d"]] or set().union(*folds) == set("abcd")
+    assert sorted(map(sorted, folds)) == [["a"], ["b", "c", "d"]] or set().union(*folds) == set(
+        "abcd"
+    )
     assert all(not (f & g) for i, f in enumerate(folds) for g in folds[i + 1 :])
     sizes = [sum(1 for im in images if im.group in f) for f in folds]
     assert max(sizes) - min(sizes) <= 2

@@ -12,6 +12,8 @@ from tracklens.app.cli import main
 from tracklens.app.eval.images import ball_boxes, find_labelled_images, score_folder
 from tracklens.drivers.sim import render_still
 
+from tests.rrd import Recording
+
 
 def _label(truth, w: int, h: int, shift_px: float = 0.0) -> str:
     """The YOLO line of the ball's box from its truth, moved right by `shift_px`."""
@@ -56,9 +58,9 @@ def test_finds_the_labelled_images_of_every_session(labelled):
     ]
 
 
-@pytest.mark.parametrize("mode", ["default", "literal"])
+@pytest.mark.parametrize("mode", ["default", "rules", "literal"])
 def test_the_known_answer(labelled, mode):
-    m = score_folder(labelled)["modes"][mode]
+    m = score_folder(labelled)[0]["modes"][mode]
     total = m["total"]
     assert (total["images"], total["with_ball"], total["hits"]) == (4, 3, 2)
     assert (total["false_detections"], total["misses"]) == (2, 1)
@@ -69,13 +71,26 @@ def test_the_known_answer(labelled, mode):
     assert m["sessions"]["b"]["false_detections"] == 1
 
 
-def test_cli_prints_the_table_and_writes_json(labelled, tmp_path, capsys):
+def test_cli_prints_the_table_and_writes_json_lines_a_contact_sheet_and_a_recording(
+    labelled, tmp_path, capsys
+):
     assert main(["eval-images", str(labelled), "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "day1/a" in out and "literal" in out and "default" in out
+    assert "day1/a" in out and "literal" in out and "default" in out and "rules" in out
     report = json.loads((tmp_path / "images.json").read_text())
     assert report["images"] == 4
     assert report["modes"]["default"]["total"]["hits"] == 2
+    lines = [json.loads(x) for x in (tmp_path / "images.jsonl").read_text().splitlines()]
+    assert len(lines) == 4 * 3  # every image under every mode
+    default = {Path(x["image"]).name: x for x in lines if x["mode"] == "default"}
+    assert default["red.png"]["verdict"] == "hit" and default["red.png"]["confidence"] > 0.5
+    assert default["moved.png"]["verdict"] == "miss"
+    assert default["unlabelled_ball.png"]["verdict"] == "false"
+    assert default["red.png"]["radius"] > 3 and len(default["red.png"]["chosen"]) == 2
+    sheet = cv2.imread(str(tmp_path / "misses.png"))
+    assert sheet is not None and sheet.shape[0] >= 220  # the miss and the false detection
+    paths = Recording(tmp_path / "images.rrd").entities()
+    assert {"/image", "/image/default/candidates", "/image/default/chosen"} <= paths
 
 
 def test_a_bad_label_line_names_the_file_and_line(tmp_path):
@@ -96,8 +111,8 @@ def test_robocup_r5_default_far_above_literal():
     r5 = Path(__file__).resolve().parents[2] / "shared" / "data" / "robocup_ml" / "20230709" / "r5"
     if not r5.is_dir():
         pytest.skip(f"real data not available: {r5} is absent (../shared/data beside the repo)")
-    modes = score_folder(r5)["modes"]
-    literal, default = modes["literal"]["total"], modes["default"]["total"]
+    modes = score_folder(r5)[0]["modes"]
+    literal, default = modes["literal"]["total"], modes["rules"]["total"]
     assert literal["with_ball"] == default["with_ball"] == 75
     assert literal["hits"] <= 16 and default["hits"] >= 44
     assert default["false_per_image"] < literal["false_per_image"]

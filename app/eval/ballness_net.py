@@ -1,8 +1,9 @@
 """The ball scorer's network and its training augmentation (torch: the ``train`` extra only).
 
-Three 3x3 convolutions (8, 16, 32 channels), each halving the 20x20 patch, then the mean over
-the 5x5 map and one linear logit: about 0.35 M multiply-adds a patch, so scoring the 256 blobs of
-a frame costs a few milliseconds in OpenCV's dnn.
+Three 3x3 convolutions (16, 32, 64 channels), each halving the 20x20 patch, then the mean over
+the 2x2 map and one linear logit: about 1.4 M multiply-adds a patch (on two folds of RoboCup
+days, width 16 and 20 epochs ranked the ball first in 82 % of images, width 8 and 10 epochs in
+68 %).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS
 
 
 class BallnessNet(nn.Module):
-    def __init__(self, width: int = 8) -> None:
+    def __init__(self, width: int = 16) -> None:
         super().__init__()
         layers: list[nn.Module] = []
         channels = [PATCH_CHANNELS, width, 2 * width, 4 * width]

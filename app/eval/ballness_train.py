@@ -47,8 +47,8 @@ FALSE_WEIGHT = 2.0  # calibration: a false detection costs twice a missed ball
 class TrainConfig:
     data: Path
     out: Path = DEFAULT_MODEL
-    folds: int = 5
-    epochs: int = 8
+    folds: int = 3
+    epochs: int = 16
     seed: int = 0
     cache: Path = Path("out/train/blobs-v2.npz")
 
@@ -247,11 +247,13 @@ def predict(net, images: Sequence[ImageBlobs]) -> list[np.ndarray]:
 
 def cross_validate(
     images: list[ImageBlobs], config: TrainConfig
-) -> tuple[dict[str, Counts], list[float]]:
-    """Per group: its figures under a network that never saw its fold's days; and the folds'
-    calibrated thresholds."""
+) -> tuple[dict[str, Counts], list[float], list[np.ndarray]]:
+    """Per group: its figures under a network that never saw its fold's days (at a threshold
+    calibrated on a held-back fifth of the other days); the folds' thresholds; and every
+    image's out-of-fold confidences (for the shipped network's threshold)."""
     per_group: dict[str, Counts] = {}
     thresholds = []
+    held_out: dict[int, np.ndarray] = {}
     for k, test_groups in enumerate(split_groups(images, config.folds, config.seed)):
         rest = [i for i in images if i.group not in test_groups]
         calib_groups = split_groups(rest, 5, config.seed + k + 1)[0]
@@ -261,18 +263,22 @@ def cross_validate(
         net = train_network(fit, config.epochs, config.seed + k)
         threshold = calibrate(calib, predict(net, calib))
         thresholds.append(threshold)
-        test = [i for i in images if i.group in test_groups]
+        test_index = [n for n, i in enumerate(images) if i.group in test_groups]
+        for n, conf in zip(test_index, predict(net, [images[n] for n in test_index]), strict=True):
+            held_out[n] = conf
         for group in sorted(test_groups):
-            mine = [i for i in test if i.group == group]
-            per_group[group] = count(mine, predict(net, mine), threshold)
+            mine = [n for n in test_index if images[n].group == group]
+            per_group[group] = count(
+                [images[n] for n in mine], [held_out[n] for n in mine], threshold
+            )
         c = sum((per_group[g] for g in test_groups), Counts())
         print(
-            f"fold {k + 1}/{config.folds}: {len(test)} images of {len(test_groups)} days, "
+            f"fold {k + 1}/{config.folds}: {len(test_index)} images of {len(test_groups)} days, "
             f"threshold {threshold:.2f}, hits {c.hits}/{c.with_ball}, "
             f"false {c.false}/{c.without_ball} ({time.monotonic() - t0:.0f} s)",
             flush=True,
         )
-    return per_group, thresholds
+    return per_group, thresholds, [held_out[n] for n in range(len(images))]
 
 
 def export(net, path: Path, meta: BallnessMeta, report: dict) -> None:
@@ -324,11 +330,13 @@ def train_command(config: TrainConfig) -> int:
     images = collect(config.data, config.cache)
     blobs = sum(len(i.labels) for i in images)
     print(f"{len(images)} images, {blobs} blobs ({time.monotonic() - t0:.0f} s)")
-    per_group, thresholds = cross_validate(images, config)
+    per_group, thresholds, held_out = cross_validate(images, config)
     print(format_counts(per_group))
     robocup = {g: c for g, c in per_group.items() if g.isdigit()}
     videos = {g: c for g, c in per_group.items() if not g.isdigit()}
-    threshold = float(np.median(thresholds))
+    # The shipped network's threshold: calibrated on every training day's out-of-fold
+    # confidences (each image scored by a network that never saw its day).
+    threshold = calibrate(images, held_out)
     net = train_network(images, config.epochs, config.seed)
     total = sum(robocup.values(), Counts())
     report = {
@@ -337,6 +345,7 @@ def train_command(config: TrainConfig) -> int:
         "cross_day_robocup": total.__dict__,
         "cross_day_videos": {g: c.__dict__ for g, c in videos.items()},
         "fold_thresholds": thresholds,
+        "cross_day_at_shipped_threshold": count(images, held_out, threshold).__dict__,
         "licence": "trained on robocup_ml (Apache-2.0, Andre Pool) and ball2.mp4 (MIT, "
         "Florian Trautweiler); see ballness.LICENCE",
     }

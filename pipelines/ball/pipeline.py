@@ -156,11 +156,12 @@ class BallPipeline:
             return
         self._no_ball_told = True
         best = max((c.confidence for c in acd.candidates), default=None)
-        scored = f"best P(ball) {best:.2f} of {len(acd.candidates)} candidates"
-        events.append(
-            f"no ball: {scored if best is not None else 'no candidate'} "
-            f"(threshold {acd.threshold:.2f})"
+        scored = (
+            "no candidate"
+            if best is None
+            else f"best P(ball) {best:.2f} of {len(acd.candidates)} candidates"
         )
+        events.append(f"no ball: {scored} (threshold {acd.threshold:.2f})")
 
     def _confirmed(self, image: np.ndarray, odm: OdmResult, events: list[str]) -> OdmResult:
         """The ODM's detection with its P(ball); None below the threshold (see the config)."""

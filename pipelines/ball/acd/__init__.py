@@ -9,15 +9,16 @@ mask, the hue quantised once; each hue window's mask is a lookup on it) and one 
   per window; contours under ``min_area_px`` dropped; the least relative error
   ``|pi r^2 - A| / A`` between the contour area A and its minimum enclosing circle (radius r)
   wins.
-- ``"default"``: the same sweep, with the selection fixed where the real images showed it fails
-  (``/work/shared/data/robocup_ml``, see ``tests/test_real_data.py``): overlapping windows of 20
-  hues every 5 (36 windows, wrapping through 180 for reds), so a ball whose shading spreads its
-  hue over more than 10 (the RoboCup ball: 10-90 % spread up to 14) is whole in some window
-  instead of cut in two; each blob scored by roundness with its evidence and the ground-plane
-  size prior (`default.py`) times its colour contrast with a ring round it (`contrast.py`); the
-  chosen interval re-centred on the chosen blob's own hues (`refine.py`, ``AcdResult.refined``).
-  It works on an image downscaled by ``work_scale`` (area averaging, then a 3x3 blur) for
-  speed, and only the blobs it had to score for colour are kept in ``AcdResult.candidates``.
+- ``"default"``: the same sweep (overlapping windows of 20 hues every 5, 36 windows wrapping
+  through 180 for reds, on the image downscaled by ``work_scale``), then each distinct blob (the
+  ``max_scored`` best by shape) scored by a small CNN trained on real images (`ballness.py`, its
+  patch `patches.py`): P(ball) from shape, shading, texture and size, not from which colour the
+  ball was on the training days. The most confident blob wins if it reaches the calibrated
+  threshold; else the frame says "no ball" (``chosen`` None). The chosen interval is re-centred
+  on the blob's own hues (`refine.py`).
+- ``"rules"``: the same sweep with hand-made cues measured on the real images: each blob scored
+  by roundness with its evidence and the ground-plane size prior (`default.py`) times its colour
+  contrast with a ring round it (`contrast.py`). Always chooses something.
 
 `consensus` (`consensus.py`) is a helper for agreement over several frames. The settings are
 `AcdConfig` (`config.py`), the hue intervals `HueInterval` (`hues.py`) and the outputs

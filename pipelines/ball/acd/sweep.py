@@ -133,11 +133,7 @@ def detect_colour(
     refined = None
     if chosen is not None and not literal and config.refine_interval:
         refined = refined_interval(frame.hsv, frame.foreground, chosen, config, scale)
-    fg01 = cv2.threshold(frame.foreground, 0, 1, cv2.THRESH_BINARY)[1]
-    if scale != 1.0:
-        fg01 = cv2.resize(
-            fg01, (image_bgr.shape[1], image_bgr.shape[0]), interpolation=cv2.INTER_NEAREST
-        )
+    fg01 = foreground01(frame, image_bgr.shape[:2])
     return AcdResult(
         mode=config.mode,
         intervals=tables.intervals,
@@ -190,11 +186,7 @@ def _learned(
     refined = None
     if chosen is not None and config.refine_interval:
         refined = refined_interval(frame.hsv, frame.foreground, chosen, config, scale)
-    fg01 = cv2.threshold(frame.foreground, 0, 1, cv2.THRESH_BINARY)[1]
-    if scale != 1.0:
-        fg01 = cv2.resize(
-            fg01, (image_bgr.shape[1], image_bgr.shape[0]), interpolation=cv2.INTER_NEAREST
-        )
+    fg01 = foreground01(frame, image_bgr.shape[:2])
     return AcdResult(
         mode=config.mode,
         intervals=tables.intervals,
@@ -205,6 +197,14 @@ def _learned(
         refined=refined,
         threshold=meta.threshold,
     )
+
+
+def foreground01(frame: WorkFrame, shape: tuple[int, ...]) -> np.ndarray:
+    """The pixels the background removal kept, 0/1 at the image's (height, width)."""
+    fg01 = cv2.threshold(frame.foreground, 0, 1, cv2.THRESH_BINARY)[1]
+    if fg01.shape != shape:
+        fg01 = cv2.resize(fg01, (shape[1], shape[0]), interpolation=cv2.INTER_NEAREST)
+    return fg01
 
 
 def distinct_blobs(candidates: list[Candidate]) -> list[Candidate]:

@@ -1,0 +1,80 @@
+"""`tracklens eval-video`: a run's tracks scored against per-frame labels (hit within one radius,
+false detections on frames without the ball, frames with a track running)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from tracklens.app.cli import main
+from tracklens.app.eval.ballness_data import Circle, read_video_labels
+from tracklens.app.eval.video import score_tracks
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "ball_videos"
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _tracks(path: Path, rows: list[tuple[int, str, str, str, str]]) -> Path:
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", "detected", "u", "v", "state"])
+        w.writerows(rows)
+    return path
+
+
+def test_hits_false_detections_and_tracked_frames(tmp_path) -> None:
+    labels = {
+        0: Circle(100, 100, 10),
+        1: Circle(100, 100, 10),
+        2: None,
+        3: None,
+        4: Circle(50, 50, 5),
+    }
+    tracks = _tracks(
+        tmp_path / "t.csv",
+        [
+            (0, "1", "105", "105", "tracking"),  # 7.1 px from the label: a hit
+            (1, "1", "115", "100", "coasting"),  # 15 px: not a hit, but tracked
+            (2, "1", "10", "10", "tracking"),  # no ball there: false
+            (3, "0", "", "", "searching"),
+            (4, "0", "", "", "searching"),  # missed
+            (9, "1", "1", "1", "tracking"),  # no label row
+        ],
+    )
+    s = score_tracks(labels, tracks)
+    assert (s.visible, s.hits, s.tracked, s.hidden, s.false, s.unlabelled) == (3, 1, 2, 2, 1, 1)
+    assert s.hit_rate == pytest.approx(1 / 3) and s.false_rate == pytest.approx(0.5)
+    assert "1/3 labelled frames" in s.summary()
+
+
+def test_labels_with_a_bad_row_name_the_line(tmp_path) -> None:
+    bad = tmp_path / "l.csv"
+    bad.write_text("frame,u,v,radius_px,visible\n0,1,2,3,1\nx,1,2,3,1\n")
+    with pytest.raises(ValueError, match=r"l\.csv:3"):
+        read_video_labels(bad)
+
+
+def test_a_missing_video_is_a_user_error(tmp_path, capsys) -> None:
+    labels = tmp_path / "l.csv"
+    labels.write_text("frame,u,v,radius_px,visible\n")
+    assert main(["eval-video", str(tmp_path / "none.mp4"), "--labels", str(labels)]) == 2
+    assert "no such video" in capsys.readouterr().err
+
+
+def test_ball2_scored_by_one_command(tmp_path, capsys) -> None:
+    """The real video (skipped without ../shared/data). The shipped network was trained on
+    ball2's frames too: this is the figure the stop hook reads, not a held-out one (the
+    cross-day figures are `tracklens train`'s, in docs/RESULTS.md)."""
+    video = DATA / "ball2.mp4"
+    if not video.is_file():
+        pytest.skip(f"real data not available: {video} is absent (../shared/data beside the repo)")
+    args = ["eval-video", str(video), "--labels", str(DATA / "ball2.labels.csv")]
+    args += ["--camera-config", str(REPO / "configs" / "ball2.toml"), "--out", str(tmp_path)]
+    assert main(args) == 0
+    report = json.loads((tmp_path / "video.json").read_text())
+    print(f"\nball2: {capsys.readouterr().out}")
+    assert report["visible"] > 600 and report["hidden"] > 50
+    assert report["hit_rate"] >= 0.8
+    assert report["false_rate"] <= 0.1
