@@ -37,7 +37,9 @@ def full_search(n: int) -> dict[str, float]:
     for mode in ("literal", "rules", "default"):
         config = AcdConfig(mode=mode)
         detect_colour(frames[0], config)  # warm-up (the network's first run)
-        out[mode] = float(np.median([_ms(lambda f=f: detect_colour(f, config)) for f in frames]))
+        out[mode] = float(
+            np.median([_ms(lambda f=f, c=config: detect_colour(f, c)) for f in frames])
+        )
     return out
 
 
