@@ -39,6 +39,7 @@ bench: $(STAMP)
 	$(BIN)/tracklens bench
 	$(BIN)/python -m bench.bench_ball
 	$(BIN)/python -m bench.bench_detect
+	$(BIN)/python -m bench.real_detect
 	$(BIN)/python -m bench.bench_sim
 	$(BIN)/python -m bench.bench_logging
 	$(BIN)/python -m bench.bench_video
