@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint format bench clean
+.PHONY: install run test lint typecheck format bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,10 +13,18 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# mypy finds the tracklens package through a link, since this folder is the package itself
+MYPY_ROOT := $(VENV)/mypy
+TYPED := tracklens.pipelines tracklens.drivers tracklens.blueprints
+
+$(MYPY_ROOT)/tracklens: $(STAMP)
+	mkdir -p $(MYPY_ROOT)
+	ln -sfn ../.. $@
+
 run: $(STAMP)
 	$(BIN)/tracklens run --save tracklens.rrd
 
-test: $(STAMP)
+test: $(STAMP) typecheck
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q
@@ -24,6 +32,9 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+
+typecheck: $(MYPY_ROOT)/tracklens
+	$(BIN)/mypy $(addprefix -p ,$(TYPED))
 
 format: $(STAMP)
 	$(BIN)/ruff format .

@@ -32,7 +32,7 @@ class H264Encoder:
 
         ctx = av.CodecContext.create("libx264", "w")
         ctx.width, ctx.height, ctx.pix_fmt = width, height, "yuv420p"
-        ctx.framerate = fps
+        ctx.framerate = Fraction(fps)
         ctx.time_base = Fraction(1, fps)
         ctx.gop_size = gop
         ctx.max_b_frames = 0  # rerun's VideoStream does not take B-frames

@@ -131,7 +131,7 @@ def _log_camera(
             ),
         )
     chosen = None if acd is None else acd.chosen
-    if chosen is None:
+    if acd is None or chosen is None:
         rec.log(CHOSEN, CLEAR)
     else:
         rec.log(
@@ -259,7 +259,11 @@ def _log_topdown_and_plots(
         rec.log(
             TD_COVARIANCE,
             rr.LineStrips2D(
-                [topdown(covariance_ellipse((px, py), np.asarray(track.P)[:2, :2], N_SIGMA))],
+                [
+                    topdown(
+                        covariance_ellipse(np.array([px, py]), np.asarray(track.P)[:2, :2], N_SIGMA)
+                    )
+                ],
                 colors=rgb,
             ),
         )
@@ -292,7 +296,7 @@ def _log_topdown_and_plots(
         scalar_or_clear(rec, f"{MODEL_PROBABILITY}/{model}", probabilities.get(model))
 
 
-def event_level(text: str) -> str:
+def event_level(text: str) -> rr.TextLogLevel:
     """TextLog level of a pipeline event: losing the ball is a warning, the rest is info."""
     return rr.TextLogLevel.WARN if "lost" in text.lower() else rr.TextLogLevel.INFO
 

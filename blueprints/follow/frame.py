@@ -251,7 +251,7 @@ def _log_plots(
 WARN_WORDS = ("lost", "stop", "stale", "fail", "collision", "collided")
 
 
-def event_level(text: str) -> str:
+def event_level(text: str) -> rr.TextLogLevel:
     """TextLog level of an event: losing, stopping, stale inputs, failures are warnings."""
     low = text.lower()
     return rr.TextLogLevel.WARN if any(w in low for w in WARN_WORDS) else rr.TextLogLevel.INFO

@@ -260,6 +260,7 @@ def _read_any(path: Path) -> Iterator[RawMessage]:
         while True:
             try:
                 connection, timestamp, data = next(messages)
+                payload: bytes | memoryview = data
             except StopIteration:
                 return
             except Exception as exc:
@@ -270,10 +271,10 @@ def _read_any(path: Path) -> Iterator[RawMessage]:
                     store = (
                         TYPESTORE if connection.msgtype in TYPESTORE.fielddefs else reader.typestore
                     )
-                    data = store.ros1_to_cdr(data, connection.msgtype)
+                    payload = store.ros1_to_cdr(data, connection.msgtype)
                 except Exception as exc:
                     raise RecordingError(
                         f"{path}: {connection.topic} at {timestamp} ns: not a valid "
                         f"{connection.msgtype}: {exc}"
                     ) from exc
-            yield RawMessage(connection.topic, connection.msgtype, timestamp, bytes(data))
+            yield RawMessage(connection.topic, connection.msgtype, timestamp, bytes(payload))

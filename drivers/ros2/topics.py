@@ -129,11 +129,11 @@ class Ros2Codec:
             topics.cmd_vel: (TWIST, lambda r: [codec.decode_twist(r.data, r.stamp_ns)]),
             topics.joint_states: (
                 JOINT_STATE,
-                lambda r: codec.decode_pan_tilt_states(r.data),
+                lambda r: [*codec.decode_pan_tilt_states(r.data)],
             ),
             topics.pan_tilt_command: (
                 JOINT_STATE,
-                lambda r: codec.decode_pan_tilt_commands(r.data),
+                lambda r: [*codec.decode_pan_tilt_commands(r.data)],
             ),
         }
         for camera_id in CAMERA_IDS:

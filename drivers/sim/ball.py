@@ -68,7 +68,7 @@ def render_ball(
     radius: float,
     base_bgr: np.ndarray,
     light_dir: np.ndarray,
-    occluders: list[tuple[Box, tuple[float, float, float, float]]],
+    occluders: list[tuple[Box, tuple[float, float, float, float] | None]],
     *,
     shade: bool = True,
 ) -> BallView:
@@ -112,7 +112,13 @@ def render_ball(
     t = np.where(hit, (-bq - sq) / aq, np.inf)
     vis = hit
     for box, bbox in occluders:
-        if bbox[2] < x0 - 1 or bbox[0] > x1 + 1 or bbox[3] < y0 - 1 or bbox[1] > y1 + 1:
+        if (
+            bbox is None
+            or bbox[2] < x0 - 1
+            or bbox[0] > x1 + 1
+            or bbox[3] < y0 - 1
+            or bbox[1] > y1 + 1
+        ):
             continue
         iy, ix = np.nonzero(vis)
         if iy.size == 0:

@@ -189,7 +189,7 @@ def visible_faces(
     return out
 
 
-def draw_polygon(img: np.ndarray, poly: np.ndarray, bgr: tuple[float, float, float]) -> None:
+def draw_polygon(img: np.ndarray, poly: np.ndarray, bgr: tuple[float, ...]) -> None:
     """Anti-aliased fill with sub-pixel vertices (the polygon is already frustum-clipped)."""
     cv2.fillPoly(img, [np.round(poly * _F).astype(np.int32)], bgr, cv2.LINE_AA, _SHIFT)
 

@@ -90,9 +90,12 @@ def _line_segments() -> tuple[list[tuple[float, float, float, float]], list[tupl
 
 
 def _smooth_noise(rng: np.random.Generator, shape: tuple[int, int], cell: int) -> np.ndarray:
-    """Zero-mean, unit-ish, spatially smooth noise (bicubic-upsampled random grid)."""
+    """Zero-mean, unit-ish, spatially smooth noise (bilinear-upsampled random grid)."""
     small = rng.standard_normal((shape[0] // cell + 2, shape[1] // cell + 2)).astype(np.float32)
-    big = cv2.resize(small, (small.shape[1] * cell, small.shape[0] * cell), cv2.INTER_CUBIC)
+    # bilinear is what the simulator has always drawn (INTER_CUBIC once stood where cv2 takes
+    # `dst`, so it was never used); bicubic would change every rendered field and RESULTS.md
+    size = (small.shape[1] * cell, small.shape[0] * cell)
+    big = cv2.resize(small, size, interpolation=cv2.INTER_LINEAR)
     return big[: shape[0], : shape[1]]
 
 
@@ -179,7 +182,9 @@ def field_texture() -> FieldTexture:
         levels.append(
             cv2.resize(prev, (prev.shape[1] // 2, prev.shape[0] // 2), interpolation=cv2.INTER_AREA)
         )
-    return FieldTexture(tuple(levels), -HALF_X, HALF_Y, tuple(float(c) for c in floor))
+    return FieldTexture(
+        tuple(levels), -HALF_X, HALF_Y, (float(floor[0]), float(floor[1]), float(floor[2]))
+    )
 
 
 @functools.lru_cache(maxsize=1)

@@ -15,10 +15,10 @@ def noise_frames(
     with two saturating uint8 operations."""
     out = []
     for _ in range(count):
-        n = rng.standard_normal((*shape, 3), dtype=np.float32)
+        n: np.ndarray = rng.standard_normal((*shape, 3), dtype=np.float32)
         # a touch of demosaicing-like correlation; 3x3 Gaussian (sigma 0.6) keeps ~0.53 of sigma
         n = cv2.GaussianBlur(n, (3, 3), 0.6)
-        n *= sigma / max(1e-6, float(n.std()))
+        np.multiply(n, sigma / max(1e-6, float(n.std())), out=n)
         q = np.rint(n)
         out.append((np.clip(q, 0, 255).astype(np.uint8), np.clip(-q, 0, 255).astype(np.uint8)))
     return out

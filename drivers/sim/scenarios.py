@@ -50,7 +50,9 @@ def _static(pose: Pose) -> Callable[[float], Pose]:
     return lambda t: pose
 
 
-def _rel_to_field(robot: Pose, track: Track) -> Callable[[float], tuple[float, float]]:
+def _rel_to_field(
+    robot: Pose, track: Callable[[float], np.ndarray]
+) -> Callable[[float], tuple[float, float]]:
     """A ball track given in the frame of a robot that stays at ``robot``."""
     x, y, th = robot
     c, s = math.cos(th), math.sin(th)
@@ -178,7 +180,7 @@ def exp3() -> Scenario:
         "at 2.2-3.6 m from it.",
         18.0,
     )
-    return Scenario(info, robot, lambda t: tuple(float(a) for a in ball(t)), _poses(others))
+    return Scenario(info, robot, lambda t: (float(ball(t)[0]), float(ball(t)[1])), _poses(others))
 
 
 class KickedBall:

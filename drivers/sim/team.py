@@ -114,7 +114,8 @@ def build_team(name: str, n_robots: int) -> list[Scenario]:
     def others_of(i: int) -> Callable[[float], list[Pose]]:
         def others(t: float) -> list[Pose]:
             mates = [robot(t) for j, robot in enumerate(robots) if j != i]
-            return [*(tuple(float(a) for a in o(t)) for o in obstacles), *mates]  # type: ignore[misc]
+            poses = [o(t) for o in obstacles]
+            return [*((float(p[0]), float(p[1]), float(p[2])) for p in poses), *mates]
 
         return others
 

@@ -97,10 +97,11 @@ class PinholeCamera:
         This is how measurement noise grows with distance: the Jacobian of pixel_to_ground.
         """
         h = 0.5
-        pts = [
+        found = [
             self.pixel_to_ground(u + du, v + dv, z) for du, dv in ((h, 0), (-h, 0), (0, h), (0, -h))
         ]
-        if any(p is None for p in pts):
+        pts = [p for p in found if p is not None]
+        if len(pts) < len(found):
             return None
         J = np.column_stack([(pts[0] - pts[1]) / (2 * h), (pts[2] - pts[3]) / (2 * h)])
         return sigma_px**2 * (J @ J.T)

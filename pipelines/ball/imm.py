@@ -91,6 +91,8 @@ class _PlanarKalmanFilter(KalmanFilter):
     """filterpy's KalmanFilter with the measurement's log-likelihood written out for a 2-D
     measurement (the IMM's mode weights): scipy's general multivariate normal costs 10x more."""
 
+    _log_likelihood: float | None  # filterpy's cache, None until asked for after an update
+
     @property
     def log_likelihood(self) -> float:
         if self._log_likelihood is None:

@@ -86,7 +86,7 @@ class BallPipeline:
         self._last_detection_area = None if odm.detection is None else odm.detection.area_px
         measurement, cov = self._ground_measurement(odm)
         innovation = None
-        if measurement is None:
+        if measurement is None or cov is None or odm.detection is None:
             self._miss(events)
         elif not self.tracker.active:
             if not self._whole_ball(odm.detection):

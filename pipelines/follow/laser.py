@@ -79,9 +79,10 @@ class SectorSplitter:
 
     def __init__(self, config: LaserConfig) -> None:
         self.config = config
-        self._key: tuple[float, float, int] | None = None
-        self._masks: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._abs_sin: np.ndarray | None = None
+        self._key: tuple[float, float, int] | None = None  # None: nothing prepared yet
+        none = np.empty(0)
+        self._masks: tuple[np.ndarray, np.ndarray, np.ndarray] = (none, none, none)
+        self._cos, self._sin, self._abs_sin = none, none, none
 
     def _prepare(self, scan: LaserReading) -> None:
         key = (scan.angle_min, scan.angle_increment, len(scan.ranges))

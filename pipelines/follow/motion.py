@@ -99,7 +99,8 @@ class MotionDetector:
         if cfg.median_ksize > 1:
             diff = cv2.medianBlur(diff, cfg.median_ksize)
         # median(threshold(d)) == threshold(median(d)): the order does not matter.
-        changed = cv2.compare(diff, cfg.diff_threshold, cv2.CMP_GT)
+        # OpenCV's stubs omit compare's scalar form
+        changed = cv2.compare(diff, cfg.diff_threshold, cv2.CMP_GT)  # type: ignore[call-overload]
         count = cv2.countNonZero(changed)
         fraction = count / changed.size
         moving = fraction >= cfg.min_fraction
@@ -158,8 +159,8 @@ def learn_colour(
 def _hue_modes(smoothed: np.ndarray, tolerance_deg: float, share: float) -> list[int]:
     """Peaks of the circular hue histogram at least `share` of the highest, strongest first,
     each more than two merge windows from a stronger one (a different colour)."""
-    peaks = np.flatnonzero((smoothed >= np.roll(smoothed, 1)) & (smoothed > np.roll(smoothed, -1)))
-    peaks = sorted(peaks.tolist(), key=lambda k: -smoothed[k])
+    is_peak = (smoothed >= np.roll(smoothed, 1)) & (smoothed > np.roll(smoothed, -1))
+    peaks: list[int] = sorted(np.flatnonzero(is_peak).tolist(), key=lambda k: -smoothed[k])
     if not peaks:
         return [int(np.argmax(smoothed))]
     apart = 2.0 * tolerance_deg / HUE_STEP_DEG

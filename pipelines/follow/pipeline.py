@@ -396,17 +396,18 @@ class FollowPipeline:
 
         forced = [False, False]
         seeing = [i for i in range(2) if regions[i] is not None]
-        if len(seeing) == 1:
+        # one camera sees the target (a region, so an azimuth): the other is steered by it
+        if len(seeing) == 1 and (az_b := azimuths[seeing[0]]) is not None:
             b = seeing[0]
             a = 1 - b
             ga, gb = self.geometry[a], self.geometry[b]
-            self._ray, self._ray_ns = ((gb.x_m, gb.y_m), azimuths[b]), stamp_ns
+            self._ray, self._ray_ns = ((gb.x_m, gb.y_m), az_b), stamp_ns
             recent = self._fix_ns is not None and (stamp_ns - self._fix_ns) * 1e-9 <= (
                 cfg.range_memory_s
             )
             if recent and self._fix is not None:
                 pan_cmd[a] = forced_pan_at_range(
-                    azimuths[b],
+                    az_b,
                     (gb.x_m, gb.y_m),
                     (ga.x_m, ga.y_m),
                     self._fix.distance_m,
@@ -416,7 +417,7 @@ class FollowPipeline:
             else:
                 # The paper's "angle of the second camera": we take the azimuth of its centroid
                 # (its pan once the target is centred; right also while it is not yet).
-                pan_cmd[a], mode = failover_pan(azimuths[b], ga.limits, cfg)
+                pan_cmd[a], mode = failover_pan(az_b, ga.limits, cfg)
                 how = ("the mirror of " if mode == "mirror" else "the pan of ") + gb.camera_id
             forced[a] = True
             if not self._cams[a].forced:
@@ -463,10 +464,11 @@ class FollowPipeline:
             if fix is not None:
                 phi = fix.bearing
             else:
-                phi = (
-                    sum(azimuths[i] if azimuths[i] is not None else pan_cmd[i] for i in range(2))
-                    / 2.0
-                )
+                # a camera without the target counts by its pan
+                looks = [
+                    pan if az is None else az for az, pan in zip(azimuths, pan_cmd, strict=True)
+                ]
+                phi = sum(looks) / 2.0
         return views, phi, fix
 
     # --- the base ---------------------------------------------------------------------------
@@ -502,7 +504,7 @@ class FollowPipeline:
         acquired_before = self._frames_since_seen is not None
         if seen:
             self._frames_since_seen = 0
-        elif acquired_before:
+        elif self._frames_since_seen is not None:  # acquired before, not seen now
             self._frames_since_seen += 1
 
         if not acquired_before and not seen:

@@ -7,6 +7,8 @@ shading of the face and the local light (see ``lighting``), times the global dri
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import cv2
 import numpy as np
 
@@ -41,7 +43,7 @@ TEAL: BGR = (150.0, 140.0, 40.0)
 CARDBOARD: BGR = (95.0, 140.0, 175.0)
 
 
-def hsi(bgr: BGR | np.ndarray) -> tuple[float, float]:
+def hsi(bgr: Sequence[float] | np.ndarray) -> tuple[float, float]:
     """(hue degrees 0..360, intensity 0..255) of one BGR colour (hue 0 for a grey)."""
     h = _hue_exact(np.asarray(bgr, float))
     return (0.0 if h is None else h), float(np.mean(bgr))

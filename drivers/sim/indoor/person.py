@@ -99,11 +99,16 @@ class Person:
         out = []
         for side in (1.0, -1.0):
             p = c + left * side * LEG_OFFSET + fwd * side * swing
-            out.append(PersonPart(cylinder(*p, LEG_RADIUS, 0.96, self.trousers, sides=8), True))
+            out.append(
+                PersonPart(cylinder(p[0], p[1], LEG_RADIUS, 0.96, self.trousers, sides=8), True)
+            )
             shoe = p + fwd * 0.05
             out.append(
                 PersonPart(
-                    cylinder(*shoe, 0.13, 0.07, pal.SHOES, ry=0.06, yaw=h, sides=8, z0=0.0), True
+                    cylinder(
+                        shoe[0], shoe[1], 0.13, 0.07, pal.SHOES, ry=0.06, yaw=h, sides=8, z0=0.0
+                    ),
+                    True,
                 )
             )
         out.append(
@@ -125,7 +130,9 @@ class Person:
         )
         for side in (1.0, -1.0):
             p = c + left * side * (TORSO_HALF_WIDTH + 0.05) - fwd * side * 0.7 * swing
-            out.append(PersonPart(cylinder(*p, 0.042, 0.55, pal.SKIN, z0=0.86, sides=6), False))
+            out.append(
+                PersonPart(cylinder(p[0], p[1], 0.042, 0.55, pal.SKIN, z0=0.86, sides=6), False)
+            )
         out.append(PersonPart(cylinder(x, y, 0.05, 0.12, pal.SKIN, z0=1.44, sides=6), False))
         out.append(
             PersonPart(
@@ -136,7 +143,16 @@ class Person:
         out.append(
             PersonPart(
                 cylinder(
-                    *back, 0.09, 0.06, pal.HAIR, ry=0.08, yaw=h, z0=1.70, sides=8, top_scale=0.6
+                    back[0],
+                    back[1],
+                    0.09,
+                    0.06,
+                    pal.HAIR,
+                    ry=0.08,
+                    yaw=h,
+                    z0=1.70,
+                    sides=8,
+                    top_scale=0.6,
                 ),
                 False,
             )

@@ -260,8 +260,8 @@ class IndoorRenderer:
             img[:row0] = np.array(pal.CEILING) * light
             pcp, keep_p, _ = self._cull(pose, w.panels)
             polys = self._polygons(pose, w.panels, pcp, np.nonzero(keep_p)[0])
-            for poly in polys.values():
-                cv2.fillPoly(img, [poly], pal.CEILING_LIGHT, cv2.LINE_AA, _SHIFT)
+            for panel in polys.values():
+                cv2.fillPoly(img, [panel], pal.CEILING_LIGHT, cv2.LINE_AA, _SHIFT)
 
         fs, pfs = w.faces, person.faces
         pc, keep, _ = self._cull(pose, fs)
@@ -286,7 +286,9 @@ class IndoorRenderer:
         # owners are contiguous, non-decreasing runs and every thing has an edge
         D = np.minimum.reduceat(t, np.searchsorted(col, np.arange(m)), axis=1) if m else t
         fin = np.isfinite(D)
-        front = ((D[:, :, None] + 1e-3 < D[:, None, :]) & fin[:, :, None] & fin[:, None, :]).any(0)
+        front = np.any(
+            (D[:, :, None] + 1e-3 < D[:, None, :]) & fin[:, :, None] & fin[:, None, :], 0
+        )
         np.fill_diagonal(front, False)
         centres = np.vstack([w.thing_centre[things], person.outline.mean(axis=0)[None]])[:m]
         key = np.where(fin.any(axis=0), np.where(fin, D, np.inf).min(axis=0), 0.0)
