@@ -30,7 +30,6 @@ from collections import Counter
 from pathlib import Path
 
 from tracklens.app.checks import InputChecks, checked
-from tracklens.app.faults import Fault, FaultInjector, repeated
 from tracklens.app.health import Health
 from tracklens.app.live import LinkEvent, LiveInbox
 from tracklens.app.rerun_sink import RerunSink, open_recording
@@ -43,6 +42,8 @@ from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, VelocityCom
 from tracklens.drivers.ros2.topics import Ros2Codec
 from tracklens.drivers.sim import BallSimulator
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+
+from bench.faults import Fault, FaultInjector, repeated
 
 IMAGE_TOPIC = "camera/image_raw/compressed"
 WARM_UP_S = 30.0

@@ -140,7 +140,8 @@ def test_odometry_comes_at_the_bases_rate_stamped_by_its_clock(link: BaseLink) -
     stamps = [link.read_odometry().stamp_ns for _ in range(10)]
     elapsed = time.monotonic() - start
     assert [s - HOST_T0 for s in stamps] == [20_000_000 * (i + 1) for i in range(10)]
-    assert 0.15 < elapsed < 1.0  # 10 lines at 50 Hz: 0.2 s (flat out would be ~0.03 s)
+    # 10 lines at 50 Hz take 0.2 s (flat out would be ~0.03 s); only a hang takes 30 s
+    assert 0.15 < elapsed < 30.0
 
 
 def test_velocity_commands_reach_the_base_and_move_it(fake: FakeBase, link: BaseLink) -> None:

@@ -6,8 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tests.blueprint_tree import TABS, containers
 from tests.rrd import Recording
-from tests.test_viewing import TABS, containers
 
 
 def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -> None:

@@ -19,8 +19,8 @@ from tracklens.app.session import disk_reporter
 from tracklens.app.tracks_csv import COLUMNS, TracksWriter
 from tracklens.drivers.recording import RecordingError, read_recording
 
+from tests.ball_runs import Port, ball_run
 from tests.rrd import Recording
-from tests.test_live import Port, ball_run
 
 DEV_FULL = Path("/dev/full")
 

@@ -90,13 +90,10 @@ def test_a_folder_without_labelled_images_is_a_user_error(tmp_path, capsys):
     assert "no labelled images" in capsys.readouterr().err
 
 
-def test_robocup_r5_default_far_above_literal():
+def test_robocup_r5_default_far_above_literal(shared_data):
     """The real folder (skipped without ../shared/data): see tests/test_real_data.py for the
     measured figures (literal 12/75, default 49/75)."""
-    r5 = Path(__file__).resolve().parents[2] / "shared" / "data" / "robocup_ml" / "20230709" / "r5"
-    if not r5.is_dir():
-        pytest.skip(f"real data not available: {r5} is absent (../shared/data beside the repo)")
-    modes = score_folder(r5)["modes"]
+    modes = score_folder(shared_data("robocup_ml/20230709/r5"))["modes"]
     literal, default = modes["literal"]["total"], modes["default"]["total"]
     assert literal["with_ball"] == default["with_ball"] == 75
     assert literal["hits"] <= 16 and default["hits"] >= 44

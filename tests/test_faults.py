@@ -10,7 +10,6 @@ import pytest
 from tracklens.app import health as h
 from tracklens.app.checks import InputChecks, checked_sync
 from tracklens.app.cli import main
-from tracklens.app.faults import Fault, FaultInjector
 from tracklens.app.follow_run import FollowRun
 from tracklens.app.health import Health
 from tracklens.app.ros_io import decoded, recorded_messages
@@ -18,8 +17,9 @@ from tracklens.drivers.recording import McapRecorder
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import TYPESTORE
 
-from tests.test_follow_app import PERIOD_NS, FakeFollower, FakeTruth, FakeWorld
-from tests.test_live import Port, ball_run
+from bench.faults import Fault, FaultInjector
+from tests.ball_runs import Port, ball_run
+from tests.follow_fakes import PERIOD_NS, FakeFollower, FakeTruth, FakeWorld
 
 STALE_MS = 200
 

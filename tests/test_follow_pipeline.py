@@ -18,7 +18,7 @@ from tracklens.pipelines.follow.pipeline import (
 from tracklens.pipelines.follow.result import FollowState
 from tracklens.pipelines.follow.steering import SteeringConfig
 
-from tests.test_follow_vision import hsi_to_bgr
+from tests.colours import hsi_to_bgr
 
 V = SteeringConfig().max_linear  # full speed
 

@@ -15,7 +15,6 @@ from tracklens.app import health as h
 from tracklens.app.checks import InputChecks
 from tracklens.app.cli import main
 from tracklens.app.disk_guard import GuardedFile
-from tracklens.app.faults import Fault, FaultInjector
 from tracklens.app.health import Health, decode_fault_kind
 from tracklens.app.live import LinkEvent
 from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
@@ -24,6 +23,7 @@ from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import IMAGE, TYPESTORE
 
+from bench.faults import Fault, FaultInjector
 from tests.rrd import Recording
 
 

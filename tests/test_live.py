@@ -7,11 +7,9 @@ import threading
 
 import numpy as np
 from tracklens.app.live import LinkEvent, LiveInbox, Tick
-from tracklens.app.runner import BallRun
-from tracklens.app.sources import pinhole_from_sim
-from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
-from tracklens.drivers.sim import BallSimulator
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.drivers.messages import CameraFrame, Odometry
+
+from tests.ball_runs import Port, ball_run
 
 
 def frame(stamp: int, camera: str = "ball") -> CameraFrame:
@@ -87,21 +85,6 @@ def test_events_and_close() -> None:
 
     got = asyncio.run(main())
     assert len(got) == 1 and isinstance(got[0], LinkEvent) and got[0].level == "WARN"
-
-
-class Port:
-    def __init__(self) -> None:
-        self.sent: list[VelocityCommand] = []
-
-    def command_velocity(self, command: VelocityCommand) -> None:
-        self.sent.append(command)
-
-
-def ball_run(port: Port) -> tuple[BallRun, BallSimulator]:
-    sim = BallSimulator("exp1")
-    config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
-    pipeline = BallPipeline(config, pinhole_from_sim(sim.camera))
-    return BallRun(pipeline, "sim:exp1", commands=port), sim
 
 
 def test_the_ball_run_turns_towards_a_tracked_ball_and_stops_without_one() -> None:

@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 from tracklens.app.checks import InputChecks, checked
-from tracklens.app.faults import Fault, FaultInjector
 from tracklens.app.health import Health
 from tracklens.app.live import LiveInbox
 from tracklens.drivers.messages import CameraFrame, VelocityCommand
 
-from tests.test_live import ball_run
-from tests.test_zenoh import free_endpoint
+from bench.faults import Fault, FaultInjector
+from tests.ball_runs import ball_run
+from tests.net import free_endpoint
 
 PIPELINE_S = 0.02  # the slow pipeline's time a frame
 

@@ -21,21 +21,14 @@ from tracklens.app.eval.metrics import point_in_box
 from tracklens.pipelines.ball.acd import AcdConfig, consensus, detect_colour
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
-ROBOCUP = DATA / "robocup_ml" / "20230709" / "r5"
-BALL2 = DATA / "ball_videos" / "ball2.mp4"
+ROBOCUP = "robocup_ml/20230709/r5"
+BALL2 = "ball_videos/ball2.mp4"
 LABELS = Path(__file__).resolve().parent / "fixtures" / "ball2_labels.csv"
 
 
-def _need(path: Path) -> None:
-    if not path.exists():
-        pytest.skip(f"real data not available: {path} is absent (../shared/data beside the repo)")
-
-
 @pytest.fixture(scope="module")
-def robocup():
-    _need(ROBOCUP)
-    images = find_labelled_images(ROBOCUP)
+def robocup(shared_data):
+    images = find_labelled_images(shared_data(ROBOCUP))
     assert len(images) == 75
     return images
 
@@ -93,8 +86,8 @@ def _labels() -> list[dict[str, str]]:
     return list(csv.DictReader(lines))
 
 
-def _ball2_frames(indices: set[int]) -> dict[int, np.ndarray]:
-    cap = cv2.VideoCapture(str(BALL2))
+def _ball2_frames(video: Path, indices: set[int]) -> dict[int, np.ndarray]:
+    cap = cv2.VideoCapture(str(video))
     frames, i = {}, 0
     try:
         while len(frames) < len(indices):
@@ -125,10 +118,9 @@ def test_ball2_labels_are_well_formed() -> None:
 ACD_FRAMES = (0, 60, 120, 180, 240)  # frame 0 has no ball: agreement over frames copes
 
 
-def test_ball2_found_within_its_radius() -> None:
-    _need(BALL2)
+def test_ball2_found_within_its_radius(shared_data) -> None:
     rows = _labels()
-    frames = _ball2_frames({int(r["frame"]) for r in rows} | set(ACD_FRAMES))
+    frames = _ball2_frames(shared_data(BALL2), {int(r["frame"]) for r in rows} | set(ACD_FRAMES))
     assert len(frames) == len({int(r["frame"]) for r in rows} | set(ACD_FRAMES))
     background = ("white",)
     acd = AcdConfig(background=background)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from tracklens.drivers.recording import read_recording
 
-from tests.test_zenoh import free_endpoint
+from tests.net import free_endpoint
 
 
 def tracklens(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:

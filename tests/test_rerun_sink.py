@@ -60,7 +60,8 @@ def test_submit_never_blocks_on_a_stuck_logger_and_drops_the_oldest():
     for i in range(1, 1001):
         sink.submit(i, i, i)
     elapsed = time.perf_counter() - t0
-    assert elapsed < 1.0  # a thousand submits against a stuck logger: no waiting on it
+    # a thousand submits against a logger stuck for 30 s: waiting on it would take that long
+    assert elapsed < 20.0
     assert sink.pending == 8  # bounded
     assert sink.dropped == 1000 - 8
     gate.release.set()

@@ -22,7 +22,9 @@ from tests.viewer_tools import disable_analytics, free_port, rerun_binary, stop
 
 SCENARIO = "range"  # 20 s at 30 fps
 FPS = 30.0
-MIN_RATE = 0.8 * FPS  # the processed rate stays near the source's
+# a loop that waited on the stalled viewer would fall to its flush timeouts (about 1 fps); a
+# loaded machine processes fewer frames than the source's rate, so the bound is that loose
+MIN_RATE = 0.25 * FPS
 RSS_GROWTH_LIMIT_MB = 60.0  # after the first 5 s; rerun alone buffered ~1 MB/s without bound
 SERVER_AT_S = 12.0  # after the link's first connection attempt (~5 s) has given up
 

@@ -7,8 +7,6 @@ import hashlib
 import os
 import subprocess
 import sys
-import uuid
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,25 +17,10 @@ from tracklens.blueprints.ball import ball_view
 from tracklens.blueprints.follow import follow_view
 from tracklens.blueprints.video import FrameLogger
 
+from tests.blueprint_tree import TABS, containers
 from tests.rrd import Recording
 
-TABS = 1  # ContainerBlueprint:container_kind of rrb.Tabs
 CONFIG = ["--config", "tuning.toml", "--video", "h264"]
-
-
-def containers(path: Path) -> dict[str, dict]:
-    bp = Recording(path, blueprint=True)
-    out = {}
-    for entity in bp.entities():
-        if entity.startswith("/container/"):
-            for rb in bp.batches(entity):
-                if rb.num_rows:
-                    names = [n for n in rb.schema.names if n.startswith("ContainerBlueprint:")]
-                    cols = {n.split(":")[1]: rb.column(n).to_pylist()[-1] for n in names}
-                    out.setdefault(entity.removeprefix("/"), {}).update(cols)
-    root = bp.values("viewport", "ViewportBlueprint:root_container")[0][0]
-    out["root"] = out[f"container/{uuid.UUID(bytes=bytes(root))}"]
-    return out
 
 
 def test_both_pipelines_in_one_blueprint_with_a_tab_each(tmp_path):

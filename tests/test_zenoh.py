@@ -4,7 +4,6 @@ simulator as a robot in one process closing the loop with a tracker in another."
 from __future__ import annotations
 
 import csv
-import socket
 import subprocess
 import sys
 import time
@@ -16,20 +15,7 @@ from tracklens.drivers.ros2.keys import KeyStyle
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
-
-def free_endpoint() -> str:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
-
-
-def wait_for(condition, timeout_s: float = 5.0) -> bool:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return condition()
+from tests.net import free_endpoint, tracklens, wait_for
 
 
 @pytest.mark.parametrize("style", [KeyStyle("bridge"), KeyStyle("rmw_zenoh", domain_id=3)])
@@ -62,16 +48,6 @@ def test_a_link_carries_cdr_samples_and_tells_who_is_alive(style: KeyStyle) -> N
         robot.close()
     assert wait_for(lambda: ("r1", False) in alive), alive
     tracker.close()
-
-
-def tracklens(*args: str, cwd: Path) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "tracklens.app.cli", *args],
-        cwd=cwd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
 
 
 def test_sim_robot_and_tracker_close_the_loop_across_processes(tmp_path: Path) -> None:
