@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tracklens.app.health import Health
 from tracklens.app.live import LinkEvent
+from tracklens.app.readings import odometry_reading
 from tracklens.app.rerun_sink import RerunSink
 from tracklens.app.signals import stop_on_signals
 from tracklens.app.tracks_csv import TracksWriter
@@ -30,7 +31,6 @@ from tracklens.drivers.sim import BallTruth
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
-from tracklens.pipelines.odometry import OdometryReading
 
 STALE_NS = 200_000_000  # odometry or camera older than this is stale: the robot stops
 
@@ -108,17 +108,7 @@ class BallRun:
             self._event(message.stamp_ns, message.text, message.level)
         elif isinstance(message, Odometry):
             self._odometry_ns = message.stamp_ns
-            self.pipeline.on_odometry(
-                OdometryReading(
-                    message.stamp_ns,
-                    message.x,
-                    message.y,
-                    message.theta,
-                    message.vx,
-                    message.vy,
-                    message.omega,
-                )
-            )
+            self.pipeline.on_odometry(odometry_reading(message))
         elif isinstance(message, CameraFrame):
             self._on_frame(message)
         elif (

@@ -13,7 +13,8 @@ import time
 from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
 
-from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
+from tracklens.app.readings import laser_reading, odometry_reading, pan_tilt_reading
+from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallTruth, SimCamera
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
@@ -118,17 +119,4 @@ def follow_layouts_from_sim(specs) -> tuple:
 
 def follow_readers():
     """Converters from drivers messages to the follower's readings: (pan/tilt, laser, odometry)."""
-    from tracklens.pipelines.follow.laser import LaserReading
-    from tracklens.pipelines.follow.pipeline import PanTiltReading
-    from tracklens.pipelines.odometry import OdometryReading
-
-    def pan_tilt(m: PanTiltState) -> PanTiltReading:
-        return PanTiltReading(m.stamp_ns, m.camera_id, m.pan, m.tilt, m.ok)
-
-    def laser(m: LaserScan) -> LaserReading:
-        return LaserReading(m.stamp_ns, m.angle_min, m.angle_increment, m.ranges, m.range_max)
-
-    def odometry(m: Odometry) -> OdometryReading:
-        return OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
-
-    return pan_tilt, laser, odometry
+    return pan_tilt_reading, laser_reading, odometry_reading

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from tracklens.app.readings import odometry_reading
 from tracklens.app.runner import BallRun
 from tracklens.app.team_csv import TeamTracksWriter
 from tracklens.blueprints import team as team_blueprint
@@ -28,7 +29,6 @@ from tracklens.pipelines.ball.result import BallFrameResult, TrackState
 from tracklens.pipelines.ball.team import Estimate, to_field
 from tracklens.pipelines.ball.team_fusion import TeamFusion, TeamFusionResult, Verdict
 from tracklens.pipelines.ball.tracker import extrapolate
-from tracklens.pipelines.odometry import OdometryReading
 
 OWN_STATES = (TrackState.TRACKING, TrackState.COASTING)
 TRUTHS_KEPT = 90
@@ -140,7 +140,7 @@ class TeamBallRun(BallRun):
         else:
             if isinstance(message, Odometry):
                 self._now_ns = message.stamp_ns
-                self.pose_drift.on_odometry(_reading(message))
+                self.pose_drift.on_odometry(odometry_reading(message))
             frames = self.summary.frames
             super().handle(message)
             if isinstance(message, CameraFrame) and self.summary.frames > frames:
@@ -264,10 +264,6 @@ class TeamBallRun(BallRun):
                 len(members),
             )
             self.sink.submit(result.frame, result.stamp_ns, view)
-
-
-def _reading(m: Odometry) -> OdometryReading:
-    return OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
 
 
 def _row(

@@ -20,6 +20,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rerun as rr
+from tracklens.app.readings import odometry_reading
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.drivers.messages import CameraFrame, Odometry
@@ -55,10 +56,6 @@ def record(scenario: str, frames: int, hue: int) -> tuple[BallSimulator, list]:
     return sim, messages
 
 
-def to_reading(m: Odometry) -> OdometryReading:
-    return OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=300)
@@ -78,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     step_s, results, odometry_s = [], [], []
     for m in messages:
         if isinstance(m, Odometry):
-            odometry_s.append(timed(lambda m=m: pipeline.on_odometry(to_reading(m))))
+            odometry_s.append(timed(lambda m=m: pipeline.on_odometry(odometry_reading(m))))
         elif isinstance(m, CameraFrame):
             t0 = time.perf_counter()
             results.append(pipeline.on_frame(m.stamp_ns, m.image))

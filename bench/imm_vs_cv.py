@@ -25,13 +25,13 @@ from itertools import pairwise
 
 import cv2
 import numpy as np
+from tracklens.app.readings import odometry_reading
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, make_tracker
 from tracklens.pipelines.ball.result import BallFrameResult
 from tracklens.pipelines.ball.tracker import TrackerConfig
-from tracklens.pipelines.odometry import OdometryReading
 
 MODELS = ("cv", "imm")
 MANOEUVRE_DV = 0.2  # m/s of truth velocity change in one frame: a kick or a stop
@@ -49,10 +49,6 @@ class Figures:
     rejected: int = 0
     restarts: int = 0
     step_s: list[float] = field(default_factory=list)
-
-
-def reading(m: Odometry) -> OdometryReading:
-    return OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
 
 
 def manoeuvre_frames(truths: list[BallTruth]) -> list[int]:
@@ -82,7 +78,7 @@ def run_both(
         if isinstance(m, Odometry):
             odometry.append(m)
             for p in pipelines.values():
-                p.on_odometry(reading(m))
+                p.on_odometry(odometry_reading(m))
         elif isinstance(m, CameraFrame):
             for model, p in pipelines.items():
                 results[model].append(p.on_frame(m.stamp_ns, m.image))
@@ -103,7 +99,7 @@ def time_steps(
     steps = []
     for _, kind, item in events:
         if kind == 0:
-            tracker.on_odometry(reading(item))
+            tracker.on_odometry(odometry_reading(item))
         elif item.measurement is not None:
             if not tracker.active:
                 tracker.start(item.stamp_ns, item.measurement, item.measurement_cov)

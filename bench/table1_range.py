@@ -13,12 +13,12 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from tracklens.app.readings import odometry_reading
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 from tracklens.pipelines.ball.result import TrackState
-from tracklens.pipelines.odometry import OdometryReading
 
 COLOURS = {
     "red": 0,
@@ -42,9 +42,7 @@ def tracked_frames(
     distance, ok, last = [], [], None
     for m in sim.stream():
         if isinstance(m, Odometry):
-            pipeline.on_odometry(
-                OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
-            )
+            pipeline.on_odometry(odometry_reading(m))
         elif isinstance(m, CameraFrame):
             last = pipeline.on_frame(m.stamp_ns, m.image)
         elif isinstance(m, BallTruth):

@@ -13,6 +13,7 @@ import pytest
 import rerun as rr
 from scipy.linalg import expm
 from tracklens.app.config import ConfigError, load_pipeline_config, load_world
+from tracklens.app.readings import odometry_reading
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.blueprints import ball
 from tracklens.drivers.messages import CameraFrame, Odometry
@@ -180,7 +181,7 @@ def run_both(scenario: str, duration_s: float) -> tuple[dict, list[BallTruth]]:
     for m in sim.stream(duration_s):
         if isinstance(m, Odometry):
             for p in pipelines.values():
-                p.on_odometry(OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega))
+                p.on_odometry(odometry_reading(m))
         elif isinstance(m, CameraFrame):
             for model, p in pipelines.items():
                 results[model].append(p.on_frame(m.stamp_ns, m.image))

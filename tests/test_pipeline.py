@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tracklens.app.readings import odometry_reading
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth, render_still
@@ -12,7 +13,6 @@ from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
-from tracklens.pipelines.odometry import OdometryReading
 
 
 def run_scenario(
@@ -23,9 +23,7 @@ def run_scenario(
     rows, last = [], None
     for m in sim.stream():
         if isinstance(m, Odometry):
-            pipeline.on_odometry(
-                OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
-            )
+            pipeline.on_odometry(odometry_reading(m))
         elif isinstance(m, CameraFrame):
             last = pipeline.on_frame(m.stamp_ns, m.image)
         elif isinstance(m, BallTruth):

@@ -6,12 +6,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from tracklens.app.readings import odometry_reading
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
-from tracklens.pipelines.odometry import OdometryReading
 
 
 @dataclass(frozen=True)
@@ -26,10 +26,6 @@ class BallRunRecord:
     innovation_xy: np.ndarray  # (N, 2) z - H x-bar on frames with an update
     predicted_xy: np.ndarray  # (N, 2) H x-bar on those frames (= z - y)
     nis: np.ndarray  # on frames with an update that was used
-
-
-def to_reading(m: Odometry) -> OdometryReading:
-    return OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
 
 
 def run_ball(
@@ -49,7 +45,7 @@ def run_ball(
     last: BallFrameResult | None = None
     for m in sim.stream(duration_s):
         if isinstance(m, Odometry):
-            pipeline.on_odometry(to_reading(m))
+            pipeline.on_odometry(odometry_reading(m))
         elif isinstance(m, CameraFrame):
             last = pipeline.on_frame(m.stamp_ns, m.image)
         elif isinstance(m, BallTruth) and last is not None and last.frame == m.frame:

@@ -23,7 +23,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rerun as rr
-from tracklens.app.eval.ball_runs import to_reading
+from tracklens.app.readings import odometry_reading
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.drivers.messages import CameraFrame, Odometry
@@ -121,7 +121,7 @@ def _steps(rec: Recorded, camera: PinholeCamera, log: rr.RecordingStream | None)
     truths = iter(rec.truths)
     for m in rec.messages:
         if isinstance(m, Odometry):
-            pipeline.on_odometry(to_reading(m))
+            pipeline.on_odometry(odometry_reading(m))
             continue
         t = next(truths)
         t0 = cpu_clock()
