@@ -30,7 +30,7 @@ from typing import Any, Protocol
 
 import numpy as np
 from tracklens.app.follow_csv import FollowTracksWriter, TruthRow
-from tracklens.app.health import Health
+from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
 from tracklens.app.rerun_sink import RerunSink
 from tracklens.blueprints.follow import CameraLayout, FollowTruthView, LaserView
@@ -43,8 +43,6 @@ from tracklens.drivers.messages import (
     VelocityCommand,
 )
 from tracklens.pipelines.follow.result import FollowState, FollowStepResult
-
-STALE_NS = 200_000_000  # a camera frame pair or a laser scan older than this is stale
 
 RULE_TEXT = {
     1: "obstacle on the right: turning left",

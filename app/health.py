@@ -14,6 +14,10 @@ import threading
 from collections import Counter
 from typing import Any
 
+# The stale watchdog's one limit: an input the robot steers by (odometry or the ball camera for the
+# ball run; a camera frame pair or the laser for the follower) older than this stops the robot.
+STALE_NS = 200_000_000
+
 # fault kinds (the text of the summary's lines)
 DECODE_ERROR = "decode error"
 EMPTY_MESSAGE = "empty message"

@@ -19,7 +19,7 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 
 import numpy as np
-from tracklens.app.health import Health
+from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
 from tracklens.app.readings import odometry_reading
 from tracklens.app.rerun_sink import RerunSink
@@ -31,8 +31,6 @@ from tracklens.drivers.sim import BallTruth
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
-
-STALE_NS = 200_000_000  # odometry or camera older than this is stale: the robot stops
 
 
 class SourceError(Exception):

@@ -370,7 +370,7 @@ def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]
 def follow_defaults(info: Any) -> dict[str, Any]:
     """The FollowConfig values a run takes from the app and the scenario (its ScenarioInfo):
     the stale limits, and the target's colour where the scenario makes it known."""
-    from tracklens.app.follow_run import STALE_NS
+    from tracklens.app.health import STALE_NS
 
     timeout_s = STALE_NS / 1e9
     defaults: dict[str, Any] = {"laser_timeout_s": timeout_s, "camera_timeout_s": timeout_s}

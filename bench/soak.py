@@ -30,11 +30,11 @@ from collections import Counter
 from pathlib import Path
 
 from tracklens.app.checks import InputChecks, checked
-from tracklens.app.health import Health
+from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent, LiveInbox
 from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.app.ros_io import decoded
-from tracklens.app.runner import STALE_NS, BallRun
+from tracklens.app.runner import BallRun
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.app.tracks_csv import TracksWriter
 from tracklens.blueprints import ball as ball_blueprint

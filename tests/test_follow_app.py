@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from tracklens.app.follow_csv import COLUMNS, FollowTracksWriter
-from tracklens.app.follow_run import STALE_NS, FollowRun
+from tracklens.app.follow_run import FollowRun
+from tracklens.app.health import STALE_NS
 from tracklens.drivers.messages import CameraFrame, LaserScan, PanTiltState
 from tracklens.pipelines.follow.result import FollowState
 
