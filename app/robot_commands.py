@@ -10,7 +10,7 @@ import sys
 from tracklens.app.config import ConfigError, load_ros_config
 from tracklens.app.errors import UserError
 from tracklens.app.progress import Progress
-from tracklens.app.sources import SourceSpec
+from tracklens.app.sources import SourceKind, SourceSpec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT
 
 
@@ -72,12 +72,14 @@ def record_command(args: argparse.Namespace) -> int:
         spec = SourceSpec.parse(args.source, "")
     except ValueError as e:
         raise UserError(str(e)) from None
-    if spec.kind not in ("zenoh", "sim") or (spec.kind == "sim" and not spec.target):
+    if spec.kind not in (SourceKind.ZENOH, SourceKind.SIM) or (
+        spec.kind == SourceKind.SIM and not spec.target
+    ):
         raise UserError(f"record --source takes zenoh or sim:SCENARIO, not {args.source}")
     ros, codec = _ros(args)
     sim = link = None
     try:
-        if spec.kind == "sim":
+        if spec.kind == SourceKind.SIM:
             sim = simulator_for(spec.target, args.seed)
         else:
             link = open_link(args, ros, link_name("recorder"))

@@ -28,7 +28,7 @@ from tracklens.app.health import Health
 from tracklens.app.progress import Progress, counted
 from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.app.runner import BallRun, RunSummary, SourceError, run
-from tracklens.app.sources import SourceSpec, pinhole_from_sim, replay
+from tracklens.app.sources import SourceKind, SourceSpec, pinhole_from_sim, replay
 from tracklens.app.tracks_csv import TracksWriter
 from tracklens.app.viewing import config_properties, report_drops, start_viewers
 from tracklens.blueprints import ball as ball_blueprint
@@ -146,7 +146,7 @@ def _world_for(
         return load_world(args.camera_config)
     if sim is not None:
         return WorldConfig(pinhole_from_sim(sim.camera), sim.ball_radius_m)
-    if spec.kind in ("zenoh", "mcap", "devices"):
+    if spec.kind in (SourceKind.ZENOH, SourceKind.MCAP, SourceKind.DEVICES):
         print(
             f"tracklens: note: {spec} with the simulator's camera (0.80 m, pitched 40 degrees);"
             " pass --camera-config FILE.toml for a real robot's",
@@ -161,7 +161,7 @@ def _ros_streams(
 ) -> tuple[Any, Any, Any]:
     """For a zenoh, recorded or local-device source: (messages, the live source, the command
     port)."""
-    if spec.kind == "devices":
+    if spec.kind == SourceKind.DEVICES:
         from tracklens.app.devices_io import BaseCommands, DeviceSource
         from tracklens.drivers.devices import parse_device_spec
 
@@ -185,7 +185,7 @@ def _ros_streams(
     if getattr(args, "robot", None):  # one robot of a team: its topics under its namespace
         ros = dataclasses.replace(ros, namespace=args.robot)
     codec = Ros2Codec(ros.topics)
-    if spec.kind == "mcap":
+    if spec.kind == SourceKind.MCAP:
         path = Path(spec.target)
         summary = check_recording(path)
         progress = Progress(f"replaying {path}", total=summary["message_count"])
@@ -202,7 +202,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     try:
         spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_SCENARIO)
         sim = stream = messages = live = commands = None
-        if spec.kind == "sim":
+        if spec.kind == SourceKind.SIM:
             sim = BallSimulator(
                 spec.target,
                 ball_hue=args.ball_hue,
@@ -211,7 +211,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
                 seed=args.seed,
             )
             stream = sim.stream()
-        elif spec.kind == "video":
+        elif spec.kind == SourceKind.VIDEO:
             stream = VideoFileSource(Path(spec.target)).frames()
         world = _world_for(args, spec, sim)
         unknown = [c for c in world.background if c not in BACKGROUND_COLOURS]
@@ -299,7 +299,7 @@ def _open_outputs(
             "tracklens_version": __version__,
             "pipeline": args.pipeline,
             "source": str(spec),
-            "scenario": spec.target if spec.kind == "sim" else "",
+            "scenario": spec.target if spec.kind == SourceKind.SIM else "",
             "seed": str(args.seed),
             "video": args.video,
             **config_properties(args.config, "config"),
@@ -404,9 +404,11 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_FOLLOW_SCENARIO)
     except ValueError as e:
         raise UserError(str(e)) from None
-    if spec.kind in ("video", "devices"):
+    if spec.kind in (SourceKind.VIDEO, SourceKind.DEVICES):
         raise UserError("--pipeline follow needs two pan/tilt cameras: sim, zenoh or mcap:PATH")
-    scenario = spec.target if spec.kind == "sim" else args.scenario or DEFAULT_FOLLOW_SCENARIO
+    scenario = (
+        spec.target if spec.kind == SourceKind.SIM else args.scenario or DEFAULT_FOLLOW_SCENARIO
+    )
     if scenario not in FOLLOW_SCENARIOS:
         known = ", ".join(FOLLOW_SCENARIOS)
         raise UserError(f"unknown follow scenario '{scenario}' (known: {known})")
@@ -422,7 +424,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         config = load_follow_config(args.config, defaults)
         messages = live = None
         commands: Any = sim
-        if spec.kind != "sim":
+        if spec.kind != SourceKind.SIM:
             messages, live, commands = _ros_streams(args, spec, health)
     except ConfigError as e:
         raise UserError(str(e)) from None

@@ -12,6 +12,7 @@ import asyncio
 import time
 from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
+from enum import StrEnum
 
 from tracklens.app.readings import laser_reading, odometry_reading, pan_tilt_reading
 from tracklens.drivers.messages import CameraFrame, Odometry
@@ -22,22 +23,32 @@ SimMessage = CameraFrame | Odometry | BallTruth
 YIELD_EVERY = 8  # let the event loop breathe (signals, other tasks) every few messages
 
 
+class SourceKind(StrEnum):
+    """Where a run's messages come from: the kinds `--source` names."""
+
+    SIM = "sim"  # the embedded simulator, sim:SCENARIO
+    VIDEO = "video"  # video:PATH, a video file
+    ZENOH = "zenoh"  # a robot, or `tracklens sim-robot`, over zenoh
+    MCAP = "mcap"  # mcap:PATH, an MCAP file or a ROS 2 bag folder
+    DEVICES = "devices"  # local devices: camera:0+laser:/dev/ttyACM0+base:/dev/ttyUSB0
+
+
 @dataclass(frozen=True)
 class SourceSpec:
-    kind: str  # "sim", "video", "zenoh", "mcap" or "devices"
+    kind: SourceKind
     target: str  # scenario name, file path, device spec, or "" for zenoh
 
     @classmethod
     def parse(cls, text: str, scenario: str) -> SourceSpec:
         kind, _, target = text.partition(":")
-        if kind == "sim":
-            return cls("sim", target or scenario)
-        if kind in ("video", "mcap") and target:
-            return cls(kind, target)
-        if kind == "zenoh" and not target:
-            return cls("zenoh", "")
+        if kind == SourceKind.SIM:
+            return cls(SourceKind.SIM, target or scenario)
+        if kind in (SourceKind.VIDEO, SourceKind.MCAP) and target:
+            return cls(SourceKind(kind), target)
+        if kind == SourceKind.ZENOH and not target:
+            return cls(SourceKind.ZENOH, "")
         if kind in ("camera", "laser", "base") and target:
-            return cls("devices", text)  # checked part by part by drivers.devices
+            return cls(SourceKind.DEVICES, text)  # checked part by part by drivers.devices
         raise ValueError(
             f"unknown source '{text}': use sim, sim:SCENARIO, video:PATH (a video file),"
             " zenoh (a robot or `tracklens sim-robot`), mcap:PATH (an MCAP file or a ROS 2"
@@ -45,7 +56,7 @@ class SourceSpec:
         )
 
     def __str__(self) -> str:
-        if self.kind == "devices":
+        if self.kind == SourceKind.DEVICES:
             return self.target
         return f"{self.kind}:{self.target}" if self.target else self.kind
 

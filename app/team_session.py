@@ -12,6 +12,7 @@ from typing import Any
 from tracklens.app.errors import UserError
 from tracklens.app.runner import RunSummary
 from tracklens.app.session import BallSession, prepare_ball_run
+from tracklens.app.sources import SourceKind
 from tracklens.app.team_csv import TeamTracksWriter
 from tracklens.app.team_run import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
 from tracklens.blueprints import team as team_blueprint
@@ -129,7 +130,7 @@ class TeamSession:
 
 
 def prepare_team_run(args: argparse.Namespace) -> TeamSession:
-    if args.source != "zenoh":
+    if args.source != SourceKind.ZENOH:
         raise UserError(f"--team needs --source zenoh (the team talks on zenoh), not {args.source}")
     if args.robot is None:
         raise UserError("--team needs --robot ID: the robot's name in the team and its namespace")
