@@ -20,6 +20,7 @@ from tracklens.app.rerun_sink import RerunSink
 from tracklens.app.runner import run
 from tracklens.blueprints.archetypes import tabbed_blueprint
 from tracklens.blueprints.video import FrameLogger
+from tracklens.drivers.messages import CameraFrame
 
 BALL, FOLLOW = "ball", "follow"
 
@@ -77,7 +78,7 @@ class BothRuns:
 
     def handle(self, routed: Routed) -> None:
         target = self.runs[routed.to]
-        if not (target.done and type(routed.message).__name__ == "CameraFrame"):
+        if not (target.done and isinstance(routed.message, CameraFrame)):
             target.handle(routed.message)
 
     def finish(self) -> None:
@@ -152,16 +153,16 @@ class BothSession:
         return f"{self.ball.spec} and {self.follow.spec}"
 
     async def execute(self) -> BothSummary:
-        from tracklens.app.session import _close_outputs, _finish_outputs
+        from tracklens.app.session import close_outputs, finish_outputs
 
         streams = {BALL: self.ball.messages, FOLLOW: self.follow.messages}
         start = time.perf_counter()
         try:
             summary = await run(self.runs, merged(streams, self.runs))
         finally:
-            _finish_outputs(self.ball, self.runs.runs[BALL].summary.frames)
-            _finish_outputs(self.follow, self.runs.runs[FOLLOW].summary.frames)
-            _close_outputs(None, self.sink)
+            finish_outputs(self.ball, self.runs.runs[BALL].summary.frames)
+            finish_outputs(self.follow, self.runs.runs[FOLLOW].summary.frames)
+            close_outputs(None, self.sink)
         for part in (summary.ball, summary.follow):
             part.wall_s, part.interrupted = time.perf_counter() - start, summary.interrupted
         return summary
@@ -179,8 +180,8 @@ class BothSession:
 def prepare_both_run(args: argparse.Namespace) -> BothSession:
     from tracklens.app.follow_run import make_log_fn
     from tracklens.app.session import (
-        _ball_log_fn,
-        _open_recording,
+        ball_log_fn,
+        open_run_recording,
         prepare_ball_run,
         prepare_follow_run,
     )
@@ -193,7 +194,7 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
     ball.ball_run.commands = None  # the follower steers; the ball pipeline only watches
     runs = BothRuns(ball.ball_run, follow.follow_run)
     blueprint = tabbed_blueprint(ball_blueprint.ball_view(), follow_blueprint.follow_view())
-    recording = _open_recording(args, ball.spec, blueprint, {"follow_source": str(follow.spec)})
+    recording = open_run_recording(args, ball.spec, blueprint, {"follow_source": str(follow.spec)})
     sink = None
     if recording is not None:
         frames = FrameLogger(args.video)
@@ -203,7 +204,7 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
         follow_blueprint.log_static(
             recording, follow_blueprint.SectorLayout(safety_m=safety), frames
         )
-        logs = {BALL: _ball_log_fn(frames), FOLLOW: make_log_fn(follow_run.layouts, frames)}
+        logs = {BALL: ball_log_fn(frames), FOLLOW: make_log_fn(follow_run.layouts, frames)}
         sink = RerunSink(recording, tagged_log_fn(logs))
         ball.ball_run.sink = TaggedSink(sink, BALL)
         follow_run.sink = TaggedSink(sink, FOLLOW)

@@ -58,7 +58,7 @@ class BallSession:
         except SourceError as e:
             raise UserError(str(e)) from None
         finally:
-            _finish_outputs(self, self.ball_run.summary.frames)
+            finish_outputs(self, self.ball_run.summary.frames)
 
     def report(self, summary: RunSummary) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
@@ -102,7 +102,7 @@ def _report_live(live: Any) -> None:
     print(f"tracklens: heard {heard}; dropped (newest frame wins) {dropped}")
 
 
-def _finish_outputs(session: Any, frames: int) -> None:
+def finish_outputs(session: Any, frames: int) -> None:
     """Count what the queues and outputs lost, log the health summary, close every output."""
     health, sink, tracks, live = session.checks.health, session.sink, session.tracks, session.live
     if live is not None and live.inbox is not None:
@@ -115,7 +115,7 @@ def _finish_outputs(session: Any, frames: int) -> None:
         health.loss("rerun", "log items that failed", sink.errors)
         health.loss("rerun", "items a viewer missed", getattr(sink, "viewer_dropped", 0))
         health.log_to(sink, max(frames - 1, 0), session.checks.newest_ns)
-    _close_outputs(tracks, sink, live)
+    close_outputs(tracks, sink, live)
     if sink is not None and sink.complete is False:
         where = session.save or "the Rerun outputs"
         health.fault(
@@ -232,13 +232,13 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     sink = None
     save = None if args.no_rerun else args.save
     blueprint = ball_blueprint.blueprint() if team is None else team.blueprint()
-    recording = _open_recording(
+    recording = open_run_recording(
         args, spec, blueprint, {"ball_hue": str(args.ball_hue) if sim else ""}
     )
     if recording is not None:
         frames = FrameLogger(args.video)
         ball_blueprint.log_static(recording, world.camera, frames)
-        log = _ball_log_fn(frames)
+        log = ball_log_fn(frames)
         if team is not None:
             team.log_static(recording)
             log = team.log_fn(log)
@@ -258,7 +258,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     return BallSession(spec, checked(messages, checks), ball_run, sink, tracks, save, live, checks)
 
 
-def _close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> None:
+def close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> None:
     """Close the CSV, the recording (its footer) and the zenoh link, however the run ended."""
     if live is not None:
         live.close()
@@ -268,7 +268,7 @@ def _close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> Non
         sink.close()
 
 
-def _open_recording(
+def open_run_recording(
     args: argparse.Namespace, spec: SourceSpec, blueprint: Any, properties: dict[str, str]
 ) -> Any:
     """The run's Rerun recording (None with --no-rerun), with the properties every run carries.
@@ -310,7 +310,9 @@ def _open_outputs(
     )
 
 
-def _ball_log_fn(frames: FrameLogger) -> Any:
+def ball_log_fn(frames: FrameLogger) -> Any:
+    """The sink's log function for the ball run's items (the ball run's and `both`'s)."""
+
     def log(recording, item) -> None:
         result, image, truth, turn_rate = item
         ball_blueprint.log_frame(
@@ -342,7 +344,7 @@ class FollowSession:
         try:
             return await run(self.follow_run, self.messages)
         finally:
-            _finish_outputs(self, self.follow_run.summary.frames)
+            finish_outputs(self, self.follow_run.summary.frames)
 
     def report(self, summary: Any) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
@@ -433,7 +435,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
 
     sink = None
     save = None if args.no_rerun else args.save
-    recording = _open_recording(
+    recording = open_run_recording(
         args,
         spec,
         follow_blueprint.blueprint(),
