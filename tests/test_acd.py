@@ -139,6 +139,7 @@ def _shapes_image() -> np.ndarray:
     return img
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["literal", "default"])
 def test_roundest_contour_wins(mode: str) -> None:
     res = detect_colour(_shapes_image(), AcdConfig(mode=mode))

@@ -112,6 +112,7 @@ verbs = st.sampled_from(["ODO", "VEL", "STOP", "STOPPED", "HELLO", "odo", "X"])
 fields = st.lists(st.text("0123456789.-+eEinfa x_", max_size=12), max_size=9)
 
 
+@pytest.mark.slow
 @given(st.one_of(st.binary(max_size=150), st.builds(lambda v, f: _line(" ".join([v, *f]).encode()),
                                                    verbs, fields)))  # fmt: skip
 def test_fuzz_parse_gives_a_message_or_a_protocol_error(line: bytes) -> None:

@@ -6,10 +6,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from tests.blueprint_tree import TABS, containers
 from tests.rrd import Recording
 
 
+@pytest.mark.slow
 def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -> None:
     command = [
         sys.executable,
@@ -42,6 +45,7 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
     assert recording.frames_with("follow/left/image", "EncodedImage:blob") == frames
 
 
+@pytest.mark.slow
 def test_an_unknown_scenario_for_both_is_a_clear_error(tmp_path: Path) -> None:
     run = subprocess.run(
         [

@@ -40,6 +40,7 @@ def write_video(path: Path, size: tuple[int, int], frames: int = 5) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_scenarios_lists_the_papers_experiments(tmp_path: Path) -> None:
     result = tracklens("scenarios", cwd=tmp_path)
     assert result.returncode == 0
@@ -47,6 +48,7 @@ def test_scenarios_lists_the_papers_experiments(tmp_path: Path) -> None:
     assert {"exp1", "exp2", "exp3", "range"} <= names
 
 
+@pytest.mark.slow
 def test_run_writes_tracks_csv_and_rrd(tmp_path: Path) -> None:
     result = tracklens(
         "run", "--frames", "40", "--tracks-out", "t.csv", "--save", "r.rrd", cwd=tmp_path
@@ -69,21 +71,25 @@ def test_run_writes_tracks_csv_and_rrd(tmp_path: Path) -> None:
         assert error < 0.25
 
 
+@pytest.mark.slow
 def test_missing_video_file(tmp_path: Path) -> None:
     assert_user_error(tracklens("run", "--source", "video:nope.mp4", cwd=tmp_path), "nope.mp4")
 
 
+@pytest.mark.slow
 def test_unreadable_video_file(tmp_path: Path) -> None:
     (tmp_path / "junk.mp4").write_bytes(b"this is not a video" * 100)
     assert_user_error(tracklens("run", "--source", "video:junk.mp4", cwd=tmp_path), "junk.mp4")
 
 
+@pytest.mark.slow
 def test_video_of_the_wrong_size(tmp_path: Path) -> None:
     write_video(tmp_path / "small.avi", (320, 240))
     result = tracklens("run", "--source", "video:small.avi", "--no-rerun", cwd=tmp_path)
     assert_user_error(result, "small.avi", "camera.width", "camera.height")
 
 
+@pytest.mark.slow
 def test_video_runs_with_a_matching_camera_config(tmp_path: Path) -> None:
     write_video(tmp_path / "v.avi", (640, 480), frames=8)
     result = tracklens(
@@ -93,12 +99,14 @@ def test_video_runs_with_a_matching_camera_config(tmp_path: Path) -> None:
     assert len((tmp_path / "t.csv").read_text().splitlines()) == 1 + 8
 
 
+@pytest.mark.slow
 def test_bad_camera_config_key(tmp_path: Path) -> None:
     (tmp_path / "cam.toml").write_text("[camera]\nwidth = 640\n")
     result = tracklens("run", "--camera-config", "cam.toml", "--no-rerun", cwd=tmp_path)
     assert_user_error(result, "cam.toml", "camera.height")
 
 
+@pytest.mark.slow
 def test_unknown_background_colour(tmp_path: Path) -> None:
     text = Path(__file__).resolve().parents[1].joinpath("app", "default_camera.toml").read_text()
     (tmp_path / "cam.toml").write_text(text.replace('"white"]', '"mauve"]'))
@@ -106,12 +114,14 @@ def test_unknown_background_colour(tmp_path: Path) -> None:
     assert_user_error(result, "cam.toml", "background.colors", "mauve")
 
 
+@pytest.mark.slow
 def test_bad_pipeline_config(tmp_path: Path) -> None:
     (tmp_path / "p.toml").write_text("[ball.tracker]\naccel = 1.0\n")
     result = tracklens("run", "--config", "p.toml", "--no-rerun", cwd=tmp_path)
     assert_user_error(result, "p.toml", "ball.tracker.accel")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "words"),
     [

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import cv2
+import pytest
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import BallSimulator
 
@@ -37,6 +38,7 @@ class GarbledBase(FakeBase):
         return out
 
 
+@pytest.mark.slow
 def test_camera_laser_and_base_drive_a_run_and_the_base_gets_its_commands(tmp_path: Path) -> None:
     video = ball_video(tmp_path / "ball.avi")
     base = GarbledBase(rate_hz=50.0)
@@ -60,6 +62,7 @@ def test_camera_laser_and_base_drive_a_run_and_the_base_gets_its_commands(tmp_pa
     assert base.commands[-1].reason == "STOP"  # the link stops the base when it closes
 
 
+@pytest.mark.slow
 def test_a_missing_device_is_a_clear_error(tmp_path: Path) -> None:
     run = subprocess.run(
         [

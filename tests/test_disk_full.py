@@ -22,6 +22,8 @@ from tracklens.drivers.recording import RecordingError, read_recording
 from tests.ball_runs import Port, ball_run
 from tests.rrd import Recording
 
+pytestmark = pytest.mark.slow  # runs against a full disk
+
 DEV_FULL = Path("/dev/full")
 
 

@@ -90,6 +90,7 @@ def test_a_folder_without_labelled_images_is_a_user_error(tmp_path, capsys):
     assert "no labelled images" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_robocup_r5_default_far_above_literal(shared_data):
     """The real folder (skipped without ../shared/data): see tests/test_real_data.py for the
     measured figures (literal 12/75, default 49/75)."""

@@ -14,6 +14,8 @@ from tracklens.app.eval.suites import SUITES
 
 from tests.rrd import Recording
 
+pytestmark = pytest.mark.slow  # the evaluation suite's runs
+
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory) -> Path:

@@ -41,6 +41,7 @@ def drive_ball(messages, faults: list[Fault]):
     return run, port, injector
 
 
+@pytest.mark.slow
 def test_the_camera_stops_for_2_s_the_robot_stops_within_200_ms_and_resumes(ball_messages):
     start = ball_messages[0].stamp_ns
     run, port, injector = drive_ball(ball_messages, [Fault("drop", "frame/ball", 3.0, 2.0)])
@@ -63,6 +64,7 @@ def test_the_camera_stops_for_2_s_the_robot_stops_within_200_ms_and_resumes(ball
     assert "1 x stopped: frame/ball went stale" in run.health.lines()
 
 
+@pytest.mark.slow
 def test_bad_sensor_messages_are_dropped_told_and_counted(ball_messages):
     faults = [
         Fault("nan", "Odometry", 1.0, 0.4),  # 14 odometry messages (every 30 ms)
@@ -105,6 +107,7 @@ def encoded(messages, codec: Ros2Codec) -> list[RawMessage]:
     return [raw for m in sensors for raw in codec.encode(m)]
 
 
+@pytest.mark.slow
 def test_corrupt_empty_truncated_and_mistyped_samples_are_told_and_counted(ball_messages):
     codec = Ros2Codec()
     image = "camera/image_raw/compressed"
@@ -139,6 +142,7 @@ def record(path: Path, raws: list[RawMessage]) -> None:
             recorder.write(raw)
 
 
+@pytest.mark.slow
 def test_a_truncated_mcap_replays_its_readable_part_then_says_where_it_was_cut(
     tmp_path, ball_messages
 ):

@@ -156,6 +156,7 @@ def cli_run(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_cli_writes_one_row_per_frame_with_the_columns(cli_run):
     table = rows(cli_run / "f.csv")
     assert tuple(table[0].keys()) == COLUMNS
@@ -164,6 +165,7 @@ def test_cli_writes_one_row_per_frame_with_the_columns(cli_run):
     assert all(r["truth_distance_m"] and r["truth_clearance_m"] for r in table)
 
 
+@pytest.mark.slow
 def test_cli_robot_moves_after_the_target_is_seen_and_not_before(cli_run):
     table = rows(cli_run / "f.csv")
     seen = [r["left_detected"] == "1" or r["right_detected"] == "1" for r in table]
@@ -178,6 +180,7 @@ def test_cli_robot_moves_after_the_target_is_seen_and_not_before(cli_run):
     assert math.hypot(x - x0, y - y0) > 1.0
 
 
+@pytest.mark.slow
 def test_cli_rrd_has_images_regions_grid_laser_and_command(cli_run):
     from tracklens.blueprints import follow
 
@@ -199,6 +202,7 @@ def test_cli_rrd_has_images_regions_grid_laser_and_command(cli_run):
     assert rec.values("__properties/tracklens", "pipeline", static=True) == [["follow"]]
 
 
+@pytest.mark.slow
 def test_scenarios_lists_the_follow_scenarios_with_their_pipeline(tmp_path):
     _indoor()
     result = subprocess.run(
@@ -212,6 +216,7 @@ def test_scenarios_lists_the_follow_scenarios_with_their_pipeline(tmp_path):
     assert "--pipeline follow" in lines["camera_failure"]
 
 
+@pytest.mark.slow
 def test_an_unknown_follow_scenario_is_a_user_error(tmp_path):
     _indoor()
     result = subprocess.run(
@@ -308,6 +313,7 @@ def _scenarios() -> list[str]:
     return list(FOLLOW_SCENARIOS)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", _scenarios())
 def test_region_growing_matches_the_truth_mask(scenario):
     """IoU of the grown region against the simulator's mask of the target garment, on every
@@ -323,6 +329,7 @@ def test_region_growing_matches_the_truth_mask(scenario):
     assert np.median(ious) >= 0.9, f"{scenario}: median IoU {np.median(ious):.3f}"
 
 
+@pytest.mark.slow
 def test_unknown_colour_learns_the_movers_colour():
     _indoor()
     from tracklens.app.sources import follow_cameras_from_sim, follow_readers
@@ -351,6 +358,7 @@ def test_unknown_colour_learns_the_movers_colour():
     assert hue_distance_deg(result.seed.hue_deg, target.hue_deg) <= 10.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", _scenarios())
 def test_the_target_stays_in_view_of_a_camera_in_95_percent_of_frames(scenario):
     table = scenario_rows(scenario)
@@ -358,6 +366,7 @@ def test_the_target_stays_in_view_of_a_camera_in_95_percent_of_frames(scenario):
     assert in_view >= 0.95, f"{scenario}: target in view in {in_view:.1%} of {len(table)} frames"
 
 
+@pytest.mark.slow
 def test_obstacles_no_collision_and_clearance_of_40_cm():
     table = scenario_rows("obstacles")
     collisions = [int(r["frame"]) for r in table if r["truth_collided"] == "1"]
@@ -370,6 +379,7 @@ def test_obstacles_no_collision_and_clearance_of_40_cm():
     )
 
 
+@pytest.mark.slow
 def test_the_robot_stops_within_one_control_period_of_losing_the_target():
     blind = 200
     table = scenario_rows("known_colour", blind_from=blind)
@@ -385,6 +395,7 @@ def test_the_robot_stops_within_one_control_period_of_losing_the_target():
     assert all(float(r["linear"]) == 0.0 and float(r["angular"]) == 0.0 for r in table[lost:])
 
 
+@pytest.mark.slow
 def test_camera_failure_keeps_following_with_one_camera():
     _indoor()
     from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS
@@ -402,6 +413,7 @@ def test_camera_failure_keeps_following_with_one_camera():
     assert math.hypot(x1 - x0, y1 - y0) > 2.0
 
 
+@pytest.mark.slow
 def test_the_same_seed_gives_the_same_csv(tmp_path):
     _indoor()
     outs = []

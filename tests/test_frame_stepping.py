@@ -16,6 +16,8 @@ from tracklens.blueprints import ball, follow
 
 from tests.rrd import Recording
 
+pytestmark = pytest.mark.slow  # every test reads runs recorded by a module fixture
+
 CLEAR = "Clear:is_recursive"
 BALL_FRAMES = 260
 FOLLOW_FRAMES = 260  # as in `recordings`

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tracklens.app.checks import InputChecks
@@ -86,6 +87,7 @@ def load_all(path: Path) -> None:
             assert str(path) in str(e)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(text=TOML)
 def test_fuzz_config_tables_load_or_name_the_file_and_key(tmp_path_factory, text: str) -> None:
@@ -123,6 +125,7 @@ def test_fuzz_scip_replies_raise_only_scip_errors(lines: list[bytes], echo: bool
         pass
 
 
+@pytest.mark.slow
 @FUZZ
 @given(lines=st.lists(SCIP_LINE, max_size=9))
 def test_fuzz_pp_parameters_raise_only_scip_errors(lines: list[bytes]) -> None:

@@ -62,6 +62,7 @@ def test_the_summary_has_a_line_per_stream_and_kind_and_the_longest_stop():
     assert out.getvalue().splitlines()[0] == "tracklens: health: 5 lines"
 
 
+@pytest.mark.slow
 def test_a_run_prints_its_health_and_logs_it_to_rerun(tmp_path, capsys):
     save = tmp_path / "r.rrd"
     assert main(["run", "--frames", "20", "--save", str(save)]) == 0

@@ -84,6 +84,7 @@ def drive(tracker: BallTracker | ImmTracker, seed: int, n: int = 150) -> list[tu
     return out
 
 
+@pytest.mark.slow
 def test_with_identical_models_the_imm_is_the_cv_filter() -> None:
     config = TrackerConfig(accel_sigma=1.0)
     same = dataclasses.replace(config, model="imm", imm=ImmConfig(manoeuvre_accel_sigma=1.0))
@@ -97,6 +98,7 @@ def test_with_identical_models_the_imm_is_the_cv_filter() -> None:
         assert i_imm.nis == pytest.approx(i_cv.nis, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_different_models_give_a_different_estimate() -> None:
     """The comparison above has teeth: a manoeuvre model that differs changes the estimate."""
     cv_run = drive(BallTracker(TrackerConfig()), seed=4)
@@ -190,6 +192,7 @@ def run_both(scenario: str, duration_s: float) -> tuple[dict, list[BallTruth]]:
     return results, truths
 
 
+@pytest.mark.slow
 def test_after_kicks_the_imm_tracks_closer_than_the_cv_filter() -> None:
     # The first two kicks and a dead stop (5.5 s). Measured (seed 0): in the 0.5 s after each,
     # mean error CV 6.7 cm, IMM 1.8 cm.
@@ -219,6 +222,7 @@ def error(result: BallFrameResult, truth: BallTruth) -> float:
     return float(np.hypot(result.track.x[0] - truth.x_m, result.track.x[1] - truth.y_m))
 
 
+@pytest.mark.slow
 def test_the_kicks_scenario_has_kicks_stops_and_rolls_with_friction() -> None:
     truths = list(BallSimulator("kicks").truths())
     assert all(t.visible_fraction == 1.0 and 0 <= t.u < 640 and 0 <= t.v < 480 for t in truths)

@@ -14,6 +14,8 @@ from tracklens.blueprints import ball
 
 from tests.rrd import Recording
 
+pytestmark = pytest.mark.slow  # runs interrupted by signals
+
 
 def wait_until_running(proc: subprocess.Popen) -> None:
     """Until the run says it is running (its first line)."""

@@ -6,6 +6,7 @@ import asyncio
 import threading
 
 import numpy as np
+import pytest
 from tracklens.app.live import LinkEvent, LiveInbox, Tick
 from tracklens.drivers.messages import CameraFrame, Odometry
 
@@ -87,6 +88,7 @@ def test_events_and_close() -> None:
     assert len(got) == 1 and isinstance(got[0], LinkEvent) and got[0].level == "WARN"
 
 
+@pytest.mark.slow
 def test_the_ball_run_turns_towards_a_tracked_ball_and_stops_without_one() -> None:
     port = Port()
     run, sim = ball_run(port)
@@ -102,6 +104,7 @@ def test_the_ball_run_turns_towards_a_tracked_ball_and_stops_without_one() -> No
     assert port.sent[-1].angular_z == 0.0 and port.sent[-1].reason == "the run ended"
 
 
+@pytest.mark.slow
 def test_stale_odometry_or_camera_stops_the_robot_and_says_why() -> None:
     port = Port()
     run, sim = ball_run(port)
@@ -142,6 +145,7 @@ class Items:
         pass
 
 
+@pytest.mark.slow
 def test_each_frame_logs_the_turn_it_commanded() -> None:
     port, sink = Port(), Items()
     run, sim = ball_run(port)

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from tracklens.app.checks import InputChecks, checked
 from tracklens.app.health import Health
 from tracklens.app.live import LiveInbox
@@ -20,6 +21,8 @@ from tracklens.drivers.messages import CameraFrame, VelocityCommand
 from bench.faults import Fault, FaultInjector
 from tests.ball_runs import ball_run
 from tests.net import free_endpoint
+
+pytestmark = pytest.mark.slow  # processes over zenoh, killed and restarted
 
 PIPELINE_S = 0.02  # the slow pipeline's time a frame
 

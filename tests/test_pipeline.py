@@ -35,6 +35,7 @@ def track_error(result: BallFrameResult, truth: BallTruth) -> float:
     return float(np.hypot(result.track.x[0] - truth.x_m, result.track.x[1] - truth.y_m))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("hue", [0, 110])
 def test_experiment_1_tracks_through_the_occlusion(hue: int) -> None:
     rows = run_scenario("exp1", hue)
@@ -53,6 +54,7 @@ def test_experiment_1_tracks_through_the_occlusion(hue: int) -> None:
     assert np.mean(errors) < 0.05 and np.percentile(errors, 95) < 0.12
 
 
+@pytest.mark.slow
 def test_experiment_2_loses_the_ball_and_reacquires_it() -> None:
     rows = run_scenario("exp2", 25)
     events = [e for r, _ in rows for e in r.events]
@@ -67,6 +69,7 @@ def test_experiment_2_loses_the_ball_and_reacquires_it() -> None:
     assert max(track_error(r, t) for r, t in back) < 0.05
 
 
+@pytest.mark.slow
 def test_experiment_3_robot_and_ball_both_move() -> None:
     rows = run_scenario("exp3", 150)
     assert sum(r.state is TrackState.TRACKING for r, _ in rows) >= 0.98 * len(rows)
@@ -76,6 +79,7 @@ def test_experiment_3_robot_and_ball_both_move() -> None:
     assert np.linalg.norm(innovations, axis=1).mean() < 0.05
 
 
+@pytest.mark.slow
 def test_acd_reruns_on_its_period() -> None:
     config = BallPipelineConfig(acd_period_frames=30)
     rows = run_scenario("exp3", 100, config)[:100]

@@ -21,6 +21,8 @@ from tracklens.app.eval.metrics import point_in_box
 from tracklens.pipelines.ball.acd import AcdConfig, consensus, detect_colour
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
+pytestmark = pytest.mark.slow  # the detectors over the shared real recordings
+
 ROBOCUP = "robocup_ml/20230709/r5"
 BALL2 = "ball_videos/ball2.mp4"
 LABELS = Path(__file__).resolve().parent / "fixtures" / "ball2_labels.csv"

@@ -8,9 +8,12 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from tracklens.drivers.recording import read_recording
 
 from tests.net import free_endpoint
+
+pytestmark = pytest.mark.slow  # recording a live robot process
 
 
 def tracklens(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:

@@ -67,6 +67,7 @@ def recorded(sim_raws, tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_mcap_round_trip_same_topics_bytes_order(sim_raws, recorded):
     assert len(sim_raws) >= 200
     assert list(read_recording(recorded)) == sim_raws
@@ -194,6 +195,7 @@ def test_close_from_another_thread_while_writing(tmp_path, sim_raws):
     assert list(read_recording(path)) == written
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("storage", [StoragePlugin.SQLITE3, StoragePlugin.MCAP])
 def test_ros2_bag_folder_written_by_rosbags_replays(tmp_path, sim_raws, storage):
     bag = tmp_path / "bag"

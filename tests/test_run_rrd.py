@@ -10,6 +10,8 @@ from tracklens.blueprints import ball
 
 from tests.rrd import Recording
 
+pytestmark = pytest.mark.slow  # `tracklens run` as a child process, read back from its .rrd
+
 FRAMES = 60
 
 

@@ -65,6 +65,7 @@ def test_camera_is_the_papers() -> None:
     assert BallSimulator().ball_radius_m == pytest.approx(0.11)
 
 
+@pytest.mark.slow
 def test_stream_order_and_rates() -> None:
     msgs = list(BallSimulator("exp3", ball_hue=40).stream(1.0))
     stamps = [m.stamp_ns for m in msgs]
@@ -86,6 +87,7 @@ def test_stream_order_and_rates() -> None:
     assert isinstance(msgs[0], Odometry) and isinstance(msgs[1], CameraFrame)
 
 
+@pytest.mark.slow
 def test_deterministic_for_a_seed() -> None:
     def run(seed: int) -> list:
         return list(BallSimulator("exp2", ball_hue=120, seed=seed).stream(0.4))
@@ -102,6 +104,7 @@ def test_deterministic_for_a_seed() -> None:
     assert not np.array_equal(imgs_a[0], imgs_c[0])  # the noise follows the seed
 
 
+@pytest.mark.slow
 def test_truths_and_odometry_helpers_match_the_stream() -> None:
     sim = BallSimulator("exp3", seed=5)
     msgs = list(sim.stream(0.5))
@@ -109,6 +112,7 @@ def test_truths_and_odometry_helpers_match_the_stream() -> None:
     assert [m for m in msgs if isinstance(m, Odometry)] == list(sim.odometry(0.5))
 
 
+@pytest.mark.slow
 def test_drivers_do_not_import_pipelines_or_app() -> None:
     code = (
         "import sys, drivers.sim; "
@@ -146,6 +150,7 @@ def test_independent_projection_sanity() -> None:
     assert _independent_projection(0.5 * d, 0.0, 0.0)[1] > 240.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["exp2", "exp3"])
 def test_truth_pixel_matches_independent_projection(name: str) -> None:
     checked = 0
@@ -158,6 +163,7 @@ def test_truth_pixel_matches_independent_projection(name: str) -> None:
     assert checked > 20
 
 
+@pytest.mark.slow
 def test_truth_robot_frame_and_velocity_consistency() -> None:
     tr = _truths("range")
     for t in tr:  # the robot stands at its start; the ball rolls along its x axis
@@ -242,6 +248,7 @@ def test_noise_level() -> None:
 # -- scenarios ------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_exp1_short_occlusion() -> None:
     tr = _truths("exp1")
     vis = np.array([t.visible_fraction for t in tr])
@@ -256,6 +263,7 @@ def test_exp1_short_occlusion() -> None:
     assert all((t.robot_x, t.robot_y, t.robot_theta) == (-5.0, 0.5, 0.0) for t in tr)
 
 
+@pytest.mark.slow
 def test_exp2_ball_leaves_and_reenters_the_view() -> None:
     tr = _truths("exp2")
     vis = np.array([t.visible_fraction for t in tr])
@@ -269,6 +277,7 @@ def test_exp2_ball_leaves_and_reenters_the_view() -> None:
     np.testing.assert_allclose(d, d[0], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_exp3_both_move_and_the_ball_stays_in_view() -> None:
     tr = _truths("exp3")
     assert all(_in_image(t) and t.visible_fraction > 0.9 for t in tr)
@@ -277,6 +286,7 @@ def test_exp3_both_move_and_the_ball_stays_in_view() -> None:
     assert max(math.hypot(t.vx, t.vy) for t in tr) > 0.5
 
 
+@pytest.mark.slow
 def test_range_run_goes_from_half_a_metre_to_nine() -> None:
     tr = _truths("range")
     d = np.array([t.distance_m for t in tr])
@@ -288,6 +298,7 @@ def test_range_run_goes_from_half_a_metre_to_nine() -> None:
 # -- odometry -------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_odometry_drifts_but_stays_close() -> None:
     sim = BallSimulator("exp3", seed=2)
     odom = list(sim.odometry())

@@ -49,6 +49,7 @@ def test_scenarios_and_unknown_name() -> None:
         FollowSimulator("nope")
 
 
+@pytest.mark.slow
 def test_deterministic_for_a_seed() -> None:
     def run(seed: int) -> list:
         return list(FollowSimulator("red_cones", seed=seed).stream(0.4))
@@ -67,6 +68,7 @@ def test_deterministic_for_a_seed() -> None:
     assert any(not np.array_equal(p, q) for p, q in zip(frames_a, frames_c, strict=True))
 
 
+@pytest.mark.slow
 def test_message_order_and_rates() -> None:
     msgs = list(FollowSimulator(seed=1).stream(1.0))
     stamps = [_stamp(m) for m in msgs]
@@ -105,6 +107,7 @@ def _drive(sim: FollowSimulator, seconds: float, v: float, w: float) -> list[Fol
     return out
 
 
+@pytest.mark.slow
 def test_skid_steer_arc_and_limits() -> None:
     sim = FollowSimulator("known_colour", render=False)
     truths = _drive(sim, 4.0, 0.4, 0.5)  # an arc of radius 0.8 m (turning left)
@@ -127,6 +130,7 @@ def test_skid_steer_arc_and_limits() -> None:
     assert all((t.robot_x, t.robot_y, t.robot_theta) == (2.0, 0.0, 0.0) for t in still)
 
 
+@pytest.mark.slow
 def test_pan_tilt_slew_rates_and_limits() -> None:
     sim = FollowSimulator("known_colour", render=False)
     states: dict[float, dict[str, PanTiltState]] = {}
@@ -168,6 +172,7 @@ def _project(spec, robot: tuple[float, float, float], pan: float, tilt: float, p
     return spec.cx - spec.fx * left / fwd, spec.cy - spec.fy * up / fwd
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("pan", "tilt"), [(0.0, 0.0), (0.12, 0.15)])
 def test_target_mask_is_where_the_torso_projects(pan: float, tilt: float) -> None:
     sim = FollowSimulator("known_colour")
@@ -192,6 +197,7 @@ def test_target_mask_is_where_the_torso_projects(pan: float, tilt: float) -> Non
     assert truth.target_distance_m == pytest.approx(3.0) and truth.target_bearing_rad == 0.0
 
 
+@pytest.mark.slow
 def test_laser_sees_the_corridor_walls() -> None:
     sim = FollowSimulator("corridor_turn", seed=2)  # robot at the corridor's centre line
     scans = [m for m in sim.stream(0.5) if isinstance(m, LaserScan)]
@@ -218,6 +224,7 @@ def test_clearance_and_collision_by_hand() -> None:
     assert c > 0.0
 
 
+@pytest.mark.slow
 def test_driving_into_a_wall_stops_and_reports_a_collision() -> None:
     sim = FollowSimulator("known_colour", render=False)
     truths = _drive(sim, 5.0, -0.6, 0.0)  # backwards into the lab's west wall (x = 0)
@@ -227,6 +234,7 @@ def test_driving_into_a_wall_stops_and_reports_a_collision() -> None:
     assert min(t.clearance_m for t in truths) >= 0.0
 
 
+@pytest.mark.slow
 def test_failed_camera_yields_no_frames() -> None:
     sim = FollowSimulator("camera_failure")
     fail = sim.info.fail_at_s
@@ -243,6 +251,7 @@ def test_failed_camera_yields_no_frames() -> None:
     assert all(m.cameras[1].failed and not m.cameras[1].target_mask.any() for m in truths)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(FOLLOW_SCENARIOS))
 def test_every_scenario_runs_with_the_target_in_view(name: str) -> None:
     sim = FollowSimulator(name)
@@ -289,6 +298,7 @@ def _follow(name: str, avoid: bool) -> tuple[bool, float]:
     return hit, sim.truth_geometry(t)["target_distance_m"]
 
 
+@pytest.mark.slow
 def test_obstacles_need_avoiding() -> None:
     hit, _ = _follow("obstacles", avoid=False)
     assert hit

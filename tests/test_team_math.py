@@ -123,6 +123,7 @@ def test_a_usable_covariance_passes() -> None:
     assert covariance_fault(random_covariance(np.random.default_rng(1), 0.1)) is None
 
 
+@pytest.mark.slow
 def test_to_field_rotates_the_state_and_adds_the_pose_uncertainty() -> None:
     pose = (1.0, 2.0, math.pi / 2)
     x_r = np.array([2.0, 0.0, 0.5, 0.0])

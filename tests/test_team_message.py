@@ -82,6 +82,7 @@ def test_truth_round_trips_and_bad_track_states_and_names_are_refused() -> None:
             check_robot_name(bad)
 
 
+@pytest.mark.slow
 def test_robot_1_is_hidden_for_the_stated_stretch_while_its_team_mates_see_the_ball() -> None:
     info = TEAM_SCENARIOS["team"]
     start, end = info.occluded

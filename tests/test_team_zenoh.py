@@ -13,12 +13,15 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from tracklens.drivers.sim.team import TEAM_SCENARIOS
 from tracklens.drivers.team_link import TRUTH_KEY, estimate_key
 from tracklens.drivers.team_message import TeamBallMessage, decode_truth, encode_estimate
 from tracklens.drivers.zenoh_link import session_config
 
 from tests.net import free_endpoint, tracklens, wait_for
+
+pytestmark = pytest.mark.slow  # a team of processes over zenoh
 
 LEASE_S = 10.0  # zenoh's default transport lease: a silent peer is dropped within it
 ERROR_BOUND_M = 0.25  # the occluded robot's fused error while its own track is lost

@@ -19,6 +19,8 @@ from tracklens.blueprints import ball
 
 from tests.viewer_tools import headless_viewer
 
+pytestmark = pytest.mark.slow  # a headless viewer
+
 FRAME = 40
 
 

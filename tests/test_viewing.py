@@ -79,6 +79,7 @@ def test_a_config_file_is_carried_with_its_hash(tmp_path):
     assert config_properties(None, "config") == {"config": "defaults"}
 
 
+@pytest.mark.slow
 def test_every_recording_carries_its_properties_and_name(tmp_path):
     (tmp_path / "tuning.toml").write_text("# tuning\n")
     done = subprocess.run(
@@ -115,6 +116,7 @@ def test_every_recording_carries_its_properties_and_name(tmp_path):
     assert rec.values("ball/camera", "AnnotationContext:context", static=True)
 
 
+@pytest.mark.slow
 def test_spawn_without_a_display_is_a_clear_error(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     done = subprocess.run(
@@ -136,6 +138,7 @@ def test_binding_beyond_loopback_warns(capsys):
     assert "--bind 0.0.0.0" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_connect_url_rerun_does_not_take_is_a_clear_error(tmp_path):
     done = subprocess.run(
         [
@@ -159,6 +162,7 @@ def test_a_connect_url_rerun_does_not_take_is_a_clear_error(tmp_path):
     assert not (tmp_path / "x.rrd").exists()  # checked before anything is opened
 
 
+@pytest.mark.slow
 def test_the_h264_stream_in_a_recording_decodes_to_the_camera_frames(tmp_path):
     import av
 

@@ -17,6 +17,8 @@ from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
 from tests.net import free_endpoint, tracklens, wait_for
 
+pytestmark = pytest.mark.slow  # zenoh sessions and processes that meet over loopback
+
 
 @pytest.mark.parametrize("style", [KeyStyle("bridge"), KeyStyle("rmw_zenoh", domain_id=3)])
 def test_a_link_carries_cdr_samples_and_tells_who_is_alive(style: KeyStyle) -> None:
