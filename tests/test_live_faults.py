@@ -5,11 +5,8 @@ from __future__ import annotations
 
 import asyncio
 import signal
-import subprocess
-import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +17,7 @@ from tracklens.drivers.messages import CameraFrame, VelocityCommand
 
 from bench.faults import Fault, FaultInjector
 from tests.ball_runs import ball_run
-from tests.net import free_endpoint
+from tests.net import free_endpoint, tracklens
 
 pytestmark = pytest.mark.slow  # processes over zenoh, killed and restarted
 
@@ -110,16 +107,6 @@ def test_a_live_camera_gap_of_2_s_stops_the_robot_within_200_ms_and_it_resumes()
     assert run.health.longest_stop_ns < 200_000_000
     assert run.health.recoveries == {"frame/ball": 1}
     assert any(t > stops[0][0] + 1.5 and c.angular_z != 0.0 for t, c in port.sent)  # resumed
-
-
-def tracklens(*args: str, cwd: Path) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "tracklens.app.cli", *args],
-        cwd=cwd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
 
 
 def test_the_zenoh_robot_killed_and_restarted_the_tracker_goes_on_and_resumes(tmp_path):
