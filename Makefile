@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint format bench train clean
+.PHONY: install run test test-fast lint typecheck format bench train clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,13 +13,27 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# mypy finds the tracklens package through a link, since this folder is the package itself
+MYPY_ROOT := $(VENV)/mypy
+TYPED := tracklens.pipelines tracklens.drivers tracklens.blueprints
+
+$(MYPY_ROOT)/tracklens: $(STAMP)
+	mkdir -p $(MYPY_ROOT)
+	ln -sfn ../.. $@
+
 run: $(STAMP)
 	$(BIN)/tracklens run --save tracklens.rrd
 
-test: $(STAMP)
+test: $(STAMP) typecheck
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q
+
+# the quick loop while working: lint, types and the tests not marked slow (under a minute)
+test-fast: $(STAMP) typecheck
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python -m pytest -q -m "not slow"
 
 # The learned ball scorer from ../shared/data (CPU, about 15 minutes on 2 cores): writes
 # pipelines/ball/acd/ballness.onnx and .json. CI never trains.
@@ -30,6 +44,9 @@ train: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+
+typecheck: $(MYPY_ROOT)/tracklens
+	$(BIN)/mypy $(addprefix -p ,$(TYPED))
 
 format: $(STAMP)
 	$(BIN)/ruff format .

@@ -28,7 +28,7 @@ from tracklens.app.health import Health
 from tracklens.app.progress import Progress, counted
 from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.app.runner import BallRun, RunSummary, SourceError, run
-from tracklens.app.sources import SourceSpec, pinhole_from_sim, replay
+from tracklens.app.sources import SourceKind, SourceSpec, pinhole_from_sim, replay
 from tracklens.app.tracks_csv import TracksWriter
 from tracklens.app.viewing import config_properties, report_drops, start_viewers
 from tracklens.blueprints import ball as ball_blueprint
@@ -58,7 +58,7 @@ class BallSession:
         except SourceError as e:
             raise UserError(str(e)) from None
         finally:
-            _finish_outputs(self, self.ball_run.summary.frames)
+            finish_outputs(self, self.ball_run.summary.frames)
 
     def report(self, summary: RunSummary) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
@@ -102,7 +102,7 @@ def _report_live(live: Any) -> None:
     print(f"tracklens: heard {heard}; dropped (newest frame wins) {dropped}")
 
 
-def _finish_outputs(session: Any, frames: int) -> None:
+def finish_outputs(session: Any, frames: int) -> None:
     """Count what the queues and outputs lost, log the health summary, close every output."""
     health, sink, tracks, live = session.checks.health, session.sink, session.tracks, session.live
     if live is not None and live.inbox is not None:
@@ -115,7 +115,7 @@ def _finish_outputs(session: Any, frames: int) -> None:
         health.loss("rerun", "log items that failed", sink.errors)
         health.loss("rerun", "items a viewer missed", getattr(sink, "viewer_dropped", 0))
         health.log_to(sink, max(frames - 1, 0), session.checks.newest_ns)
-    _close_outputs(tracks, sink, live)
+    close_outputs(tracks, sink, live)
     if sink is not None and sink.complete is False:
         where = session.save or "the Rerun outputs"
         health.fault(
@@ -146,7 +146,7 @@ def _world_for(
         return load_world(args.camera_config)
     if sim is not None:
         return WorldConfig(pinhole_from_sim(sim.camera), sim.ball_radius_m)
-    if spec.kind in ("zenoh", "mcap", "devices"):
+    if spec.kind in (SourceKind.ZENOH, SourceKind.MCAP, SourceKind.DEVICES):
         print(
             f"tracklens: note: {spec} with the simulator's camera (0.80 m, pitched 40 degrees);"
             " pass --camera-config FILE.toml for a real robot's",
@@ -161,7 +161,7 @@ def _ros_streams(
 ) -> tuple[Any, Any, Any]:
     """For a zenoh, recorded or local-device source: (messages, the live source, the command
     port)."""
-    if spec.kind == "devices":
+    if spec.kind == SourceKind.DEVICES:
         from tracklens.app.devices_io import BaseCommands, DeviceSource
         from tracklens.drivers.devices import parse_device_spec
 
@@ -185,7 +185,7 @@ def _ros_streams(
     if getattr(args, "robot", None):  # one robot of a team: its topics under its namespace
         ros = dataclasses.replace(ros, namespace=args.robot)
     codec = Ros2Codec(ros.topics)
-    if spec.kind == "mcap":
+    if spec.kind == SourceKind.MCAP:
         path = Path(spec.target)
         summary = check_recording(path)
         progress = Progress(f"replaying {path}", total=summary["message_count"])
@@ -202,7 +202,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     try:
         spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_SCENARIO)
         sim = stream = messages = live = commands = None
-        if spec.kind == "sim":
+        if spec.kind == SourceKind.SIM:
             sim = BallSimulator(
                 spec.target,
                 ball_hue=args.ball_hue,
@@ -211,7 +211,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
                 seed=args.seed,
             )
             stream = sim.stream()
-        elif spec.kind == "video":
+        elif spec.kind == SourceKind.VIDEO:
             stream = VideoFileSource(Path(spec.target)).frames()
         world = _world_for(args, spec, sim)
         unknown = [c for c in world.background if c not in BACKGROUND_COLOURS]
@@ -232,13 +232,13 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     sink = None
     save = None if args.no_rerun else args.save
     blueprint = ball_blueprint.blueprint() if team is None else team.blueprint()
-    recording = _open_recording(
+    recording = open_run_recording(
         args, spec, blueprint, {"ball_hue": str(args.ball_hue) if sim else ""}
     )
     if recording is not None:
         frames = FrameLogger(args.video)
         ball_blueprint.log_static(recording, world.camera, frames)
-        log = _ball_log_fn(frames)
+        log = ball_log_fn(frames)
         if team is not None:
             team.log_static(recording)
             log = team.log_fn(log)
@@ -258,7 +258,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     return BallSession(spec, checked(messages, checks), ball_run, sink, tracks, save, live, checks)
 
 
-def _close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> None:
+def close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> None:
     """Close the CSV, the recording (its footer) and the zenoh link, however the run ended."""
     if live is not None:
         live.close()
@@ -268,7 +268,7 @@ def _close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> Non
         sink.close()
 
 
-def _open_recording(
+def open_run_recording(
     args: argparse.Namespace, spec: SourceSpec, blueprint: Any, properties: dict[str, str]
 ) -> Any:
     """The run's Rerun recording (None with --no-rerun), with the properties every run carries.
@@ -299,7 +299,7 @@ def _open_outputs(
             "tracklens_version": __version__,
             "pipeline": args.pipeline,
             "source": str(spec),
-            "scenario": spec.target if spec.kind == "sim" else "",
+            "scenario": spec.target if spec.kind == SourceKind.SIM else "",
             "seed": str(args.seed),
             "video": args.video,
             **config_properties(args.config, "config"),
@@ -310,7 +310,9 @@ def _open_outputs(
     )
 
 
-def _ball_log_fn(frames: FrameLogger) -> Any:
+def ball_log_fn(frames: FrameLogger) -> Any:
+    """The sink's log function for the ball run's items (the ball run's and `both`'s)."""
+
     def log(recording, item) -> None:
         result, image, truth, turn_rate = item
         ball_blueprint.log_frame(
@@ -342,7 +344,7 @@ class FollowSession:
         try:
             return await run(self.follow_run, self.messages)
         finally:
-            _finish_outputs(self, self.follow_run.summary.frames)
+            finish_outputs(self, self.follow_run.summary.frames)
 
     def report(self, summary: Any) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
@@ -370,7 +372,7 @@ def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]
 def follow_defaults(info: Any) -> dict[str, Any]:
     """The FollowConfig values a run takes from the app and the scenario (its ScenarioInfo):
     the stale limits, and the target's colour where the scenario makes it known."""
-    from tracklens.app.follow_run import STALE_NS
+    from tracklens.app.health import STALE_NS
 
     timeout_s = STALE_NS / 1e9
     defaults: dict[str, Any] = {"laser_timeout_s": timeout_s, "camera_timeout_s": timeout_s}
@@ -404,9 +406,11 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_FOLLOW_SCENARIO)
     except ValueError as e:
         raise UserError(str(e)) from None
-    if spec.kind in ("video", "devices"):
+    if spec.kind in (SourceKind.VIDEO, SourceKind.DEVICES):
         raise UserError("--pipeline follow needs two pan/tilt cameras: sim, zenoh or mcap:PATH")
-    scenario = spec.target if spec.kind == "sim" else args.scenario or DEFAULT_FOLLOW_SCENARIO
+    scenario = (
+        spec.target if spec.kind == SourceKind.SIM else args.scenario or DEFAULT_FOLLOW_SCENARIO
+    )
     if scenario not in FOLLOW_SCENARIOS:
         known = ", ".join(FOLLOW_SCENARIOS)
         raise UserError(f"unknown follow scenario '{scenario}' (known: {known})")
@@ -422,7 +426,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         config = load_follow_config(args.config, defaults)
         messages = live = None
         commands: Any = sim
-        if spec.kind != "sim":
+        if spec.kind != SourceKind.SIM:
             messages, live, commands = _ros_streams(args, spec, health)
     except ConfigError as e:
         raise UserError(str(e)) from None
@@ -431,7 +435,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
 
     sink = None
     save = None if args.no_rerun else args.save
-    recording = _open_recording(
+    recording = open_run_recording(
         args,
         spec,
         follow_blueprint.blueprint(),

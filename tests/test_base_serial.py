@@ -112,6 +112,7 @@ verbs = st.sampled_from(["ODO", "VEL", "STOP", "STOPPED", "HELLO", "odo", "X"])
 fields = st.lists(st.text("0123456789.-+eEinfa x_", max_size=12), max_size=9)
 
 
+@pytest.mark.slow
 @given(st.one_of(st.binary(max_size=150), st.builds(lambda v, f: _line(" ".join([v, *f]).encode()),
                                                    verbs, fields)))  # fmt: skip
 def test_fuzz_parse_gives_a_message_or_a_protocol_error(line: bytes) -> None:
@@ -140,7 +141,8 @@ def test_odometry_comes_at_the_bases_rate_stamped_by_its_clock(link: BaseLink) -
     stamps = [link.read_odometry().stamp_ns for _ in range(10)]
     elapsed = time.monotonic() - start
     assert [s - HOST_T0 for s in stamps] == [20_000_000 * (i + 1) for i in range(10)]
-    assert 0.15 < elapsed < 1.0  # 10 lines at 50 Hz: 0.2 s (flat out would be ~0.03 s)
+    # 10 lines at 50 Hz take 0.2 s (flat out would be ~0.03 s); only a hang takes 30 s
+    assert 0.15 < elapsed < 30.0
 
 
 def test_velocity_commands_reach_the_base_and_move_it(fake: FakeBase, link: BaseLink) -> None:

@@ -6,12 +6,11 @@ import asyncio
 import threading
 
 import numpy as np
+import pytest
 from tracklens.app.live import LinkEvent, LiveInbox, Tick
-from tracklens.app.runner import BallRun
-from tracklens.app.sources import pinhole_from_sim
-from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
-from tracklens.drivers.sim import BallSimulator
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.drivers.messages import CameraFrame, Odometry
+
+from tests.ball_runs import Port, ball_run
 
 
 def frame(stamp: int, camera: str = "ball") -> CameraFrame:
@@ -89,21 +88,7 @@ def test_events_and_close() -> None:
     assert len(got) == 1 and isinstance(got[0], LinkEvent) and got[0].level == "WARN"
 
 
-class Port:
-    def __init__(self) -> None:
-        self.sent: list[VelocityCommand] = []
-
-    def command_velocity(self, command: VelocityCommand) -> None:
-        self.sent.append(command)
-
-
-def ball_run(port: Port) -> tuple[BallRun, BallSimulator]:
-    sim = BallSimulator("exp1")
-    config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
-    pipeline = BallPipeline(config, pinhole_from_sim(sim.camera))
-    return BallRun(pipeline, "sim:exp1", commands=port), sim
-
-
+@pytest.mark.slow
 def test_the_ball_run_turns_towards_a_tracked_ball_and_stops_without_one() -> None:
     port = Port()
     run, sim = ball_run(port)
@@ -119,6 +104,7 @@ def test_the_ball_run_turns_towards_a_tracked_ball_and_stops_without_one() -> No
     assert port.sent[-1].angular_z == 0.0 and port.sent[-1].reason == "the run ended"
 
 
+@pytest.mark.slow
 def test_stale_odometry_or_camera_stops_the_robot_and_says_why() -> None:
     port = Port()
     run, sim = ball_run(port)
@@ -159,6 +145,7 @@ class Items:
         pass
 
 
+@pytest.mark.slow
 def test_each_frame_logs_the_turn_it_commanded() -> None:
     port, sink = Port(), Items()
     run, sim = ball_run(port)

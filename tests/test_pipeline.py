@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tracklens.app.readings import odometry_reading
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth, render_still
@@ -12,7 +13,6 @@ from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
-from tracklens.pipelines.odometry import OdometryReading
 
 
 def run_scenario(
@@ -23,9 +23,7 @@ def run_scenario(
     rows, last = [], None
     for m in sim.stream():
         if isinstance(m, Odometry):
-            pipeline.on_odometry(
-                OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
-            )
+            pipeline.on_odometry(odometry_reading(m))
         elif isinstance(m, CameraFrame):
             last = pipeline.on_frame(m.stamp_ns, m.image)
         elif isinstance(m, BallTruth):
@@ -37,6 +35,7 @@ def track_error(result: BallFrameResult, truth: BallTruth) -> float:
     return float(np.hypot(result.track.x[0] - truth.x_m, result.track.x[1] - truth.y_m))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("hue", [0, 110])
 def test_experiment_1_tracks_through_the_occlusion(hue: int) -> None:
     rows = run_scenario("exp1", hue)
@@ -55,6 +54,7 @@ def test_experiment_1_tracks_through_the_occlusion(hue: int) -> None:
     assert np.mean(errors) < 0.05 and np.percentile(errors, 95) < 0.12
 
 
+@pytest.mark.slow
 def test_experiment_2_loses_the_ball_and_reacquires_it() -> None:
     rows = run_scenario("exp2", 25)
     events = [e for r, _ in rows for e in r.events]
@@ -69,6 +69,7 @@ def test_experiment_2_loses_the_ball_and_reacquires_it() -> None:
     assert max(track_error(r, t) for r, t in back) < 0.05
 
 
+@pytest.mark.slow
 def test_experiment_3_robot_and_ball_both_move() -> None:
     rows = run_scenario("exp3", 150)
     assert sum(r.state is TrackState.TRACKING for r, _ in rows) >= 0.98 * len(rows)
@@ -78,6 +79,7 @@ def test_experiment_3_robot_and_ball_both_move() -> None:
     assert np.linalg.norm(innovations, axis=1).mean() < 0.05
 
 
+@pytest.mark.slow
 def test_acd_reruns_on_its_period() -> None:
     config = BallPipelineConfig(acd_period_frames=30)
     rows = run_scenario("exp3", 100, config)[:100]

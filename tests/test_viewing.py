@@ -7,8 +7,6 @@ import hashlib
 import os
 import subprocess
 import sys
-import uuid
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,25 +17,10 @@ from tracklens.blueprints.ball import ball_view
 from tracklens.blueprints.follow import follow_view
 from tracklens.blueprints.video import FrameLogger
 
+from tests.blueprint_tree import TABS, containers
 from tests.rrd import Recording
 
-TABS = 1  # ContainerBlueprint:container_kind of rrb.Tabs
 CONFIG = ["--config", "tuning.toml", "--video", "h264"]
-
-
-def containers(path: Path) -> dict[str, dict]:
-    bp = Recording(path, blueprint=True)
-    out = {}
-    for entity in bp.entities():
-        if entity.startswith("/container/"):
-            for rb in bp.batches(entity):
-                if rb.num_rows:
-                    names = [n for n in rb.schema.names if n.startswith("ContainerBlueprint:")]
-                    cols = {n.split(":")[1]: rb.column(n).to_pylist()[-1] for n in names}
-                    out.setdefault(entity.removeprefix("/"), {}).update(cols)
-    root = bp.values("viewport", "ViewportBlueprint:root_container")[0][0]
-    out["root"] = out[f"container/{uuid.UUID(bytes=bytes(root))}"]
-    return out
 
 
 def test_both_pipelines_in_one_blueprint_with_a_tab_each(tmp_path):
@@ -96,6 +79,7 @@ def test_a_config_file_is_carried_with_its_hash(tmp_path):
     assert config_properties(None, "config") == {"config": "defaults"}
 
 
+@pytest.mark.slow
 def test_every_recording_carries_its_properties_and_name(tmp_path):
     (tmp_path / "tuning.toml").write_text("# tuning\n")
     done = subprocess.run(
@@ -132,6 +116,7 @@ def test_every_recording_carries_its_properties_and_name(tmp_path):
     assert rec.values("ball/camera", "AnnotationContext:context", static=True)
 
 
+@pytest.mark.slow
 def test_spawn_without_a_display_is_a_clear_error(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     done = subprocess.run(
@@ -153,6 +138,7 @@ def test_binding_beyond_loopback_warns(capsys):
     assert "--bind 0.0.0.0" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_connect_url_rerun_does_not_take_is_a_clear_error(tmp_path):
     done = subprocess.run(
         [
@@ -176,6 +162,7 @@ def test_a_connect_url_rerun_does_not_take_is_a_clear_error(tmp_path):
     assert not (tmp_path / "x.rrd").exists()  # checked before anything is opened
 
 
+@pytest.mark.slow
 def test_the_h264_stream_in_a_recording_decodes_to_the_camera_frames(tmp_path):
     import av
 
