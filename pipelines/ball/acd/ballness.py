@@ -11,8 +11,8 @@ the data's licences in ``ballness.LICENCE``).
 from __future__ import annotations
 
 import json
-import threading
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import cv2
@@ -49,9 +49,9 @@ class BallnessScorer:
             meta = BallnessMeta(
                 int(raw["patch_size"]), float(raw["context"]), float(raw["threshold"])
             )
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+            return cls(onnx, meta)
+        except (OSError, ValueError, KeyError, TypeError, cv2.error) as exc:
             raise ValueError(f"ball scorer {path}: {exc}") from exc
-        return cls(onnx, meta)
 
     def confidences(self, patches: np.ndarray) -> np.ndarray:
         """(N,) float: sigmoid of the network's logit for each (4, S, S) patch."""
@@ -62,15 +62,17 @@ class BallnessScorer:
         return 1.0 / (1.0 + np.exp(-logits))
 
 
-_LOCAL = threading.local()
+@cache
+def _shipped() -> tuple[bytes, BallnessMeta]:
+    scorer = BallnessScorer.load(DEFAULT_MODEL)
+    return DEFAULT_MODEL.read_bytes(), scorer.meta
 
 
 def default_scorer() -> BallnessScorer:
-    """The shipped network, loaded once per thread (a cv2.dnn net is not thread-safe)."""
-    scorer = getattr(_LOCAL, "scorer", None)
-    if scorer is None:
-        scorer = _LOCAL.scorer = BallnessScorer.load(DEFAULT_MODEL)
-    return scorer
+    """A scorer on the shipped network, whose file is read once per process. A cv2.dnn net is
+    not thread-safe: each pipeline (or thread) makes its own."""
+    onnx, meta = _shipped()
+    return BallnessScorer(onnx, meta)
 
 
 def blob_confidence(
