@@ -1,13 +1,24 @@
-"""The object detector (ODM): moment centroid accuracy on simulator stills, distractors of the
-ball's own hue, the prediction window, and the mask contract."""
+"""The object detector (ODM): centre accuracy on simulator stills (in dim light too), distractors
+of the ball's own hue, the prediction window, and the mask contract."""
 
 from __future__ import annotations
+
+import math
+from dataclasses import replace
 
 import cv2
 import numpy as np
 import pytest
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball.acd import HueInterval
-from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
+from tracklens.pipelines.ball.odm import (
+    OdmConfig,
+    detect_ball,
+    fit_circle,
+    fit_outer_circle,
+)
+from tracklens.pipelines.ball.ranging import locate_ball
 
 BALL_HUE = 20
 INTERVAL = HueInterval(BALL_HUE - 9, BALL_HUE + 9)
@@ -143,3 +154,53 @@ def test_opening_removes_speckle() -> None:
     assert res.detection is not None
     assert abs(res.detection.u - 80) < 0.5 and abs(res.detection.v - 60) < 0.5
     assert res.mask.sum() < 1.1 * np.pi * 10.5**2
+
+
+@pytest.mark.parametrize("distance_m", [0.8, 1.5, 3.0, 6.0])
+def test_a_shaded_ball_in_dim_light(render, distance_m: float) -> None:
+    """Light 0.5: the ball's underside falls below the V bound. The default's centre (the lit and
+    the dark part, a fitted circle) is within 2 px and its range within 5 %; the paper's centroid
+    (literal) is the lit cap's, above the centre."""
+    frame = render(distance_m, 10.0, ball_hue=BALL_HUE, light=0.5, clutter=False, seed=2)
+    t = frame.truth
+    det = detect_ball(frame.image, INTERVAL, OdmConfig()).detection
+    assert _err(det, t) < 2.0
+    assert det.radius_px == pytest.approx(t.radius_px, abs=1.0)
+    literal = detect_ball(frame.image, INTERVAL, OdmConfig(mode="literal")).detection
+    assert literal.v < t.v - 2.5
+    camera = pinhole_from_sim(DEFAULT_CAMERA)
+    size = (det.radius_px, det.radius_sigma_px)
+    located = locate_ball(camera, det.u, det.v, 0.11, 0.5, 0.01, size)
+    true = math.hypot(t.x_m, t.y_m)
+    assert float(np.hypot(*located.xy)) == pytest.approx(true, rel=0.05)
+
+
+def test_the_outer_circle_ignores_what_the_mask_misses() -> None:
+    """A disc with a bite out of it (a highlight, a shadow): the outermost points give the
+    circle back; a plain least-squares fit to the whole outline is pulled inwards."""
+    disc = np.zeros((200, 200), np.uint8)
+    cv2.circle(disc, (100, 90), 40, 255, -1)
+    cv2.circle(disc, (100, 45), 30, 0, -1)
+    outline = cv2.findContours(disc, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0][0]
+    outline = outline.reshape(-1, 2)
+    cx, cy, r = fit_outer_circle(outline, 1.5)
+    assert (cx, cy, r + 0.5) == pytest.approx((100, 90, 40.5), abs=0.6)
+    plain = fit_circle(outline)
+    assert abs(plain[2] - 40) > 3.0
+
+
+def test_a_blob_cut_by_the_window_is_measured_on_the_whole_frame(render) -> None:
+    """A thrown ball far from its prediction: the window sees an edge of it only (the fitted
+    circle may recover it, but its area says a part is missing); the whole frame gives the
+    whole ball."""
+    frame = render(1.5, 0.0, ball_hue=BALL_HUE, clutter=False)
+    t = frame.truth
+    config = OdmConfig(roi_half_px=40)
+    predicted = (t.u + 40 + t.radius_px * 0.6, t.v)
+    res = detect_ball(frame.image, INTERVAL, config, predicted_px=predicted)
+    assert _err(res.detection, t) < 1.0
+    cut = detect_ball(
+        frame.image, INTERVAL, replace(config, roi_fallback=False), predicted_px=predicted
+    )
+    assert cut.detection.area_px < 0.5 * res.detection.area_px
+    assert res.detection.area_px == pytest.approx(math.pi * t.radius_px**2, rel=0.1)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy.optimize import brentq
 
 
 @dataclass(frozen=True)
@@ -76,13 +77,43 @@ class PinholeCamera:
         d = float(np.linalg.norm(rel))
         if d <= radius_m:
             return None
-        cos_t = float(rel @ self.rotation[:, 2]) / d
-        sin_a = radius_m / d
-        den = cos_t * cos_t - sin_a * sin_a
-        if cos_t <= 0.0 or den <= 0.0:
+        return _sphere_axes(self.focal_px, radius_m / d, float(rel @ self.rotation[:, 2]) / d)
+
+    @property
+    def focal_px(self) -> float:
+        """The focal length f, px (fx and fy averaged)."""
+        return 0.5 * (self.fx + self.fy)
+
+    def off_axis_cos(self, u: float, v: float) -> float:
+        """cos t, t the angle between the ray through (u, v) and the optical axis."""
+        d = self.ray(u, v)
+        return float(d @ self.rotation[:, 2]) / float(np.linalg.norm(d))
+
+    def point_on_ray(self, u: float, v: float, distance_m: float) -> np.ndarray:
+        """The robot-frame 3D point at distance_m from the camera along the ray through (u, v)."""
+        d = self.ray(u, v)
+        return self.position + distance_m * d / float(np.linalg.norm(d))
+
+    def range_from_radius(self, u: float, v: float, r_px: float, radius_m: float) -> float | None:
+        """Distance d, camera to ball centre, of a ball of radius_m imaged with the equal-area
+        radius r_px at (u, v): the inverse of `expected_radius_px`. On the axis d = R / sin(a)
+        with tan(a) = r / f, about f R / r; off the axis the image grows (see `ball_axes_px`),
+        and ignoring it would put a ball at the top of a 90-degree image 30 % too near.
+        None where no ball of that size fits (r_px not positive, the ray behind the camera)."""
+        cos_t = self.off_axis_cos(u, v)
+        if not r_px > 0.0 or cos_t <= 0.0:
             return None
-        f = 0.5 * (self.fx + self.fy)
-        return f * sin_a * math.sqrt(1.0 - sin_a * sin_a) / den, f * sin_a / math.sqrt(den)
+        f = self.focal_px
+
+        def excess(sin_a: float) -> float:
+            axes = _sphere_axes(f, sin_a, cos_t)
+            return (math.inf if axes is None else math.sqrt(axes[0] * axes[1])) - r_px
+
+        # The image's radius grows monotonically with sin(a) in (0, cos t), without bound.
+        hi = cos_t * (1.0 - 1e-9)
+        if excess(hi) <= 0.0:
+            return None
+        return radius_m / brentq(excess, 1e-12, hi, xtol=1e-12)
 
     def expected_radius_px(self, u: float, v: float, radius_m: float) -> float | None:
         """Equal-area radius of that ellipse: the ball's apparent radius at pixel (u, v)."""
@@ -109,3 +140,12 @@ class PinholeCamera:
         """How far the ground can be seen along the image's centre column (inf past the horizon)."""
         ground = self.pixel_to_ground(self.cx, 0.0, 0.0)
         return math.inf if ground is None else float(ground[0])
+
+
+def _sphere_axes(f: float, sin_a: float, cos_t: float) -> tuple[float, float] | None:
+    """Semi-axes (radial, tangential), px, of a sphere seen under the half-angle a, its centre
+    t off the optical axis (see `PinholeCamera.ball_axes_px`); None where it is not an ellipse."""
+    den = cos_t * cos_t - sin_a * sin_a
+    if cos_t <= 0.0 or den <= 0.0:
+        return None
+    return f * sin_a * math.sqrt(1.0 - sin_a * sin_a) / den, f * sin_a / math.sqrt(den)
