@@ -1,4 +1,5 @@
 """A run's health: each fault counted per stream and kind, told as it happens, summed at the end.
+With the faults, the ball tracker's refused track starts, by reason: why nothing tracked.
 
 Faults come from the sources' threads (a sample that does not decode, a device that times out),
 from the loop (an input check, a stale-input stop) and from the outputs (a disk error), so the
@@ -66,6 +67,8 @@ class Health:
         self.longest_stop_ns = 0  # longest time from an input going stale to its stop
         self.recoveries: Counter[str] = Counter()  # stream -> times it came back and resumed
         self.losses: dict[tuple[str, str], int] = {}  # (what, kind) -> count, set at the end
+        self.refusals: Counter[str] = Counter()  # reason -> frames whose detection started no track
+        self.refusal_streaks: Counter[str] = Counter()  # reason -> runs of such frames
 
     def fault(self, stream: str, kind: str, detail: str = "") -> str | None:
         """Count one fault; the text of its event when it is worth telling now, else None."""
@@ -96,6 +99,12 @@ class Health:
             with self._lock:
                 self.losses[(what, kind)] = int(count)
 
+    def refused_start(self, reason: str, new_streak: bool) -> None:
+        """A frame whose detection was refused as a track start (the ball pipeline says why)."""
+        with self._lock:
+            self.refusals[reason] += 1
+            self.refusal_streaks[reason] += new_streak
+
     def total_faults(self) -> int:
         with self._lock:
             return sum(self.faults.values())
@@ -112,12 +121,18 @@ class Health:
             recoveries = sorted(self.recoveries.items())
             losses = sorted(self.losses.items())
             longest = self.longest_stop_ns
+            refusals = sorted(self.refusals.items())
+            streaks = dict(self.refusal_streaks)
         out = [f"{n} x {kind} on {stream}" for (stream, kind), n in faults]
         out += [f"{n} x stopped: {stream} went stale" for stream, n in stops]
         if stops:
             out.append(f"longest from an input going stale to the stop: {longest / 1e6:.0f} ms")
         out += [f"{n} x recovered: {stream} came back" for stream, n in recoveries]
         out += [f"{n} x {kind}: {what}" for (what, kind), n in losses]
+        out += [
+            f"{n} x track start refused: {reason} (in {streaks[reason]} streaks)"
+            for reason, n in refusals
+        ]
         return out
 
     def log_to(self, sink: Any, frame: int, stamp_ns: int) -> None:

@@ -52,6 +52,7 @@ class RunSummary:
     commands: int = 0
     turning: int = 0  # commands with a non-zero turn
     stops: int = 0  # times the robot was stopped (once per reason)
+    ranges: Counter = field(default_factory=Counter)  # range source -> frames measured with it
     events: list[str] = field(default_factory=list)
 
     def ms_per_frame(self) -> float:
@@ -224,6 +225,10 @@ class BallRun:
             self.summary.detections += 1
         if result.hue is not None:
             self.summary.hue = str(result.hue)
+        if result.range_source is not None:
+            self.summary.ranges[result.range_source.value] += 1
+        if result.refusal is not None:
+            self.health.refused_start(str(result.refusal.reason), result.refusal.streak == 1)
         self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
         self._pending = _Pending(result, message.image)
         self._frame_ns = message.stamp_ns

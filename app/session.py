@@ -62,10 +62,12 @@ class BallSession:
 
     def report(self, summary: RunSummary) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
+        ranges = ", ".join(f"{n} {s}" for s, n in summary.ranges.most_common())
         print(
             f"tracklens: {summary.frames} frames from {self.spec} in {summary.wall_s:.1f} s "
             f"(pipeline {summary.ms_per_frame():.2f} ms/frame); {summary.detections} detections; "
             f"{states or 'no frames'}; colour {summary.hue or 'not found'}"
+            + (f"; ranged from {ranges}" if ranges else "")
         )
         if summary.skipped_frames:
             print(f"tracklens: {summary.skipped_frames} frames skipped (wrong size)")

@@ -13,7 +13,7 @@ COLUMNS = (
     "frame", "stamp_ns", "detected", "u", "v", "radius_px", "x_m", "y_m",
     "track_x", "track_y", "track_vx", "track_vy", "cov_xx", "cov_xy", "cov_yy",
     "innov_x", "innov_y", "hue_lo", "hue_hi", "state",
-    "truth_x_m", "truth_y_m", "truth_visible",
+    "truth_x_m", "truth_y_m", "truth_visible", "range_source", "ball_z_m", "start_refused",
 )  # fmt: skip
 
 
@@ -45,6 +45,9 @@ def row(result: BallFrameResult, truth: tuple[float, float, float] | None = None
         "" if result.hue is None else str(result.hue.hi),
         result.state.value,
         *(("", "", "") if truth is None else (_num(truth[0]), _num(truth[1]), _num(truth[2], 3))),
+        "" if result.range_source is None else result.range_source.value,
+        _num(result.ball_height_m),
+        "" if result.refusal is None else result.refusal.reason.value,
     ]
 
 

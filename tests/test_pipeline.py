@@ -59,7 +59,7 @@ def test_experiment_2_loses_the_ball_and_reacquires_it() -> None:
     rows = run_scenario("exp2", 25)
     events = [e for r, _ in rows for e in r.events]
     assert any(e.startswith("ball lost") for e in events)
-    assert any(e == "ball reacquired" for e in events)
+    assert any(e.startswith("ball reacquired") for e in events)
     # While the ball is out of view nothing else is tracked in its place.
     out = [r for r, t in rows if t.visible_fraction == 0.0]
     assert len(out) > 100

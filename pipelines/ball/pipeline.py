@@ -1,8 +1,11 @@
-"""The ball tracker of paper 1, end to end: ACD -> ODM -> ground plane -> Kalman filter.
+"""The ball tracker of paper 1, end to end: ACD -> ODM -> range -> Kalman filter.
 
 ACD runs on the first frame, then every `acd_period_frames` (the paper: "repeated after a
 pre-determined time interval") and whenever the ball is lost. The tracker coasts through
 `max_missed_frames` frames without a measurement, then declares the ball lost and searches again.
+Beyond the paper, a detection is ranged from the ground plane, from its apparent radius, or both
+(`pipelines.ball.ranging`), so a ball held in the air or seen by a level camera is tracked too; a
+detection refused as a track start says why (`StartRefused`), once per streak.
 """
 
 from __future__ import annotations
@@ -15,7 +18,14 @@ from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, dete
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.imm import ImmTracker
 from tracklens.pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
-from tracklens.pipelines.ball.result import BallFrameResult, Innovation, TrackState
+from tracklens.pipelines.ball.ranging import BallPosition, RangeSource, locate_ball
+from tracklens.pipelines.ball.result import (
+    BallFrameResult,
+    Innovation,
+    RefusalReason,
+    StartRefused,
+    TrackState,
+)
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
 from tracklens.pipelines.odometry import OdometryReading
 
@@ -33,6 +43,14 @@ class BallPipelineConfig:
     max_range_m: float = 11.0  # farther, a ball is a few pixels: anything of its hue could be it
     max_missed_frames: int = 30  # coast this long (1 s at 30 fps) before the ball is lost
     restart_after_rejections: int = 5  # this many gated-out measurements in a row restart the track
+    radius_range_min_px: float = 4.0  # a smaller ball is too few pixels to range by its size
+    radius_range_max_rel_sigma: float = 0.25  # nor one whose radius is this uncertain (sigma_r/r)
+    # A detection's confidence (Detection.confidence, when a scorer gave one) needed to start a
+    # track; an unscored detection (None) is not held to it.
+    min_start_confidence: float = 0.5
+    # The ball's colour when it is known: ACD never runs (to judge the tracker apart from the
+    # colour search, as bench/ball2_track.py --hue does).
+    known_hue: HueInterval | None = None
     acd: AcdConfig = field(default_factory=AcdConfig)
     odm: OdmConfig = field(default_factory=OdmConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -50,7 +68,7 @@ class BallPipeline:
         self.config = config
         self.camera = camera
         self.tracker = make_tracker(config.tracker)
-        self.hue: HueInterval | None = None
+        self.hue: HueInterval | None = config.known_hue
         self.state = TrackState.SEARCHING
         self._frame = -1
         self._last_acd_frame: int | None = None
@@ -58,6 +76,9 @@ class BallPipeline:
         self._rejections = 0
         self._was_lost = False
         self._last_detection_area: float | None = None
+        self._height = config.ball_radius_m  # the tracked ball centre's last measured height
+        self._range_source: RangeSource | None = None  # the range the track last used
+        self._refused: tuple[RefusalReason, int, int] | None = None  # (reason, last frame, streak)
 
     def on_odometry(self, reading: OdometryReading) -> None:
         self.tracker.on_odometry(reading)
@@ -73,7 +94,7 @@ class BallPipeline:
         self.tracker.predict_to(stamp_ns)
         acd = self._colour_detection(image, events) if self._acd_due() else None
         if self.hue is None:
-            return self._result(stamp_ns, acd, None, None, None, None, events)
+            return self._result(stamp_ns, acd, None, None, None, events, None)
 
         predicted = self._predicted_pixel()
         odm = detect_ball(
@@ -83,39 +104,48 @@ class BallPipeline:
             background=self.config.background,
             predicted_px=predicted,
         )
-        self._last_detection_area = None if odm.detection is None else odm.detection.area_px
-        measurement, cov = self._ground_measurement(odm)
+        det = odm.detection
+        self._last_detection_area = None if det is None else det.area_px
+        position = None if det is None else self._locate(det)
+        if self.tracker.active and position is not None and self._too_far(position):
+            position = None
         innovation = None
-        if measurement is None:
-            self._miss(events)
-        elif not self.tracker.active:
-            if not self._whole_ball(odm.detection):
+        if not self.tracker.active:
+            refusal = None if det is None else self._start_refusal(det, position)
+            if position is None or refusal is not None:
                 self._miss(events)
-                return self._result(stamp_ns, acd, odm, measurement, cov, None, events)
-            self.tracker.start(stamp_ns, measurement, cov)
-            self._hit(events, "ball reacquired" if self._was_lost else "ball acquired")
+                return self._result(stamp_ns, acd, odm, position, None, events, refusal)
+            self.tracker.start(stamp_ns, position.xy, position.cov)
+            self._refused = None
+            verb = "reacquired" if self._was_lost else "acquired"
+            self._hit(events, f"ball {verb}, range from {position.source}", position)
+        elif position is None:
+            self._miss(events)
         else:
-            innovation, used = self.tracker.update(measurement, cov)
+            innovation, used = self.tracker.update(position.xy, position.cov)
             if used:
                 self._rejections = 0
-                self._hit(events, None)
+                self._hit(events, None, position)
             elif self._rejections + 1 >= self.config.restart_after_rejections:
                 # So many rejections in a row: the track, not the measurements, is taken to be
                 # wrong (started from a bad measurement, or the ball was kicked).
-                self.tracker.start(stamp_ns, measurement, cov)
+                self.tracker.start(stamp_ns, position.xy, position.cov)
                 self._rejections = 0
                 self._hit(
                     events,
                     f"track restarted after {self.config.restart_after_rejections}"
-                    " rejected measurements",
+                    f" rejected measurements, range from {position.source}",
+                    position,
                 )
             else:
                 self._rejections += 1
                 events.append(f"measurement rejected: NIS {innovation.nis:.1f}")
                 self._miss(events)
-        return self._result(stamp_ns, acd, odm, measurement, cov, innovation, events)
+        return self._result(stamp_ns, acd, odm, position, innovation, events, None)
 
     def _acd_due(self) -> bool:
+        if self.config.known_hue is not None:
+            return False
         if self.hue is None or self.state is TrackState.LOST or self._last_acd_frame is None:
             return True
         return self._frame - self._last_acd_frame >= self.config.acd_period_frames
@@ -157,13 +187,52 @@ class BallPipeline:
         seen = self._last_detection_area
         return seen is None or seen < self.config.acd_keep_coverage * chosen.pixel_area
 
-    def _whole_ball(self, det: Detection) -> bool:
-        """Beyond the paper: a new track starts only from a blob that is a whole ball of the size
-        the ground plane expects there; a cut or undersized blob (noise, a far speck of the same
-        hue) may continue a track but not begin one."""
-        if self._clipped(det.u, det.v, det.radius_px):
-            return False
+    def _start_refusal(self, det: Detection, position: BallPosition | None) -> StartRefused | None:
+        """Why `det` may not begin a track (None: it may).
+
+        Beyond the paper: a new track starts only from a whole ball (not cut by the border), of
+        a scored confidence at least `min_start_confidence`, with a range within `max_range_m`,
+        and, when ranged from the ground alone, of the size the ground plane expects there; a
+        cut or undersized blob (noise, a far speck of the same hue) may continue a track but not
+        begin one. A ball ranged by its radius (lifted, or no ground point) has no expected size.
+        """
         expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
+        range_m = None if position is None else float(np.hypot(*position.xy))
+        reason = None
+        if self._clipped(det.u, det.v, det.radius_px):
+            reason = RefusalReason.CLIPPED
+        elif det.confidence is not None and det.confidence < self.config.min_start_confidence:
+            reason = RefusalReason.CONFIDENCE
+        elif position is None:
+            reason = RefusalReason.NO_RANGE
+        elif self._too_far(position):
+            reason = RefusalReason.TOO_FAR
+        elif position.source is RangeSource.GROUND and not self._ground_sized(det, expected):
+            reason = RefusalReason.SIZE
+        if reason is None:
+            return None
+        streak = 1
+        if self._refused is not None:
+            last_reason, last_frame, last_streak = self._refused
+            if last_reason is reason and self._frame - last_frame <= self.config.max_missed_frames:
+                streak = last_streak + 1
+        self._refused = (reason, self._frame, streak)
+        return StartRefused(
+            reason=reason,
+            radius_px=det.radius_px,
+            expected_px=expected,
+            range_m=range_m,
+            confidence=det.confidence,
+            threshold=self.config.min_start_confidence,
+            streak=streak,
+        )
+
+    def _too_far(self, position: BallPosition) -> bool:
+        return float(np.hypot(*position.xy)) > self.config.max_range_m
+
+    @staticmethod
+    def _ground_sized(det: Detection, expected: float | None) -> bool:
+        """A whole ball of the size the ground plane expects at its pixel."""
         if expected is None:
             return False
         ratio = det.radius_px / expected
@@ -189,31 +258,42 @@ class BallPipeline:
         p = self.tracker.predicted_position()
         if p is None:
             return None
-        uv = self.camera.ground_to_pixel(p[0], p[1], self.config.ball_radius_m)
+        uv = self.camera.project(np.array([p[0], p[1], self._height]))
         return None if uv is None else (float(uv[0]), float(uv[1]))
 
-    def _ground_measurement(self, odm: OdmResult) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """The ball centre on the plane z = ball radius, and its covariance from pixel noise."""
-        det = odm.detection
-        if det is None:
-            return None, None
-        r = self.config.ball_radius_m
+    def _locate(self, det: Detection) -> BallPosition | None:
+        """The ball centre from the ground plane and the apparent radius (pipelines.ball.ranging),
+        with its covariance from pixel noise; None where neither ranges it or it is too far."""
         sigma_px = self.config.tracker.pixel_sigma
-        if self._clipped(det.u, det.v, det.radius_px):
+        clipped = self._clipped(det.u, det.v, det.radius_px)
+        if clipped:
             # Beyond the paper: a ball cut by the image border has its centroid pulled inwards
             # by up to its radius, so that is its uncertainty.
             sigma_px = max(sigma_px, det.radius_px)
         else:
             sigma_px = max(sigma_px, self._hidden_part_px(det))
-        z = self.camera.pixel_to_ground(det.u, det.v, r)
-        cov = self.camera.measurement_covariance(det.u, det.v, r, sigma_px)
-        if z is None or cov is None or float(np.hypot(*z)) > self.config.max_range_m:
-            return None, None
-        return z, cov + np.eye(2) * self.config.tracker.measurement_floor_m**2
+        usable = (
+            not clipped
+            and det.radius_px >= self.config.radius_range_min_px
+            and det.radius_sigma_px <= self.config.radius_range_max_rel_sigma * det.radius_px
+        )
+        return locate_ball(
+            self.camera,
+            det.u,
+            det.v,
+            self.config.ball_radius_m,
+            sigma_px,
+            self.config.tracker.measurement_floor_m,
+            (det.radius_px, det.radius_sigma_px) if usable else None,
+        )
 
-    def _hit(self, events: list[str], event: str | None) -> None:
+    def _hit(self, events: list[str], event: str | None, position: BallPosition) -> None:
         if event:
             events.append(event)
+        elif position.source is not self._range_source:
+            events.append(f"range now from {position.source}")
+        self._range_source = position.source
+        self._height = position.height_m
         self._missed = 0
         self._was_lost = False
         self.state = TrackState.TRACKING
@@ -225,6 +305,7 @@ class BallPipeline:
         self._missed += 1
         if self._missed > self.config.max_missed_frames:
             self.tracker.drop()
+            self._range_source = None
             self._was_lost = True
             self.state = TrackState.LOST
             events.append(f"ball lost after {self._missed} frames unseen")
@@ -236,11 +317,13 @@ class BallPipeline:
         stamp_ns: int,
         acd: AcdResult | None,
         odm: OdmResult | None,
-        measurement: np.ndarray | None,
-        cov: np.ndarray | None,
+        position: BallPosition | None,
         innovation: Innovation | None,
         events: list[str],
+        refusal: StartRefused | None,
     ) -> BallFrameResult:
+        if refusal is not None and refusal.streak == 1:
+            events.append(refusal.text())
         return BallFrameResult(
             frame=self._frame,
             stamp_ns=stamp_ns,
@@ -248,12 +331,15 @@ class BallPipeline:
             hue=self.hue,
             acd=acd,
             odm=odm,
-            measurement=measurement,
-            measurement_cov=cov,
+            measurement=None if position is None else position.xy,
+            measurement_cov=None if position is None else position.cov,
             track=self.tracker.estimate(),
             innovation=innovation,
             mode_probabilities=(
                 self.tracker.mode_probabilities() if isinstance(self.tracker, ImmTracker) else None
             ),
             events=tuple(events),
+            range_source=None if position is None else position.source,
+            ball_height_m=None if position is None else position.height_m,
+            refusal=refusal,
         )

@@ -1,0 +1,121 @@
+"""Why nothing tracks: a detection refused as a track start is a typed StartRefused with the
+numbers, an event once per streak, and a count by reason in the run's health summary."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+from tracklens.app.health import Health
+from tracklens.app.runner import BallRun
+from tracklens.app.sources import pinhole_from_sim
+from tracklens.drivers.messages import CameraFrame
+from tracklens.drivers.sim import DEFAULT_CAMERA
+from tracklens.pipelines.ball import pipeline as pipeline_module
+from tracklens.pipelines.ball.acd import AcdConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.result import RefusalReason, TrackState
+
+from tests.scenes import LEVEL_CAMERA, ball_on_wall
+
+R = 0.11
+PITCHED = pinhole_from_sim(DEFAULT_CAMERA)
+LEVEL = pinhole_from_sim(LEVEL_CAMERA)
+CONFIG = BallPipelineConfig(
+    background=("white",), acd=AcdConfig(background=("white",), radius_floor=1.0)
+)
+FRAME_NS = 33_333_333
+
+SMALL = (DEFAULT_CAMERA, (2.0, 0.0, 0.04), 0.04)  # a 4 cm ball on the ground, 11 cm expected
+CLIPPED = (DEFAULT_CAMERA, (1.2, 1.35, R), R)  # half out of the left of the image
+FAR_ABOVE = (LEVEL_CAMERA, (14.0, 0.0, 1.6), R)  # above the horizon, 2.5 px: no range at all
+
+
+def _frames(scene, n: int, seed0: int = 0) -> list:
+    camera, centre, radius = scene
+    return [ball_on_wall(camera, centre, radius, hue=110, seed=seed0 + k)[0] for k in range(n)]
+
+
+def _run(pipeline: BallPipeline, frames: list, first: int = 0) -> list:
+    return [pipeline.on_frame((first + k) * FRAME_NS, image) for k, image in enumerate(frames)]
+
+
+def _refusal_events(results) -> list[str]:
+    return [e for r in results for e in r.events if e.startswith("track start refused")]
+
+
+def test_a_ball_smaller_than_the_geometry_allows_is_refused_once_per_streak() -> None:
+    results = _run(BallPipeline(CONFIG, PITCHED), _frames(SMALL, 6))
+    assert all(r.state is TrackState.SEARCHING for r in results)
+    refusals = [r.refusal for r in results]
+    assert all(f is not None and f.reason is RefusalReason.SIZE for f in refusals)
+    assert [f.streak for f in refusals] == [1, 2, 3, 4, 5, 6]
+    first = refusals[0]
+    assert first.expected_px > 2.0 * first.radius_px  # the numbers say why
+    (event,) = _refusal_events(results)
+    assert event.startswith("track start refused: size against the geometry (radius ")
+    assert f"expected {first.expected_px:.1f} px" in event
+
+
+def test_a_new_reason_is_a_new_streak() -> None:
+    pipeline = BallPipeline(CONFIG, PITCHED)
+    results = _run(pipeline, _frames(SMALL, 3))
+    results += _run(pipeline, _frames(CLIPPED, 3), first=3)
+    results += _run(pipeline, _frames(SMALL, 2), first=6)
+    reasons = [r.refusal.reason for r in results]
+    assert (
+        reasons == [RefusalReason.SIZE] * 3 + [RefusalReason.CLIPPED] * 3 + [RefusalReason.SIZE] * 2
+    )
+    events = _refusal_events(results)
+    assert len(events) == 3 and "cut by the image border" in events[1]
+
+
+def test_no_ground_point_and_no_usable_radius() -> None:
+    """A level camera, a far ball above the horizon: too few pixels to range by its size."""
+    results = _run(BallPipeline(CONFIG, LEVEL), _frames(FAR_ABOVE, 3))
+    refusal = results[-1].refusal
+    assert refusal is not None and refusal.reason is RefusalReason.NO_RANGE
+    assert refusal.expected_px is None and refusal.range_m is None
+    assert results[-1].odm.detection.radius_px < CONFIG.radius_range_min_px
+
+
+def test_a_track_start_resets_the_streak() -> None:
+    pipeline = BallPipeline(CONFIG, PITCHED)
+    _run(pipeline, _frames(SMALL, 2))
+    whole = _run(pipeline, _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 2), first=2)
+    assert whole[0].refusal is None and whole[0].state is TrackState.TRACKING
+    assert whole[0].events[-1] == "ball acquired, range from fused"
+
+
+@pytest.mark.parametrize(("confidence", "starts"), [(None, True), (0.9, True), (0.2, False)])
+def test_a_scored_detection_needs_the_confidence(monkeypatch, confidence, starts) -> None:
+    """The scorer's confidence (Detection.confidence) gates a start; unscored is not held to it."""
+    detect = pipeline_module.detect_ball
+
+    def scored(*args, **kwargs):
+        result = detect(*args, **kwargs)
+        det = replace(result.detection, confidence=confidence)
+        return replace(result, detection=det)
+
+    monkeypatch.setattr(pipeline_module, "detect_ball", scored)
+    frames = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 2)
+    results = _run(BallPipeline(CONFIG, PITCHED), frames)
+    assert (results[-1].state is TrackState.TRACKING) is starts
+    if not starts:
+        refusal = results[-1].refusal
+        assert refusal.reason is RefusalReason.CONFIDENCE and refusal.confidence == 0.2
+        assert "confidence 0.20 < 0.50" in _refusal_events(results)[0]
+
+
+def test_the_health_summary_counts_refusals_by_reason() -> None:
+    health = Health()
+    run = BallRun(BallPipeline(CONFIG, PITCHED), "test", health=health)
+    frames = _frames(SMALL, 4) + _frames(CLIPPED, 2) + _frames(SMALL, 3)
+    for k, image in enumerate(frames):
+        run.handle(CameraFrame(k * FRAME_NS, "ball", image))
+    run.finish()
+    assert health.lines() == [
+        "2 x track start refused: cut by the image border (in 1 streaks)",
+        "7 x track start refused: size against the geometry (in 2 streaks)",
+    ]
+    assert sum("track start refused" in e for e in run.summary.events) == 3
