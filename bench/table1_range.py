@@ -5,7 +5,9 @@ The `range` scenario rolls the ball straight away from 0.5 m to 9 m in front of 
 A frame counts as tracked when the tracker is in `tracking` and its position is within 10 % of
 the distance (at least 0.1 m) of the truth; the table gives the first and last distance of the
 longest stretch of tracked frames (gaps of up to 5 frames bridged), and the share of all frames
-tracked. The paper: red 2.0 to 6.2 m, yellow 2.0 to 4.1 m; the aim here is 0.5 to 8 m for every hue.
+tracked, and the tracked distance's relative error (median and 95th percentile over the frames
+with a track). The paper: red 2.0 to 6.2 m, yellow 2.0 to 4.1 m; the aim here is 0.5 to 8 m for
+every hue.
 """
 
 from __future__ import annotations
@@ -35,11 +37,12 @@ MAX_GAP = 5
 
 def tracked_frames(
     hue: int, light: float, saturation: int, seed: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per frame: the true distance, and whether the ball was tracked there."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per frame: the true distance, whether the ball was tracked there, and the tracked
+    distance's relative error (NaN without a track)."""
     sim = BallSimulator("range", ball_hue=hue, ball_saturation=saturation, light=light, seed=seed)
     pipeline = BallPipeline(BallPipelineConfig(), pinhole_from_sim(sim.camera))
-    distance, ok, last = [], [], None
+    distance, ok, range_error, last = [], [], [], None
     for m in sim.stream():
         if isinstance(m, Odometry):
             pipeline.on_odometry(
@@ -50,12 +53,15 @@ def tracked_frames(
         elif isinstance(m, BallTruth):
             d = m.distance_m
             good = last.state is TrackState.TRACKING and last.track is not None
+            rel = np.nan
             if good:
                 error = float(np.hypot(last.track.x[0] - m.x_m, last.track.x[1] - m.y_m))
                 good = error <= max(0.1, 0.1 * d)
+                rel = abs(float(np.hypot(*last.track.x[:2])) / d - 1.0)
             distance.append(d)
             ok.append(good)
-    return np.array(distance), np.array(ok)
+            range_error.append(rel)
+    return np.array(distance), np.array(ok), np.array(range_error)
 
 
 def longest_stretch(ok: np.ndarray) -> tuple[int, int] | None:
@@ -78,12 +84,21 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     lights = [float(x) for x in args.lights.split(",")]
     saturations = [int(x) for x in args.saturations.split(",")]
-    print("| colour | hue | saturation | light | start (m) | end (m) | frames tracked |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print(
+        "| colour | hue | saturation | light | start (m) | end (m) | frames tracked "
+        "| range error median / p95 (%) |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, hue in COLOURS.items():
         for saturation in saturations:
             for light in lights:
-                distance, ok = tracked_frames(hue, light, saturation, args.seed)
+                distance, ok, range_error = tracked_frames(hue, light, saturation, args.seed)
+                tracked = range_error[np.isfinite(range_error)]
+                errors = (
+                    "- / -"
+                    if tracked.size == 0
+                    else " / ".join(f"{100 * np.percentile(tracked, q):.1f}" for q in (50, 95))
+                )
                 stretch = longest_stretch(ok)
                 cells = (
                     "- | -"
@@ -92,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 print(
                     f"| {name} | {hue} | {saturation} | {light} | {cells} "
-                    f"| {100 * ok.mean():.0f} % |"
+                    f"| {100 * ok.mean():.0f} % | {errors} |"
                 )
     return 0
 

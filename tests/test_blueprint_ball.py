@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -12,6 +13,7 @@ import pytest
 from rerun.chunk import RrdReader
 from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.blueprints import ball
+from tracklens.blueprints.ball.frame import range_label
 from tracklens.blueprints.common import (
     CHI2_2_LOWER_95,
     CHI2_2_UPPER_95,
@@ -25,7 +27,15 @@ from tracklens.blueprints.common import (
 from tracklens.pipelines.ball.acd import AcdResult, Candidate, HueInterval
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import Detection, OdmResult
-from tracklens.pipelines.ball.result import BallFrameResult, Innovation, TrackEstimate, TrackState
+from tracklens.pipelines.ball.ranging import RangeSource
+from tracklens.pipelines.ball.result import (
+    BallFrameResult,
+    Innovation,
+    RefusalReason,
+    StartRefused,
+    TrackEstimate,
+    TrackState,
+)
 
 from tests.rrd import Recording
 
@@ -435,3 +445,12 @@ def test_ball_view_is_a_container_that_composes_into_tabs():
     view = ball.ball_view()
     assert isinstance(view, rrb.Container)
     rrb.Blueprint(rrb.Tabs(view, rrb.TextLogView(origin="events", name="other")))
+
+
+def test_the_detection_label_says_how_it_was_ranged_or_why_it_started_nothing():
+    lifted = replace(make_result(1), range_source=RangeSource.RADIUS, ball_height_m=1.25)
+    assert range_label(lifted) == ", range from radius, z 1.25 m"
+    refusal = StartRefused(RefusalReason.SIZE, 4.0, 12.0, 3.0, None, 0.5, 1)
+    refused = replace(make_result(1), state=TrackState.SEARCHING, refusal=refusal)
+    assert range_label(refused) == ", no track: size against the geometry"
+    assert range_label(make_result(1)) == ""

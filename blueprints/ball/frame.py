@@ -154,7 +154,8 @@ def _log_camera(
             DETECTION,
             rr.Points2D(
                 [(det.u, det.v)],
-                labels=f"ball {hue}({det.u:.0f}, {det.v:.0f}) r {det.radius_px:.0f}px",
+                labels=f"ball {hue}({det.u:.0f}, {det.v:.0f}) r {det.radius_px:.0f}px"
+                + range_label(result),
             ),
             rr.Ellipses2D(centers=[(det.u, det.v)], half_sizes=[(det.radius_px, det.radius_px)]),
             rr.LineStrips2D([closed(det.contour)]),
@@ -172,6 +173,15 @@ def _log_camera(
                 labels=f"truth (visible {truth.visible_fraction:.0%})",
             ),
         )
+
+
+def range_label(result: BallFrameResult) -> str:
+    """How the detection was ranged (and its height off the ground), or why it started no track."""
+    if result.refusal is not None:
+        return f", no track: {result.refusal.reason}"
+    if result.range_source is None:
+        return ""
+    return f", range from {result.range_source}, z {result.ball_height_m:.2f} m"
 
 
 def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
