@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(BIN)/python -m bench.bench_logging
 	$(BIN)/python -m bench.bench_video
 	$(BIN)/python -m bench.table1_range
+	$(BIN)/python -m bench.dim_light
 	$(BIN)/python -m bench.bench_follow
 	$(BIN)/python -m bench.bench_sim_indoor
 	$(BIN)/python -m bench.imm_vs_cv

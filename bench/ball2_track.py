@@ -53,6 +53,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--hue", help="the ball's hue interval LO-HI (ACD skipped)")
     parser.add_argument("--centre", choices=CENTRES, default=OdmConfig().centre, help="ODM centre")
     args = parser.parse_args(argv)
+    for path in (args.video, args.labels):
+        if not path.exists():
+            print(f"{path}: not there (the shared data is not in this checkout); nothing to score")
+            return 2
     world = load_world(args.camera_config)
     config = BallPipelineConfig(
         ball_radius_m=world.ball_radius_m,

@@ -1,6 +1,6 @@
 """The paper's Table I on the simulator: the range over which each ball colour is tracked.
 
-Run: `.venv/bin/python -m bench.table1_range [--lights 1.0,0.5]`.
+Run: `.venv/bin/python -m bench.table1_range [--lights 1.0,0.5] [--colours red,blue]`.
 The `range` scenario rolls the ball straight away from 0.5 m to 9 m in front of a still robot.
 A frame counts as tracked when the tracker is in `tracking` and its position is within 10 % of
 the distance (at least 0.1 m) of the truth; the table gives the first and last distance of the
@@ -80,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lights", default="1.0,0.5", help="light levels, comma separated")
     parser.add_argument("--saturations", default="230", help="ball saturations, comma separated")
+    parser.add_argument("--colours", default=",".join(COLOURS), help="colours, comma separated")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     lights = [float(x) for x in args.lights.split(",")]
@@ -89,7 +90,10 @@ def main(argv: list[str] | None = None) -> int:
         "| range error median / p95 (%) |"
     )
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-    for name, hue in COLOURS.items():
+    for name in args.colours.split(","):
+        if name not in COLOURS:
+            parser.error(f"unknown colour {name!r} (known: {', '.join(COLOURS)})")
+        hue = COLOURS[name]
         for saturation in saturations:
             for light in lights:
                 distance, ok, range_error = tracked_frames(hue, light, saturation, args.seed)
