@@ -40,7 +40,9 @@ class StartRefused:
     range_m: float | None  # its range in the robot frame, where it has one
     confidence: float | None  # the detection's confidence (None: not scored)
     threshold: float  # the confidence a start needs (applies only to a scored detection)
-    streak: int  # frames refused in a row for this reason, this one included (1: a new streak)
+    # frames refused for this reason in a row (gaps of up to max_missed_frames frames without a
+    # detection bridged), this one included: 1 starts a streak, and only then is it an event
+    streak: int
 
     def text(self) -> str:
         """The event's text, e.g. "track start refused: size against the geometry (radius
