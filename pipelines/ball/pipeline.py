@@ -53,10 +53,6 @@ class BallPipelineConfig:
     # The ball's colour when it is known: ACD never runs (to judge the tracker apart from the
     # colour search, as bench/ball2_track.py --hue does).
     known_hue: HueInterval | None = None
-    # Beyond the paper: with the learned ACD (mode "default"), every ODM detection is scored by
-    # the same network; below its threshold (times this while a track runs, which a ball
-    # partly hidden or blurred by motion may still continue) it is no detection.
-    keep_track_confidence: float = 0.5
     acd: AcdConfig = field(default_factory=AcdConfig)
     odm: OdmConfig = field(default_factory=OdmConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -87,7 +83,6 @@ class BallPipeline:
         self._refused: tuple[RefusalReason, int, int] | None = None  # (reason, last frame, streak)
         self.scorer = default_scorer() if config.acd.mode == "default" else None
         self._no_ball_told = False
-        self._refused_told = False
 
     def on_odometry(self, reading: OdometryReading) -> None:
         self.tracker.on_odometry(reading)
@@ -113,8 +108,7 @@ class BallPipeline:
             background=self.config.background,
             predicted_px=predicted,
         )
-        if self.scorer is not None:
-            odm = self._confirmed(image, odm, events)
+        odm = self._scored(image, odm)
         det = odm.detection
         self._last_detection_area = None if det is None else det.area_px
         position = None if det is None else self._locate(det)
@@ -196,28 +190,18 @@ class BallPipeline:
         )
         events.append(f"no ball: {scored} (threshold {acd.threshold:.2f})")
 
-    def _confirmed(self, image: np.ndarray, odm: OdmResult, events: list[str]) -> OdmResult:
-        """The ODM's detection with its P(ball). While a track runs, one under the threshold
-        times `keep_track_confidence` is no detection; without a track, `_start_refusal` judges
-        it against the threshold."""
+    def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
+        """The ODM's detection with its P(ball), for `_start_refusal` and the viewer.
+
+        A running track is not held to it: the network rates a far, small rendered ball low
+        (0.1-0.4 on exp1's far stretch), and refusing those lost 8 % of exp1's tracked frames;
+        on ball2.mp4 refusing under half the threshold cost 11 points of hits for 10 points
+        fewer false detections."""
         det = odm.detection
         if det is None or self.scorer is None:
             return odm
         p, _, _ = blob_confidence(self.scorer, image, det.contour)
-        scored = replace(odm, detection=replace(det, confidence=p))
-        if not self.tracker.active:
-            return scored
-        needed = self.scorer.meta.threshold * self.config.keep_track_confidence
-        if p >= needed:
-            self._refused_told = False
-            return scored
-        if not self._refused_told:
-            self._refused_told = True
-            events.append(
-                f"detection refused: P(ball) {p:.2f} < {needed:.2f} at "
-                f"({det.u:.0f}, {det.v:.0f}), r {det.radius_px:.0f}px"
-            )
-        return replace(odm, detection=None)
+        return replace(odm, detection=replace(det, confidence=p))
 
     def _start_threshold(self) -> float:
         """The confidence a start needs: the scorer's calibrated threshold, where there is one."""

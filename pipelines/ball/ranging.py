@@ -103,9 +103,12 @@ def ground_range(
         _ground_distance(camera, u + du, v + dv, radius_m)
         for du, dv in ((h, 0), (-h, 0), (0, h), (0, -h))
     ]
-    if d is None or any(n is None for n in near):
+    if d is None:
         return None
-    grad = ((near[0] - near[1]) / (2 * h), (near[2] - near[3]) / (2 * h))
+    e, w, s, n = near
+    if e is None or w is None or s is None or n is None:
+        return None
+    grad = ((e - w) / (2 * h), (s - n) / (2 * h))
     return Range(d, sigma_px**2 * (grad[0] ** 2 + grad[1] ** 2) + max(floor_m**2, 1e-12))
 
 
