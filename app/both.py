@@ -152,7 +152,7 @@ class BothSession:
         return f"{self.ball.spec} and {self.follow.spec}"
 
     async def execute(self) -> BothSummary:
-        from tracklens.app.session import _close_outputs, _finish_outputs
+        from tracklens.app.session import _close_outputs, _finish_outputs, count_sink_losses
 
         streams = {BALL: self.ball.messages, FOLLOW: self.follow.messages}
         start = time.perf_counter()
@@ -161,6 +161,8 @@ class BothSession:
         finally:
             _finish_outputs(self.ball, self.runs.runs[BALL].summary.frames)
             _finish_outputs(self.follow, self.runs.runs[FOLLOW].summary.frames)
+            if self.sink is not None:  # the shared sink's losses, in the ball's report
+                count_sink_losses(self.ball.checks.health, self.sink)
             _close_outputs(None, self.sink)
         for part in (summary.ball, summary.follow):
             part.wall_s, part.interrupted = time.perf_counter() - start, summary.interrupted
@@ -181,6 +183,7 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
     from tracklens.app.session import (
         _ball_log_fn,
         _open_recording,
+        is_live,
         prepare_ball_run,
         prepare_follow_run,
     )
@@ -204,7 +207,8 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
             recording, follow_blueprint.SectorLayout(safety_m=safety), frames
         )
         logs = {BALL: _ball_log_fn(frames), FOLLOW: make_log_fn(follow_run.layouts, frames)}
-        sink = RerunSink(recording, tagged_log_fn(logs))
+        live = is_live(args, ball.spec) or is_live(args, follow.spec)
+        sink = RerunSink(recording, tagged_log_fn(logs), lossless=not live)
         ball.ball_run.sink = TaggedSink(sink, BALL)
         follow_run.sink = TaggedSink(sink, FOLLOW)
     save = None if args.no_rerun else args.save

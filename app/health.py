@@ -128,6 +128,8 @@ class Health:
 
     def print_to(self, out: Any, prefix: str = "tracklens: ") -> None:
         lines = self.lines()
-        print(f"{prefix}health: {'no faults' if not lines else f'{len(lines)} lines'}", file=out)
+        n = len(lines)
+        told = "no faults" if not n else f"{n} {'entry' if n == 1 else 'entries'} to check"
+        print(f"{prefix}health: {told}", file=out)
         for line in lines:
             print(f"{prefix}  {line}", file=out)

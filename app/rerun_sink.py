@@ -1,7 +1,9 @@
 """Opening a Rerun recording, and the one logging thread the control path hands its results to.
 
-The control path never waits on the viewer: `RerunSink.submit` puts an item in a bounded
-drop-oldest queue and returns; one thread sets the timelines (`set_time` is per thread) and
+On a live source the control path never waits on the viewer: `RerunSink.submit` puts an item in
+a bounded drop-oldest queue and returns. A replay (a file, a recording, the simulator unpaced)
+has no deadline, so its sink is lossless: `submit` waits for room (back-pressure to the source)
+and every frame reaches the file. One thread sets the timelines (`set_time` is per thread) and
 calls the log function. Everything here uses an explicit `rr.RecordingStream`, never rerun's
 global or thread-local default, so two recordings can coexist in one process.
 """
@@ -103,7 +105,12 @@ class _Item:
 
 
 class RerunSink:
-    """Bounded drop-oldest queue to one logging thread; submit() never blocks; counts drops.
+    """Bounded queue to one logging thread; counts what it drops.
+
+    Live (`lossless=False`): submit() never blocks and a full queue drops its oldest frame item.
+    Lossless: submit() waits until the queue has room, so nothing is dropped; only a logging
+    thread that makes no progress for `stall_s` (a stuck log function) makes it drop again,
+    counted like any other drop, so a replay can never hang on its sink.
 
     The thread sets the `frame` (sequence) and `sensor_time` (timestamp, from stamp_ns) timelines
     on `rec`, then calls `log_fn(rec, item)`. Events go through the same queue, in order, to the
@@ -117,10 +124,15 @@ class RerunSink:
         rec: Recording | rr.RecordingStream,
         log_fn: Callable[[rr.RecordingStream, Any], None],
         maxsize: int = 64,
+        *,
+        lossless: bool = False,
+        stall_s: float = 30.0,
     ) -> None:
         if maxsize < 1:
             raise ValueError("maxsize must be at least 1")
         self._rec = rec
+        self.lossless = lossless
+        self._stall_s = stall_s
         self._log_fn = log_fn
         self._maxsize = maxsize
         self._queue: deque[_Item] = deque()
@@ -131,6 +143,7 @@ class RerunSink:
         self._dropped_events = 0
         self._errors = 0
         self._logged = 0
+        self._stalls = 0
         self.complete: bool | None = None  # after close(): did the recording's sinks finish
         self._busy = False
         self._thread = threading.Thread(target=self._run, name="rerun-sink", daemon=True)
@@ -139,7 +152,8 @@ class RerunSink:
     # --- control path -------------------------------------------------------------------
 
     def submit(self, frame: int, stamp_ns: int, item: Any) -> None:
-        """Queue one frame's item for `log_fn`; drops the oldest frame item when full."""
+        """Queue one frame's item for `log_fn`; when full, waits (lossless) or drops the oldest
+        frame item (live)."""
         self._put(_Item(int(frame), int(stamp_ns), item, is_event=False))
 
     def event(self, frame: int, stamp_ns: int, text: str, level: str = "INFO") -> None:
@@ -151,10 +165,21 @@ class RerunSink:
             if self._closing:
                 self._dropped += 1
                 return
+            if self.lossless:
+                self._wait_for_room()
             if len(self._queue) >= self._maxsize:
                 self._drop_one()
             self._queue.append(item)
-            self._cond.notify()
+            self._cond.notify_all()
+
+    def _wait_for_room(self) -> None:
+        # Caller holds the lock. Every item the thread logs notifies; give up only when it has
+        # logged nothing for stall_s.
+        while len(self._queue) >= self._maxsize and not self._closing:
+            progress = self._logged + self._errors
+            if not self._cond.wait(self._stall_s) and progress == self._logged + self._errors:
+                self._stalls += 1
+                return
 
     def _drop_one(self) -> None:
         # Caller holds the lock. Prefer dropping the oldest frame item; events are rarer and
@@ -175,6 +200,12 @@ class RerunSink:
         """Items dropped so far (queue full, or submitted after close began)."""
         with self._cond:
             return self._dropped
+
+    @property
+    def stalls(self) -> int:
+        """Times a lossless submit gave up waiting (the thread logged nothing for stall_s)."""
+        with self._cond:
+            return self._stalls
 
     @property
     def recording(self) -> Recording | rr.RecordingStream:
@@ -232,6 +263,7 @@ class RerunSink:
                     break
                 item = self._queue.popleft()
                 self._busy = True
+                self._cond.notify_all()  # a lossless submit waiting for room
             ok = True
             try:
                 self._log_one(item)
@@ -262,8 +294,9 @@ class RerunSink:
             f"rerun sink closed: {logged} items logged, {dropped} dropped "
             f"({dropped_events} of them events), {errors} log errors"
         )
-        if isinstance(self._rec, Recording) and self._rec.links:
-            text += f"; {viewer_dropped} items dropped for the viewers"
+        if isinstance(self._rec, Recording):
+            for link in self._rec.links:
+                text += f"; viewer {link.url}: {link.dropped} items dropped"
         try:
             self._rec.log(EVENTS_ENTITY, rr.TextLog(text, level=level))
         except Exception:

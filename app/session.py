@@ -102,6 +102,25 @@ def _report_live(live: Any) -> None:
     print(f"tracklens: heard {heard}; dropped (newest frame wins) {dropped}")
 
 
+def is_live(args: argparse.Namespace, spec: SourceSpec) -> bool:
+    """A robot, local devices, or a replay paced by --realtime: newest frame wins. Anything else
+    (a file, a recording, the simulator unpaced) has no deadline, and its outputs lose nothing."""
+    return spec.kind in ("zenoh", "devices") or bool(getattr(args, "realtime", False))
+
+
+SINK_DRAIN_S = 10.0  # how long the end of a run waits for the logging thread to catch up
+
+
+def count_sink_losses(health: Health, sink: Any) -> None:
+    """The sink's and each viewer's drops into the health summary, once the sink has drained
+    (so the summary, the sink's closing line and the printed report give the same numbers)."""
+    sink.wait_idle(SINK_DRAIN_S)
+    health.loss("rerun", "log items dropped: the logging thread fell behind", sink.dropped)
+    health.loss("rerun", "log items that failed", sink.errors)
+    for link in getattr(sink.recording, "links", []):
+        health.loss(f"viewer {link.url}", "items dropped: the viewer fell behind", link.dropped)
+
+
 def _finish_outputs(session: Any, frames: int) -> None:
     """Count what the queues and outputs lost, log the health summary, close every output."""
     health, sink, tracks, live = session.checks.health, session.sink, session.tracks, session.live
@@ -111,9 +130,7 @@ def _finish_outputs(session: Any, frames: int) -> None:
     if tracks is not None:
         health.loss(str(tracks.path), "CSV rows lost", tracks.rows_lost)
     if sink is not None:
-        health.loss("rerun", "log items dropped (the viewer or the file fell behind)", sink.dropped)
-        health.loss("rerun", "log items that failed", sink.errors)
-        health.loss("rerun", "items a viewer missed", getattr(sink, "viewer_dropped", 0))
+        count_sink_losses(health, sink)
         health.log_to(sink, max(frames - 1, 0), session.checks.newest_ns)
     _close_outputs(tracks, sink, live)
     if sink is not None and sink.complete is False:
@@ -242,7 +259,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
         if team is not None:
             team.log_static(recording)
             log = team.log_fn(log)
-        sink = RerunSink(recording, log)
+        sink = RerunSink(recording, log, lossless=not is_live(args, spec))
     tracks = None
     if args.tracks_out:
         tracks = TracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))
@@ -446,7 +463,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         follow_blueprint.log_static(
             recording, follow_blueprint.SectorLayout(safety_m=config.laser.safety_m), frames
         )
-        sink = RerunSink(recording, make_log_fn(layouts, frames))
+        sink = RerunSink(recording, make_log_fn(layouts, frames), lossless=not is_live(args, spec))
     tracks = None
     if args.tracks_out:
         tracks = FollowTracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))

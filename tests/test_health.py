@@ -59,7 +59,7 @@ def test_the_summary_has_a_line_per_stream_and_kind_and_the_longest_stop():
     ]
     out = io.StringIO()
     health.print_to(out)
-    assert out.getvalue().splitlines()[0] == "tracklens: health: 5 lines"
+    assert out.getvalue().splitlines()[0] == "tracklens: health: 5 entries to check"
 
 
 def test_a_run_prints_its_health_and_logs_it_to_rerun(tmp_path, capsys):

@@ -70,6 +70,39 @@ def test_submit_never_blocks_on_a_stuck_logger_and_drops_the_oldest():
     assert sink.logged == 9
 
 
+def test_a_lossless_sink_waits_for_room_and_keeps_every_item():
+    gate = Gate()
+    sink = RerunSink(disabled_recording(), gate, maxsize=4, lossless=True)
+    sink.submit(0, 0, "first")
+    assert gate.started.wait(5.0)
+    for i in range(1, 5):
+        sink.submit(i, i, i)  # the queue is full now; the next submit must wait
+    producer = threading.Thread(target=lambda: [sink.submit(i, i, i) for i in range(5, 40)])
+    producer.start()
+    producer.join(0.3)
+    assert producer.is_alive()  # back-pressure: it waits on the stuck logger
+    assert sink.pending == 4 and sink.dropped == 0
+    gate.release.set()
+    producer.join(10.0)
+    assert not producer.is_alive()
+    sink.close()
+    assert gate.seen == ["first", *range(1, 40)]
+    assert sink.dropped == 0 and sink.stalls == 0
+
+
+def test_a_lossless_sink_gives_up_on_a_logger_that_never_moves():
+    gate = Gate()
+    sink = RerunSink(disabled_recording(), gate, maxsize=2, lossless=True, stall_s=0.05)
+    sink.submit(0, 0, "first")
+    assert gate.started.wait(5.0)
+    for i in range(1, 6):
+        sink.submit(i, i, i)  # 1 and 2 fill the queue; 3, 4, 5 each wait 0.05 s, then drop
+    assert sink.stalls == 3 and sink.dropped == 3
+    gate.release.set()
+    sink.close()
+    assert gate.seen == ["first", 4, 5]
+
+
 def test_events_survive_a_full_queue_of_frames():
     gate = Gate()
     sink = RerunSink(disabled_recording(), gate, maxsize=4)

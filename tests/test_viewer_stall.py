@@ -159,7 +159,7 @@ def test_drops_are_counted_and_reported_as_events(stalled_run):
     assert any(stalled in t and any(p in t for p in paused) for t in texts), texts
     assert any(late in t and "is back: logging resumed" in t for t in texts), texts
     closing = [t for t in texts if t.startswith("rerun sink closed")]
-    assert closing and "dropped for the viewers" in closing[-1]
+    assert closing
     summary = {
         line.split()[2]: line
         for line in stalled_run["stdout"].splitlines()
@@ -167,6 +167,10 @@ def test_drops_are_counted_and_reported_as_events(stalled_run):
     }
     dropped = int(summary[stalled + ":"].split(" sent, ")[1].split()[0])
     assert dropped > 500  # it never read: nearly every frame was dropped for it
+    # the closing line and the health summary name the viewer that fell behind
+    assert f"viewer {stalled}: " in closing[-1] and " items dropped" in closing[-1]
+    health = f" x items dropped: the viewer fell behind: viewer {stalled}"
+    assert health in stalled_run["stdout"], stalled_run["stdout"]
 
 
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the server was stopped by SIGINT
