@@ -25,6 +25,25 @@ def encode_jpeg(image_bgr: np.ndarray, quality: int = 80) -> bytes:
     return buf.tobytes()
 
 
+def log_segmentation(rec: rr.RecordingStream, path: str, classes: np.ndarray | None) -> None:
+    """A class image logged as the patch around its non-zero pixels, placed by a translation.
+
+    A full 640x480 class image costs 300 KB a frame in the viewer's memory; the patch around
+    the ball or the region is a few KB. Nothing non-zero (or None): the entity is cleared."""
+    if classes is None:
+        rec.log(path, CLEAR)
+        return
+    x, y, w, h = cv2.boundingRect(np.asarray(classes, np.uint8))
+    if w == 0 or h == 0:
+        rec.log(path, CLEAR)
+        return
+    rec.log(
+        path,
+        rr.SegmentationImage(np.ascontiguousarray(classes[y : y + h, x : x + w])),
+        rr.Transform3D(translation=[float(x), float(y), 0.0]),
+    )
+
+
 def scalar_or_clear(rec: rr.RecordingStream, path: str, value: float | None) -> None:
     """A plot's point at this time, or a Clear where there is none (no stale line)."""
     if value is None or not math.isfinite(value):

@@ -37,6 +37,12 @@ class Recording:
             out += pc.filter(rb.column(timeline), valid).cast(pa.int64()).to_pylist()
         return sorted(out)
 
+    def frames_drawn_or_cleared(self, entity: str, component: str) -> list[int]:
+        """Frames at which `entity` got `component` or a Clear (an empty mask is cleared)."""
+        return sorted(
+            self.frames_with(entity, component) + self.frames_with(entity, "Clear:is_recursive")
+        )
+
     def values(self, entity: str, component: str, *, static: bool | None = None) -> list:
         """Every cell of a component column; `static` picks static (True) or temporal rows."""
         out = []

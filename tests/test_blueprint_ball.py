@@ -296,7 +296,9 @@ def test_the_file_has_both_timelines_with_the_sensor_stamps(recording):
 
 def test_every_frame_has_its_image_and_mask(recording):
     assert recording.frames_with(ball.IMAGE, "EncodedImage:blob") == ALL_FRAMES
-    assert recording.frames_with(ball.MASK, "SegmentationImage:buffer") == ALL_FRAMES
+    # frame 2 has no ACD and an empty ODM mask: nothing to draw, the mask is cleared
+    assert recording.frames_with(ball.MASK, "SegmentationImage:buffer") == [0, 1, 3, 4, 5]
+    assert recording.frames_with(ball.MASK, "Clear:is_recursive") == [2]
     # The JPEG decodes to the frame's size.
     blob = recording.value_at(ball.IMAGE, "EncodedImage:blob", 0)
     img = cv2.imdecode(np.frombuffer(bytes(blob[0]), np.uint8), cv2.IMREAD_COLOR)
@@ -308,13 +310,18 @@ def test_mask_classes_and_annotation_context(recording):
     ctx = recording.values(ball.CAMERA, "AnnotationContext:context", static=True)
     ids = {entry["class_id"] for entry in ctx[0][0]}
     assert ids == {ball.CLASS_BACKGROUND, ball.CLASS_FOREGROUND, ball.CLASS_BALL}
+    # only the patch around the non-zero pixels (the foreground's box), placed where it was
     fmt = recording.value_at(ball.MASK, "SegmentationImage:format", 0)[0]
-    assert (fmt["width"], fmt["height"]) == (W, H)
+    assert (fmt["width"], fmt["height"]) == (100, 60)
+    assert recording.value_at(ball.MASK, "Transform3D:translation", 0) == [[120.0, 140.0, 0.0]]
     buf = np.frombuffer(
         bytes(recording.value_at(ball.MASK, "SegmentationImage:buffer", 0)[0]), np.uint8
-    )
+    ).reshape(60, 100)
+    full = np.zeros((H, W), np.uint8)
+    full[140:200, 120:220] = buf
+    np.testing.assert_array_equal(full, ball.mask_classes(FRAMES[0][0]))
     values = set(np.unique(buf).tolist())
-    assert values == {ball.CLASS_BACKGROUND, ball.CLASS_FOREGROUND, ball.CLASS_BALL}
+    assert values == {ball.CLASS_FOREGROUND, ball.CLASS_BALL}
 
 
 def test_a_frame_without_detection_clears_the_detection(recording):

@@ -188,11 +188,13 @@ def test_regions_are_segmentation_images_with_their_classes(recording):
     left = follow.region_entity("left")
     assert recording.frames_with(left, "SegmentationImage:buffer") == [0, 1, 2, 3]
     assert recording.frames_with(left, "Clear:is_recursive") == [4, 5]
+    # the patch around the region (rows 110-129, columns 192-207), placed by its translation
     buf = recording.value_at(left, "SegmentationImage:buffer", 1)[0]
-    values = np.frombuffer(bytes(buf), np.uint8).reshape(H, W)
-    assert values[120, 200] == follow.CLASS_REGION and values[0, 0] == follow.CLASS_BACKGROUND
+    values = np.frombuffer(bytes(buf), np.uint8).reshape(20, 16)
+    assert recording.value_at(left, "Transform3D:translation", 1) == [[192.0, 110.0, 0.0]]
+    assert (values == follow.CLASS_REGION).all()
     motion = np.frombuffer(bytes(recording.value_at(left, "SegmentationImage:buffer", 0)[0]), "u1")
-    assert set(np.unique(motion).tolist()) == {follow.CLASS_BACKGROUND, follow.CLASS_MOTION}
+    assert set(np.unique(motion).tolist()) == {follow.CLASS_MOTION}
     right = follow.region_entity("right")
     assert recording.frames_with(right, "Clear:is_recursive") == [0, 3, 4, 5]
 

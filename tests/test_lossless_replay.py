@@ -81,7 +81,9 @@ def test_a_video_replay_keeps_every_frame(video_replays) -> None:
     a, b, stdout = video_replays
     for rec in (a, b):
         assert rec.frames_with(ball.IMAGE, "EncodedImage:blob") == list(range(VIDEO_FRAMES))
-        assert rec.frames_with(ball.MASK, "SegmentationImage:buffer") == list(range(VIDEO_FRAMES))
+        assert rec.frames_drawn_or_cleared(ball.MASK, "SegmentationImage:buffer") == list(
+            range(VIDEO_FRAMES)
+        )
     assert "dropped" not in stdout, stdout
     texts = [t[0] for t in a.values(ball.EVENTS, "TextLog:text") if t]
     assert any(t.startswith("rerun sink closed: ") and " 0 dropped" in t for t in texts)
@@ -107,7 +109,9 @@ def test_an_mcap_replay_keeps_every_frame(tmp_path: Path) -> None:
     assert frames >= MCAP_FRAMES - 1, run.stdout
     replay = Recording(tmp_path / "r.rrd")
     assert replay.frames_with(ball.IMAGE, "EncodedImage:blob") == list(range(frames))
-    assert replay.frames_with(ball.MASK, "SegmentationImage:buffer") == list(range(frames))
+    assert replay.frames_drawn_or_cleared(ball.MASK, "SegmentationImage:buffer") == list(
+        range(frames)
+    )
 
 
 @pytest.mark.parametrize(

@@ -38,7 +38,9 @@ def recording(tmp_path_factory) -> Recording:
 
 def test_sixty_frames_of_image_and_mask(recording: Recording) -> None:
     assert recording.frames_with(ball.IMAGE, "EncodedImage:blob") == list(range(FRAMES))
-    assert recording.frames_with(ball.MASK, "SegmentationImage:buffer") == list(range(FRAMES))
+    assert recording.frames_drawn_or_cleared(ball.MASK, "SegmentationImage:buffer") == list(
+        range(FRAMES)
+    )
 
 
 def test_acd_contours_and_enclosing_circles_on_its_frame(recording: Recording) -> None:

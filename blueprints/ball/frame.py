@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import rerun as rr
-from tracklens.blueprints.archetypes import CLEAR, scalar_or_clear
+from tracklens.blueprints.archetypes import CLEAR, log_segmentation, scalar_or_clear
 from tracklens.blueprints.ball.paths import (
     ACD_CHOSEN,
     ACD_SCORES,
@@ -100,8 +100,7 @@ def _log_camera(
     frames: FrameLogger,
 ) -> None:
     frames.log(rec, IMAGE, image_bgr)
-    cls = mask_classes(result)
-    rec.log(MASK, CLEAR if cls is None else rr.SegmentationImage(cls))
+    log_segmentation(rec, MASK, mask_classes(result))
 
     acd = result.acd
     if acd is None or not acd.candidates:

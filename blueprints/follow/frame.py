@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import rerun as rr
-from tracklens.blueprints.archetypes import CLEAR, scalar_or_clear, ui_radius
+from tracklens.blueprints.archetypes import CLEAR, log_segmentation, scalar_or_clear, ui_radius
 from tracklens.blueprints.common import topdown
 from tracklens.blueprints.follow.paths import (
     CLEARANCE,
@@ -135,8 +135,7 @@ def _log_camera(
 ) -> None:
     cid = view.camera_id
     frames.log(rec, image_entity(cid), image_bgr)
-    cls = region_classes(view, motion)
-    rec.log(region_entity(cid), CLEAR if cls is None else rr.SegmentationImage(cls))
+    log_segmentation(rec, region_entity(cid), region_classes(view, motion))
     if image_bgr is not None:
         h, w = image_bgr.shape[:2]
     elif view.region is not None:
