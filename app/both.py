@@ -14,6 +14,7 @@ import asyncio
 import time
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from tracklens.app.rerun_sink import RerunSink
@@ -110,15 +111,21 @@ async def merged(streams: dict[str, AsyncIterator], runs: BothRuns) -> AsyncIter
             task.cancel()
 
 
+def tracks_path(path: Path | None, pipeline: str) -> Path | None:
+    """Each pipeline's CSV of `--tracks-out PATH`: PATH's stem with `-ball` or `-follow`."""
+    return None if path is None else path.with_name(f"{path.stem}-{pipeline}{path.suffix}")
+
+
 def _one(args: argparse.Namespace, pipeline: str, scenario: str | None) -> argparse.Namespace:
-    """The arguments of one pipeline's own run, its outputs off (the shared ones are here)."""
+    """The arguments of one pipeline's own run, its Rerun outputs off (the shared ones are
+    here); its CSV named after it."""
     return argparse.Namespace(
         **{
             **vars(args),
             "pipeline": pipeline,
             "scenario": scenario,
             "no_rerun": True,
-            "tracks_out": None,
+            "tracks_out": tracks_path(args.tracks_out, pipeline),
             "serve": False,
             "spawn": False,
             "connect": None,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -12,6 +13,7 @@ from tracklens.app import __version__
 from tracklens.app.errors import UserError
 
 DEFAULT_RRD = Path("tracklens.rrd")
+DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"  # where `rerun` listens by default
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -42,13 +44,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--config", type=Path, help="TOML: pipeline tuning ([ball], [ball.acd], ...)")
     run.add_argument(
-        "--save", type=Path, default=DEFAULT_RRD, help=f"write a .rrd (default {DEFAULT_RRD})"
+        "--save",
+        type=Path,
+        default=DEFAULT_RRD,
+        help=f"write a .rrd (default {DEFAULT_RRD}); `-` is standard output, as --stdout",
+    )
+    run.add_argument(
+        "--stdout",
+        action="store_true",
+        help="write the recording to standard output instead of a file: tracklens run --stdout |"
+        " rerun -  (the report goes to standard error)",
     )
     run.add_argument(
         "--connect",
         metavar="URL",
         action="append",
-        help="also stream to a Rerun viewer or server at URL (rerun+http://HOST:PORT/proxy)",
+        nargs="?",
+        const=DEFAULT_VIEWER_URL,
+        help="also stream to a Rerun viewer or server at URL (rerun+http://HOST:PORT/proxy;"
+        f" no URL: the local viewer's default, {DEFAULT_VIEWER_URL})",
+    )
+    run.add_argument(
+        "--headless",
+        action="store_true",
+        help="never open a viewer window (an error with --spawn); --serve still serves",
     )
     run.add_argument(
         "--serve",
@@ -220,13 +239,31 @@ def list_scenarios() -> int:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from tracklens.app.session import prepare_ball_run, prepare_follow_run
-
     if args.frames is not None and args.frames <= 0:
         raise UserError(f"--frames must be positive, got {args.frames}")
     if not 0 <= args.ball_hue <= 179:
         raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {args.ball_hue}")
+    from tracklens.app.options import STDOUT, check_options
+
+    warnings = check_options(args)
+    if args.save == STDOUT:
+        args.stdout = True
+    if args.stdout:
+        if sys.stdout.isatty():
+            raise UserError(
+                "--stdout writes a binary recording: pipe it, as in"
+                " `tracklens run --stdout | rerun -`, or use --save FILE.rrd"
+            )
+        args.save = None
+        with contextlib.redirect_stdout(sys.stderr):  # rerun owns file descriptor 1
+            return _run(args, warnings)
+    return _run(args, warnings)
+
+
+def _run(args: argparse.Namespace, warnings: list[str]) -> int:
     from tracklens.app import viewers
+    from tracklens.app.options import print_warnings
+    from tracklens.app.session import prepare_ball_run, prepare_follow_run
     from tracklens.app.viewing import linger
 
     try:
@@ -242,6 +279,7 @@ def run_command(args: argparse.Namespace) -> int:
             session = prepare_both_run(args)
         else:
             session = prepare_ball_run(args)
+        print_warnings(warnings)
         print(f"tracklens: running {session.spec} (Ctrl-C stops it)", flush=True)
         summary = asyncio.run(session.execute())
         session.report(summary)

@@ -41,9 +41,12 @@ def open_recording(
     blueprint: rrb.Blueprint,
     properties: dict[str, str],
     recording_name: str,
+    stdout: bool = False,
 ) -> Recording:
-    """A new recording that writes a `.rrd` file and/or streams to gRPC viewers or servers.
+    """A new recording that writes a `.rrd` file (or standard output) and/or streams to gRPC
+    viewers or servers.
 
+    `stdout`: the recording goes to file descriptor 1 (for `| rerun -`), instead of `save`.
     `save`: a file sink (overwritten; its footer is written when the sink is closed, see
     `RerunSink.close` / `close_recording`). `connect`: one or more `rerun+http://HOST:PORT/proxy`
     URLs, each a `ViewerLink` with its own thread and bounded queue (a viewer that is not there,
@@ -62,11 +65,14 @@ def open_recording(
         recording_id=recording_id,
         make_default=False,
         make_thread_default=False,
-        default_enabled=save is not None,
+        default_enabled=save is not None or stdout,
     )
     values = {k: str(v) for k, v in properties.items()}
-    if save is not None:
+    if stdout:
+        rec.stdout(default_blueprint=blueprint)
+    elif save is not None:
         rec.set_sinks(rr.FileSink(Path(save)), default_blueprint=blueprint)
+    if stdout or save is not None:
         rec.send_recording_name(recording_name)
         if values:
             rec.send_property(PROPERTIES_NAME, rr.AnyValues(**values))

@@ -84,6 +84,8 @@ def _report_outputs(
     written and how the run ended."""
     _report_live(live)
     report_drops(sink)
+    if sink is not None:
+        count_viewer_losses(health, sink)
     health.print_to(sys.stdout)
     if summary.interrupted:
         print(f"tracklens: stopped by {summary.interrupted}; outputs closed cleanly")
@@ -117,8 +119,16 @@ def count_sink_losses(health: Health, sink: Any) -> None:
     sink.wait_idle(SINK_DRAIN_S)
     health.loss("rerun", "log items dropped: the logging thread fell behind", sink.dropped)
     health.loss("rerun", "log items that failed", sink.errors)
+    count_viewer_losses(health, sink)
+
+
+def count_viewer_losses(health: Health, sink: Any) -> None:
+    """Each viewer's drops so far (again after the close: a viewer that never connected drops
+    what was still queued for it then, and the printed summary says so)."""
     for link in getattr(sink.recording, "links", []):
-        health.loss(f"viewer {link.url}", "items dropped: the viewer fell behind", link.dropped)
+        health.loss(
+            f"viewer {link.url}", "items dropped: the viewer was away or fell behind", link.dropped
+        )
 
 
 def _finish_outputs(session: Any, frames: int) -> None:
@@ -310,6 +320,7 @@ def _open_outputs(
     return open_recording(
         APPLICATION_ID,
         save=args.save,
+        stdout=getattr(args, "stdout", False),
         connect=connect,
         blueprint=blueprint,
         properties={

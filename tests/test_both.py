@@ -22,7 +22,7 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
         "30",
     ]
     run = subprocess.run(
-        [*command, "--scenario", "obstacles", "--save", "both.rrd"],
+        [*command, "--scenario", "obstacles", "--save", "both.rrd", "--tracks-out", "t.csv"],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -31,6 +31,9 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
     assert run.returncode == 0, run.stderr
     assert "30 frames from sim:exp1" in run.stdout  # the ball's default scenario
     assert "30 frames from sim:obstacles" in run.stdout  # --scenario named the follower's
+    for name in ("t-ball.csv", "t-follow.csv"):  # --tracks-out: one CSV per pipeline
+        assert f"wrote {name}" in run.stdout, run.stdout
+        assert len((tmp_path / name).read_text().splitlines()) == 1 + 30, name
     path = tmp_path / "both.rrd"
     found = containers(path)
     root = found["root"]

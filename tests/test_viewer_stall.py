@@ -169,7 +169,7 @@ def test_drops_are_counted_and_reported_as_events(stalled_run):
     assert dropped > 500  # it never read: nearly every frame was dropped for it
     # the closing line and the health summary name the viewer that fell behind
     assert f"viewer {stalled}: " in closing[-1] and " items dropped" in closing[-1]
-    health = f" x items dropped: the viewer fell behind: viewer {stalled}"
+    health = f" x items dropped: the viewer was away or fell behind: viewer {stalled}"
     assert health in stalled_run["stdout"], stalled_run["stdout"]
 
 

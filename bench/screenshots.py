@@ -1,0 +1,68 @@
+"""Headless screenshots of each blueprint (ball, follow, both, 3-D) into docs/images/.
+
+    .venv/bin/python -m bench.screenshots [--out docs/images] [--only ball,follow]
+
+Each is a short `tracklens run` saved to a temporary .rrd, opened in the native viewer running
+headless on Mesa's lavapipe (software Vulkan, as tests/test_viewer_screenshot.py does), paused
+at one frame; the whole window is saved as PNG. Analytics are disabled first; the viewer listens
+on 127.0.0.1 only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from tests.viewer_tools import headless_viewer
+
+# name -> (the run's arguments, the frame shown)
+SHOTS: dict[str, tuple[list[str], int]] = {
+    "ball": (["--pipeline", "ball", "--frames", "60"], 40),
+    "follow": (["--pipeline", "follow", "--frames", "120"], 100),
+    "both": (["--pipeline", "both", "--frames", "120"], 100),
+    "3d": (["--pipeline", "ball", "--frames", "60", "--view", "3d"], 40),
+}
+
+
+def shoot(name: str, run_args: list[str], frame: int, out: Path, work: Path) -> Path:
+    rrd = work / f"{name}.rrd"
+    done = subprocess.run(
+        [sys.executable, "-m", "tracklens.app.cli", "run", *run_args, "--save", str(rrd)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    if done.returncode != 0:
+        raise SystemExit(f"{name}: the run failed: {done.stderr[-800:]}")
+    png = out / f"{name}.png"
+    with headless_viewer(work / f"{name}-viewer.log") as client:
+        client.open(str(rrd))
+        time.sleep(3.0)
+        client.set_time("frame", sequence=frame, play_state="paused")
+        time.sleep(6.0)  # decoded, drawn, the start-up notifications faded
+        png.write_bytes(client.take_screenshot())
+    return png
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("docs/images"))
+    parser.add_argument("--only", help="comma-separated names (default: all)")
+    args = parser.parse_args()
+    names = args.only.split(",") if args.only else list(SHOTS)
+    unknown = [n for n in names if n not in SHOTS]
+    if unknown:
+        raise SystemExit(f"unknown screenshot {unknown[0]} (known: {', '.join(SHOTS)})")
+    args.out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="tracklens-shots-") as tmp:
+        for name in names:
+            run_args, frame = SHOTS[name]
+            print(f"{name}: {shoot(name, run_args, frame, args.out, Path(tmp))}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
