@@ -137,6 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--out", type=Path, required=True, help="the .mcap file to write")
     record.add_argument("--duration", type=float, help="stop after this many seconds")
     record.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    record.add_argument(
+        "--compression",
+        choices=["zstd", "lz4", "none"],
+        default="zstd",
+        help="MCAP chunk compression (default zstd, as rosbag2 offers)",
+    )
     record.add_argument("--config", type=Path, help="TOML: [ros] key style and topic names")
     _zenoh_arguments(record, connect=True)
 

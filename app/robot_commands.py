@@ -84,7 +84,7 @@ def record_command(args: argparse.Namespace) -> int:
     except ValueError as e:
         raise UserError(str(e)) from None
     try:
-        recorder = McapRecorder(args.out)
+        recorder = McapRecorder(args.out, compression=args.compression)
     except OSError as e:
         raise UserError(f"{args.out}: cannot write: {e.strerror}") from None
     progress = Progress(f"recording {spec} to {args.out}")

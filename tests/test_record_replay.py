@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from mcap.reader import make_reader
 from tracklens.drivers.recording import read_recording
 
 from tests.test_zenoh import free_endpoint
@@ -31,6 +32,9 @@ def test_a_recorded_scenario_replays_identically_twice(tmp_path: Path) -> None:
     assert "wrote r.mcap" in rec.stdout
     topics = {raw.topic for raw in read_recording(tmp_path / "r.mcap")}
     assert topics == {"camera/image_raw/compressed", "odom"}
+    with (tmp_path / "r.mcap").open("rb") as f:  # chunks compressed by default, as rosbag2 can
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert chunks and {c.compression for c in chunks} == {"zstd"}
     outs = []
     for name in ("a", "b"):
         run = tracklens(
