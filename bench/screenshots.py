@@ -1,4 +1,4 @@
-"""Headless screenshots of each blueprint (ball, follow, both, 3-D) into docs/images/.
+"""Headless screenshots of each blueprint (ball, follow, both) into docs/images/.
 
     .venv/bin/python -m bench.screenshots [--out docs/images] [--only ball,follow]
 
@@ -24,7 +24,6 @@ SHOTS: dict[str, tuple[list[str], int]] = {
     "ball": (["--pipeline", "ball", "--frames", "60"], 40),
     "follow": (["--pipeline", "follow", "--frames", "120"], 100),
     "both": (["--pipeline", "both", "--frames", "120"], 100),
-    "3d": (["--pipeline", "ball", "--frames", "60", "--view", "3d"], 40),
 }
 
 

@@ -11,6 +11,21 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 CLEAR = rr.Clear(recursive=False)
+NO_LEGEND = rrb.PlotLegend(visible=False)  # a small plot's legend covered a quarter of it
+
+
+def events_view(origin: str) -> rrb.TextLogView:
+    """The events table: frame, level and text; no entity-path column (there is one entity)."""
+    columns = [
+        rrb.components.TextLogColumn("EntityPath", visible=False),
+        rrb.components.TextLogColumn("LogLevel"),
+        rrb.components.TextLogColumn("Body"),
+    ]
+    return rrb.TextLogView(
+        origin=origin,
+        name="Events",
+        columns=rrb.archetypes.TextLogColumns(text_log_columns=columns),
+    )
 
 
 def ui_radius(points: float) -> float:

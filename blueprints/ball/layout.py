@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import rerun.blueprint as rrb
-from tracklens.blueprints.archetypes import default_blueprint
+from tracklens.blueprints.archetypes import NO_LEGEND, default_blueprint, events_view
 from tracklens.blueprints.ball.paths import (
     ACD,
     BEARING,
@@ -28,35 +28,37 @@ def ball_view() -> rrb.Horizontal:
     camera = rrb.Spatial2DView(origin=CAMERA, name="Camera: mask, ACD candidates, detection")
     acd = rrb.Spatial2DView(
         origin=ACD,
-        name="ACD sweep: a bar per hue interval, height 1/(1+score), higher is better",
+        name="ACD sweep: a bar per hue interval, height 1/(1+score)",
         visual_bounds=rrb.VisualBounds2D(
             x_range=[-8.0, HUE_MAX + 8.0], y_range=[-1.12 * ACD_BAR_SCALE, 0.2 * ACD_BAR_SCALE]
         ),
         background=(25, 25, 25),
     )
-    events = rrb.TextLogView(origin=EVENTS, name="Events")
+    events = events_view(EVENTS)
     top = rrb.Spatial2DView(
         origin=TOPDOWN,
-        name="Top-down, robot frame (m; forward up): measurement orange, track blue, truth green",
+        name="Top-down (m, forward up): measurement orange, track blue, truth green",
         visual_bounds=rrb.VisualBounds2D(
             x_range=[-0.5 * TOPDOWN_RANGE_M, 0.5 * TOPDOWN_RANGE_M],
             y_range=[-TOPDOWN_RANGE_M, 0.6],
         ),
         background=(20, 20, 20),
     )
-    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
+    # no legends (they covered a quarter of each plot): the titles name the colours; distance
+    # and bearing use the top-down view's
+    legend = NO_LEGEND
     plots = rrb.Grid(
         rrb.TimeSeriesView(origin=DISTANCE, name="Distance (m)", plot_legend=legend),
         rrb.TimeSeriesView(origin=BEARING, name="Bearing (deg, left +)", plot_legend=legend),
-        rrb.TimeSeriesView(origin=INNOVATION, name="Innovation (m)", plot_legend=legend),
-        rrb.TimeSeriesView(origin=NIS, name="NIS with chi2(2) 95% bounds", plot_legend=legend),
+        rrb.TimeSeriesView(origin=INNOVATION, name="Innov. (m): x red, y cyan", plot_legend=legend),
+        rrb.TimeSeriesView(origin=NIS, name="NIS; grey: 95% bounds", plot_legend=legend),
         rrb.TimeSeriesView(
             origin=MODEL_PROBABILITY,
-            name="IMM model probability (model = imm)",
+            name="IMM: P(cv), P(manoeuvre)",
             plot_legend=legend,
             axis_y=rrb.ScalarAxis(range=(0.0, 1.0), zoom_lock=True),
         ),
-        rrb.TimeSeriesView(origin=TURN_COMMAND, name="Turn command (rad/s, left +; 0 a stop)"),
+        rrb.TimeSeriesView(origin=TURN_COMMAND, name="Turn (rad/s, left +)", plot_legend=legend),
         grid_columns=2,
         name="Plots",
     )

@@ -176,8 +176,10 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
             rr.Boxes2D.from_fields(radii=ui_radius(1.0), show_labels=False, draw_order=2.0),
         ),
         (
-            ACD_CHOSEN,
-            rr.Boxes2D.from_fields(radii=ui_radius(2.0), colors=CHOSEN_RGB, draw_order=3.0),
+            ACD_CHOSEN,  # its label on hover only: drawn, it covered the bars and the hue axis
+            rr.Boxes2D.from_fields(
+                radii=ui_radius(2.0), colors=CHOSEN_RGB, draw_order=3.0, show_labels=False
+            ),
         ),
         (
             TD_MEASUREMENT,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import rerun.blueprint as rrb
-from tracklens.blueprints.archetypes import default_blueprint
+from tracklens.blueprints.archetypes import NO_LEGEND, default_blueprint, events_view
 from tracklens.blueprints.follow.paths import (
     CAMERA_IDS,
     DISTANCE,
@@ -24,28 +24,31 @@ def follow_view(camera_ids: tuple[str, ...] = CAMERA_IDS) -> rrb.Horizontal:
     cams = [
         rrb.Spatial2DView(
             origin=camera_root(cid),
-            name=f"{cid.capitalize()} camera: grown region, 14-region grid, mass centre",
+            name=f"{cid.capitalize()} camera: region, grid, mass centre",
         )
         for cid in camera_ids
     ]
     top = rrb.Spatial2DView(
         origin=TOPDOWN,
-        name="Top-down, robot frame (forward up, left left; m): laser, sectors, command, target",
+        name="Top-down (m, forward up): laser, sectors, target",
         visual_bounds=rrb.VisualBounds2D(
             x_range=[-0.5 * TOPDOWN_RANGE_M, 0.5 * TOPDOWN_RANGE_M],
             y_range=[-TOPDOWN_RANGE_M, 1.0],
         ),
         background=(20, 20, 20),
     )
-    events = rrb.TextLogView(origin=EVENTS, name="Events")
-    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
+    events = events_view(EVENTS)
+    # no legends (they covered a quarter of each plot): the titles name the colours
+    legend = NO_LEGEND
     plots = rrb.Grid(
-        rrb.TimeSeriesView(origin=PAN, name="Pan (deg, left +)", plot_legend=legend),
-        rrb.TimeSeriesView(origin=TILT, name="Tilt (deg, up +)", plot_legend=legend),
+        rrb.TimeSeriesView(origin=PAN, name="Pan: left blue, right orange", plot_legend=legend),
+        rrb.TimeSeriesView(origin=TILT, name="Tilt: left blue, right orange", plot_legend=legend),
         rrb.TimeSeriesView(origin=STEERING, name="Steering angle phi (deg)", plot_legend=legend),
-        rrb.TimeSeriesView(origin=SPEED, name="Command (m/s, rad/s)", plot_legend=legend),
-        rrb.TimeSeriesView(origin=SECTORS, name="Sector minima (m)", plot_legend=legend),
-        rrb.TimeSeriesView(origin=DISTANCE, name="Target distance (m)", plot_legend=legend),
+        rrb.TimeSeriesView(origin=SPEED, name="Speed: m/s blue, rad/s orange", plot_legend=legend),
+        rrb.TimeSeriesView(
+            origin=SECTORS, name="Sectors: front white, L/R: pan", plot_legend=legend
+        ),
+        rrb.TimeSeriesView(origin=DISTANCE, name="Distance (m): truth green", plot_legend=legend),
         grid_columns=2,
         name="Plots",
     )

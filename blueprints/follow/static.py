@@ -74,13 +74,21 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
     out += [
         (TD_LASER, rr.Points2D.from_fields(radii=ui_radius(1.5), colors=LASER_RGB, draw_order=3.0)),
         (TD_SECTORS, rr.LineStrips2D.from_fields(radii=ui_radius(1.5), draw_order=2.0)),
-        (TD_CAMERAS, rr.LineStrips2D.from_fields(radii=ui_radius(1.0), draw_order=2.5)),
+        (  # labels on hover only: drawn, they pile up on the robot (the pan is a plot)
+            TD_CAMERAS,
+            rr.LineStrips2D.from_fields(radii=ui_radius(1.0), draw_order=2.5, show_labels=False),
+        ),
         (TD_COMMAND, rr.Arrows2D.from_fields(radii=ui_radius(2.5), draw_order=6.0)),
         (
             TD_TARGET,
             rr.Points2D.from_fields(radii=ui_radius(5.0), colors=ESTIMATE_RGB, draw_order=5.0),
         ),
-        (TD_TRUTH, rr.Points2D.from_fields(radii=ui_radius(4.0), colors=TRUTH_RGB, draw_order=4.5)),
+        (  # the truth's label on hover only: it sat on the estimate's (its distance is a plot)
+            TD_TRUTH,
+            rr.Points2D.from_fields(
+                radii=ui_radius(4.0), colors=TRUTH_RGB, draw_order=4.5, show_labels=False
+            ),
+        ),
     ]
     return out
 
