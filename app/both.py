@@ -14,6 +14,7 @@ import asyncio
 import time
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from tracklens.app.rerun_sink import RerunSink
@@ -111,15 +112,21 @@ async def merged(streams: dict[str, AsyncIterator], runs: BothRuns) -> AsyncIter
             task.cancel()
 
 
+def tracks_path(path: Path | None, pipeline: str) -> Path | None:
+    """Each pipeline's CSV of `--tracks-out PATH`: PATH's stem with `-ball` or `-follow`."""
+    return None if path is None else path.with_name(f"{path.stem}-{pipeline}{path.suffix}")
+
+
 def _one(args: argparse.Namespace, pipeline: str, scenario: str | None) -> argparse.Namespace:
-    """The arguments of one pipeline's own run, its outputs off (the shared ones are here)."""
+    """The arguments of one pipeline's own run, its Rerun outputs off (the shared ones are
+    here); its CSV named after it."""
     return argparse.Namespace(
         **{
             **vars(args),
             "pipeline": pipeline,
             "scenario": scenario,
             "no_rerun": True,
-            "tracks_out": None,
+            "tracks_out": tracks_path(args.tracks_out, pipeline),
             "serve": False,
             "spawn": False,
             "connect": None,
@@ -153,7 +160,7 @@ class BothSession:
         return f"{self.ball.spec} and {self.follow.spec}"
 
     async def execute(self) -> BothSummary:
-        from tracklens.app.session import close_outputs, finish_outputs
+        from tracklens.app.session import close_outputs, count_sink_losses, finish_outputs
 
         streams = {BALL: self.ball.messages, FOLLOW: self.follow.messages}
         start = time.perf_counter()
@@ -162,6 +169,8 @@ class BothSession:
         finally:
             finish_outputs(self.ball, self.runs.runs[BALL].summary.frames)
             finish_outputs(self.follow, self.runs.runs[FOLLOW].summary.frames)
+            if self.sink is not None:  # the shared sink's losses, in the ball's report
+                count_sink_losses(self.ball.checks.health, self.sink)
             close_outputs(None, self.sink)
         for part in (summary.ball, summary.follow):
             part.wall_s, part.interrupted = time.perf_counter() - start, summary.interrupted
@@ -181,6 +190,7 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
     from tracklens.app.follow_run import make_log_fn
     from tracklens.app.session import (
         ball_log_fn,
+        is_live,
         open_run_recording,
         prepare_ball_run,
         prepare_follow_run,
@@ -205,7 +215,8 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
             recording, follow_blueprint.SectorLayout(safety_m=safety), frames
         )
         logs = {BALL: ball_log_fn(frames), FOLLOW: make_log_fn(follow_run.layouts, frames)}
-        sink = RerunSink(recording, tagged_log_fn(logs))
+        live = is_live(args, ball.spec) or is_live(args, follow.spec)
+        sink = RerunSink(recording, tagged_log_fn(logs), lossless=not live)
         ball.ball_run.sink = TaggedSink(sink, BALL)
         follow_run.sink = TaggedSink(sink, FOLLOW)
     save = None if args.no_rerun else args.save

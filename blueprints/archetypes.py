@@ -11,6 +11,21 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 CLEAR = rr.Clear(recursive=False)
+NO_LEGEND = rrb.PlotLegend(visible=False)  # a small plot's legend covered a quarter of it
+
+
+def events_view(origin: str) -> rrb.TextLogView:
+    """The events table: frame, level and text; no entity-path column (there is one entity)."""
+    columns = [
+        rrb.components.TextLogColumn("EntityPath", visible=False),
+        rrb.components.TextLogColumn("LogLevel"),
+        rrb.components.TextLogColumn("Body"),
+    ]
+    return rrb.TextLogView(
+        origin=origin,
+        name="Events",
+        columns=rrb.archetypes.TextLogColumns(text_log_columns=columns),
+    )
 
 
 def ui_radius(points: float) -> float:
@@ -23,6 +38,25 @@ def encode_jpeg(image_bgr: np.ndarray, quality: int = 80) -> bytes:
     if not ok:
         raise ValueError("cv2.imencode failed on the camera frame")
     return buf.tobytes()
+
+
+def log_segmentation(rec: rr.RecordingStream, path: str, classes: np.ndarray | None) -> None:
+    """A class image logged as the patch around its non-zero pixels, placed by a translation.
+
+    A full 640x480 class image costs 300 KB a frame in the viewer's memory; the patch around
+    the ball or the region is a few KB. Nothing non-zero (or None): the entity is cleared."""
+    if classes is None:
+        rec.log(path, CLEAR)
+        return
+    x, y, w, h = cv2.boundingRect(np.asarray(classes, np.uint8))
+    if w == 0 or h == 0:
+        rec.log(path, CLEAR)
+        return
+    rec.log(
+        path,
+        rr.SegmentationImage(np.ascontiguousarray(classes[y : y + h, x : x + w])),
+        rr.Transform3D(translation=[float(x), float(y), 0.0]),
+    )
 
 
 def scalar_or_clear(rec: rr.RecordingStream, path: str, value: float | None) -> None:
