@@ -33,7 +33,7 @@ LEVEL = pinhole_from_sim(LEVEL_CAMERA)
 # In front of a wall there is no ground to learn a colour from, and the ground plane's size
 # prior of the default ACD would rate a lifted ball too big: it is off here.
 WALL_CONFIG = BallPipelineConfig(
-    background=("white",), acd=AcdConfig(background=("white",), radius_floor=1.0)
+    background=("white",), acd=AcdConfig(mode="rules", background=("white",), radius_floor=1.0)
 )
 FRAME_NS = 33_333_333
 
@@ -119,7 +119,7 @@ def test_a_ball_on_the_ground_fuses_both_ranges(distance: float) -> None:
     """The simulator's pitched camera: the ground and the radius agree; the fused range is
     surer than either and within 2 % of the truth."""
     still = render_still(distance, 8.0, ball_hue=110, clutter=False)
-    interval = detect_colour(still.image, AcdConfig(), PITCHED, R).interval
+    interval = detect_colour(still.image, AcdConfig(mode="rules"), PITCHED, R).interval
     det = detect_ball(still.image, interval, OdmConfig()).detection
     size = (det.radius_px, det.radius_sigma_px)
     located = locate_ball(PITCHED, det.u, det.v, R, 0.5, 0.01, size)

@@ -41,7 +41,7 @@ def _score(images, config: AcdConfig) -> dict[str, int]:
     assert all(len(r.boxes) == 1 for r in results)  # every image has exactly one ball
     hits = wrong = none = any_hit = even = 0
     for k, r in enumerate(results):
-        any_hit += any(point_in_box(c, r.boxes[0]) for c in r.candidates)
+        any_hit += any(point_in_box(c.centre, r.boxes[0]) for c in r.candidates)
         if r.chosen is None:
             none += 1
         elif point_in_box(r.chosen, r.boxes[0]):

@@ -22,7 +22,7 @@ R = 0.11
 PITCHED = pinhole_from_sim(DEFAULT_CAMERA)
 LEVEL = pinhole_from_sim(LEVEL_CAMERA)
 CONFIG = BallPipelineConfig(
-    background=("white",), acd=AcdConfig(background=("white",), radius_floor=1.0)
+    background=("white",), acd=AcdConfig(mode="rules", background=("white",), radius_floor=1.0)
 )
 FRAME_NS = 33_333_333
 
