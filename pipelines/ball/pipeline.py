@@ -263,7 +263,8 @@ class BallPipeline:
 
     def _locate(self, det: Detection) -> BallPosition | None:
         """The ball centre from the ground plane and the apparent radius (pipelines.ball.ranging),
-        with its covariance from pixel noise; None where neither ranges it or it is too far."""
+        with its covariance from pixel noise; None where neither ranges it. The radius is used
+        only from a whole ball (not cut by the border) large and sure enough to range by."""
         sigma_px = self.config.tracker.pixel_sigma
         clipped = self._clipped(det.u, det.v, det.radius_px)
         if clipped:
