@@ -130,19 +130,7 @@ def detect_colour(
             for c in candidates
         ]
     chosen = min(candidates, key=lambda c: c.score) if candidates else None
-    refined = None
-    if chosen is not None and not literal and config.refine_interval:
-        refined = refined_interval(frame.hsv, frame.foreground, chosen, config, scale)
-    fg01 = foreground01(frame, image_bgr.shape[:2])
-    return AcdResult(
-        mode=config.mode,
-        intervals=tables.intervals,
-        interval_scores=scores,
-        candidates=tuple(candidates),
-        chosen=chosen,
-        foreground=fg01,
-        refined=refined,
-    )
+    return _result(image_bgr, config, sweep, candidates, chosen, refine=not literal)
 
 
 def scored_blobs(
@@ -175,7 +163,7 @@ def _learned(
     the frame says "no ball" (chosen None)."""
     blobs = scored_blobs(image_bgr, config, sweep, scorer)
     meta = scorer.meta
-    tables, frame, scale, scores = sweep.tables, sweep.frame, sweep.scale, sweep.scores
+    tables, scores = sweep.tables, sweep.scores
     index = {iv: i for i, iv in enumerate(tables.intervals)}
     scores[:] = np.inf
     for c in blobs:
@@ -183,19 +171,35 @@ def _learned(
         scores[i] = min(scores[i], c.score)
     best = blobs[0] if blobs else None
     chosen = best if best is not None and best.confidence >= meta.threshold else None
+    return _result(
+        image_bgr, config, sweep, blobs[: config.max_candidates], chosen, True, meta.threshold
+    )
+
+
+def _result(
+    image_bgr: np.ndarray,
+    config: AcdConfig,
+    sweep: Sweep,
+    candidates: list[Candidate],
+    chosen: Candidate | None,
+    refine: bool,
+    threshold: float | None = None,
+) -> AcdResult:
+    """The AcdResult of a mode's choice: the chosen interval refined where the mode does."""
     refined = None
-    if chosen is not None and config.refine_interval:
-        refined = refined_interval(frame.hsv, frame.foreground, chosen, config, scale)
-    fg01 = foreground01(frame, image_bgr.shape[:2])
+    if chosen is not None and refine and config.refine_interval:
+        refined = refined_interval(
+            sweep.frame.hsv, sweep.frame.foreground, chosen, config, sweep.scale
+        )
     return AcdResult(
         mode=config.mode,
-        intervals=tables.intervals,
-        interval_scores=scores,
-        candidates=tuple(blobs[: config.max_candidates]),
+        intervals=sweep.tables.intervals,
+        interval_scores=sweep.scores,
+        candidates=tuple(candidates),
         chosen=chosen,
-        foreground=fg01,
+        foreground=foreground01(sweep.frame, image_bgr.shape[:2]),
         refined=refined,
-        threshold=meta.threshold,
+        threshold=threshold,
     )
 
 
