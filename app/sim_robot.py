@@ -114,7 +114,7 @@ async def serve(
     link.subscribe(codec.publications(), on_raw)
     link.announce("robot")
     link.watch("tracker", on_tracker)
-    start_wall, start_mono = time.time_ns(), time.monotonic()
+    start_wall, start_mono = 0, 0.0
     first: int | None = None
     frame_stamp, late = None, False
     with stop_on_signals() as stopped:
@@ -123,7 +123,8 @@ async def serve(
                 break
             if not isinstance(message, SENSOR_MESSAGES):
                 continue  # the simulator's truth stays in this process
-            first = message.stamp_ns if first is None else first
+            if first is None:  # the clock starts with the first message: after the set-up
+                first, start_wall, start_mono = message.stamp_ns, time.time_ns(), time.monotonic()
             offset_ns = message.stamp_ns - first
             delay = start_mono + offset_ns / 1e9 - time.monotonic()
             await asyncio.sleep(max(delay, 0.0))  # also runs the commands that arrived

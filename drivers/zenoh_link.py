@@ -29,6 +29,9 @@ from tracklens.drivers.ros2.types import COMPRESSED_IMAGE, IMAGE
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 ALIVE_PREFIX = "tracklens/alive"  # liveliness: tracklens/alive/<role>/<name>
 IMAGE_TYPES = (IMAGE, COMPRESSED_IMAGE)
+# zenoh retries a connection at 1, 2, 4, 4... s by default: a tracker started before its robot, or
+# a robot restarted, would wait up to 4 s for its camera. We retry every second at most.
+CONNECT_RETRY = {"period_init_ms": 250, "period_max_ms": 1000, "period_increase_factor": 2}
 
 
 class ZenohLinkError(Exception):
@@ -54,6 +57,7 @@ def session_config(
             config.insert_json5("mode", json.dumps(mode))
             config.insert_json5("scouting/multicast/enabled", "false")
             config.insert_json5("listen/endpoints", json.dumps(list(listen)))
+            config.insert_json5("connect/retry", json.dumps(CONNECT_RETRY))
         if connect or config_file is None:
             config.insert_json5("connect/endpoints", json.dumps(list(connect)))
     except zenoh.ZError as e:

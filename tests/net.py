@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import select
 import socket
 import subprocess
 import sys
@@ -32,3 +33,20 @@ def tracklens(*args: str, cwd: Path) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def wait_for_line(process: subprocess.Popen, text: str, timeout_s: float = 60.0) -> str:
+    """Read the child's standard error until a line holds `text` (it exited, or took too long:
+    an AssertionError with what it said)."""
+    end, seen = time.monotonic() + timeout_s, []
+    while time.monotonic() < end:
+        ready, _, _ = select.select([process.stderr], [], [], end - time.monotonic())
+        if not ready:
+            break
+        line = process.stderr.readline()
+        if not line:
+            raise AssertionError(f"exited ({process.wait()}) before '{text}': {''.join(seen)}")
+        seen.append(line)
+        if text in line:
+            return line
+    raise AssertionError(f"no '{text}' within {timeout_s} s: {''.join(seen)}")

@@ -17,7 +17,7 @@ from tracklens.drivers.messages import CameraFrame, VelocityCommand
 
 from bench.faults import Fault, FaultInjector
 from tests.ball_runs import ball_run
-from tests.net import free_endpoint, tracklens
+from tests.net import free_endpoint, tracklens, wait_for_line
 
 pytestmark = pytest.mark.slow  # processes over zenoh, killed and restarted
 
@@ -113,16 +113,18 @@ def test_the_zenoh_robot_killed_and_restarted_the_tracker_goes_on_and_resumes(tm
     endpoint = free_endpoint()
     robot_args = ("sim-robot", "--scenario", "exp1", "--listen", endpoint)
     robot = tracklens(*robot_args, cwd=tmp_path)
+    wait_for_line(robot, " on tcp/")  # its link is open: it renders and publishes from now on
     tracker = tracklens(
         "run", "--source", "zenoh", "--zenoh-connect", endpoint, "--no-rerun", cwd=tmp_path
     )
     try:
-        time.sleep(6.5)  # the robot starts, the ball moves from its 2 s on: the robot turns
+        time.sleep(6.5)  # the tracker starts, the ball moves from the robot's 2 s on: it turns
         robot.kill()  # no goodbye: its link just breaks
         robot.wait()
         time.sleep(1.0)
         robot = tracklens(*robot_args, cwd=tmp_path)
-        time.sleep(6.5)
+        wait_for_line(robot, " on tcp/")
+        time.sleep(5.0)
         tracker.send_signal(signal.SIGINT)
         out, err = tracker.communicate(timeout=30)
     finally:
