@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint format bench clean
+.PHONY: install run test test-fast lint typecheck format bench train clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,17 +13,40 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# mypy finds the tracklens package through a link, since this folder is the package itself
+MYPY_ROOT := $(VENV)/mypy
+TYPED := tracklens.pipelines tracklens.drivers tracklens.blueprints
+
+$(MYPY_ROOT)/tracklens: $(STAMP)
+	mkdir -p $(MYPY_ROOT)
+	ln -sfn ../.. $@
+
 run: $(STAMP)
 	$(BIN)/tracklens run --save tracklens.rrd
 
-test: $(STAMP)
+test: $(STAMP) typecheck
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q
 
+# the quick loop while working: lint, types and the tests not marked slow (under a minute)
+test-fast: $(STAMP) typecheck
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python -m pytest -q -m "not slow"
+
+# The learned ball scorer from ../shared/data (CPU, about 15 minutes on 2 cores): writes
+# pipelines/ball/acd/ballness.onnx and .json. CI never trains.
+train: $(STAMP)
+	$(BIN)/pip install --quiet -e '.[train]'
+	$(BIN)/tracklens train
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+
+typecheck: $(MYPY_ROOT)/tracklens
+	$(BIN)/mypy $(addprefix -p ,$(TYPED))
 
 format: $(STAMP)
 	$(BIN)/ruff format .
@@ -33,10 +56,12 @@ bench: $(STAMP)
 	$(BIN)/tracklens bench
 	$(BIN)/python -m bench.bench_ball
 	$(BIN)/python -m bench.bench_detect
+	$(BIN)/python -m bench.real_detect
 	$(BIN)/python -m bench.bench_sim
 	$(BIN)/python -m bench.bench_logging
 	$(BIN)/python -m bench.bench_video
 	$(BIN)/python -m bench.table1_range
+	$(BIN)/python -m bench.dim_light
 	$(BIN)/python -m bench.bench_follow
 	$(BIN)/python -m bench.bench_sim_indoor
 	$(BIN)/python -m bench.imm_vs_cv

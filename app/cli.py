@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import math
 import os
 import sys
@@ -14,6 +15,7 @@ from tracklens.app.errors import UserError
 from tracklens.app.output_paths import check_outputs
 
 DEFAULT_RRD = Path("tracklens.rrd")
+DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"  # where `rerun` listens by default
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -44,13 +46,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--config", type=Path, help="TOML: pipeline tuning ([ball], [ball.acd], ...)")
     run.add_argument(
-        "--save", type=Path, default=DEFAULT_RRD, help=f"write a .rrd (default {DEFAULT_RRD})"
+        "--save",
+        type=Path,
+        default=DEFAULT_RRD,
+        help=f"write a .rrd (default {DEFAULT_RRD}); `-` is standard output, as --stdout",
+    )
+    run.add_argument(
+        "--stdout",
+        action="store_true",
+        help="write the recording to standard output instead of a file: tracklens run --stdout |"
+        " rerun -  (the report goes to standard error)",
     )
     run.add_argument(
         "--connect",
         metavar="URL",
         action="append",
-        help="also stream to a Rerun viewer or server at URL (rerun+http://HOST:PORT/proxy)",
+        nargs="?",
+        const=DEFAULT_VIEWER_URL,
+        help="also stream to a Rerun viewer or server at URL (rerun+http://HOST:PORT/proxy;"
+        f" no URL: the local viewer's default, {DEFAULT_VIEWER_URL})",
+    )
+    run.add_argument(
+        "--headless",
+        action="store_true",
+        help="never open a viewer window (an error with --spawn); --serve still serves",
     )
     run.add_argument(
         "--serve",
@@ -131,6 +150,12 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--out", type=Path, required=True, help="the .mcap file to write")
     record.add_argument("--duration", type=float, help="stop after this many seconds")
     record.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
+    record.add_argument(
+        "--compression",
+        choices=["zstd", "lz4", "none"],
+        default="zstd",
+        help="MCAP chunk compression (default zstd, as rosbag2 offers)",
+    )
     record.add_argument("--config", type=Path, help="TOML: [ros] key style and topic names")
     _zenoh_arguments(record, connect=True)
 
@@ -157,6 +182,27 @@ def build_parser() -> argparse.ArgumentParser:
     images.add_argument(
         "--out", type=Path, default=Path("out/eval-images"), help="where images.json goes"
     )
+    video = commands.add_parser(
+        "eval-video", help="score the ball run on a video against per-frame labels"
+    )
+    video.add_argument("video", type=Path, help="a video file OpenCV reads")
+    video.add_argument(
+        "--labels", type=Path, required=True, help="CSV: frame,u,v,radius_px,visible"
+    )
+    video.add_argument("--camera-config", type=Path, help="the camera's TOML (as for run)")
+    video.add_argument("--config", type=Path, help="pipeline tuning TOML (as for run)")
+    video.add_argument(
+        "--out", type=Path, default=Path("out/eval-video"), help="where video.json goes"
+    )
+    train = commands.add_parser(
+        "train", help="train the learned ball scorer on ../shared/data (needs the train extra)"
+    )
+    train.add_argument(
+        "--data", type=Path, default=Path("../shared/data"), help="robocup_ml and ball_videos"
+    )
+    train.add_argument("--out", type=Path, help="the .onnx to write (default: the shipped one)")
+    train.add_argument("--folds", type=int, default=3, help="cross-day folds (default 3)")
+    train.add_argument("--epochs", type=int, default=16, help="epochs a network (default 16)")
     bench = commands.add_parser("bench", help="ms per frame per stage, against baselines")
     bench.add_argument("--frames", type=int, default=300, help="frames to time (default 300)")
     bench.add_argument("--scenario", default="exp3", help="ball scenario the frames come from")
@@ -201,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
             from tracklens.app.robot_commands import record_command
 
             return record_command(args)
-        if args.command in ("eval", "eval-images", "bench"):
+        if args.command in ("eval", "eval-images", "eval-video", "bench", "train"):
             from tracklens.app.eval.commands import run_command as run_eval_command
 
             return run_eval_command(args)
@@ -264,8 +310,6 @@ def check_viewing(args: argparse.Namespace) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from tracklens.app.session import prepare_ball_run, prepare_follow_run
-
     if args.frames is not None and args.frames <= 0:
         raise UserError(f"--frames must be positive, got {args.frames}")
     check_viewing(args)
@@ -274,7 +318,27 @@ def run_command(args: argparse.Namespace) -> int:
         raise UserError(f"--clock-tolerance-ms must be a finite number >= 0, got {tolerance}")
     if not 0 <= args.ball_hue <= 179:
         raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {args.ball_hue}")
+    from tracklens.app.options import STDOUT, check_options
+
+    warnings = check_options(args)
+    if args.save == STDOUT:
+        args.stdout = True
+    if args.stdout:
+        if sys.stdout.isatty():
+            raise UserError(
+                "--stdout writes a binary recording: pipe it, as in"
+                " `tracklens run --stdout | rerun -`, or use --save FILE.rrd"
+            )
+        args.save = None
+        with contextlib.redirect_stdout(sys.stderr):  # rerun owns file descriptor 1
+            return _run(args, warnings)
+    return _run(args, warnings)
+
+
+def _run(args: argparse.Namespace, warnings: list[str]) -> int:
     from tracklens.app import viewers
+    from tracklens.app.options import print_warnings
+    from tracklens.app.session import prepare_ball_run, prepare_follow_run
     from tracklens.app.viewing import linger
 
     try:
@@ -290,6 +354,7 @@ def run_command(args: argparse.Namespace) -> int:
             session = prepare_both_run(args)
         else:
             session = prepare_ball_run(args)
+        print_warnings(warnings)
         print(f"tracklens: running {session.spec} (Ctrl-C stops it)", flush=True)
         summary = asyncio.run(session.execute())
         session.report(summary)

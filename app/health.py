@@ -1,4 +1,5 @@
 """A run's health: each fault counted per stream and kind, told as it happens, summed at the end.
+With the faults, the ball tracker's refused track starts, by reason: why nothing tracked.
 
 Faults come from the sources' threads (a sample that does not decode, a device that times out),
 from the loop (an input check, a stale-input stop) and from the outputs (a disk error), so the
@@ -13,6 +14,10 @@ from __future__ import annotations
 import threading
 from collections import Counter
 from typing import Any
+
+# The stale watchdog's one limit: an input the robot steers by (odometry or the ball camera for the
+# ball run; a camera frame pair or the laser for the follower) older than this stops the robot.
+STALE_NS = 200_000_000
 
 # fault kinds (the text of the summary's lines)
 DECODE_ERROR = "decode error"
@@ -70,6 +75,8 @@ class Health:
         self.longest_stop_ns = 0  # longest time from an input going stale to its stop
         self.recoveries: Counter[str] = Counter()  # stream -> times it came back and resumed
         self.losses: dict[tuple[str, str], int] = {}  # (what, kind) -> count, set at the end
+        self.refusals: Counter[str] = Counter()  # reason -> frames whose detection started no track
+        self.refusal_streaks: Counter[str] = Counter()  # reason -> runs of such frames
 
     def fault(self, stream: str, kind: str, detail: str = "") -> str | None:
         """Count one fault; the text of its event when it is worth telling now, else None."""
@@ -100,6 +107,12 @@ class Health:
             with self._lock:
                 self.losses[(what, kind)] = int(count)
 
+    def refused_start(self, reason: str, new_streak: bool) -> None:
+        """A frame whose detection was refused as a track start (the ball pipeline says why)."""
+        with self._lock:
+            self.refusals[reason] += 1
+            self.refusal_streaks[reason] += new_streak
+
     def total_faults(self) -> int:
         with self._lock:
             return sum(self.faults.values())
@@ -116,12 +129,18 @@ class Health:
             recoveries = sorted(self.recoveries.items())
             losses = sorted(self.losses.items())
             longest = self.longest_stop_ns
+            refusals = sorted(self.refusals.items())
+            streaks = dict(self.refusal_streaks)
         out = [f"{n} x {kind} on {stream}" for (stream, kind), n in faults]
         out += [f"{n} x stopped: {stream} went stale" for stream, n in stops]
         if stops:
             out.append(f"longest from an input going stale to the stop: {longest / 1e6:.0f} ms")
         out += [f"{n} x recovered: {stream} came back" for stream, n in recoveries]
         out += [f"{n} x {kind}: {what}" for (what, kind), n in losses]
+        out += [
+            f"{n} x track start refused: {reason} (in {streaks[reason]} streaks)"
+            for reason, n in refusals
+        ]
         return out
 
     def log_to(self, sink: Any, frame: int, stamp_ns: int) -> None:
@@ -132,6 +151,8 @@ class Health:
 
     def print_to(self, out: Any, prefix: str = "tracklens: ") -> None:
         lines = self.lines()
-        print(f"{prefix}health: {'no faults' if not lines else f'{len(lines)} lines'}", file=out)
+        n = len(lines)
+        told = "no faults" if not n else f"{n} {'entry' if n == 1 else 'entries'} to check"
+        print(f"{prefix}health: {told}", file=out)
         for line in lines:
             print(f"{prefix}  {line}", file=out)

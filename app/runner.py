@@ -19,8 +19,9 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 
 import numpy as np
-from tracklens.app.health import Health
+from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
+from tracklens.app.readings import odometry_reading
 from tracklens.app.rerun_sink import RerunSink
 from tracklens.app.signals import stop_on_signals
 from tracklens.app.tracks_csv import TracksWriter
@@ -30,9 +31,6 @@ from tracklens.drivers.sim import BallTruth
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
-from tracklens.pipelines.odometry import OdometryReading
-
-STALE_NS = 200_000_000  # odometry or camera older than this is stale: the robot stops
 
 
 class SourceError(Exception):
@@ -52,6 +50,7 @@ class RunSummary:
     commands: int = 0
     turning: int = 0  # commands with a non-zero turn
     stops: int = 0  # times the robot was stopped (once per reason)
+    ranges: Counter = field(default_factory=Counter)  # range source -> frames measured with it
     events: list[str] = field(default_factory=list)
 
     def ms_per_frame(self) -> float:
@@ -108,17 +107,7 @@ class BallRun:
             self._event(message.stamp_ns, message.text, message.level)
         elif isinstance(message, Odometry):
             self._odometry_ns = message.stamp_ns
-            self.pipeline.on_odometry(
-                OdometryReading(
-                    message.stamp_ns,
-                    message.x,
-                    message.y,
-                    message.theta,
-                    message.vx,
-                    message.vy,
-                    message.omega,
-                )
-            )
+            self.pipeline.on_odometry(odometry_reading(message))
         elif isinstance(message, CameraFrame):
             self._on_frame(message)
         elif (
@@ -224,6 +213,10 @@ class BallRun:
             self.summary.detections += 1
         if result.hue is not None:
             self.summary.hue = str(result.hue)
+        if result.range_source is not None:
+            self.summary.ranges[result.range_source.value] += 1
+        if result.refusal is not None:
+            self.health.refused_start(str(result.refusal.reason), result.refusal.streak == 1)
         self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
         self._pending = _Pending(result, message.image)
         self._frame_ns = message.stamp_ns

@@ -28,7 +28,7 @@ from tracklens.app.health import Health
 from tracklens.app.progress import Progress, counted
 from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.app.runner import BallRun, RunSummary, SourceError, run
-from tracklens.app.sources import SourceSpec, pinhole_from_sim, replay
+from tracklens.app.sources import SourceKind, SourceSpec, pinhole_from_sim, replay
 from tracklens.app.time_sanity import for_source
 from tracklens.app.tracks_csv import TracksWriter
 from tracklens.app.viewing import config_properties, report_drops, start_viewers
@@ -59,14 +59,16 @@ class BallSession:
         except SourceError as e:
             raise UserError(str(e)) from None
         finally:
-            _finish_outputs(self, self.ball_run.summary.frames)
+            finish_outputs(self, self.ball_run.summary.frames)
 
     def report(self, summary: RunSummary) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
+        ranges = ", ".join(f"{n} {s}" for s, n in summary.ranges.most_common())
         print(
             f"tracklens: {summary.frames} frames from {self.spec} in {summary.wall_s:.1f} s "
             f"(pipeline {summary.ms_per_frame():.2f} ms/frame); {summary.detections} detections; "
             f"{states or 'no frames'}; colour {summary.hue or 'not found'}"
+            + (f"; ranged from {ranges}" if ranges else "")
         )
         if summary.skipped_frames:
             print(f"tracklens: {summary.skipped_frames} frames skipped (wrong size)")
@@ -85,6 +87,8 @@ def _report_outputs(
     written and how the run ended."""
     _report_live(live)
     report_drops(sink)
+    if sink is not None:
+        count_viewer_losses(health, sink)
     health.print_to(sys.stdout)
     if summary.interrupted:
         print(f"tracklens: stopped by {summary.interrupted}; outputs closed cleanly")
@@ -103,7 +107,34 @@ def _report_live(live: Any) -> None:
     print(f"tracklens: heard {heard}; dropped (newest frame wins) {dropped}")
 
 
-def _finish_outputs(session: Any, frames: int) -> None:
+def is_live(args: argparse.Namespace, spec: SourceSpec) -> bool:
+    """A robot, local devices, or a replay paced by --realtime: newest frame wins. Anything else
+    (a file, a recording, the simulator unpaced) has no deadline, and its outputs lose nothing."""
+    return spec.kind in ("zenoh", "devices") or bool(getattr(args, "realtime", False))
+
+
+SINK_DRAIN_S = 10.0  # how long the end of a run waits for the logging thread to catch up
+
+
+def count_sink_losses(health: Health, sink: Any) -> None:
+    """The sink's and each viewer's drops into the health summary, once the sink has drained
+    (so the summary, the sink's closing line and the printed report give the same numbers)."""
+    sink.wait_idle(SINK_DRAIN_S)
+    health.loss("rerun", "log items dropped: the logging thread fell behind", sink.dropped)
+    health.loss("rerun", "log items that failed", sink.errors)
+    count_viewer_losses(health, sink)
+
+
+def count_viewer_losses(health: Health, sink: Any) -> None:
+    """Each viewer's drops so far (again after the close: a viewer that never connected drops
+    what was still queued for it then, and the printed summary says so)."""
+    for link in getattr(sink.recording, "links", []):
+        health.loss(
+            f"viewer {link.url}", "items dropped: the viewer was away or fell behind", link.dropped
+        )
+
+
+def finish_outputs(session: Any, frames: int) -> None:
     """Count what the queues and outputs lost, log the health summary, close every output."""
     health, sink, tracks, live = session.checks.health, session.sink, session.tracks, session.live
     if live is not None and live.inbox is not None:
@@ -114,11 +145,9 @@ def _finish_outputs(session: Any, frames: int) -> None:
     if tracks is not None:
         health.loss(str(tracks.path), "CSV rows lost", tracks.rows_lost)
     if sink is not None:
-        health.loss("rerun", "log items dropped (the viewer or the file fell behind)", sink.dropped)
-        health.loss("rerun", "log items that failed", sink.errors)
-        health.loss("rerun", "items a viewer missed", getattr(sink, "viewer_dropped", 0))
+        count_sink_losses(health, sink)
         health.log_to(sink, max(frames - 1, 0), session.checks.newest_ns)
-    _close_outputs(tracks, sink, live)
+    close_outputs(tracks, sink, live)
     if sink is not None and sink.complete is False:
         where = session.save or "the Rerun outputs"
         health.fault(
@@ -149,7 +178,7 @@ def _world_for(
         return load_world(args.camera_config)
     if sim is not None:
         return WorldConfig(pinhole_from_sim(sim.camera), sim.ball_radius_m)
-    if spec.kind in ("zenoh", "mcap", "devices"):
+    if spec.kind in (SourceKind.ZENOH, SourceKind.MCAP, SourceKind.DEVICES):
         print(
             f"tracklens: note: {spec} with the simulator's camera (0.80 m, pitched 40 degrees);"
             " pass --camera-config FILE.toml for a real robot's",
@@ -167,7 +196,7 @@ def _ros_streams(
 ) -> tuple[Any, Any, Any]:
     """For a zenoh, recorded or local-device source: (messages, the live source, the command
     port). `camera_sizes` (camera id -> configured width, height) bound the images decoded."""
-    if spec.kind == "devices":
+    if spec.kind == SourceKind.DEVICES:
         from tracklens.app.devices_io import BaseCommands, DeviceSource
         from tracklens.drivers.devices import parse_device_spec
 
@@ -193,7 +222,7 @@ def _ros_streams(
         ros = dataclasses.replace(ros, namespace=args.robot)
     limits = {c: ImageLimits.for_camera(w, h) for c, (w, h) in (camera_sizes or {}).items()}
     codec = Ros2Codec(ros.topics, image_limits=limits)
-    if spec.kind == "mcap":
+    if spec.kind == SourceKind.MCAP:
         path = Path(spec.target)
         summary = check_recording(path)
         progress = Progress(f"replaying {path}", total=summary["message_count"])
@@ -210,7 +239,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     try:
         spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_SCENARIO)
         sim = stream = messages = live = commands = None
-        if spec.kind == "sim":
+        if spec.kind == SourceKind.SIM:
             sim = BallSimulator(
                 spec.target,
                 ball_hue=args.ball_hue,
@@ -219,7 +248,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
                 seed=args.seed,
             )
             stream = sim.stream()
-        elif spec.kind == "video":
+        elif spec.kind == SourceKind.VIDEO:
             stream = VideoFileSource(Path(spec.target)).frames()
         world = _world_for(args, spec, sim)
         unknown = [c for c in world.background if c not in BACKGROUND_COLOURS]
@@ -241,17 +270,17 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     sink = None
     save = None if args.no_rerun else args.save
     blueprint = ball_blueprint.blueprint() if team is None else team.blueprint()
-    recording = _open_recording(
+    recording = open_run_recording(
         args, spec, blueprint, {"ball_hue": str(args.ball_hue) if sim else ""}
     )
     if recording is not None:
         frames = FrameLogger(args.video)
         ball_blueprint.log_static(recording, world.camera, frames)
-        log = _ball_log_fn(frames)
+        log = ball_log_fn(frames)
         if team is not None:
             team.log_static(recording)
             log = team.log_fn(log)
-        sink = RerunSink(recording, log)
+        sink = RerunSink(recording, log, lossless=not is_live(args, spec))
     tracks = None
     if args.tracks_out:
         tracks = TracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))
@@ -269,7 +298,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     return BallSession(spec, checked(messages, checks), ball_run, sink, tracks, save, live, checks)
 
 
-def _close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> None:
+def close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> None:
     """Close the CSV, the recording (its footer) and the zenoh link, however the run ended."""
     if live is not None:
         live.close()
@@ -279,7 +308,7 @@ def _close_outputs(tracks: Any, sink: RerunSink | None, live: Any = None) -> Non
         sink.close()
 
 
-def _open_recording(
+def open_run_recording(
     args: argparse.Namespace, spec: SourceSpec, blueprint: Any, properties: dict[str, str]
 ) -> Any:
     """The run's Rerun recording (None with --no-rerun), with the properties every run carries.
@@ -304,13 +333,14 @@ def _open_outputs(
     return open_recording(
         APPLICATION_ID,
         save=args.save,
+        stdout=getattr(args, "stdout", False),
         connect=connect,
         blueprint=blueprint,
         properties={
             "tracklens_version": __version__,
             "pipeline": args.pipeline,
             "source": str(spec),
-            "scenario": spec.target if spec.kind == "sim" else "",
+            "scenario": spec.target if spec.kind == SourceKind.SIM else "",
             "seed": str(args.seed),
             "video": args.video,
             **config_properties(args.config, "config"),
@@ -321,7 +351,9 @@ def _open_outputs(
     )
 
 
-def _ball_log_fn(frames: FrameLogger) -> Any:
+def ball_log_fn(frames: FrameLogger) -> Any:
+    """The sink's log function for the ball run's items (the ball run's and `both`'s)."""
+
     def log(recording, item) -> None:
         result, image, truth, turn_rate = item
         ball_blueprint.log_frame(
@@ -353,7 +385,7 @@ class FollowSession:
         try:
             return await run(self.follow_run, self.messages)
         finally:
-            _finish_outputs(self, self.follow_run.summary.frames)
+            finish_outputs(self, self.follow_run.summary.frames)
 
     def report(self, summary: Any) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
@@ -381,7 +413,7 @@ def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]
 def follow_defaults(info: Any) -> dict[str, Any]:
     """The FollowConfig values a run takes from the app and the scenario (its ScenarioInfo):
     the stale limits, and the target's colour where the scenario makes it known."""
-    from tracklens.app.follow_run import STALE_NS
+    from tracklens.app.health import STALE_NS
 
     timeout_s = STALE_NS / 1e9
     defaults: dict[str, Any] = {"laser_timeout_s": timeout_s, "camera_timeout_s": timeout_s}
@@ -415,9 +447,11 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_FOLLOW_SCENARIO)
     except ValueError as e:
         raise UserError(str(e)) from None
-    if spec.kind in ("video", "devices"):
+    if spec.kind in (SourceKind.VIDEO, SourceKind.DEVICES):
         raise UserError("--pipeline follow needs two pan/tilt cameras: sim, zenoh or mcap:PATH")
-    scenario = spec.target if spec.kind == "sim" else args.scenario or DEFAULT_FOLLOW_SCENARIO
+    scenario = (
+        spec.target if spec.kind == SourceKind.SIM else args.scenario or DEFAULT_FOLLOW_SCENARIO
+    )
     if scenario not in FOLLOW_SCENARIOS:
         known = ", ".join(FOLLOW_SCENARIOS)
         raise UserError(f"unknown follow scenario '{scenario}' (known: {known})")
@@ -433,7 +467,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         config = load_follow_config(args.config, defaults)
         messages = live = None
         commands: Any = sim
-        if spec.kind != "sim":
+        if spec.kind != SourceKind.SIM:
             sizes = {c.camera_id: (c.width, c.height) for c in sim.cameras}
             messages, live, commands = _ros_streams(args, spec, health, sizes)
     except ConfigError as e:
@@ -443,7 +477,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
 
     sink = None
     save = None if args.no_rerun else args.save
-    recording = _open_recording(
+    recording = open_run_recording(
         args,
         spec,
         follow_blueprint.blueprint(),
@@ -458,7 +492,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         follow_blueprint.log_static(
             recording, follow_blueprint.SectorLayout(safety_m=config.laser.safety_m), frames
         )
-        sink = RerunSink(recording, make_log_fn(layouts, frames))
+        sink = RerunSink(recording, make_log_fn(layouts, frames), lossless=not is_live(args, spec))
     tracks = None
     if args.tracks_out:
         tracks = FollowTracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))

@@ -15,7 +15,6 @@ from tracklens.app import health as h
 from tracklens.app.checks import InputChecks
 from tracklens.app.cli import main
 from tracklens.app.disk_guard import GuardedFile
-from tracklens.app.faults import Fault, FaultInjector
 from tracklens.app.health import Health, decode_fault_kind
 from tracklens.app.live import LinkEvent
 from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
@@ -24,6 +23,7 @@ from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import IMAGE, TYPESTORE
 
+from bench.faults import Fault, FaultInjector
 from tests.rrd import Recording
 
 
@@ -59,9 +59,10 @@ def test_the_summary_has_a_line_per_stream_and_kind_and_the_longest_stop():
     ]
     out = io.StringIO()
     health.print_to(out)
-    assert out.getvalue().splitlines()[0] == "tracklens: health: 5 lines"
+    assert out.getvalue().splitlines()[0] == "tracklens: health: 5 entries to check"
 
 
+@pytest.mark.slow
 def test_a_run_prints_its_health_and_logs_it_to_rerun(tmp_path, capsys):
     save = tmp_path / "r.rrd"
     assert main(["run", "--frames", "20", "--save", str(save)]) == 0

@@ -21,21 +21,16 @@ from tracklens.app.eval.metrics import point_in_box
 from tracklens.pipelines.ball.acd import AcdConfig, consensus, detect_colour
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
-ROBOCUP = DATA / "robocup_ml" / "20230709" / "r5"
-BALL2 = DATA / "ball_videos" / "ball2.mp4"
+pytestmark = pytest.mark.slow  # the detectors over the shared real recordings
+
+ROBOCUP = "robocup_ml/20230709/r5"
+BALL2 = "ball_videos/ball2.mp4"
 LABELS = Path(__file__).resolve().parent / "fixtures" / "ball2_labels.csv"
 
 
-def _need(path: Path) -> None:
-    if not path.exists():
-        pytest.skip(f"real data not available: {path} is absent (../shared/data beside the repo)")
-
-
 @pytest.fixture(scope="module")
-def robocup():
-    _need(ROBOCUP)
-    images = find_labelled_images(ROBOCUP)
+def robocup(shared_data):
+    images = find_labelled_images(shared_data(ROBOCUP))
     assert len(images) == 75
     return images
 
@@ -46,7 +41,7 @@ def _score(images, config: AcdConfig) -> dict[str, int]:
     assert all(len(r.boxes) == 1 for r in results)  # every image has exactly one ball
     hits = wrong = none = any_hit = even = 0
     for k, r in enumerate(results):
-        any_hit += any(point_in_box(c, r.boxes[0]) for c in r.candidates)
+        any_hit += any(point_in_box(c.centre, r.boxes[0]) for c in r.candidates)
         if r.chosen is None:
             none += 1
         elif point_in_box(r.chosen, r.boxes[0]):
@@ -73,7 +68,7 @@ def test_robocup_default_beats_literal(robocup) -> None:
     (The default's candidates are only the blobs it had to score, see `pipelines.ball.acd`.)"""
     n = len(robocup)
     literal = _score(robocup, AcdConfig(mode="literal"))
-    default = _score(robocup, AcdConfig())
+    default = _score(robocup, AcdConfig(mode="rules"))
     for name, s in (("literal", literal), ("default", default)):
         print(
             f"\nrobocup r5 ACD {name}: chosen in the ball box {s['hits']}/{n}, "
@@ -93,8 +88,8 @@ def _labels() -> list[dict[str, str]]:
     return list(csv.DictReader(lines))
 
 
-def _ball2_frames(indices: set[int]) -> dict[int, np.ndarray]:
-    cap = cv2.VideoCapture(str(BALL2))
+def _ball2_frames(video: Path, indices: set[int]) -> dict[int, np.ndarray]:
+    cap = cv2.VideoCapture(str(video))
     frames, i = {}, 0
     try:
         while len(frames) < len(indices):
@@ -125,13 +120,12 @@ def test_ball2_labels_are_well_formed() -> None:
 ACD_FRAMES = (0, 60, 120, 180, 240)  # frame 0 has no ball: agreement over frames copes
 
 
-def test_ball2_found_within_its_radius() -> None:
-    _need(BALL2)
+def test_ball2_found_within_its_radius(shared_data) -> None:
     rows = _labels()
-    frames = _ball2_frames({int(r["frame"]) for r in rows} | set(ACD_FRAMES))
+    frames = _ball2_frames(shared_data(BALL2), {int(r["frame"]) for r in rows} | set(ACD_FRAMES))
     assert len(frames) == len({int(r["frame"]) for r in rows} | set(ACD_FRAMES))
     background = ("white",)
-    acd = AcdConfig(background=background)
+    acd = AcdConfig(mode="rules", background=background)
     results = [detect_colour(frames[k], acd) for k in ACD_FRAMES]
     interval = consensus(results)
     print(f"\nball2 ACD per frame: {[str(r.interval) for r in results]} -> {interval}")

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import rerun as rr
-from tracklens.blueprints.archetypes import CLEAR, scalar_or_clear
+from tracklens.blueprints.archetypes import CLEAR, log_segmentation, scalar_or_clear
 from tracklens.blueprints.ball.paths import (
     ACD_CHOSEN,
     ACD_SCORES,
@@ -49,6 +49,7 @@ from tracklens.blueprints.common import (
     topdown,
 )
 from tracklens.blueprints.video import FrameLogger
+from tracklens.pipelines.ball.acd import Candidate
 from tracklens.pipelines.ball.result import IMM_MODELS, BallFrameResult, TrackState
 
 
@@ -92,6 +93,13 @@ def mask_classes(result: BallFrameResult) -> np.ndarray | None:
     return fg if ball is None else cv2.max(fg, ball)
 
 
+def candidate_label(c: Candidate) -> str:
+    """A candidate's label: its P(ball) where the learned scorer gave one, else its score."""
+    if not math.isnan(c.confidence):
+        return f"P(ball) {c.confidence:.2f}, hue {c.interval}, r {c.radius:.0f}px"
+    return f"hue {c.interval}: err {c.relative_error:.3f}, score {c.score:.3f}, r {c.radius:.0f}px"
+
+
 def _log_camera(
     rec: rr.RecordingStream,
     result: BallFrameResult,
@@ -100,8 +108,7 @@ def _log_camera(
     frames: FrameLogger,
 ) -> None:
     frames.log(rec, IMAGE, image_bgr)
-    cls = mask_classes(result)
-    rec.log(MASK, CLEAR if cls is None else rr.SegmentationImage(cls))
+    log_segmentation(rec, MASK, mask_classes(result))
 
     acd = result.acd
     if acd is None or not acd.candidates:
@@ -109,10 +116,7 @@ def _log_camera(
         rec.log(ENCLOSING, CLEAR)
     else:
         colors = np.array([hue_rgb(c.interval.centre) for c in acd.candidates], dtype=np.uint8)
-        labels = [
-            f"hue {c.interval}: err {c.relative_error:.3f}, score {c.score:.3f}, r {c.radius:.0f}px"
-            for c in acd.candidates
-        ]
+        labels = [candidate_label(c) for c in acd.candidates]
         rec.log(
             CONTOURS,
             rr.LineStrips2D(
@@ -131,7 +135,7 @@ def _log_camera(
             ),
         )
     chosen = None if acd is None else acd.chosen
-    if chosen is None:
+    if acd is None or chosen is None:
         rec.log(CHOSEN, CLEAR)
     else:
         rec.log(
@@ -139,8 +143,7 @@ def _log_camera(
             rr.Ellipses2D(
                 centers=[chosen.centre],
                 half_sizes=[(chosen.radius, chosen.radius)],
-                labels=f"ACD chosen: hue {chosen.interval}, err {chosen.relative_error:.3f} "
-                f"({acd.mode})",
+                labels=f"ACD chosen: {candidate_label(chosen)} ({acd.mode})",
             ),
             rr.LineStrips2D([closed(chosen.contour)]),
         )
@@ -154,7 +157,8 @@ def _log_camera(
             DETECTION,
             rr.Points2D(
                 [(det.u, det.v)],
-                labels=f"ball {hue}({det.u:.0f}, {det.v:.0f}) r {det.radius_px:.0f}px",
+                labels=f"ball {hue}({det.u:.0f}, {det.v:.0f}) r {det.radius_px:.0f}px"
+                + range_label(result),
             ),
             rr.Ellipses2D(centers=[(det.u, det.v)], half_sizes=[(det.radius_px, det.radius_px)]),
             rr.LineStrips2D([closed(det.contour)]),
@@ -172,6 +176,15 @@ def _log_camera(
                 labels=f"truth (visible {truth.visible_fraction:.0%})",
             ),
         )
+
+
+def range_label(result: BallFrameResult) -> str:
+    """How the detection was ranged (and its height off the ground), or why it started no track."""
+    if result.refusal is not None:
+        return f", no track: {result.refusal.reason}"
+    if result.range_source is None:
+        return ""
+    return f", range from {result.range_source}, z {result.ball_height_m:.2f} m"
 
 
 def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
@@ -259,7 +272,11 @@ def _log_topdown_and_plots(
         rec.log(
             TD_COVARIANCE,
             rr.LineStrips2D(
-                [topdown(covariance_ellipse((px, py), np.asarray(track.P)[:2, :2], N_SIGMA))],
+                [
+                    topdown(
+                        covariance_ellipse(np.array([px, py]), np.asarray(track.P)[:2, :2], N_SIGMA)
+                    )
+                ],
                 colors=rgb,
             ),
         )
@@ -292,7 +309,7 @@ def _log_topdown_and_plots(
         scalar_or_clear(rec, f"{MODEL_PROBABILITY}/{model}", probabilities.get(model))
 
 
-def event_level(text: str) -> str:
+def event_level(text: str) -> rr.TextLogLevel:
     """TextLog level of a pipeline event: losing the ball is a warning, the rest is info."""
     return rr.TextLogLevel.WARN if "lost" in text.lower() else rr.TextLogLevel.INFO
 
