@@ -12,13 +12,12 @@ import asyncio
 import threading
 import time
 from collections.abc import AsyncIterator, Callable
-from pathlib import Path
 from typing import Any
 
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
 from tracklens.app.live import LiveInbox
-from tracklens.drivers.camera import CameraDevice, CameraOpenError, CameraReadError
+from tracklens.drivers.camera import CameraDevice, CameraEnded, CameraOpenError, CameraReadError
 from tracklens.drivers.devices import DeviceSpec
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.serial.base import BaseLink, BaseProtocolError
@@ -61,7 +60,7 @@ class DeviceSource:
                     c.url, camera_id=camera_id, width=c.width, height=c.height, fps=c.fps
                 )
                 read = camera.read
-                if Path(c.url).is_file():  # a video file stands in for a camera: at its rate
+                if camera.is_file:  # a video file stands in for a camera: at its rate
                     read = _paced(camera.read, c.fps or FILE_FPS)
                 self._add(str(c), read, camera.close)
             if spec.laser is not None:
@@ -97,6 +96,10 @@ class DeviceSource:
         while self._running.is_set():
             try:
                 inbox.push(read())
+            except CameraEnded as e:  # a file's end is the run's end, as a recording's is
+                inbox.event(str(e))
+                inbox.close()
+                return
             except DEVICE_FAULTS as e:
                 if not self._running.is_set():
                     return

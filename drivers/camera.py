@@ -21,7 +21,11 @@ class CameraOpenError(Exception):
 
 
 class CameraReadError(Exception):
-    """A frame could not be grabbed (the camera was unplugged, or a file ended)."""
+    """A frame could not be grabbed (the camera was unplugged, or a frame was corrupt)."""
+
+
+class CameraEnded(CameraReadError):
+    """A video file standing in for a camera has no more frames: its source ends."""
 
 
 def _device_path(spec: str) -> Path | None:
@@ -48,6 +52,7 @@ class CameraDevice:
         self.camera_id = camera_id
         self._clock = clock
         path = _device_path(spec)
+        self.is_file = path is not None and path.is_file()
         if path is not None and not path.exists():
             kind = "no such device" if str(path).startswith("/dev/") else "no such device or file"
             raise CameraOpenError(f"camera {spec}: {kind} ({path})")
@@ -77,7 +82,9 @@ class CameraDevice:
     def read(self) -> CameraFrame:
         """The next frame (BGR), stamped when the grab returned."""
         if not self._capture.grab():
-            raise CameraReadError(f"camera {self.spec}: no frame (unplugged, or the file ended)")
+            if self.is_file:
+                raise CameraEnded(f"camera {self.spec}: the video file ended")
+            raise CameraReadError(f"camera {self.spec}: no frame (unplugged?)")
         stamp_ns = self._clock()
         ok, image = self._capture.retrieve()
         if not ok or image is None:

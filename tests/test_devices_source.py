@@ -46,14 +46,15 @@ def test_camera_laser_and_base_drive_a_run_and_the_base_gets_its_commands(tmp_pa
         source = f"camera:{video}+laser:{laser.path}+base:{base_port.path}"
         command = [sys.executable, "-m", "tracklens.app.cli", "run", "--source", source]
         run = subprocess.run(
-            [*command, "--frames", "40", "--no-rerun"],
+            [*command, "--no-rerun"],  # the video file's end is the run's
             cwd=tmp_path,
             capture_output=True,
             text=True,
             timeout=120,
         )
     assert run.returncode == 0, run.stderr
-    assert f"40 frames from {source}" in run.stdout, run.stdout
+    frames = int(run.stdout.split(f" frames from {source}")[0].rsplit(" ", 1)[-1])
+    assert frames >= 40, run.stdout  # of its 60 (a loaded machine drops some: the newest wins)
     assert "velocity commands sent" in run.stdout
     assert "LaserScan" in run.stdout and "Odometry" in run.stdout  # heard from both ports
     assert "garbled base line on base:" in run.stdout  # counted, and the run went on
