@@ -8,7 +8,10 @@ from collections.abc import Callable
 class DeviceClock:
     """Maps a device's wrapping millisecond counter to host nanoseconds.
 
-    The offset is fixed at the first sample: host time then minus device time. Later stamps
+    The offset is host time minus device time at the sample read soonest after it was made:
+    the smallest seen so far. A line waits in the port's buffer before it is read (the first
+    ones most, queued up before the port was opened), never less than no time, so the smallest
+    offset is the truest, and a stamp never lands after the moment its line was read. Stamps
     follow the device's own counter (unwrapped modulo ``wrap_ms``), so jitter in when the host
     reads a line does not move them. Drift between the two clocks is not corrected.
     """
@@ -22,7 +25,6 @@ class DeviceClock:
 
     def to_host_ns(self, device_ms: int) -> int:
         if self._offset_ns is None:
-            self._offset_ns = self._clock() - device_ms * 1_000_000
             self._unwrapped_ms = device_ms
         else:
             step = (device_ms - self._last_ms) % self._wrap_ms
@@ -30,4 +32,7 @@ class DeviceClock:
                 step -= self._wrap_ms
             self._unwrapped_ms += step
         self._last_ms = device_ms
+        offset_ns = self._clock() - self._unwrapped_ms * 1_000_000
+        if self._offset_ns is None or offset_ns < self._offset_ns:
+            self._offset_ns = offset_ns
         return self._offset_ns + self._unwrapped_ms * 1_000_000

@@ -1,0 +1,34 @@
+"""A device's millisecond counter on the host clock: the soonest-read sample sets the offset."""
+
+from __future__ import annotations
+
+from tracklens.drivers.serial.clock import DeviceClock
+
+
+class Host:
+    def __init__(self) -> None:
+        self.now_ns = 0
+
+    def __call__(self) -> int:
+        return self.now_ns
+
+
+def test_lines_queued_before_the_port_opened_do_not_stamp_later_ones_in_the_future():
+    host = Host()
+    clock = DeviceClock(host, wrap_ms=1 << 24)
+    host.now_ns = 3_000_000_000  # the first line was made at device 0 ms, read 3 s later
+    assert clock.to_host_ns(0) == 3_000_000_000
+    host.now_ns = 3_001_000_000  # the backlog is drained: device 2990 ms, read at once
+    assert clock.to_host_ns(2990) == 3_001_000_000  # not 3 s in the future, as at first
+    host.now_ns = 3_020_000_000  # read 4 ms late: the offset stays, the device's counter rules
+    assert clock.to_host_ns(3005) == 3_016_000_000
+
+
+def test_the_counter_wraps_and_steps_back_a_little():
+    host = Host()
+    clock = DeviceClock(host, wrap_ms=1000)
+    host.now_ns = 10_000_000_000
+    first = clock.to_host_ns(990)
+    host.now_ns += 20_000_000
+    assert clock.to_host_ns(10) - first == 20_000_000  # 990 -> 1010 across the wrap
+    assert clock.to_host_ns(5) - first == 15_000_000  # a sample a little older
