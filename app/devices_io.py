@@ -17,7 +17,12 @@ from typing import Any
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
 from tracklens.app.live import LiveInbox
-from tracklens.drivers.camera import CameraDevice, CameraEnded, CameraOpenError, CameraReadError
+from tracklens.drivers.camera import (
+    CameraDevice,
+    CameraEndedError,
+    CameraOpenError,
+    CameraReadError,
+)
 from tracklens.drivers.devices import DeviceSpec
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.serial.base import BaseLink, BaseProtocolError
@@ -96,7 +101,7 @@ class DeviceSource:
         while self._running.is_set():
             try:
                 inbox.push(read())
-            except CameraEnded as e:  # a file's end is the run's end, as a recording's is
+            except CameraEndedError as e:  # a file's end is the run's end, as a recording's is
                 inbox.event(str(e))
                 inbox.close()
                 return

@@ -24,7 +24,7 @@ class CameraReadError(Exception):
     """A frame could not be grabbed (the camera was unplugged, or a frame was corrupt)."""
 
 
-class CameraEnded(CameraReadError):
+class CameraEndedError(CameraReadError):
     """A video file standing in for a camera has no more frames: its source ends."""
 
 
@@ -83,7 +83,7 @@ class CameraDevice:
         """The next frame (BGR), stamped when the grab returned."""
         if not self._capture.grab():
             if self.is_file:
-                raise CameraEnded(f"camera {self.spec}: the video file ended")
+                raise CameraEndedError(f"camera {self.spec}: the video file ended")
             raise CameraReadError(f"camera {self.spec}: no frame (unplugged?)")
         stamp_ns = self._clock()
         ok, image = self._capture.retrieve()
