@@ -9,12 +9,15 @@ keyed on zenoh). A wrong or missing key is a ConfigError that names the file and
 from __future__ import annotations
 
 import dataclasses
-import tomllib
+import os
 import types
 import typing
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
+from tracklens.app.compat import tomllib
+from tracklens.drivers.ros2.graph import DISTROS
 from tracklens.drivers.ros2.keys import KeyStyle
 from tracklens.drivers.ros2.topics import TopicNames
 from tracklens.pipelines.ball.acd import AcdConfig
@@ -43,15 +46,31 @@ class WorldConfig:
 @dataclasses.dataclass(frozen=True)
 class RosConfig:
     """The [ros] table: the key style on zenoh (`bridge` for zenoh-bridge-ros2dds, `rmw_zenoh`),
-    and [ros.topics], the robot's topic names where they differ from ROS's usual ones."""
+    the robot's `distro` ("humble", "jazzy" or "auto": from the robot's graph tokens), its
+    `domain_id` (where absent: ROS_DOMAIN_ID, else 0), and [ros.topics], the robot's topic names
+    where they differ from ROS's usual ones."""
 
     key_style: str = "bridge"
     namespace: str = ""
-    domain_id: int = 0
+    domain_id: int | None = None
+    distro: str = "auto"
     topics: TopicNames = dataclasses.field(default_factory=TopicNames)
 
-    def keys(self) -> KeyStyle:
-        return KeyStyle(self.key_style, self.namespace, self.domain_id)
+    def domain(self, environ: Mapping[str, str] = os.environ) -> tuple[int, str]:
+        """(domain id, where it came from): [ros] domain_id, else ROS_DOMAIN_ID, else 0."""
+        if self.domain_id is not None:
+            return self.domain_id, "[ros] domain_id"
+        text = environ.get("ROS_DOMAIN_ID", "").strip()
+        if not text:
+            return 0, "default"
+        if not text.isdigit():
+            raise ValueError(f"ROS_DOMAIN_ID must be a non-negative integer, got {text!r}")
+        return int(text), "ROS_DOMAIN_ID"
+
+    def keys(self, environ: Mapping[str, str] = os.environ) -> KeyStyle:
+        """The key style; an "auto" distro starts as jazzy until the robot's tokens tell."""
+        distro = "jazzy" if self.distro == "auto" else self.distro
+        return KeyStyle(self.key_style, self.namespace, self.domain(environ)[0], distro)
 
 
 def read_toml(path: Path) -> dict[str, Any]:
@@ -141,6 +160,10 @@ def load_ros_config(path: Path | None) -> RosConfig:
     data = read_toml(path)
     _reject_unknown(data, PIPELINE_TABLES, path, "")
     config = _build(RosConfig, _table(data, "ros", path), path, "ros")
+    if config.distro not in ("auto", *DISTROS):
+        raise ConfigError(
+            f"{path}: ros.distro: {config.distro!r} is not auto, {' or '.join(DISTROS)}"
+        )
     try:
         config.keys()
     except ValueError as e:

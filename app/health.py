@@ -66,6 +66,13 @@ class Health:
         self.longest_stop_ns = 0  # longest time from an input going stale to its stop
         self.recoveries: Counter[str] = Counter()  # stream -> times it came back and resumed
         self.losses: dict[tuple[str, str], int] = {}  # (what, kind) -> count, set at the end
+        self.notes: dict[str, str] = {}  # what -> where the run's settings came from
+
+    def note(self, what: str, text: str) -> None:
+        """A setting the run chose and where it came from (the ROS distro, the camera model),
+        told with the summary."""
+        with self._lock:
+            self.notes[what] = text
 
     def fault(self, stream: str, kind: str, detail: str = "") -> str | None:
         """Count one fault; the text of its event when it is worth telling now, else None."""
@@ -124,6 +131,9 @@ class Health:
         """The summary as one event in the run's Rerun sink."""
         lines = self.lines()
         text = "health: " + ("; ".join(lines) if lines else "no faults")
+        with self._lock:
+            notes = sorted(self.notes.items())
+        text += "".join(f"; {what}: {note}" for what, note in notes)
         sink.event(frame, stamp_ns, text, "WARN" if lines else "INFO")
 
     def print_to(self, out: Any, prefix: str = "tracklens: ") -> None:
@@ -131,3 +141,7 @@ class Health:
         print(f"{prefix}health: {'no faults' if not lines else f'{len(lines)} lines'}", file=out)
         for line in lines:
             print(f"{prefix}  {line}", file=out)
+        with self._lock:
+            notes = sorted(self.notes.items())
+        for what, note in notes:
+            print(f"{prefix}{what}: {note}", file=out)

@@ -19,10 +19,13 @@ from tracklens.app.config import RosConfig
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
 from tracklens.app.live import LinkEvent, LiveInbox
+from tracklens.app.ros_graph import graph_report, needed_topics
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
+
+GRAPH_TIMEOUT_S = 1.0  # how long a run waits for the robot's graph tokens before it starts
 
 
 def open_link(args: argparse.Namespace, ros: RosConfig, name: str, **listen) -> ZenohLink:
@@ -31,8 +34,12 @@ def open_link(args: argparse.Namespace, ros: RosConfig, name: str, **listen) -> 
     if not connect and args.zenoh_config is None and not listen:
         connect = [DEFAULT_ENDPOINT]
     try:
+        keys = ros.keys()
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    try:
         config = session_config(connect=connect, config_file=args.zenoh_config, **listen)
-        return ZenohLink.open(config, ros.keys(), name)
+        return ZenohLink.open(config, keys, name)
     except ZenohLinkError as e:
         raise UserError(str(e)) from None
 
@@ -44,16 +51,42 @@ def decode_fault(health: Health, raw: RawMessage, error: Exception) -> LinkEvent
 
 
 class ZenohSource:
-    """The robot's sensor topics, decoded on zenoh's threads and handed to the loop."""
+    """The robot's sensor topics, decoded on zenoh's threads and handed to the loop. In the
+    rmw_zenoh style it first reads the robot's graph: its nodes, its distro (when `ros.distro`
+    is "auto") and the `needed` topics (see app.ros_graph) that nobody publishes."""
 
-    def __init__(self, link: ZenohLink, codec: Ros2Codec, health: Health | None = None) -> None:
+    def __init__(
+        self,
+        link: ZenohLink,
+        codec: Ros2Codec,
+        health: Health | None = None,
+        *,
+        ros: RosConfig | None = None,
+        needed: list[tuple[str, ...]] | None = None,
+    ) -> None:
         self.link = link
         self.codec = codec
         self.health = health or Health()
+        self.ros = ros or RosConfig()
+        self.needed = needed if needed is not None else needed_topics(codec.topics, "ball")
         self.inbox: LiveInbox | None = None
+
+    def read_graph(self) -> list[tuple[str, str]]:
+        """Read the robot's graph and choose the distro (before any endpoint is declared); the
+        events to tell. Noted in the health summary."""
+        if not self.link.rmw:
+            return []
+        graph = self.link.graph(GRAPH_TIMEOUT_S)
+        domain_id, domain_source = self.ros.domain()
+        report = graph_report(graph, self.ros.distro, self.needed, self.link.style.domain_id)
+        self.link.use_distro(report.distro)
+        self.health.note("ros", report.summary(domain_id, domain_source))
+        return list(report.events)
 
     async def messages(self) -> AsyncIterator[Any]:
         inbox = self.inbox = LiveInbox(asyncio.get_running_loop())
+        for level, text in await asyncio.to_thread(self.read_graph):
+            inbox.event(text, level)
 
         def on_raw(raw: RawMessage) -> None:
             try:

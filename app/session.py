@@ -157,7 +157,7 @@ def _world_for(
 
 
 def _ros_streams(
-    args: argparse.Namespace, spec: SourceSpec, health: Health
+    args: argparse.Namespace, spec: SourceSpec, health: Health, pipeline: str = "ball"
 ) -> tuple[Any, Any, Any]:
     """For a zenoh, recorded or local-device source: (messages, the live source, the command
     port)."""
@@ -171,6 +171,7 @@ def _ros_streams(
             raise UserError(str(e)) from None
         commands = BaseCommands(devices.base) if devices.base is not None else None
         return devices.messages(), devices, commands
+    from tracklens.app.ros_graph import needed_topics
     from tracklens.app.ros_io import (
         ZenohCommands,
         ZenohSource,
@@ -192,7 +193,9 @@ def _ros_streams(
         messages = counted(recorded_messages(path, codec, health), progress)
         return replay(messages, realtime=args.realtime), None, None
     client = {"mode": "client"} if getattr(args, "team", False) else {}  # team: via the router
-    live = ZenohSource(open_link(args, ros, link_name("tracker"), **client), codec, health)
+    link = open_link(args, ros, link_name("tracker"), **client)
+    needed = needed_topics(ros.topics, pipeline)
+    live = ZenohSource(link, codec, health, ros=ros, needed=needed)
     return live.messages(), live, ZenohCommands(live.link, codec)
 
 
@@ -423,7 +426,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         messages = live = None
         commands: Any = sim
         if spec.kind != "sim":
-            messages, live, commands = _ros_streams(args, spec, health)
+            messages, live, commands = _ros_streams(args, spec, health, "follow")
     except ConfigError as e:
         raise UserError(str(e)) from None
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))

@@ -9,6 +9,7 @@ app hands samples to its loop with `call_soon_threadsafe`).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import time
@@ -16,10 +17,24 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 import zenoh
+from tracklens.drivers.ros2.graph import (
+    ADMIN_SPACE,
+    DEFAULT_QOS,
+    NODE,
+    PUBLISHER,
+    SENSOR_QOS,
+    SUBSCRIBER,
+    Entity,
+    RobotGraph,
+    parse_token,
+    type_hash_field,
+)
 from tracklens.drivers.ros2.keys import (
     KeyStyle,
+    dds_type_name,
     parse_rmw_attachment,
     rmw_attachment,
+    ros_name,
     subscribe_key,
     topic_key,
 )
@@ -72,17 +87,82 @@ def _stamp_of(sample: zenoh.Sample) -> int:
     return time.time_ns()
 
 
+def node_name(name: str) -> str:
+    """A ROS node name from a link name (``tracker-123`` -> ``tracklens_tracker_123``)."""
+    return "tracklens_" + "".join(c if c.isalnum() else "_" for c in name)
+
+
 class ZenohLink:
-    """One zenoh session speaking ROS 2 topics in one key style."""
+    """One zenoh session speaking ROS 2 topics in one key style. In the rmw_zenoh style it is
+    one ROS node to the robot's graph: a node token, and a publisher (MP) or subscriber (MS)
+    token for each endpoint, each publisher with its own GID in the attachment."""
 
     def __init__(self, session: zenoh.Session, style: KeyStyle, name: str) -> None:
         self.session = session
         self.style = style
         self.name = name
-        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._publishers: dict[str, tuple[zenoh.Publisher, bytes]] = {}  # topic -> (pub, gid)
         self._handles: list = []  # subscribers and tokens, alive as long as the link
         self._sequence = itertools.count(1)
-        self._gid = bytes.fromhex(str(session.info.zid()).rjust(32, "0"))[:16]
+        self.zid = str(session.info.zid())
+        self._gid = bytes.fromhex(self.zid.rjust(32, "0"))[:16]
+        self._entity_ids = itertools.count(1)
+        self.entities: list[Entity] = []  # the graph tokens this link declared
+        self.node = Entity(style.domain_id, self.zid, 0, 0, NODE, node_name(name), **self._ns())
+        if self.rmw:
+            self._declare_token(self.node)
+
+    @property
+    def rmw(self) -> bool:
+        return self.style.style == "rmw_zenoh"
+
+    def _ns(self) -> dict[str, str]:
+        namespace = self.style.namespace.strip("/")
+        return {"namespace": "/" + namespace if namespace else "/"}
+
+    def _declare_token(self, entity: Entity) -> None:
+        self._handles.append(self.session.liveliness().declare_token(entity.keyexpr))
+        self.entities.append(entity)
+
+    def use_distro(self, distro: str) -> None:
+        """Build keys and tokens for ``distro`` from now on; only before the first endpoint."""
+        if self._publishers or any(e.kind != NODE for e in self.entities):
+            raise RuntimeError("the distro is chosen before any endpoint is declared")
+        self.style = dataclasses.replace(self.style, distro=distro)
+
+    def endpoint(self, kind: str, topic: str, ros_type: str) -> Entity:
+        """This node's publisher or subscriber of ``topic``, as rmw_zenoh names it."""
+        namespace = self.style.namespace.strip("/")
+        name = ros_name(topic, "topic")
+        return Entity(
+            self.style.domain_id,
+            self.zid,
+            0,
+            next(self._entity_ids),
+            kind,
+            self.node.node,
+            **self._ns(),
+            topic=f"/{namespace}/{name}" if namespace else f"/{name}",
+            ros_type=dds_type_name(ros_type),
+            type_hash=type_hash_field(ros_type, self.style.distro),
+            qos=SENSOR_QOS if kind == SUBSCRIBER else DEFAULT_QOS,
+        )
+
+    def graph(self, timeout_s: float = 1.0) -> RobotGraph:
+        """The ROS graph of the domain now, as the robot's liveliness tokens tell (ours left
+        out); tokens that do not parse are skipped."""
+        entities = []
+        replies = self.session.liveliness().get(
+            f"{ADMIN_SPACE}/{self.style.domain_id}/**", timeout=timeout_s
+        )
+        for reply in replies:
+            if reply.ok is None:
+                continue
+            try:
+                entities.append(parse_token(str(reply.ok.key_expr)))
+            except ValueError:
+                continue
+        return RobotGraph.of(entities, exclude_zid=self.zid)
 
     @classmethod
     def open(cls, config: zenoh.Config, style: KeyStyle, name: str) -> ZenohLink:
@@ -102,14 +182,21 @@ class ZenohLink:
 
             key = subscribe_key(self.style, topic, ros_type)
             self._handles.append(self.session.declare_subscriber(key, handler))
+            if self.rmw:
+                self._declare_token(self.endpoint(SUBSCRIBER, topic, ros_type))
 
     def publish(self, raw: RawMessage) -> None:
         """Send now. Images may be dropped under congestion (a late frame is worthless);
-        everything else goes at real-time priority. The attachment carries the message's own
-        stamp as rmw_zenoh's does (zenoh-bridge-ros2dds ignores it)."""
-        publisher = self._publishers.get(raw.topic)
-        if publisher is None:
+        everything else goes at real-time priority. The attachment carries, as rmw_zenoh's
+        does, the publish time and the publisher's own GID (zenoh-bridge-ros2dds ignores it)."""
+        entry = self._publishers.get(raw.topic)
+        if entry is None:
             image = raw.ros_type in IMAGE_TYPES
+            gid = self._gid
+            if self.rmw:
+                entity = self.endpoint(PUBLISHER, raw.topic, raw.ros_type)
+                self._declare_token(entity)
+                gid = entity.gid
             publisher = self.session.declare_publisher(
                 topic_key(self.style, raw.topic, raw.ros_type),
                 congestion_control=(
@@ -118,8 +205,9 @@ class ZenohLink:
                 priority=zenoh.Priority.DATA_HIGH if image else zenoh.Priority.REAL_TIME,
                 express=True,
             )
-            self._publishers[raw.topic] = publisher
-        attachment = rmw_attachment(next(self._sequence), raw.stamp_ns, self._gid)
+            entry = self._publishers[raw.topic] = (publisher, gid)
+        publisher, gid = entry
+        attachment = rmw_attachment(next(self._sequence), time.time_ns(), gid)
         publisher.put(raw.data, attachment=attachment)
 
     def announce(self, role: str) -> None:
@@ -146,7 +234,7 @@ class ZenohLink:
         for handle in self._handles:
             handle.undeclare()
         self._handles.clear()
-        for publisher in self._publishers.values():
+        for publisher, _gid in self._publishers.values():
             publisher.undeclare()
         self._publishers.clear()
         self.session.close()

@@ -1,7 +1,8 @@
 """Packaging: every package folder installs under the one `tracklens` namespace."""
 
-import tomllib
 from pathlib import Path
+
+from tracklens.app.compat import tomllib
 
 REPO = Path(__file__).resolve().parents[1]
 TOP_LEVEL = ("app", "pipelines", "drivers", "blueprints")

@@ -47,12 +47,14 @@ def test_a_link_carries_cdr_samples_and_tells_who_is_alive(style: KeyStyle) -> N
         assert wait_for(lambda: ("r1", True) in alive)
         time.sleep(0.2)  # the subscription reaches the router
         odometry = Odometry(1_700_000_000_123_456_789, 1.0, 2.0, 0.5, 0.3, 0.0, 0.1)
+        before = time.time_ns()
         for raw in codec.encode(odometry):
             robot.publish(raw)
         assert wait_for(lambda: len(got) == 1)
         (decoded,) = codec.decode(got[0])
         assert decoded == odometry
-        assert got[0].stamp_ns == odometry.stamp_ns  # the attachment's source timestamp
+        # the attachment's source timestamp is the publish time, as rmw_zenoh's
+        assert before <= got[0].stamp_ns <= time.time_ns()
         # a command is not something a tracker subscribes to
         for raw in codec.encode(VelocityCommand(1, 0.1, 0.0, 0.2)):
             robot.publish(raw)

@@ -11,7 +11,8 @@ Two styles (DESIGN.md, "Zenoh and ROS 2"):
   ros2/rmw_zenoh ``rmw_zenoh_cpp/src/detail/liveliness_utils.cpp`` (``TopicInfo::TopicInfo``:
   ``topic_keyexpr_ = domain_id + "/" + strip_slashes(name) + "/" + type + "/" + type_hash``), the
   type name as in ``rmw_zenoh_cpp/src/detail/type_support_common.hpp`` (``_create_type_name``:
-  ``<namespace>::dds_::<Name>_``) on jazzy, kilted and rolling.
+  ``<namespace>::dds_::<Name>_``) on jazzy, kilted and rolling; on humble the hash is the
+  literal ``TypeHashNotSupported`` (``graph.type_hash_field``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import struct
 from dataclasses import dataclass
 
 from .codec import DecodeError
-from .types import type_hash
+from .graph import DISTROS, type_hash_field
 
 STYLES = ("bridge", "rmw_zenoh")
 
@@ -52,11 +53,13 @@ def ros_name(name: str, what: str = "name") -> str:
 @dataclass(frozen=True)
 class KeyStyle:
     """How ROS topics map to zenoh keys: ``style`` "bridge" (zenoh-bridge-ros2dds) or
-    "rmw_zenoh"; ``namespace`` prefixes every topic; ``domain_id`` is rmw_zenoh's ROS_DOMAIN_ID."""
+    "rmw_zenoh"; ``namespace`` prefixes every topic; ``domain_id`` is rmw_zenoh's ROS_DOMAIN_ID;
+    ``distro`` ("jazzy" or "humble") decides rmw_zenoh's type-hash field."""
 
     style: str = "bridge"
     namespace: str = ""
     domain_id: int = 0
+    distro: str = "jazzy"
 
     def __post_init__(self) -> None:
         if self.style not in STYLES:
@@ -67,6 +70,8 @@ class KeyStyle:
             raise ValueError(f"domain_id must be an integer, got {self.domain_id!r}")
         if self.domain_id < 0:
             raise ValueError(f"domain_id must be >= 0, got {self.domain_id}")
+        if self.distro not in DISTROS:
+            raise ValueError(f"distro {self.distro!r} is not one of {', '.join(DISTROS)}")
 
 
 def _topic_path(style: KeyStyle, topic: str) -> str:
@@ -89,7 +94,8 @@ def topic_key(style: KeyStyle, topic: str, ros_type: str) -> str:
     path = _topic_path(style, topic)
     if style.style == "bridge":
         return path
-    return f"{style.domain_id}/{path}/{dds_type_name(ros_type)}/{type_hash(ros_type)}"
+    hash_field = type_hash_field(ros_type, style.distro)
+    return f"{style.domain_id}/{path}/{dds_type_name(ros_type)}/{hash_field}"
 
 
 def subscribe_key(style: KeyStyle, topic: str, ros_type: str) -> str:
