@@ -154,7 +154,7 @@ class FaultInjector:
     def _matches(fault: Fault, key: str, message: Any) -> bool:
         if fault.kind == "camera_fails":
             return getattr(message, "camera_id", None) == fault.stream
-        return fault.stream == key
+        return fault.stream.strip("/") == key.strip("/")  # a recording's /odom is odom
 
     def _change(self, fault: Fault, m: Any, key: str) -> list[Any]:
         kind = fault.kind

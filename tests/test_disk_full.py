@@ -117,8 +117,8 @@ def test_a_recording_that_hits_a_size_limit_keeps_a_readable_prefix(tmp_path):
     readable = []
     with pytest.raises(RecordingError, match="truncated or damaged MCAP"):
         readable.extend(read_recording(tmp_path / "r.mcap"))
-    frames = [m for m in readable if m.topic == "camera/image_raw/compressed"]
-    assert len(frames) >= 10 and any(m.topic == "odom" for m in readable)
+    frames = [m for m in readable if m.topic == "/camera/image_raw/compressed"]
+    assert len(frames) >= 10 and any(m.topic == "/odom" for m in readable)
 
 
 def test_health_counts_a_disk_error_once_per_output():

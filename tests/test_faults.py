@@ -165,14 +165,14 @@ def test_unknown_topics_and_a_wrong_type_on_a_topic_in_an_mcap_are_counted(tmp_p
     path = tmp_path / "odd.mcap"
     record(path, sorted(raws, key=lambda r: r.stamp_ns))
     health = Health()
-    replayed = list(recorded_messages(path, codec, health))
-    assert health.fault_count("chatter", h.UNKNOWN_TOPIC) == 12
-    assert health.fault_count("odom", h.WRONG_TYPE) == 3
+    replayed = list(recorded_messages(path, codec, health))  # named as recorded: /chatter
+    assert health.fault_count("/chatter", h.UNKNOWN_TOPIC) == 12
+    assert health.fault_count("/odom", h.WRONG_TYPE) == 3
     texts = [m.text for m in replayed]
     assert texts == [
-        "unknown topic on chatter: std_msgs/msg/String, ignored",
-        "unknown topic on chatter: 10 so far",
-        "wrong ROS type on odom: bad sample: topic 'odom' carries nav_msgs/msg/Odometry,"
+        "unknown topic on /chatter: std_msgs/msg/String, ignored",
+        "unknown topic on /chatter: 10 so far",
+        "wrong ROS type on /odom: bad sample: topic '/odom' carries nav_msgs/msg/Odometry,"
         " got a std_msgs/msg/String",
     ]
 

@@ -30,7 +30,7 @@ def test_a_recorded_scenario_replays_identically_twice(tmp_path: Path) -> None:
     assert rec.returncode == 0, rec.stderr
     assert "wrote r.mcap" in rec.stdout
     topics = {raw.topic for raw in read_recording(tmp_path / "r.mcap")}
-    assert topics == {"camera/image_raw/compressed", "odom"}
+    assert topics == {"/camera/image_raw/compressed", "/odom"}  # rosbag2's names
     outs = []
     for name in ("a", "b"):
         run = tracklens(
@@ -94,7 +94,7 @@ def test_recording_a_live_robot_until_sigterm_leaves_a_valid_file(tmp_path: Path
     assert recorder.returncode == 0, err
     assert "stopped by SIGTERM" in out
     messages = list(read_recording(tmp_path / "live.mcap"))
-    frames = [m for m in messages if m.topic == "camera/image_raw/compressed"]
-    assert len(frames) >= 15 and any(m.topic == "odom" for m in messages)  # 3 s, some late
+    frames = [m for m in messages if m.topic == "/camera/image_raw/compressed"]
+    assert len(frames) >= 15 and any(m.topic == "/odom" for m in messages)  # 3 s, some late
     stamps = [m.stamp_ns for m in frames]
     assert stamps == sorted(stamps) and abs(time.time_ns() - stamps[-1]) < 60e9

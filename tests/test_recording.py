@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import signal
 import threading
 import time
@@ -56,23 +57,28 @@ def sim_raws() -> list[RawMessage]:
     return raws
 
 
+def absolute(raws: list[RawMessage]) -> list[RawMessage]:
+    """What a recording gives back: rosbag2's absolute topic names."""
+    return [dataclasses.replace(r, topic="/" + r.topic.strip("/")) for r in raws]
+
+
 @pytest.fixture(scope="module")
 def recorded(sim_raws, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("rec") / "run.mcap"
     with McapRecorder(path) as recorder:
         for raw in sim_raws:
             assert recorder.write(raw)
-        assert recorder.counts()["odom"] == 34
+        assert recorder.counts()["/odom"] == 34
     assert recorder.bytes_written == path.stat().st_size
     return path
 
 
 def test_mcap_round_trip_same_topics_bytes_order(sim_raws, recorded):
     assert len(sim_raws) >= 200
-    assert list(read_recording(recorded)) == sim_raws
+    assert list(read_recording(recorded)) == absolute(sim_raws)
     summary = recording_summary(recorded)
     assert summary["complete"] and summary["message_count"] == len(sim_raws)
-    assert summary["topics"]["camera/image_raw/compressed"] == {
+    assert summary["topics"]["/camera/image_raw/compressed"] == {
         "type": "sensor_msgs/msg/CompressedImage",
         "count": 30,
     }
@@ -89,7 +95,7 @@ def test_mcap_reads_with_the_mcap_package_as_ros2_profile(sim_raws, recorded):
         assert (schema.encoding, channel.message_encoding) == ("ros2msg", "cdr")
         assert schema.name == raw.ros_type and schema.data.decode() == msgdef(raw.ros_type)
         assert (channel.topic, message.data, message.log_time) == (
-            raw.topic,
+            "/" + raw.topic,
             raw.data,
             raw.stamp_ns,
         )
@@ -102,7 +108,7 @@ def test_mcap_reads_with_rosbags(sim_raws, recorded):
             for c, t, d in reader.messages()
         ]
     assert [(topic, ros_type) for topic, ros_type, _, _ in rows] == [
-        (r.topic, r.ros_type) for r in sim_raws
+        ("/" + r.topic, r.ros_type) for r in sim_raws
     ]
     odometry = [msg for _, ros_type, _, msg in rows if ros_type == ODOMETRY]
     first = codec.decode_odometry(next(r.data for r in sim_raws if r.topic == "odom"))
@@ -117,7 +123,7 @@ def test_truncated_mcap_yields_a_prefix_then_says_where_it_was_cut(sim_raws, rec
     with pytest.raises(RecordingError, match=r"cut\.mcap: truncated .* of \d+; \d+ messages read"):
         got.extend(read_recording(cut))
     assert 0 < len(got) < len(sim_raws)
-    assert got == sim_raws[: len(got)]
+    assert got == absolute(sim_raws[: len(got)])
     summary = recording_summary(cut)
     assert not summary["complete"] and "truncated" in summary["problem"]
     assert summary["message_count"] == len(got)
@@ -134,7 +140,7 @@ def test_unknown_topics_and_bytes_are_stored_as_given(tmp_path):
             recorder.write(raw)
         with pytest.raises(ValueError, match="'/chatter' is recorded as std_msgs/msg/String"):
             recorder.write(RawMessage("/chatter", "geometry_msgs/msg/Twist", 6, b""))
-    assert list(read_recording(path)) == [raws[1], raws[0]]  # log-time order
+    assert list(read_recording(path)) == absolute([raws[1], raws[0]])  # log-time order
     assert Ros2Codec().decode(raws[0]) == []
 
 
@@ -145,7 +151,7 @@ def test_close_is_idempotent_and_later_writes_are_refused(tmp_path, sim_raws):
     recorder.close()
     recorder.close()
     assert recorder.closed and recorder.write(sim_raws[1]) is False
-    assert list(read_recording(path)) == sim_raws[:1]
+    assert list(read_recording(path)) == absolute(sim_raws[:1])
 
 
 def test_close_from_a_signal_handler_that_interrupts_a_write(tmp_path, sim_raws):
@@ -169,7 +175,7 @@ def test_close_from_a_signal_handler_that_interrupts_a_write(tmp_path, sim_raws)
     finally:
         signal.signal(signal.SIGUSR1, previous)
     assert recorder.closed and recorder.write(sim_raws[2]) is False
-    assert list(read_recording(path)) == sim_raws[:2]
+    assert list(read_recording(path)) == absolute(sim_raws[:2])
     assert recording_summary(path)["complete"]
 
 
@@ -191,23 +197,24 @@ def test_close_from_another_thread_while_writing(tmp_path, sim_raws):
     recorder.close()
     thread.join(timeout=10)
     assert not thread.is_alive()
-    assert list(read_recording(path)) == written
+    assert list(read_recording(path)) == absolute(written)
 
 
+@pytest.mark.parametrize("prefix", ["/", ""], ids=["absolute", "relative"])
 @pytest.mark.parametrize("storage", [StoragePlugin.SQLITE3, StoragePlugin.MCAP])
-def test_ros2_bag_folder_written_by_rosbags_replays(tmp_path, sim_raws, storage):
+def test_ros2_bag_folder_written_by_rosbags_replays(tmp_path, sim_raws, storage, prefix):
     bag = tmp_path / "bag"
     some = sim_raws[:40]
     with Writer2(bag, version=9, storage_plugin=storage) as writer:
         connections = {}
         for raw in some:
-            topic = "/" + raw.topic
+            topic = prefix + raw.topic
             if topic not in connections:
                 connections[topic] = writer.add_connection(topic, raw.ros_type, typestore=TYPESTORE)
             writer.write(connections[topic], raw.stamp_ns, raw.data)
     got = list(read_recording(bag))
     assert [(r.topic, r.ros_type, r.stamp_ns, r.data) for r in got] == [
-        ("/" + r.topic, r.ros_type, r.stamp_ns, r.data) for r in some
+        (prefix + r.topic, r.ros_type, r.stamp_ns, r.data) for r in some
     ]
     ros = Ros2Codec()
     assert [type(m).__name__ for r in got[:2] for m in ros.decode(r)] == ["Odometry", "LaserScan"]

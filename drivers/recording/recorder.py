@@ -1,10 +1,12 @@
 """Record RawMessages to MCAP with the ``ros2`` profile: a ``ros2msg`` schema per ROS type, one
 ``cdr`` channel per topic, the bytes stored exactly as given (ROS 2, Foxglove and rosbags open it).
+Channels carry absolute topic names (``/odom``), as rosbag2 records them.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import threading
 from collections import Counter
 from pathlib import Path
@@ -21,6 +23,11 @@ _COMPRESSION = {
     "zstd": CompressionType.ZSTD,
     "lz4": CompressionType.LZ4,
 }
+
+
+def absolute_topic(topic: str) -> str:
+    """``odom`` -> ``/odom`` (rosbag2's form; an absolute name stays as it is)."""
+    return "/" + topic.strip("/")
 
 
 class McapRecorder:
@@ -69,6 +76,7 @@ class McapRecorder:
                 self._writing_thread = None
                 self.lost += self.error is not None
                 return False
+        raw = dataclasses.replace(raw, topic=absolute_topic(raw.topic))
         try:
             channel_id = self._channel(raw)
             log_time = raw.stamp_ns if log_time_ns is None else log_time_ns
@@ -124,7 +132,7 @@ class McapRecorder:
         return channel_id
 
     def counts(self) -> dict[str, int]:
-        """Messages written so far, per topic."""
+        """Messages written so far, per (absolute) topic."""
         return dict(self._counts)
 
     @property
