@@ -40,6 +40,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--camera-config", type=Path, help="TOML: [camera], [ball], [background] of a real source"
     )
+    run.add_argument(
+        "--camera-info",
+        type=Path,
+        metavar="FILE.yaml",
+        help="a ROS camera_calibration YAML (K, D, distortion model) for the ball camera; else"
+        " a robot's or a recording's camera_info is used when there is one",
+    )
     run.add_argument("--config", type=Path, help="TOML: pipeline tuning ([ball], [ball.acd], ...)")
     run.add_argument(
         "--save", type=Path, default=DEFAULT_RRD, help=f"write a .rrd (default {DEFAULT_RRD})"

@@ -70,18 +70,27 @@ class ZenohSource:
         self.ros = ros or RosConfig()
         self.needed = needed if needed is not None else needed_topics(codec.topics, "ball")
         self.inbox: LiveInbox | None = None
+        self._graph_events: list[tuple[str, str]] | None = None
 
-    def read_graph(self) -> list[tuple[str, str]]:
-        """Read the robot's graph and choose the distro (before any endpoint is declared); the
-        events to tell. Noted in the health summary."""
+    def start(self) -> None:
+        """Read the robot's graph once and choose the distro, before any endpoint is declared;
+        its events are told when the messages start. Noted in the health summary."""
+        if self._graph_events is not None:
+            return
+        self._graph_events = []
         if not self.link.rmw:
-            return []
+            return
         graph = self.link.graph(GRAPH_TIMEOUT_S)
         domain_id, domain_source = self.ros.domain()
         report = graph_report(graph, self.ros.distro, self.needed, self.link.style.domain_id)
         self.link.use_distro(report.distro)
         self.health.note("ros", report.summary(domain_id, domain_source))
-        return list(report.events)
+        self._graph_events = list(report.events)
+
+    def read_graph(self) -> list[tuple[str, str]]:
+        """`start`, then the events the graph gave."""
+        self.start()
+        return list(self._graph_events or [])
 
     async def messages(self) -> AsyncIterator[Any]:
         inbox = self.inbox = LiveInbox(asyncio.get_running_loop())

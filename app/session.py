@@ -199,6 +199,31 @@ def _ros_streams(
     return live.messages(), live, ZenohCommands(live.link, codec)
 
 
+def _robot_world(
+    args: argparse.Namespace, spec: SourceSpec, world: WorldConfig, live: Any, health: Health
+) -> WorldConfig:
+    """The world with the camera that `--camera-info`, the robot or the recording describes."""
+    from tracklens.app.robot_camera import with_robot_camera
+
+    if spec.kind not in ("zenoh", "mcap") and getattr(args, "camera_info", None) is None:
+        return world
+    recording = None
+    if spec.kind == "mcap":
+        from tracklens.drivers.recording import read_recording
+
+        recording = read_recording(Path(spec.target))
+    base = str(args.camera_config) if args.camera_config else "the simulator's camera"
+    return with_robot_camera(
+        world,
+        base,
+        yaml_path=getattr(args, "camera_info", None),
+        recording=recording,
+        live=live if spec.kind == "zenoh" else None,
+        topics=load_ros_config(args.config).topics,
+        health=health,
+    )
+
+
 def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     """The ball run; `team` (app.team_session.TeamMode) makes it one robot of a team."""
     health = Health()
@@ -228,6 +253,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
             messages, live, commands = _ros_streams(args, spec, health)
             if team is not None:
                 messages = team.messages(live, messages)
+        world = _robot_world(args, spec, world, live, health)
     except (ConfigError, VideoOpenError, ValueError) as e:
         raise UserError(str(e)) from None
 

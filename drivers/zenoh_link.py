@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 import zenoh
+import zenoh.ext
 from tracklens.drivers.ros2.graph import (
     ADMIN_SPACE,
     DEFAULT_QOS,
@@ -24,6 +25,7 @@ from tracklens.drivers.ros2.graph import (
     PUBLISHER,
     SENSOR_QOS,
     SUBSCRIBER,
+    TRANSIENT_LOCAL,
     Entity,
     RobotGraph,
     parse_token,
@@ -172,18 +174,35 @@ class ZenohLink:
             raise ZenohLinkError(f"cannot open a zenoh session: {e}") from None
 
     def subscribe(
-        self, topics: Iterable[tuple[str, str]], on_raw: Callable[[RawMessage], None]
+        self,
+        topics: Iterable[tuple[str, str]],
+        on_raw: Callable[[RawMessage], None],
+        *,
+        transient_local: bool = False,
     ) -> None:
-        """Every sample on these (topic, ROS type) pairs goes to `on_raw` as received."""
+        """Every sample on these (topic, ROS type) pairs goes to `on_raw` as received. With
+        `transient_local` (latched topics such as /tf_static) the publishers' caches are asked
+        for what they sent before, as rmw_zenoh's transient-local subscriptions do."""
         for topic, ros_type in topics:
 
             def handler(sample: zenoh.Sample, topic: str = topic, ros_type: str = ros_type):
                 on_raw(RawMessage(topic, ros_type, _stamp_of(sample), sample.payload.to_bytes()))
 
             key = subscribe_key(self.style, topic, ros_type)
-            self._handles.append(self.session.declare_subscriber(key, handler))
+            if transient_local:
+                history = zenoh.ext.HistoryConfig(detect_late_publishers=True)
+                subscriber = zenoh.ext.declare_advanced_subscriber(
+                    self.session, key, handler, history=history
+                )
+            else:
+                subscriber = self.session.declare_subscriber(key, handler)
+            self._handles.append(subscriber)
             if self.rmw:
-                self._declare_token(self.endpoint(SUBSCRIBER, topic, ros_type))
+                entity = self.endpoint(SUBSCRIBER, topic, ros_type)
+                if transient_local:
+                    qos = dataclasses.replace(DEFAULT_QOS, durability=TRANSIENT_LOCAL, depth=1)
+                    entity = dataclasses.replace(entity, qos=qos)
+                self._declare_token(entity)
 
     def publish(self, raw: RawMessage) -> None:
         """Send now. Images may be dropped under congestion (a late frame is worthless);

@@ -134,7 +134,7 @@ def test_fuzz_pp_parameters_raise_only_scip_errors(lines: list[bytes]) -> None:
 
 
 def small_mcap(path: Path) -> list[RawMessage]:
-    raws = [RawMessage("odom", "nav_msgs/msg/Odometry", 1000 + i, bytes(100)) for i in range(60)]
+    raws = [RawMessage("/odom", "nav_msgs/msg/Odometry", 1000 + i, bytes(100)) for i in range(60)]
     with McapRecorder(path, chunk_size=1024) as recorder:
         for raw in raws:
             recorder.write(raw)

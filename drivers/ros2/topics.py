@@ -24,6 +24,7 @@ from tracklens.drivers.messages import (
 )
 
 from . import codec
+from .camera_info import CAMERA_INFO, TF_MESSAGE
 from .codec import DecodeError
 from .keys import ros_name
 from .types import (
@@ -53,8 +54,14 @@ class TopicNames:
     joint_states: str = "pan_tilt/joint_states"
     pan_tilt_command: str = "pan_tilt/command"
     compressed: bool = True
+    camera_info: str = ""  # the ball camera's; "" -> beside its image: camera/camera_info
+    tf_static: str = "tf_static"
 
     def __post_init__(self) -> None:
+        if not self.camera_info:
+            parent = self.camera.strip("/").rpartition("/")[0]
+            info = f"{parent}/camera_info" if parent else "camera_info"
+            object.__setattr__(self, "camera_info", info)
         seen: dict[str, str] = {}
         for field in dataclasses.fields(self):
             if field.name == "compressed":
@@ -135,6 +142,9 @@ class Ros2Codec:
                 JOINT_STATE,
                 lambda r: codec.decode_pan_tilt_commands(r.data),
             ),
+            # camera geometry: read before the run (app.robot_camera), nothing for the loop
+            topics.camera_info: (CAMERA_INFO, lambda r: []),
+            topics.tf_static: (TF_MESSAGE, lambda r: []),
         }
         for camera_id in CAMERA_IDS:
             base = topics.camera_topic(camera_id)

@@ -46,6 +46,38 @@ def _clutter(distance_m: float, bearing: float) -> list[tuple[float, float, floa
     return out
 
 
+def still_scene(
+    distance_m: float,
+    bearing_deg: float = 0.0,
+    *,
+    ball_hue: int,
+    ball_saturation: int = 230,
+    light: float = 1.0,
+    clutter: bool = True,
+) -> Scene:
+    """The scene of `render_still`: the robot at STILL_ROBOT_POSE, the ball at that ground
+    distance and bearing from it, black robots near the ball when `clutter`."""
+    x, y, th = STILL_ROBOT_POSE
+    b = math.radians(bearing_deg)
+    c, s = math.cos(th), math.sin(th)
+
+    def to_field(rx: float, ry: float) -> tuple[float, float]:
+        return x + c * rx - s * ry, y + s * rx + c * ry
+
+    ball_xy = to_field(distance_m * math.cos(b), distance_m * math.sin(b))
+    robots = []
+    if clutter:
+        for rx, ry, yaw in _clutter(distance_m, b):
+            robots.append(robot_box((*to_field(rx, ry), th + yaw)))
+    return Scene(
+        STILL_ROBOT_POSE,
+        ball_xy,
+        robots,
+        LightDrift.constant(light).gains_bgr(0.0),
+        ball_bgr(ball_hue, ball_saturation),
+    )
+
+
 def render_still(
     distance_m: float,
     bearing_deg: float = 0.0,
@@ -60,24 +92,13 @@ def render_still(
     ball centre) and bearing (degrees, left positive), for detector tests. No lighting drift;
     ``light`` scales the illumination; ``seed`` picks the sensor noise."""
     r = _get_renderer()
-    x, y, th = STILL_ROBOT_POSE
-    b = math.radians(bearing_deg)
-    c, s = math.cos(th), math.sin(th)
-
-    def to_field(rx: float, ry: float) -> tuple[float, float]:
-        return x + c * rx - s * ry, y + s * rx + c * ry
-
-    ball_xy = to_field(distance_m * math.cos(b), distance_m * math.sin(b))
-    robots = []
-    if clutter:
-        for rx, ry, yaw in _clutter(distance_m, b):
-            robots.append(robot_box((*to_field(rx, ry), th + yaw)))
-    scene = Scene(
-        STILL_ROBOT_POSE,
-        ball_xy,
-        robots,
-        LightDrift.constant(light).gains_bgr(0.0),
-        ball_bgr(ball_hue, ball_saturation),
+    scene = still_scene(
+        distance_m,
+        bearing_deg,
+        ball_hue=ball_hue,
+        ball_saturation=ball_saturation,
+        light=light,
+        clutter=clutter,
     )
     cam = r.camera
     noise = noise_frames(np.random.default_rng(seed), (cam.height, cam.width), 1)[0]
@@ -87,5 +108,5 @@ def render_still(
         p = view.patch
         h, w = p.alpha.shape
         mask[p.y0 : p.y0 + h, p.x0 : p.x0 + w] = p.alpha >= 0.5
-    truth = make_truth(START_NS, 0, STILL_ROBOT_POSE, ball_xy, (0.0, 0.0), view)
+    truth = make_truth(START_NS, 0, STILL_ROBOT_POSE, scene.ball_xy, (0.0, 0.0), view)
     return StillFrame(image, truth, mask)

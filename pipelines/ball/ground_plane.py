@@ -4,6 +4,11 @@ The robot frame is x forward, y left, z up, with the camera at (0, 0, mount_heig
 down by pitch_deg. The camera's optical frame is x right, y down, z along the optical axis.
 Where the paper maps the ball's contact pixel to the ground, we intersect the ray through the
 detected ball centre with the plane z = ball radius: the centre is what the ODM measures.
+
+A lens may distort (ROS camera_info's models): ``plumb_bob`` and ``rational_polynomial`` (OpenCV's
+radial-tangential D = k1 k2 p1 p2 [k3 [k4 k5 k6]]) and ``equidistant`` (fisheye, D = k1..k4).
+A pixel is undistorted (cv2.undistortPoints / cv2.fisheye.undistortPoints) before its ray is
+taken; with the default ``none`` every result is the plain pinhole's.
 """
 
 from __future__ import annotations
@@ -12,7 +17,18 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 
+import cv2
 import numpy as np
+
+# distortion model -> the numbers of coefficients OpenCV takes for it
+DISTORTION_MODELS = {
+    "none": (0,),
+    "plumb_bob": (4, 5),
+    "rational_polynomial": (8,),
+    "equidistant": (4,),
+}
+# OpenCV's default is 5 iterations, metres off at a strong lens's edge: iterate to 1e-10
+_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-10)
 
 
 @dataclass(frozen=True)
@@ -25,6 +41,73 @@ class PinholeCamera:
     cy: float
     mount_height_m: float
     pitch_deg: float
+    distortion_model: str = "none"
+    distortion: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        sizes = DISTORTION_MODELS.get(self.distortion_model)
+        if sizes is None:
+            raise ValueError(
+                f"distortion_model {self.distortion_model!r} is not one of"
+                f" {', '.join(DISTORTION_MODELS)}"
+            )
+        if len(self.distortion) not in sizes:
+            raise ValueError(
+                f"distortion_model {self.distortion_model} takes"
+                f" {' or '.join(map(str, sizes))} distortion coefficients,"
+                f" got {len(self.distortion)}"
+            )
+
+    @property
+    def distorted(self) -> bool:
+        return self.distortion_model != "none"
+
+    @cached_property
+    def camera_matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    @cached_property
+    def dist_coeffs(self) -> np.ndarray:
+        return np.array(self.distortion, dtype=float)
+
+    def undistort(self, u: float, v: float) -> tuple[float, float]:
+        """Normalised image coordinates (x, y) = (X/Z, Y/Z) of the ray through pixel (u, v)."""
+        if not self.distorted:
+            return (u - self.cx) / self.fx, (v - self.cy) / self.fy
+        pts = np.array([[[u, v]]], dtype=float)
+        K, D = self.camera_matrix, self.dist_coeffs
+        if self.distortion_model == "equidistant":
+            out = cv2.fisheye.undistortPoints(pts, K, D, criteria=_UNDISTORT_CRITERIA)
+        else:
+            out = cv2.undistortPoints(pts, K, D, criteria=_UNDISTORT_CRITERIA)
+        return float(out[0, 0, 0]), float(out[0, 0, 1])
+
+    def distort(self, x: float, y: float) -> tuple[float, float]:
+        """Pixel (u, v) of normalised image coordinates (x, y): the inverse of ``undistort``."""
+        if not self.distorted:
+            return self.fx * x + self.cx, self.fy * y + self.cy
+        if self.distortion_model == "equidistant":
+            out = cv2.fisheye.distortPoints(
+                np.array([[[x, y]]], dtype=float), self.camera_matrix, self.dist_coeffs
+            )
+            return float(out[0, 0, 0]), float(out[0, 0, 1])
+        zero = np.zeros(3)
+        out, _ = cv2.projectPoints(
+            np.array([[x, y, 1.0]]), zero, zero, self.camera_matrix, self.dist_coeffs
+        )
+        return float(out[0, 0, 0]), float(out[0, 0, 1])
+
+    def magnification(self, u: float, v: float) -> float:
+        """How much the lens scales a small image at pixel (u, v) against the pinhole of the same
+        K (1 without distortion): the square root of the distortion's Jacobian determinant."""
+        if not self.distorted:
+            return 1.0
+        x, y = self.undistort(u, v)
+        h = 1e-3
+        a, b = np.array(self.distort(x + h, y)), np.array(self.distort(x - h, y))
+        c, d = np.array(self.distort(x, y + h)), np.array(self.distort(x, y - h))
+        J = np.column_stack([(a - b) / (2 * h * self.fx), (c - d) / (2 * h * self.fy)])
+        return math.sqrt(abs(float(np.linalg.det(J))))
 
     @cached_property
     def rotation(self) -> np.ndarray:
@@ -39,6 +122,8 @@ class PinholeCamera:
 
     def ray(self, u: float, v: float) -> np.ndarray:
         """Unnormalised direction, in the robot frame, of the ray through pixel (u, v)."""
+        if self.distorted:
+            return self.rotation @ np.array([*self.undistort(u, v), 1.0])
         return self.rotation @ np.array([(u - self.cx) / self.fx, (v - self.cy) / self.fy, 1.0])
 
     def pixel_to_ground(self, u: float, v: float, z: float = 0.0) -> np.ndarray | None:
@@ -55,6 +140,8 @@ class PinholeCamera:
         p = self.rotation.T @ (np.asarray(point, dtype=float) - self.position)
         if p[2] <= 1e-9:
             return None
+        if self.distorted:
+            return np.array(self.distort(p[0] / p[2], p[1] / p[2]))
         return np.array([self.fx * p[0] / p[2] + self.cx, self.fy * p[1] / p[2] + self.cy])
 
     def ground_to_pixel(self, x: float, y: float, z: float = 0.0) -> np.ndarray | None:
@@ -82,6 +169,8 @@ class PinholeCamera:
         if cos_t <= 0.0 or den <= 0.0:
             return None
         f = 0.5 * (self.fx + self.fy)
+        if self.distorted:  # the lens scales the pinhole's image of the ball there
+            f *= self.magnification(u, v)
         return f * sin_a * math.sqrt(1.0 - sin_a * sin_a) / den, f * sin_a / math.sqrt(den)
 
     def expected_radius_px(self, u: float, v: float, radius_m: float) -> float | None:
