@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 from tracklens.pipelines.ball.acd import AcdResult, HueInterval
 from tracklens.pipelines.ball.odm import OdmResult
+from tracklens.pipelines.compat import StrEnum
 
 IMM_MODELS = ("cv", "manoeuvre")  # the keys of BallFrameResult.mode_probabilities
 

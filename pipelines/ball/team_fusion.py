@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 from tracklens.pipelines.ball.team import (
@@ -26,6 +25,7 @@ from tracklens.pipelines.ball.team import (
     predict,
     to_field,
 )
+from tracklens.pipelines.compat import StrEnum
 
 
 class Verdict(StrEnum):

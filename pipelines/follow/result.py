@@ -7,9 +7,9 @@ Hue in degrees 0..360 and intensity 0..255, as the paper's HSI.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
+from tracklens.pipelines.compat import StrEnum
 
 
 class FollowState(StrEnum):
