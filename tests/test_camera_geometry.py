@@ -271,3 +271,34 @@ def test_a_live_robot_s_camera_info_and_latched_tf_static(fisheye_renderer):
     assert got.camera.pitch_deg == pytest.approx(40.0)
     assert "from camera_info on /camera/camera_info (the robot)" in health.notes["camera"]
     assert "from /tf_static (the robot)" in health.notes["camera"]
+
+
+def test_a_replay_uses_the_recording_s_camera_and_the_summary_says_so(tmp_path):
+    from tracklens.drivers.recording import McapRecorder
+    from tracklens.drivers.ros2.topics import RawMessage
+    from tracklens.drivers.sim import BallSimulator
+
+    from tests.test_record_replay import tracklens
+
+    codec = Ros2Codec()
+    with McapRecorder(tmp_path / "r.mcap") as recorder:
+        recorder.write(
+            RawMessage("/tf_static", TF_MESSAGE, 1, encode_tf(mount_transforms(0.8, 40.0), 1))
+        )
+        recorder.write(RawMessage("camera/camera_info", CAMERA_INFO, 2, encode_camera_info(CAL, 2)))
+        for message in BallSimulator("exp1").stream(0.5):
+            if type(message).__name__ not in ("CameraFrame", "Odometry"):
+                continue  # the ground truth has no topic
+            for raw in codec.encode(message):
+                recorder.write(raw)
+    run = tracklens("run", "--source", "mcap:r.mcap", "--no-rerun", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert (
+        "camera: K and D (equidistant) from camera_info on /camera/camera_info (the recording);"
+        " height 0.800 m and pitch 40.0 deg from /tf_static (the recording)"
+    ) in run.stdout, run.stdout
+    (tmp_path / "bad.yaml").write_text(YAML_TEXT.replace("image_width: 640", "image_width: wide"))
+    bad = tracklens(
+        "run", "--source", "mcap:r.mcap", "--no-rerun", "--camera-info", "bad.yaml", cwd=tmp_path
+    )
+    assert bad.returncode == 2 and "bad.yaml: image_width must be an integer" in bad.stderr

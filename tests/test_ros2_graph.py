@@ -235,3 +235,15 @@ def test_a_plain_peer_sees_tracklens_in_the_ros_graph_on_domain_7(distro, monkey
         for token in robot:
             token.undeclare()
         peer.close()
+
+
+def test_ros_table_distro_and_domain(tmp_path):
+    from tracklens.app.config import ConfigError, load_ros_config
+
+    path = tmp_path / "robot.toml"
+    path.write_text('[ros]\nkey_style = "rmw_zenoh"\ndistro = "humble"\ndomain_id = 42\n')
+    ros = load_ros_config(path)
+    assert ros.keys({"ROS_DOMAIN_ID": "7"}) == KeyStyle("rmw_zenoh", "", 42, "humble")
+    path.write_text('[ros]\ndistro = "iron"\n')
+    with pytest.raises(ConfigError, match=r"ros\.distro: 'iron' is not auto, humble or jazzy"):
+        load_ros_config(path)
