@@ -42,6 +42,7 @@ bench: $(STAMP)
 	$(BIN)/python -m bench.imm_vs_cv
 	$(BIN)/python -m bench.bench_serial
 	$(BIN)/python -m bench.zenoh_latency
+	$(BIN)/python -m bench.lens_ranges
 	$(BIN)/python -m bench.team
 
 clean:

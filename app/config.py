@@ -156,6 +156,10 @@ def load_follow_config(path: Path | None, defaults: dict[str, Any]) -> FollowCon
 def load_ros_config(path: Path | None) -> RosConfig:
     """Parse the [ros] table of `--config` (ROS's usual topic names where it is absent)."""
     if path is None:
+        try:
+            RosConfig().keys()
+        except ValueError as e:  # ROS_DOMAIN_ID
+            raise ConfigError(str(e)) from None
         return RosConfig()
     data = read_toml(path)
     _reject_unknown(data, PIPELINE_TABLES, path, "")

@@ -247,3 +247,11 @@ def test_ros_table_distro_and_domain(tmp_path):
     path.write_text('[ros]\ndistro = "iron"\n')
     with pytest.raises(ConfigError, match=r"ros\.distro: 'iron' is not auto, humble or jazzy"):
         load_ros_config(path)
+
+
+def test_a_bad_ros_domain_id_is_a_config_error(monkeypatch):
+    from tracklens.app.config import ConfigError, load_ros_config
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", "seven")
+    with pytest.raises(ConfigError, match="ROS_DOMAIN_ID must be a non-negative integer"):
+        load_ros_config(None)
