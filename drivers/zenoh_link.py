@@ -206,8 +206,10 @@ class ZenohLink:
 
     def publish(self, raw: RawMessage) -> None:
         """Send now. Images may be dropped under congestion (a late frame is worthless);
-        everything else goes at real-time priority. The attachment carries, as rmw_zenoh's
-        does, the publish time and the publisher's own GID (zenoh-bridge-ros2dds ignores it)."""
+        everything else goes at real-time priority. In the rmw_zenoh style the attachment
+        carries, as rmw_zenoh's does, the publish time and the publisher's own GID; in the bridge
+        style (zenoh-bridge-ros2dds ignores it) the message's own stamp, so a tracklens peer
+        knows which sensor sample a command answers (Twist has no header)."""
         entry = self._publishers.get(raw.topic)
         if entry is None:
             image = raw.ros_type in IMAGE_TYPES
@@ -226,7 +228,8 @@ class ZenohLink:
             )
             entry = self._publishers[raw.topic] = (publisher, gid)
         publisher, gid = entry
-        attachment = rmw_attachment(next(self._sequence), time.time_ns(), gid)
+        stamp = time.time_ns() if self.rmw else raw.stamp_ns
+        attachment = rmw_attachment(next(self._sequence), stamp, gid)
         publisher.put(raw.data, attachment=attachment)
 
     def announce(self, role: str) -> None:

@@ -53,8 +53,10 @@ def test_a_link_carries_cdr_samples_and_tells_who_is_alive(style: KeyStyle) -> N
         assert wait_for(lambda: len(got) == 1)
         (decoded,) = codec.decode(got[0])
         assert decoded == odometry
-        # the attachment's source timestamp is the publish time, as rmw_zenoh's
-        assert before <= got[0].stamp_ns <= time.time_ns()
+        if style.style == "rmw_zenoh":  # the attachment's timestamp: the publish time
+            assert before <= got[0].stamp_ns <= time.time_ns()
+        else:  # tracklens to tracklens: the message's own stamp
+            assert got[0].stamp_ns == odometry.stamp_ns
         # a command is not something a tracker subscribes to
         for raw in codec.encode(VelocityCommand(1, 0.1, 0.0, 0.2)):
             robot.publish(raw)
