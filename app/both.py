@@ -14,12 +14,14 @@ import asyncio
 import time
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from tracklens.app.rerun_sink import RerunSink
 from tracklens.app.runner import run
 from tracklens.blueprints.archetypes import tabbed_blueprint
 from tracklens.blueprints.video import FrameLogger
+from tracklens.drivers.messages import CameraFrame
 
 BALL, FOLLOW = "ball", "follow"
 
@@ -77,7 +79,7 @@ class BothRuns:
 
     def handle(self, routed: Routed) -> None:
         target = self.runs[routed.to]
-        if not (target.done and type(routed.message).__name__ == "CameraFrame"):
+        if not (target.done and isinstance(routed.message, CameraFrame)):
             target.handle(routed.message)
 
     def finish(self) -> None:
@@ -110,15 +112,21 @@ async def merged(streams: dict[str, AsyncIterator], runs: BothRuns) -> AsyncIter
             task.cancel()
 
 
+def tracks_path(path: Path | None, pipeline: str) -> Path | None:
+    """Each pipeline's CSV of `--tracks-out PATH`: PATH's stem with `-ball` or `-follow`."""
+    return None if path is None else path.with_name(f"{path.stem}-{pipeline}{path.suffix}")
+
+
 def _one(args: argparse.Namespace, pipeline: str, scenario: str | None) -> argparse.Namespace:
-    """The arguments of one pipeline's own run, its outputs off (the shared ones are here)."""
+    """The arguments of one pipeline's own run, its Rerun outputs off (the shared ones are
+    here); its CSV named after it."""
     return argparse.Namespace(
         **{
             **vars(args),
             "pipeline": pipeline,
             "scenario": scenario,
             "no_rerun": True,
-            "tracks_out": None,
+            "tracks_out": tracks_path(args.tracks_out, pipeline),
             "serve": False,
             "spawn": False,
             "connect": None,
@@ -152,16 +160,18 @@ class BothSession:
         return f"{self.ball.spec} and {self.follow.spec}"
 
     async def execute(self) -> BothSummary:
-        from tracklens.app.session import _close_outputs, _finish_outputs
+        from tracklens.app.session import close_outputs, count_sink_losses, finish_outputs
 
         streams = {BALL: self.ball.messages, FOLLOW: self.follow.messages}
         start = time.perf_counter()
         try:
             summary = await run(self.runs, merged(streams, self.runs))
         finally:
-            _finish_outputs(self.ball, self.runs.runs[BALL].summary.frames)
-            _finish_outputs(self.follow, self.runs.runs[FOLLOW].summary.frames)
-            _close_outputs(None, self.sink)
+            finish_outputs(self.ball, self.runs.runs[BALL].summary.frames)
+            finish_outputs(self.follow, self.runs.runs[FOLLOW].summary.frames)
+            if self.sink is not None:  # the shared sink's losses, in the ball's report
+                count_sink_losses(self.ball.checks.health, self.sink)
+            close_outputs(None, self.sink)
         for part in (summary.ball, summary.follow):
             part.wall_s, part.interrupted = time.perf_counter() - start, summary.interrupted
         return summary
@@ -179,8 +189,9 @@ class BothSession:
 def prepare_both_run(args: argparse.Namespace) -> BothSession:
     from tracklens.app.follow_run import make_log_fn
     from tracklens.app.session import (
-        _ball_log_fn,
-        _open_recording,
+        ball_log_fn,
+        is_live,
+        open_run_recording,
         prepare_ball_run,
         prepare_follow_run,
     )
@@ -193,7 +204,7 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
     ball.ball_run.commands = None  # the follower steers; the ball pipeline only watches
     runs = BothRuns(ball.ball_run, follow.follow_run)
     blueprint = tabbed_blueprint(ball_blueprint.ball_view(), follow_blueprint.follow_view())
-    recording = _open_recording(args, ball.spec, blueprint, {"follow_source": str(follow.spec)})
+    recording = open_run_recording(args, ball.spec, blueprint, {"follow_source": str(follow.spec)})
     sink = None
     if recording is not None:
         frames = FrameLogger(args.video)
@@ -203,8 +214,9 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
         follow_blueprint.log_static(
             recording, follow_blueprint.SectorLayout(safety_m=safety), frames
         )
-        logs = {BALL: _ball_log_fn(frames), FOLLOW: make_log_fn(follow_run.layouts, frames)}
-        sink = RerunSink(recording, tagged_log_fn(logs))
+        logs = {BALL: ball_log_fn(frames), FOLLOW: make_log_fn(follow_run.layouts, frames)}
+        live = is_live(args, ball.spec) or is_live(args, follow.spec)
+        sink = RerunSink(recording, tagged_log_fn(logs), lossless=not live)
         ball.ball_run.sink = TaggedSink(sink, BALL)
         follow_run.sink = TaggedSink(sink, FOLLOW)
     save = None if args.no_rerun else args.save

@@ -13,30 +13,42 @@ import time
 from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
 
-from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
+from tracklens.app.readings import laser_reading, odometry_reading, pan_tilt_reading
+from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallTruth, SimCamera
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.compat import StrEnum
 
 SimMessage = CameraFrame | Odometry | BallTruth
 YIELD_EVERY = 8  # let the event loop breathe (signals, other tasks) every few messages
 
 
+class SourceKind(StrEnum):
+    """Where a run's messages come from: the kinds `--source` names."""
+
+    SIM = "sim"  # the embedded simulator, sim:SCENARIO
+    VIDEO = "video"  # video:PATH, a video file
+    ZENOH = "zenoh"  # a robot, or `tracklens sim-robot`, over zenoh
+    MCAP = "mcap"  # mcap:PATH, an MCAP file or a ROS 2 bag folder
+    DEVICES = "devices"  # local devices: camera:0+laser:/dev/ttyACM0+base:/dev/ttyUSB0
+
+
 @dataclass(frozen=True)
 class SourceSpec:
-    kind: str  # "sim", "video", "zenoh", "mcap" or "devices"
+    kind: SourceKind
     target: str  # scenario name, file path, device spec, or "" for zenoh
 
     @classmethod
     def parse(cls, text: str, scenario: str) -> SourceSpec:
         kind, _, target = text.partition(":")
-        if kind == "sim":
-            return cls("sim", target or scenario)
-        if kind in ("video", "mcap") and target:
-            return cls(kind, target)
-        if kind == "zenoh" and not target:
-            return cls("zenoh", "")
+        if kind == SourceKind.SIM:
+            return cls(SourceKind.SIM, target or scenario)
+        if kind in (SourceKind.VIDEO, SourceKind.MCAP) and target:
+            return cls(SourceKind(kind), target)
+        if kind == SourceKind.ZENOH and not target:
+            return cls(SourceKind.ZENOH, "")
         if kind in ("camera", "laser", "base") and target:
-            return cls("devices", text)  # checked part by part by drivers.devices
+            return cls(SourceKind.DEVICES, text)  # checked part by part by drivers.devices
         raise ValueError(
             f"unknown source '{text}': use sim, sim:SCENARIO, video:PATH (a video file),"
             " zenoh (a robot or `tracklens sim-robot`), mcap:PATH (an MCAP file or a ROS 2"
@@ -44,7 +56,7 @@ class SourceSpec:
         )
 
     def __str__(self) -> str:
-        if self.kind == "devices":
+        if self.kind == SourceKind.DEVICES:
             return self.target
         return f"{self.kind}:{self.target}" if self.target else self.kind
 
@@ -118,17 +130,4 @@ def follow_layouts_from_sim(specs) -> tuple:
 
 def follow_readers():
     """Converters from drivers messages to the follower's readings: (pan/tilt, laser, odometry)."""
-    from tracklens.pipelines.follow.laser import LaserReading
-    from tracklens.pipelines.follow.pipeline import PanTiltReading
-    from tracklens.pipelines.odometry import OdometryReading
-
-    def pan_tilt(m: PanTiltState) -> PanTiltReading:
-        return PanTiltReading(m.stamp_ns, m.camera_id, m.pan, m.tilt, m.ok)
-
-    def laser(m: LaserScan) -> LaserReading:
-        return LaserReading(m.stamp_ns, m.angle_min, m.angle_increment, m.ranges, m.range_max)
-
-    def odometry(m: Odometry) -> OdometryReading:
-        return OdometryReading(m.stamp_ns, m.x, m.y, m.theta, m.vx, m.vy, m.omega)
-
-    return pan_tilt, laser, odometry
+    return pan_tilt_reading, laser_reading, odometry_reading

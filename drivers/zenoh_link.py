@@ -110,7 +110,9 @@ class ZenohLink:
         self._gid = bytes.fromhex(self.zid.rjust(32, "0"))[:16]
         self._entity_ids = itertools.count(1)
         self.entities: list[Entity] = []  # the graph tokens this link declared
-        self.node = Entity(style.domain_id, self.zid, 0, 0, NODE, node_name(name), **self._ns())
+        self.node = Entity(
+            style.domain_id, self.zid, 0, 0, NODE, node_name(name), namespace=self._namespace()
+        )
         if self.rmw:
             self._declare_token(self.node)
 
@@ -118,9 +120,9 @@ class ZenohLink:
     def rmw(self) -> bool:
         return self.style.style == "rmw_zenoh"
 
-    def _ns(self) -> dict[str, str]:
+    def _namespace(self) -> str:
         namespace = self.style.namespace.strip("/")
-        return {"namespace": "/" + namespace if namespace else "/"}
+        return "/" + namespace if namespace else "/"
 
     def _declare_token(self, entity: Entity) -> None:
         self._handles.append(self.session.liveliness().declare_token(entity.keyexpr))
@@ -143,7 +145,7 @@ class ZenohLink:
             next(self._entity_ids),
             kind,
             self.node.node,
-            **self._ns(),
+            namespace=self._namespace(),
             topic=f"/{namespace}/{name}" if namespace else f"/{name}",
             ros_type=dds_type_name(ros_type),
             type_hash=type_hash_field(ros_type, self.style.distro),
@@ -189,6 +191,7 @@ class ZenohLink:
                 on_raw(RawMessage(topic, ros_type, _stamp_of(sample), sample.payload.to_bytes()))
 
             key = subscribe_key(self.style, topic, ros_type)
+            subscriber: zenoh.Subscriber[None] | zenoh.ext.AdvancedSubscriber[None]
             if transient_local:
                 history = zenoh.ext.HistoryConfig(detect_late_publishers=True)
                 subscriber = zenoh.ext.declare_advanced_subscriber(

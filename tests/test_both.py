@@ -6,10 +6,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+from tests.blueprint_tree import TABS, containers
 from tests.rrd import Recording
-from tests.test_viewing import TABS, containers
 
 
+@pytest.mark.slow
 def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -> None:
     command = [
         sys.executable,
@@ -22,7 +25,7 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
         "30",
     ]
     run = subprocess.run(
-        [*command, "--scenario", "obstacles", "--save", "both.rrd"],
+        [*command, "--scenario", "obstacles", "--save", "both.rrd", "--tracks-out", "t.csv"],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -31,6 +34,9 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
     assert run.returncode == 0, run.stderr
     assert "30 frames from sim:exp1" in run.stdout  # the ball's default scenario
     assert "30 frames from sim:obstacles" in run.stdout  # --scenario named the follower's
+    for name in ("t-ball.csv", "t-follow.csv"):  # --tracks-out: one CSV per pipeline
+        assert f"wrote {name}" in run.stdout, run.stdout
+        assert len((tmp_path / name).read_text().splitlines()) == 1 + 30, name
     path = tmp_path / "both.rrd"
     found = containers(path)
     root = found["root"]
@@ -42,6 +48,7 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
     assert recording.frames_with("follow/left/image", "EncodedImage:blob") == frames
 
 
+@pytest.mark.slow
 def test_an_unknown_scenario_for_both_is_a_clear_error(tmp_path: Path) -> None:
     run = subprocess.run(
         [

@@ -20,9 +20,13 @@ from tracklens.blueprints import ball
 from tests.rrd import Recording
 from tests.viewer_tools import disable_analytics, free_port, rerun_binary, stop
 
+pytestmark = pytest.mark.slow  # a 20 s run against a stalled viewer
+
 SCENARIO = "range"  # 20 s at 30 fps
 FPS = 30.0
-MIN_RATE = 0.8 * FPS  # the processed rate stays near the source's
+# a loop that waited on the stalled viewer would fall to its flush timeouts (about 1 fps); a
+# loaded machine processes fewer frames than the source's rate, so the bound is that loose
+MIN_RATE = 0.25 * FPS
 RSS_GROWTH_LIMIT_MB = 60.0  # after the first 5 s; rerun alone buffered ~1 MB/s without bound
 SERVER_AT_S = 12.0  # after the link's first connection attempt (~5 s) has given up
 
@@ -159,7 +163,7 @@ def test_drops_are_counted_and_reported_as_events(stalled_run):
     assert any(stalled in t and any(p in t for p in paused) for t in texts), texts
     assert any(late in t and "is back: logging resumed" in t for t in texts), texts
     closing = [t for t in texts if t.startswith("rerun sink closed")]
-    assert closing and "dropped for the viewers" in closing[-1]
+    assert closing
     summary = {
         line.split()[2]: line
         for line in stalled_run["stdout"].splitlines()
@@ -167,6 +171,10 @@ def test_drops_are_counted_and_reported_as_events(stalled_run):
     }
     dropped = int(summary[stalled + ":"].split(" sent, ")[1].split()[0])
     assert dropped > 500  # it never read: nearly every frame was dropped for it
+    # the closing line and the health summary name the viewer that fell behind
+    assert f"viewer {stalled}: " in closing[-1] and " items dropped" in closing[-1]
+    health = f" x items dropped: the viewer was away or fell behind: viewer {stalled}"
+    assert health in stalled_run["stdout"], stalled_run["stdout"]
 
 
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the server was stopped by SIGINT

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import rerun as rr
-from tracklens.blueprints.archetypes import CLEAR, scalar_or_clear, ui_radius
+from tracklens.blueprints.archetypes import CLEAR, log_segmentation, scalar_or_clear, ui_radius
 from tracklens.blueprints.common import topdown
 from tracklens.blueprints.follow.paths import (
     CLEARANCE,
@@ -135,8 +135,7 @@ def _log_camera(
 ) -> None:
     cid = view.camera_id
     frames.log(rec, image_entity(cid), image_bgr)
-    cls = region_classes(view, motion)
-    rec.log(region_entity(cid), CLEAR if cls is None else rr.SegmentationImage(cls))
+    log_segmentation(rec, region_entity(cid), region_classes(view, motion))
     if image_bgr is not None:
         h, w = image_bgr.shape[:2]
     elif view.region is not None:
@@ -251,7 +250,7 @@ def _log_plots(
 WARN_WORDS = ("lost", "stop", "stale", "fail", "collision", "collided")
 
 
-def event_level(text: str) -> str:
+def event_level(text: str) -> rr.TextLogLevel:
     """TextLog level of an event: losing, stopping, stale inputs, failures are warnings."""
     low = text.lower()
     return rr.TextLogLevel.WARN if any(w in low for w in WARN_WORDS) else rr.TextLogLevel.INFO

@@ -167,26 +167,27 @@ def parse_token(key: str) -> Entity:
     except ValueError:
         raise ValueError(f"{key!r}: domain, node and entity ids must be numbers") from None
     kind = parts[5]
-    fields = {
-        "domain_id": domain_id,
-        "zid": parts[2],
-        "nid": nid,
-        "eid": eid,
-        "kind": kind,
-        "enclave": demangle(parts[6]),
-        "namespace": demangle(parts[7]),
-        "node": demangle(parts[8]),
-    }
+    topic = ros_type = type_hash = ""  # a node's token names no endpoint
+    qos: Qos | None = None
     if kind != NODE:
         if len(parts) < 13:
             raise ValueError(f"{key!r}: a {kind} token needs topic, type, hash and QoS")
-        fields.update(
-            topic=demangle(parts[9]),
-            ros_type=demangle(parts[10]),
-            type_hash=demangle(parts[11]),
-            qos=Qos.parse(parts[12]),
-        )
-    return Entity(**fields)
+        topic, ros_type, type_hash = demangle(parts[9]), demangle(parts[10]), demangle(parts[11])
+        qos = Qos.parse(parts[12])
+    return Entity(
+        domain_id=domain_id,
+        zid=parts[2],
+        nid=nid,
+        eid=eid,
+        kind=kind,
+        enclave=demangle(parts[6]),
+        namespace=demangle(parts[7]),
+        node=demangle(parts[8]),
+        topic=topic,
+        ros_type=ros_type,
+        type_hash=type_hash,
+        qos=qos,
+    )
 
 
 @dataclass(frozen=True)

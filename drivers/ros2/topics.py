@@ -136,11 +136,11 @@ class Ros2Codec:
             topics.cmd_vel: (TWIST, lambda r: [codec.decode_twist(r.data, r.stamp_ns)]),
             topics.joint_states: (
                 JOINT_STATE,
-                lambda r: codec.decode_pan_tilt_states(r.data),
+                lambda r: [*codec.decode_pan_tilt_states(r.data)],
             ),
             topics.pan_tilt_command: (
                 JOINT_STATE,
-                lambda r: codec.decode_pan_tilt_commands(r.data),
+                lambda r: [*codec.decode_pan_tilt_commands(r.data)],
             ),
             # camera geometry: read before the run (app.robot_camera), nothing for the loop
             topics.camera_info: (CAMERA_INFO, lambda r: []),
