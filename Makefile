@@ -5,10 +5,10 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install run test test-fast lint typecheck format bench train clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -38,7 +38,7 @@ test-fast: $(STAMP) typecheck
 # The learned ball scorer from ../shared/data (CPU, about 15 minutes on 2 cores): writes
 # pipelines/ball/acd/ballness.onnx and .json. CI never trains.
 train: $(STAMP)
-	$(BIN)/pip install --quiet -e '.[train]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[train]'
 	$(BIN)/tracklens train
 
 lint: $(STAMP)
@@ -67,6 +67,7 @@ bench: $(STAMP)
 	$(BIN)/python -m bench.imm_vs_cv
 	$(BIN)/python -m bench.bench_serial
 	$(BIN)/python -m bench.zenoh_latency
+	$(BIN)/python -m bench.lens_ranges
 	$(BIN)/python -m bench.team
 
 clean:

@@ -20,9 +20,12 @@ from tracklens.app.decode_worker import DecodeWorker
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
 from tracklens.app.live import LinkEvent, LiveInbox
+from tracklens.app.ros_graph import graph_report, needed_topics
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
+
+GRAPH_TIMEOUT_S = 1.0  # how long a run waits for the robot's graph tokens before it starts
 
 
 def open_link(args: argparse.Namespace, ros: RosConfig, name: str, **listen) -> ZenohLink:
@@ -31,8 +34,12 @@ def open_link(args: argparse.Namespace, ros: RosConfig, name: str, **listen) -> 
     if not connect and args.zenoh_config is None and not listen:
         connect = [DEFAULT_ENDPOINT]
     try:
+        keys = ros.keys()
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    try:
         config = session_config(connect=connect, config_file=args.zenoh_config, **listen)
-        return ZenohLink.open(config, ros.keys(), name)
+        return ZenohLink.open(config, keys, name)
     except ZenohLinkError as e:
         raise UserError(str(e)) from None
 
@@ -45,17 +52,52 @@ def decode_fault(health: Health, raw: RawMessage, error: Exception) -> LinkEvent
 
 class ZenohSource:
     """The robot's sensor topics, decoded on a worker thread (app.decode_worker) and handed to
-    the loop."""
+    the loop. In the rmw_zenoh style it first reads the robot's graph: its nodes, its distro
+    (when `ros.distro` is "auto") and the `needed` topics (see app.ros_graph) that nobody
+    publishes."""
 
-    def __init__(self, link: ZenohLink, codec: Ros2Codec, health: Health | None = None) -> None:
+    def __init__(
+        self,
+        link: ZenohLink,
+        codec: Ros2Codec,
+        health: Health | None = None,
+        *,
+        ros: RosConfig | None = None,
+        needed: list[tuple[str, ...]] | None = None,
+    ) -> None:
         self.link = link
         self.codec = codec
         self.health = health or Health()
+        self.ros = ros or RosConfig()
+        self.needed = needed if needed is not None else needed_topics(codec.topics, "ball")
         self.inbox: LiveInbox | None = None
         self.decoder: DecodeWorker | None = None
+        self._graph_events: list[tuple[str, str]] | None = None
+
+    def start(self) -> None:
+        """Read the robot's graph once and choose the distro, before any endpoint is declared;
+        its events are told when the messages start. Noted in the health summary."""
+        if self._graph_events is not None:
+            return
+        self._graph_events = []
+        if not self.link.rmw:
+            return
+        graph = self.link.graph(GRAPH_TIMEOUT_S)
+        domain_id, domain_source = self.ros.domain()
+        report = graph_report(graph, self.ros.distro, self.needed, self.link.style.domain_id)
+        self.link.use_distro(report.distro)
+        self.health.note("ros", report.summary(domain_id, domain_source))
+        self._graph_events = list(report.events)
+
+    def read_graph(self) -> list[tuple[str, str]]:
+        """`start`, then the events the graph gave."""
+        self.start()
+        return list(self._graph_events or [])
 
     async def messages(self) -> AsyncIterator[Any]:
         inbox = self.inbox = LiveInbox(asyncio.get_running_loop())
+        for level, text in await asyncio.to_thread(self.read_graph):
+            inbox.event(text, level)
 
         def on_raw(raw: RawMessage) -> None:
             try:

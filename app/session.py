@@ -34,6 +34,7 @@ from tracklens.app.tracks_csv import TracksWriter
 from tracklens.app.viewing import config_properties, report_drops, start_viewers
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints.video import FrameLogger
+from tracklens.drivers.ros2.image_limits import ImageLimits
 from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, DEFAULT_SCENARIO, BallSimulator
 from tracklens.drivers.video import VideoFileSource, VideoOpenError
 from tracklens.pipelines.ball.background import BACKGROUND_COLOURS
@@ -188,14 +189,21 @@ def _world_for(
     return load_world(Path(__file__).with_name("default_camera.toml"))
 
 
+def _image_limits(sizes: dict[str, tuple[int, int]]) -> dict[str, ImageLimits]:
+    """Per camera id, the largest image decoded: its configured (width, height) with a margin."""
+    return {camera_id: ImageLimits.for_camera(w, h) for camera_id, (w, h) in sizes.items()}
+
+
 def _ros_streams(
     args: argparse.Namespace,
     spec: SourceSpec,
     health: Health,
-    camera_sizes: dict[str, tuple[int, int]] | None = None,
+    image_limits: dict[str, ImageLimits],
+    pipeline: str = "ball",
 ) -> tuple[Any, Any, Any]:
     """For a zenoh, recorded or local-device source: (messages, the live source, the command
-    port). `camera_sizes` (camera id -> configured width, height) bound the images decoded."""
+    port). `image_limits` (camera id -> the largest image decoded) is read at each decode: the
+    caller updates it once the robot's camera is known."""
     if spec.kind == SourceKind.DEVICES:
         from tracklens.app.devices_io import BaseCommands, DeviceSource
         from tracklens.drivers.devices import parse_device_spec
@@ -206,6 +214,7 @@ def _ros_streams(
             raise UserError(str(e)) from None
         commands = BaseCommands(devices.base) if devices.base is not None else None
         return devices.messages(), devices, commands
+    from tracklens.app.ros_graph import needed_topics
     from tracklens.app.ros_io import (
         ZenohCommands,
         ZenohSource,
@@ -214,14 +223,12 @@ def _ros_streams(
         open_link,
         recorded_messages,
     )
-    from tracklens.drivers.ros2.image_limits import ImageLimits
     from tracklens.drivers.ros2.topics import Ros2Codec
 
     ros: RosConfig = load_ros_config(args.config)
     if getattr(args, "robot", None):  # one robot of a team: its topics under its namespace
         ros = dataclasses.replace(ros, namespace=args.robot)
-    limits = {c: ImageLimits.for_camera(w, h) for c, (w, h) in (camera_sizes or {}).items()}
-    codec = Ros2Codec(ros.topics, image_limits=limits)
+    codec = Ros2Codec(ros.topics, image_limits=image_limits)
     if spec.kind == SourceKind.MCAP:
         path = Path(spec.target)
         summary = check_recording(path)
@@ -229,8 +236,38 @@ def _ros_streams(
         messages = counted(recorded_messages(path, codec, health), progress)
         return replay(messages, realtime=args.realtime), None, None
     client = {"mode": "client"} if getattr(args, "team", False) else {}  # team: via the router
-    live = ZenohSource(open_link(args, ros, link_name("tracker"), **client), codec, health)
+    link = open_link(args, ros, link_name("tracker"), **client)
+    needed = needed_topics(ros.topics, pipeline)
+    live = ZenohSource(link, codec, health, ros=ros, needed=needed)
     return live.messages(), live, ZenohCommands(live.link, codec)
+
+
+def _robot_world(
+    args: argparse.Namespace, spec: SourceSpec, world: WorldConfig, live: Any, health: Health
+) -> WorldConfig:
+    """The world with the camera that `--camera-info`, the robot or the recording describes."""
+    from tracklens.app.robot_camera import with_robot_camera
+
+    if (
+        spec.kind not in (SourceKind.ZENOH, SourceKind.MCAP)
+        and getattr(args, "camera_info", None) is None
+    ):
+        return world
+    recording = None
+    if spec.kind == SourceKind.MCAP:
+        from tracklens.drivers.recording import read_recording
+
+        recording = read_recording(Path(spec.target))
+    base = str(args.camera_config) if args.camera_config else "the simulator's camera"
+    return with_robot_camera(
+        world,
+        base,
+        yaml_path=getattr(args, "camera_info", None),
+        recording=recording,
+        live=live if spec.kind == SourceKind.ZENOH else None,
+        topics=load_ros_config(args.config).topics,
+        health=health,
+    )
 
 
 def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
@@ -239,6 +276,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     try:
         spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_SCENARIO)
         sim = stream = messages = live = commands = None
+        limits: dict[str, ImageLimits] | None = None
         if spec.kind == SourceKind.SIM:
             sim = BallSimulator(
                 spec.target,
@@ -259,10 +297,13 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
             )
         config = load_pipeline_config(args.config, world)
         if sim is None and stream is None:  # a robot, a recording or devices: opened last
-            size = {"ball": (world.camera.width, world.camera.height)}
-            messages, live, commands = _ros_streams(args, spec, health, size)
+            limits = _image_limits({"ball": (world.camera.width, world.camera.height)})
+            messages, live, commands = _ros_streams(args, spec, health, limits)
             if team is not None:
                 messages = team.messages(live, messages)
+        world = _robot_world(args, spec, world, live, health)
+        if limits is not None:  # the robot's own camera, once it is known
+            limits.update(_image_limits({"ball": (world.camera.width, world.camera.height)}))
     except (ConfigError, VideoOpenError, ValueError) as e:
         raise UserError(str(e)) from None
 
@@ -468,8 +509,8 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         messages = live = None
         commands: Any = sim
         if spec.kind != SourceKind.SIM:
-            sizes = {c.camera_id: (c.width, c.height) for c in sim.cameras}
-            messages, live, commands = _ros_streams(args, spec, health, sizes)
+            limits = _image_limits({c.camera_id: (c.width, c.height) for c in sim.cameras})
+            messages, live, commands = _ros_streams(args, spec, health, limits, "follow")
     except ConfigError as e:
         raise UserError(str(e)) from None
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))

@@ -12,12 +12,12 @@ import asyncio
 import time
 from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
-from enum import StrEnum
 
 from tracklens.app.readings import laser_reading, odometry_reading, pan_tilt_reading
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallTruth, SimCamera
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.compat import StrEnum
 
 SimMessage = CameraFrame | Odometry | BallTruth
 YIELD_EVERY = 8  # let the event loop breathe (signals, other tasks) every few messages

@@ -24,6 +24,7 @@ from tracklens.drivers.messages import (
 )
 
 from . import codec
+from .camera_info import CAMERA_INFO, TF_MESSAGE
 from .codec import DecodeError
 from .image_limits import ImageLimits
 from .keys import ros_name
@@ -54,8 +55,14 @@ class TopicNames:
     joint_states: str = "pan_tilt/joint_states"
     pan_tilt_command: str = "pan_tilt/command"
     compressed: bool = True
+    camera_info: str = ""  # the ball camera's; "" -> beside its image: camera/camera_info
+    tf_static: str = "tf_static"
 
     def __post_init__(self) -> None:
+        if not self.camera_info:
+            parent = self.camera.strip("/").rpartition("/")[0]
+            info = f"{parent}/camera_info" if parent else "camera_info"
+            object.__setattr__(self, "camera_info", info)
         seen: dict[str, str] = {}
         for field in dataclasses.fields(self):
             if field.name == "compressed":
@@ -128,10 +135,12 @@ class Ros2Codec:
         jpeg_quality: int = 90,
         image_limits: Mapping[str, ImageLimits] | None = None,
     ) -> None:
-        """`image_limits`: per camera id, the largest image decoded (the hard limits else)."""
+        """`image_limits`: per camera id, the largest image decoded (the hard limits else). It
+        is read at each decode, so a caller that learns the camera later (its camera_info) may
+        update the mapping it passed."""
         self.topics = topics
         self.jpeg_quality = jpeg_quality
-        limits = dict(image_limits or {})
+        limits: Mapping[str, ImageLimits] = {} if image_limits is None else image_limits
         self._routes: dict[str, tuple[str, _Decoder]] = {
             topics.odom: (ODOMETRY, lambda r: [codec.decode_odometry(r.data)]),
             topics.scan: (LASER_SCAN, lambda r: [codec.decode_laser_scan(r.data)]),
@@ -144,14 +153,16 @@ class Ros2Codec:
                 JOINT_STATE,
                 lambda r: [*codec.decode_pan_tilt_commands(r.data)],
             ),
+            # camera geometry: read before the run (app.robot_camera), nothing for the loop
+            topics.camera_info: (CAMERA_INFO, lambda r: []),
+            topics.tf_static: (TF_MESSAGE, lambda r: []),
         }
         for camera_id in CAMERA_IDS:
             base = topics.camera_topic(camera_id)
-            limit = limits.get(camera_id, ImageLimits())
-            self._routes[base] = (IMAGE, _image_decoder(IMAGE, camera_id, limit))
+            self._routes[base] = (IMAGE, _image_decoder(IMAGE, camera_id, limits))
             self._routes[f"{base}/{COMPRESSED_SUFFIX}"] = (
                 COMPRESSED_IMAGE,
-                _image_decoder(COMPRESSED_IMAGE, camera_id, limit),
+                _image_decoder(COMPRESSED_IMAGE, camera_id, limits),
             )
 
     def encode(self, message: object) -> list[RawMessage]:
@@ -212,5 +223,8 @@ class Ros2Codec:
         return [(self.topics.cmd_vel, TWIST), (self.topics.pan_tilt_command, JOINT_STATE)]
 
 
-def _image_decoder(ros_type: str, camera_id: str, limits: ImageLimits) -> _Decoder:
-    return lambda raw: [codec.decode_image(raw.data, ros_type, camera_id, limits)]
+def _image_decoder(ros_type: str, camera_id: str, limits: Mapping[str, ImageLimits]) -> _Decoder:
+    unlimited = ImageLimits()  # the hard limits
+    return lambda raw: [
+        codec.decode_image(raw.data, ros_type, camera_id, limits.get(camera_id, unlimited))
+    ]

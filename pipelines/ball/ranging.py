@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import StrEnum
 
 import numpy as np
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.compat import StrEnum
 
 CONSISTENT_SIGMAS = 3.0  # two ranges within this many combined sigmas are of one ball
 
