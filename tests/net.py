@@ -35,15 +35,18 @@ def tracklens(*args: str, cwd: Path) -> subprocess.Popen:
     )
 
 
-def wait_for_line(process: subprocess.Popen, text: str, timeout_s: float = 60.0) -> str:
-    """Read the child's standard error until a line holds `text` (it exited, or took too long:
-    an AssertionError with what it said)."""
+def wait_for_line(
+    process: subprocess.Popen, text: str, timeout_s: float = 60.0, stream: str = "stderr"
+) -> str:
+    """Read the child's standard error (or `stream`) until a line holds `text` (it exited, or
+    took too long: an AssertionError with what it said). The lines read are gone from the pipe."""
+    pipe = getattr(process, stream)
     end, seen = time.monotonic() + timeout_s, []
     while time.monotonic() < end:
-        ready, _, _ = select.select([process.stderr], [], [], end - time.monotonic())
+        ready, _, _ = select.select([pipe], [], [], end - time.monotonic())
         if not ready:
             break
-        line = process.stderr.readline()
+        line = pipe.readline()
         if not line:
             raise AssertionError(f"exited ({process.wait()}) before '{text}': {''.join(seen)}")
         seen.append(line)

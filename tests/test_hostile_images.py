@@ -24,8 +24,7 @@ from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import COMPRESSED_IMAGE, IMAGE, TYPESTORE
 
 from tests.test_hostile_time import _connect
-from tests.test_live_faults import tracklens
-from tests.test_zenoh import free_endpoint
+from tests.net import free_endpoint, tracklens, wait_for_line
 
 _T = TYPESTORE.types
 
@@ -128,7 +127,8 @@ def test_over_loopback_a_bomb_is_refused_and_counted_and_the_run_reaches_its_fra
     attacker = None
     try:
         attacker = _connect(endpoint)
-        time.sleep(2.0)
+        wait_for_line(tracker, "running zenoh", stream="stdout")
+        time.sleep(1.0)  # it subscribes as its loop starts
         for side in (20000, 60000):
             stamp_s = time.time_ns() // 10**9
             attacker.publish(
@@ -139,6 +139,7 @@ def test_over_loopback_a_bomb_is_refused_and_counted_and_the_run_reaches_its_fra
                     compressed(jpeg_bomb(side, side), stamp_s=stamp_s),
                 )
             )
+            time.sleep(0.1)
         out, err = tracker.communicate(timeout=90)
     finally:
         if attacker is not None:
@@ -149,7 +150,8 @@ def test_over_loopback_a_bomb_is_refused_and_counted_and_the_run_reaches_its_fra
             process.wait()
     assert tracker.returncode == 0, err
     assert "90 frames from zenoh" in out, out
-    assert "2 x image too large on camera/image_raw/compressed" in out, out
+    # each bomb is refused, or replaced unread by the robot's next frame (newest wins, counted)
+    assert "x image too large on camera/image_raw/compressed" in out, out
 
 
 def test_decoding_is_off_the_callback_thread_newest_image_wins_order_kept():

@@ -16,8 +16,7 @@ from tracklens.app.live import LinkEvent, Tick
 from tracklens.app.time_sanity import Rebased, Refused, TimeSanity, for_source
 from tracklens.drivers.messages import CameraFrame, Odometry
 
-from tests.test_live_faults import tracklens
-from tests.test_zenoh import free_endpoint
+from tests.net import free_endpoint, tracklens, wait_for_line
 
 YEAR_2037_NS = 2_145_000_000 * 1_000_000_000  # fits ROS's int32 seconds
 
@@ -160,7 +159,8 @@ def test_over_loopback_stamps_from_2037_are_refused_and_the_run_reaches_its_fram
     attacker = None
     try:
         attacker = _connect(endpoint)
-        time.sleep(2.0)  # the tracker is up and running
+        wait_for_line(tracker, "running zenoh", stream="stdout")
+        time.sleep(1.0)  # it subscribes as its loop starts
         codec = Ros2Codec()
         image = np.zeros((480, 640, 3), np.uint8)
         for message in (odometry(YEAR_2037_NS), CameraFrame(YEAR_2037_NS, "ball", image)):

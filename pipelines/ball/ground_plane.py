@@ -44,7 +44,7 @@ class PinholeCamera:
     mount_height_m: float = ranged(gt=0)
     pitch_deg: float = ranged(gt=-90, lt=90)
     distortion_model: str = "none"
-    distortion: tuple[float, ...] = ()
+    distortion: tuple[float, ...] = ranged(())  # coefficients of either sign
 
     def __post_init__(self) -> None:
         sizes = DISTORTION_MODELS.get(self.distortion_model)
