@@ -23,8 +23,8 @@ from tracklens.drivers.ros2.image_limits import HARD_MAX_PIXELS, ImageLimits
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import COMPRESSED_IMAGE, IMAGE, TYPESTORE
 
-from tests.test_hostile_time import _connect
 from tests.net import free_endpoint, tracklens, wait_for_line
+from tests.test_hostile_time import _connect
 
 _T = TYPESTORE.types
 
