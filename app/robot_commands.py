@@ -55,7 +55,7 @@ def sim_robot_command(args: argparse.Namespace) -> int:
     print(
         f"tracklens sim-robot: commands received: {received}; {summary.turning} moving,"
         f" {summary.bad_commands} bad, {summary.base_timeouts} base timeouts;"
-        f" {summary.late_frames} frames rendered too late to send"
+        f" real time slipped {summary.slips} times, by {summary.slipped_s:.1f} s in all"
     )
     for event in summary.events:
         print(f"tracklens sim-robot: {event}")

@@ -19,13 +19,15 @@ from typing import Any
 from tracklens.app.live import stream_of
 from tracklens.app.progress import Progress
 from tracklens.app.signals import stop_on_signals
-from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, PanTiltCommand, VelocityCommand
+from tracklens.drivers.messages import SENSOR_MESSAGES, PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import ZenohLink
 
 BASE_TIMEOUT_S = 0.5  # the base's own watchdog: no velocity command for this long, it stops
-LATE_S = 0.1  # a frame rendered this late (an overloaded machine) is not sent
+# The simulator this far behind real time (an overloaded machine, or two cameras to render): the
+# robot's clock slips by the lag instead of sending a burst of old messages.
+LATE_S = 0.1
 
 
 @dataclass
@@ -35,7 +37,8 @@ class RobotSummary:
     turning: int = 0  # velocity commands with a non-zero turn or speed
     bad_commands: int = 0
     base_timeouts: int = 0
-    late_frames: int = 0  # rendered too late to send
+    slips: int = 0  # times the simulator fell LATE_S behind real time and the clock slipped
+    slipped_s: float = 0.0  # their total
     interrupted: str | None = None
     events: list[str] = field(default_factory=list)
 
@@ -116,7 +119,7 @@ async def serve(
     link.watch("tracker", on_tracker)
     start_wall, start_mono = 0, 0.0
     first: int | None = None
-    frame_stamp, late = None, False
+    previous_ns: int | None = None
     with stop_on_signals() as stopped:
         for message in sim.stream(duration_s):
             if stopped.is_set():
@@ -126,14 +129,17 @@ async def serve(
             if first is None:  # the clock starts with the first message: after the set-up
                 first, start_wall, start_mono = message.stamp_ns, time.time_ns(), time.monotonic()
             offset_ns = message.stamp_ns - first
+            new_instant, previous_ns = message.stamp_ns != previous_ns, message.stamp_ns
             delay = start_mono + offset_ns / 1e9 - time.monotonic()
+            # behind real time: stamps and pacing move on by the lag (between instants only, so
+            # a camera pair keeps one stamp)
+            if delay < -LATE_S and new_instant:
+                start_mono -= delay
+                start_wall -= int(delay * 1e9)
+                summary.slips += 1
+                summary.slipped_s -= delay
+                delay = 0.0
             await asyncio.sleep(max(delay, 0.0))  # also runs the commands that arrived
-            if isinstance(message, CameraFrame):
-                if message.stamp_ns != frame_stamp:  # the first camera of a frame instant
-                    frame_stamp, late = message.stamp_ns, delay < -LATE_S
-                if late:  # a real camera does not send a burst of old frames; nor the pair
-                    summary.late_frames += 1
-                    continue
             commands.base_watchdog(start_wall + offset_ns)
             stamped = dataclasses.replace(message, stamp_ns=start_wall + offset_ns)
             for raw in codec.encode(stamped):

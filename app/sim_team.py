@@ -159,7 +159,6 @@ def sim_team_command(args: Any) -> int:
     """`tracklens sim-team`: a router on `--listen`, a peer session per robot connected to it."""
     from tracklens.app.config import ConfigError, load_ros_config
     from tracklens.app.errors import UserError
-    from tracklens.drivers.ros2.keys import KeyStyle
     from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLinkError, session_config
 
     try:
@@ -175,7 +174,7 @@ def sim_team_command(args: Any) -> int:
             session_config(mode="router", listen=[endpoint]), ros.keys(), "sim-team"
         )
         for name in sims:
-            style = KeyStyle(ros.key_style, name, ros.domain_id)
+            style = dataclasses.replace(ros, namespace=name).keys()  # each robot's namespace
             config = session_config(mode="client", connect=[endpoint])
             links[name] = ZenohLink.open(config, style, name)
     except ZenohLinkError as e:

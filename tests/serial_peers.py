@@ -331,3 +331,16 @@ class FakeBase:
         odo = Odometry(self.stamp_ms * 1_000_000, self.x, self.y, self.theta,
                        v.linear_x, v.linear_y, v.angular_z)  # fmt: skip
         return out + base.format_odometry(odo)
+
+
+def first_read_soonest(t0_ns: int):
+    """A host clock under which the first line was read the soonest after it was made (every
+    later read an hour late): DeviceClock keeps the first line's offset, so a driver's stamps
+    are `t0_ns` plus the device's own counter, exactly."""
+    calls = [0]
+
+    def clock() -> int:
+        calls[0] += 1
+        return t0_ns if calls[0] == 1 else t0_ns + 3600 * 10**9
+
+    return clock

@@ -23,7 +23,7 @@ from tracklens.drivers.serial.base import (
     parse_line,
 )
 
-from tests.serial_peers import FakeBase, PtyPeer
+from tests.serial_peers import FakeBase, PtyPeer, first_read_soonest
 
 HOST_T0 = 3_000_000_000
 
@@ -131,7 +131,7 @@ def fake() -> FakeBase:
 
 @pytest.fixture
 def link(fake: FakeBase):
-    with PtyPeer(fake) as peer, BaseLink(peer.path, clock=lambda: HOST_T0) as link:
+    with PtyPeer(fake) as peer, BaseLink(peer.path, clock=first_read_soonest(HOST_T0)) as link:
         yield link
 
 
@@ -197,7 +197,7 @@ def test_close_sends_stop_first(fake: FakeBase) -> None:
 
 def test_stamps_continue_across_the_32_bit_wrap() -> None:
     fake = FakeBase(stamp_start_ms=(1 << 32) - 50)
-    with PtyPeer(fake) as peer, BaseLink(peer.path, clock=lambda: HOST_T0) as link:
+    with PtyPeer(fake) as peer, BaseLink(peer.path, clock=first_read_soonest(HOST_T0)) as link:
         stamps = [link.read_odometry().stamp_ns - HOST_T0 for _ in range(6)]
     assert stamps == [20_000_000 * i for i in range(6)]
 
@@ -211,7 +211,7 @@ def test_a_silent_base_times_out() -> None:
 
 def test_the_driver_over_loop_url() -> None:
     """loop:// hands back what is written: an ODO line written to it reads as odometry."""
-    with BaseLink("loop://", timeout_s=0.2, clock=lambda: HOST_T0) as link:
+    with BaseLink("loop://", timeout_s=0.2, clock=first_read_soonest(HOST_T0)) as link:
         for stamp_ms in (500, 520):
             link.port.write(format_odometry(Odometry(stamp_ms * 1_000_000, 1, 2, 0.5, 0, 0, 0)))
         first, second = link.read_odometry(), link.read_odometry()

@@ -47,7 +47,7 @@ def test_frames_are_stamped_by_the_host_clock_at_capture(video: Path) -> None:
     with CameraDevice(str(video), camera_id="ball", clock=lambda: next(ticks)) as camera:
         assert camera.size == (W, H)
         frames = [camera.read() for _ in range(FRAMES)]
-        with pytest.raises(CameraReadError, match=r"grey\.avi: no frame"):
+        with pytest.raises(CameraReadError, match=r"grey\.avi: the video file ended"):
             camera.read()
     assert [f.stamp_ns for f in frames] == [1_000_000_000 + 33_000_000 * i for i in range(FRAMES)]
     assert all(f.camera_id == "ball" and f.image.shape == (H, W, 3) for f in frames)

@@ -273,7 +273,7 @@ def test_the_config_selects_the_tracker(tmp_path: Path) -> None:
         ("[ball.tracker]\nmodel = 2\n", ["ball.tracker.model", "string"]),
         (
             "[ball.tracker.imm]\nmanoeuvre_mean_stay_s = 0.0\n",
-            ["[ball.tracker.imm]", "manoeuvre_mean_stay_s", "positive"],
+            ["ball.tracker.imm.manoeuvre_mean_stay_s", "out of range"],
         ),
         ("[ball.tracker.imm]\nmanoeuvre_accel_sigma = -1.0\n", ["manoeuvre_accel_sigma"]),
         ("[ball.tracker.imm]\nstay = 1.0\n", ["unknown key 'ball.tracker.imm.stay'"]),

@@ -118,7 +118,8 @@ def test_the_zenoh_robot_killed_and_restarted_the_tracker_goes_on_and_resumes(tm
         "run", "--source", "zenoh", "--zenoh-connect", endpoint, "--no-rerun", cwd=tmp_path
     )
     try:
-        time.sleep(6.5)  # the tracker starts, the ball moves from the robot's 2 s on: it turns
+        wait_for_line(tracker, "running zenoh", stream="stdout")
+        time.sleep(4.0)  # the ball moves from the robot's 2 s on: the robot turns
         robot.kill()  # no goodbye: its link just breaks
         robot.wait()
         time.sleep(1.0)

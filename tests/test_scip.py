@@ -22,7 +22,7 @@ from tracklens.drivers.serial.scip import (
     scip_checksum,
 )
 
-from tests.serial_peers import FakeUrg, PtyPeer, SocketPeer, fake_ranges_mm
+from tests.serial_peers import FakeUrg, PtyPeer, SocketPeer, fake_ranges_mm, first_read_soonest
 
 STEP = 2 * math.pi / 1024
 STEPS = np.arange(44, 726)
@@ -155,7 +155,7 @@ def test_open_switches_to_scip2_reads_pp_and_turns_the_laser_on(fake, pty_path) 
 
 
 def test_poll_scan_ranges_angles_and_stamp(fake, pty_path) -> None:
-    with UrgLaser(pty_path, clock=lambda: HOST_T0) as laser:
+    with UrgLaser(pty_path, clock=first_read_soonest(HOST_T0)) as laser:
         laser.open()
         scan = laser.poll_scan()
         assert fake.received[-1] == b"GD0044072501"
@@ -170,7 +170,7 @@ def test_poll_scan_ranges_angles_and_stamp(fake, pty_path) -> None:
 
 
 def test_md_multi_scan_stamps_follow_the_sensor_clock(fake, pty_path) -> None:
-    with UrgLaser(pty_path, timeout_s=0.3, clock=lambda: HOST_T0) as laser:
+    with UrgLaser(pty_path, timeout_s=0.3, clock=first_read_soonest(HOST_T0)) as laser:
         laser.open()
         laser.start(scans=5)
         assert fake.received[-1] == b"MD0044072501005"
@@ -186,7 +186,7 @@ def test_md_multi_scan_stamps_follow_the_sensor_clock(fake, pty_path) -> None:
 
 @pytest.mark.parametrize("kind", ["checksum", "length", "noise"])
 def test_a_corrupted_scan_raises_and_the_next_one_reads(fake, pty_path, kind: str) -> None:
-    with UrgLaser(pty_path, clock=lambda: HOST_T0) as laser:
+    with UrgLaser(pty_path, clock=first_read_soonest(HOST_T0)) as laser:
         laser.open()
         laser.start()
         first = laser.read_scan()
@@ -200,7 +200,7 @@ def test_a_corrupted_scan_raises_and_the_next_one_reads(fake, pty_path, kind: st
 
 def test_stamps_continue_across_the_24_bit_wrap(pty_path) -> None:
     fake = FakeUrg(stamp_start_ms=(1 << 24) - 250)
-    with PtyPeer(fake) as peer, UrgLaser(peer.path, clock=lambda: HOST_T0) as laser:
+    with PtyPeer(fake) as peer, UrgLaser(peer.path, clock=first_read_soonest(HOST_T0)) as laser:
         laser.open()
         laser.start(scans=5)
         stamps = [laser.read_scan().stamp_ns - HOST_T0 for _ in range(5)]
@@ -253,7 +253,7 @@ def test_a_missing_port_is_named() -> None:
 
 
 def test_the_driver_over_socket_url(fake) -> None:
-    with SocketPeer(fake) as peer, UrgLaser(peer.url, clock=lambda: HOST_T0) as laser:
+    with SocketPeer(fake) as peer, UrgLaser(peer.url, clock=first_read_soonest(HOST_T0)) as laser:
         laser.open()
         laser.start(scans=2)
         scans = [laser.read_scan(), laser.read_scan()]
@@ -266,7 +266,7 @@ def test_the_driver_over_loop_url() -> None:
     driver's own command lines, coming back after them, are skipped as stale input. The loop
     holds 4 KiB, so this sensor reports a narrower span (steps 300..468)."""
     fake = FakeUrg(params={"AMIN": "300", "AMAX": "468"})
-    with UrgLaser("loop://", timeout_s=0.2, clock=lambda: HOST_T0) as laser:
+    with UrgLaser("loop://", timeout_s=0.2, clock=first_read_soonest(HOST_T0)) as laser:
         laser.port.write(b"".join(fake.respond(c) for c in (b"QT", b"SCIP2.0", b"PP", b"BM")))
         assert laser.open().amin == 300
         laser.port.write(fake.respond(b"MD0300046801002") + fake.stream(2))
