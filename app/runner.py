@@ -8,7 +8,8 @@ own thread and never waits.
 With a command port (a live robot, or the simulator as a separate process), each frame also
 sends a turn towards the tracked ball (`pipelines.ball.gaze`). The robot is never commanded from
 stale data: no track, odometry older than `stale_ns`, or no camera frame for `stale_ns` (checked
-on every message and on the live source's ticks) each publish a stop that says why.
+on every message and on the live source's ticks) each publish a stop that says why. A live
+run's colour search runs off the loop (app.colour_search), so no frame waits on it.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 
 import numpy as np
+from tracklens.app.colour_search import OffLoopSearch
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
 from tracklens.app.readings import odometry_reading
@@ -29,7 +31,7 @@ from tracklens.blueprints.ball import BallTruthView
 from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallTruth
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
-from tracklens.pipelines.ball.pipeline import BallPipeline
+from tracklens.pipelines.ball.pipeline import BallPipeline, SearchedColour
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
 
 
@@ -52,6 +54,7 @@ class RunSummary:
     stops: int = 0  # times the robot was stopped (once per reason)
     ranges: Counter = field(default_factory=Counter)  # range source -> frames measured with it
     events: list[str] = field(default_factory=list)
+    search_s: list[float] = field(default_factory=list)  # each colour search off the loop
 
     def ms_per_frame(self) -> float:
         return 1e3 * self.pipeline_s / max(self.frames, 1)
@@ -97,6 +100,7 @@ class BallRun:
         self._frame_ns: int | None = None
         self._moving = False
         self._stop_reason: str | None = None
+        self.search = OffLoopSearch(pipeline) if pipeline.search_elsewhere else None
 
     @property
     def done(self) -> bool:
@@ -122,6 +126,9 @@ class BallRun:
             self._watchdog(stamp)
 
     def finish(self) -> None:
+        if self.search is not None:
+            self.search.close()
+            self.summary.search_s = self.search.search_s
         self._flush()
         if self._moving:
             self._stop(self._frame_ns or 0, "the run ended")
@@ -205,8 +212,11 @@ class BallRun:
         if self._stale == self._camera:
             self._stale = None  # frames again; turning again is the recovery
         t0 = time.perf_counter()
-        result = self.pipeline.on_frame(message.stamp_ns, message.image)
+        searched = self._searched(message.stamp_ns)
+        result = self.pipeline.on_frame(message.stamp_ns, message.image, searched)
         self.summary.pipeline_s += time.perf_counter() - t0
+        if self.search is not None:
+            self.search.offer(result.frame, message.image)
         self.summary.frames += 1
         self.summary.states[result.state.value] += 1
         if result.odm is not None and result.odm.detection is not None:
@@ -221,6 +231,19 @@ class BallRun:
         self._pending = _Pending(result, message.image)
         self._frame_ns = message.stamp_ns
         self._pending.turn_rate = self._command(result)
+
+    def _searched(self, stamp_ns: int) -> SearchedColour | None:
+        """The off-loop search done since the last frame, if any; one that failed is told and
+        counted, and the next is offered as it falls due."""
+        if self.search is None:
+            return None
+        try:
+            return self.search.collect()
+        except Exception as e:  # one bad search does not end a live run
+            text = self.health.fault("colour search", "failed", f"{type(e).__name__}: {e}")
+            if text is not None:
+                self._event(stamp_ns, text, "WARN")
+            return None
 
     def _flush(self) -> None:
         if self._pending is not None:

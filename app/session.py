@@ -69,6 +69,12 @@ class BallSession:
             f"{states or 'no frames'}; colour {summary.hue or 'not found'}"
             + (f"; ranged from {ranges}" if ranges else "")
         )
+        if summary.search_s:
+            ms = sorted(1e3 * s for s in summary.search_s)
+            print(
+                f"tracklens: {len(ms)} colour searches off the control loop"
+                f" (median {ms[len(ms) // 2]:.0f} ms, longest {ms[-1]:.0f} ms)"
+            )
         if summary.skipped_frames:
             print(f"tracklens: {summary.skipped_frames} frames skipped (wrong size)")
         if summary.commands:
@@ -257,7 +263,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     except (ConfigError, VideoOpenError, ValueError) as e:
         raise UserError(str(e)) from None
 
-    pipeline = BallPipeline(config, world.camera)
+    pipeline = BallPipeline(config, world.camera, search_elsewhere=is_live(args, spec))
     sink = None
     save = None if args.no_rerun else args.save
     blueprint = ball_blueprint.blueprint() if team is None else team.blueprint()

@@ -1,7 +1,9 @@
 """The ball tracker of paper 1, end to end: ACD -> ODM -> range -> Kalman filter.
 
 ACD runs on the first frame, then every `acd_period_frames` (the paper: "repeated after a
-pre-determined time interval") and whenever the ball is lost. The tracker coasts through
+pre-determined time interval") and whenever the ball is lost. A live caller may run that search
+elsewhere (`search_elsewhere`: `colour_search` on another thread, its `SearchedColour` handed to
+a later frame), so that no frame waits on it. The tracker coasts through
 `max_missed_frames` frames without a measurement, then declares the ball lost and searches again.
 Beyond the paper, a detection is ranged from the ground plane, from its apparent radius, or both
 (`pipelines.ball.ranging`), so a ball held in the air or seen by a level camera is tracked too; a
@@ -63,12 +65,28 @@ def make_tracker(config: TrackerConfig) -> BallTracker | ImmTracker:
     return ImmTracker(config) if config.model == "imm" else BallTracker(config)
 
 
-class BallPipeline:
-    """Feed it odometry and camera frames in timestamp order; it returns one result per frame."""
+@dataclass(frozen=True)
+class SearchedColour:
+    """A colour search made off the control loop: on frame `frame`'s image, adopted later."""
 
-    def __init__(self, config: BallPipelineConfig, camera: PinholeCamera) -> None:
+    frame: int
+    acd: AcdResult
+
+
+class BallPipeline:
+    """Feed it odometry and camera frames in timestamp order; it returns one result per frame.
+
+    With `search_elsewhere`, `on_frame` never runs the colour search itself: the caller runs
+    `colour_search` when `search_due` (it reads only the immutable config, and has a scorer of
+    its own, so another thread may run it) and hands the result to a later `on_frame`.
+    """
+
+    def __init__(
+        self, config: BallPipelineConfig, camera: PinholeCamera, *, search_elsewhere: bool = False
+    ) -> None:
         self.config = config
         self.camera = camera
+        self.search_elsewhere = search_elsewhere
         self.tracker = make_tracker(config.tracker)
         self.hue: HueInterval | None = config.known_hue
         self.state = TrackState.SEARCHING
@@ -82,12 +100,24 @@ class BallPipeline:
         self._range_source: RangeSource | None = None  # the range the track last used
         self._refused: tuple[RefusalReason, int, int] | None = None  # (reason, last frame, streak)
         self.scorer = default_scorer() if config.acd.mode == "default" else None
+        # the search's own network: a cv2.dnn net is not to be run by two threads at once
+        own = self.scorer is not None and search_elsewhere
+        self._search_scorer = default_scorer() if own else self.scorer
         self._no_ball_told = False
 
     def on_odometry(self, reading: OdometryReading) -> None:
         self.tracker.on_odometry(reading)
 
-    def on_frame(self, stamp_ns: int, image: np.ndarray) -> BallFrameResult:
+    @property
+    def frame(self) -> int:
+        """The index of the last frame given to `on_frame` (-1 before the first)."""
+        return self._frame
+
+    def on_frame(
+        self, stamp_ns: int, image: np.ndarray, searched: SearchedColour | None = None
+    ) -> BallFrameResult:
+        """One frame's result. `searched`: a search made elsewhere since the last frame, adopted
+        now (its candidates are those of its own, earlier, image)."""
         self._frame += 1
         if image.shape[:2] != (self.camera.height, self.camera.width):
             raise ValueError(
@@ -96,7 +126,9 @@ class BallPipeline:
             )
         events: list[str] = []
         self.tracker.predict_to(stamp_ns)
-        acd = self._colour_detection(image, events) if self._acd_due() else None
+        if searched is None and not self.search_elsewhere and self.search_due:
+            searched = SearchedColour(self._frame, self.colour_search(image))
+        acd = None if searched is None else self._adopt(searched, events)
         if self.hue is None:
             return self._result(stamp_ns, acd, None, None, None, events, None)
 
@@ -150,18 +182,25 @@ class BallPipeline:
                 self._miss(events)
         return self._result(stamp_ns, acd, odm, position, innovation, events, None)
 
-    def _acd_due(self) -> bool:
+    @property
+    def search_due(self) -> bool:
+        """Whether ACD is due on the image of frame `frame` (its schedule: first, lost, period)."""
         if self.config.known_hue is not None:
             return False
         if self.hue is None or self.state is TrackState.LOST or self._last_acd_frame is None:
             return True
         return self._frame - self._last_acd_frame >= self.config.acd_period_frames
 
-    def _colour_detection(self, image: np.ndarray, events: list[str]) -> AcdResult:
-        self._last_acd_frame = self._frame
-        acd = detect_colour(
-            image, self.config.acd, self.camera, self.config.ball_radius_m, self.scorer
+    def colour_search(self, image: np.ndarray) -> AcdResult:
+        """ACD on `image`: the sweep, its candidates and their scores. Changes nothing."""
+        return detect_colour(
+            image, self.config.acd, self.camera, self.config.ball_radius_m, self._search_scorer
         )
+
+    def _adopt(self, searched: SearchedColour, events: list[str]) -> AcdResult:
+        """The search's colour becomes the ball's, if it found one worth switching to."""
+        self._last_acd_frame = searched.frame
+        acd = searched.acd
         self._tell_no_ball(acd, events)
         found = acd.interval
         if found is None or found == self.hue:
