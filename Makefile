@@ -24,10 +24,13 @@ $(MYPY_ROOT)/tracklens: $(STAMP)
 run: $(STAMP)
 	$(BIN)/tracklens run --save tracklens.rrd
 
+# The tests held to the wall clock (marked realtime: deadlines, live pacing, processes that meet)
+# run alone, after the rest have run on every core (a test file stays on one worker).
 test: $(STAMP) typecheck
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not realtime"
+	$(BIN)/python -m pytest -q -m realtime
 
 # the quick loop while working: lint, types and the tests not marked slow (under a minute)
 test-fast: $(STAMP) typecheck

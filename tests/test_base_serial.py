@@ -25,6 +25,8 @@ from tracklens.drivers.serial.base import (
 
 from tests.serial_peers import FakeBase, PtyPeer, first_read_soonest
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 HOST_T0 = 3_000_000_000
 
 

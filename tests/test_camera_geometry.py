@@ -44,6 +44,8 @@ from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
 from tests.test_zenoh import free_endpoint
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 FISHEYE = Lens("equidistant", (-0.02, 0.01, 0.0, 0.0))
 K = (SIM.fx, 0.0, SIM.cx, 0.0, SIM.fy, SIM.cy, 0.0, 0.0, 1.0)
 CAL = CameraCalibration(SIM.width, SIM.height, K, FISHEYE.d, "equidistant", "ball_camera_optical")

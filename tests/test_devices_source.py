@@ -14,6 +14,8 @@ from tracklens.drivers.sim import BallSimulator
 
 from tests.serial_peers import FakeBase, FakeUrg, PtyPeer
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 
 def ball_video(path: Path, seconds: float = 2.0) -> Path:
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))

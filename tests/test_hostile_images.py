@@ -26,6 +26,8 @@ from tracklens.drivers.ros2.types import COMPRESSED_IMAGE, IMAGE, TYPESTORE
 from tests.net import free_endpoint, tracklens, wait_for_line
 from tests.test_hostile_time import _connect
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 _T = TYPESTORE.types
 
 

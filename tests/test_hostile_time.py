@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from tracklens.app import health as h
 from tracklens.app.checks import InputChecks, checked_sync
 from tracklens.app.health import Health
@@ -17,6 +18,8 @@ from tracklens.app.time_sanity import Rebased, Refused, TimeSanity, for_source
 from tracklens.drivers.messages import CameraFrame, Odometry
 
 from tests.net import free_endpoint, tracklens, wait_for_line
+
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
 YEAR_2037_NS = 2_145_000_000 * 1_000_000_000  # fits ROS's int32 seconds
 

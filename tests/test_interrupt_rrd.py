@@ -14,7 +14,7 @@ from tracklens.blueprints import ball
 
 from tests.rrd import Recording
 
-pytestmark = pytest.mark.slow  # runs interrupted by signals
+pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # runs interrupted by signals
 
 
 def wait_until_running(proc: subprocess.Popen) -> None:

@@ -12,6 +12,8 @@ from tracklens.drivers.messages import CameraFrame, Odometry
 
 from tests.ball_runs import Port, ball_run
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 
 def frame(stamp: int, camera: str = "ball") -> CameraFrame:
     return CameraFrame(stamp, camera, np.zeros((2, 2, 3), np.uint8))

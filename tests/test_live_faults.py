@@ -19,7 +19,7 @@ from bench.faults import Fault, FaultInjector
 from tests.ball_runs import ball_run
 from tests.net import free_endpoint, tracklens, wait_for_line
 
-pytestmark = pytest.mark.slow  # processes over zenoh, killed and restarted
+pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # processes over zenoh, killed and restarted
 
 PIPELINE_S = 0.02  # the slow pipeline's time a frame
 

@@ -19,6 +19,8 @@ from tracklens.pipelines.ball.acd import AcdResult
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, SearchedColour
 from tracklens.pipelines.ball.result import TrackState
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 
 def pipeline_and_frames(seconds: float = 4.0, **config) -> tuple[BallPipeline, list]:
     sim = BallSimulator("exp1")

@@ -14,7 +14,7 @@ from tracklens.drivers.recording import read_recording
 
 from tests.net import free_endpoint
 
-pytestmark = pytest.mark.slow  # recording a live robot process
+pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # recording a live robot process
 
 
 def tracklens(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:

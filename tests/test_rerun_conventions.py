@@ -16,6 +16,8 @@ from tracklens.blueprints import ball
 
 from tests.rrd import Recording
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 
 def tracklens(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(

@@ -14,6 +14,8 @@ import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 from tracklens.app.rerun_sink import RerunSink, open_recording
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 
 def disabled_recording() -> rr.RecordingStream:
     return open_recording(

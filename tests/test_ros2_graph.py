@@ -29,6 +29,8 @@ from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
 from tests.test_zenoh import free_endpoint, wait_for
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
 # Tokens that `ros2 topic echo /chatter` (Jazzy, rmw_zenoh) declared, as quoted in the comments
 # of roslibrust's zenoh test bed (Carter12s/roslibrust, the "Example from ros2 topic echo" lines).

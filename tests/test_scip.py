@@ -24,6 +24,8 @@ from tracklens.drivers.serial.scip import (
 
 from tests.serial_peers import FakeUrg, PtyPeer, SocketPeer, fake_ranges_mm, first_read_soonest
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 STEP = 2 * math.pi / 1024
 STEPS = np.arange(44, 726)
 HOST_T0 = 7_000_000_000

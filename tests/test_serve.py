@@ -16,7 +16,10 @@ import pytest
 
 from tests.viewer_tools import headless_viewer, stop
 
-pytestmark = pytest.mark.slow  # a rerun server and web viewer as child processes
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.realtime,
+]  # a rerun server and web viewer as child processes
 
 
 def start_serving(tmp_path) -> tuple[subprocess.Popen, str, str, psutil.Process]:

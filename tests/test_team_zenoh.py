@@ -21,7 +21,7 @@ from tracklens.drivers.zenoh_link import session_config
 
 from tests.net import free_endpoint, tracklens, wait_for
 
-pytestmark = pytest.mark.slow  # a team of processes over zenoh
+pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # a team of processes over zenoh
 
 LEASE_S = 10.0  # zenoh's default transport lease: a silent peer is dropped within it
 ERROR_BOUND_M = 0.25  # the occluded robot's fused error while its own track is lost

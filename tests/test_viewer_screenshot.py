@@ -19,7 +19,7 @@ from tracklens.blueprints import ball
 
 from tests.viewer_tools import headless_viewer
 
-pytestmark = pytest.mark.slow  # a headless viewer
+pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # a headless viewer
 
 FRAME = 40
 

@@ -20,7 +20,7 @@ from tracklens.blueprints import ball
 from tests.rrd import Recording
 from tests.viewer_tools import disable_analytics, free_port, rerun_binary, stop
 
-pytestmark = pytest.mark.slow  # a 20 s run against a stalled viewer
+pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # a 20 s run against a stalled viewer
 
 SCENARIO = "range"  # 20 s at 30 fps
 FPS = 30.0

@@ -20,6 +20,8 @@ from tracklens.blueprints.video import FrameLogger
 from tests.blueprint_tree import TABS, containers
 from tests.rrd import Recording
 
+pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
+
 CONFIG = ["--config", "tuning.toml", "--video", "h264"]
 
 

@@ -17,7 +17,10 @@ from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
 from tests.net import free_endpoint, tracklens, wait_for
 
-pytestmark = pytest.mark.slow  # zenoh sessions and processes that meet over loopback
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.realtime,
+]  # zenoh sessions and processes that meet over loopback
 
 
 @pytest.mark.parametrize("style", [KeyStyle("bridge"), KeyStyle("rmw_zenoh", domain_id=3)])

@@ -15,7 +15,10 @@ import zenoh
 from tracklens.app.keys import make_ca, make_certificate
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
-pytestmark = pytest.mark.skipif(shutil.which("openssl") is None, reason="no openssl command")
+pytestmark = [
+    pytest.mark.skipif(shutil.which("openssl") is None, reason="no openssl command"),
+    pytest.mark.realtime,
+]
 
 
 def free_port() -> int:
