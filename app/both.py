@@ -209,11 +209,9 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
     if recording is not None:
         frames = FrameLogger(args.video)
         follow_run = follow.follow_run
-        ball_blueprint.log_static(recording, ball.ball_run.pipeline.camera, frames)
-        safety = follow_run.pipeline.config.laser.safety_m
-        follow_blueprint.log_static(
-            recording, follow_blueprint.SectorLayout(safety_m=safety), frames
-        )
+        pipeline = ball.ball_run.pipeline
+        ball_blueprint.log_static(recording, pipeline.camera, frames, pipeline.config.ball_radius_m)
+        follow_blueprint.log_static(recording, follow.sectors, frames, follow_run.layouts)
         logs = {BALL: ball_log_fn(frames), FOLLOW: make_log_fn(follow_run.layouts, frames)}
         live = is_live(args, ball.spec) or is_live(args, follow.spec)
         sink = RerunSink(recording, tagged_log_fn(logs), lossless=not live)

@@ -316,7 +316,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     )
     if recording is not None:
         frames = FrameLogger(args.video)
-        ball_blueprint.log_static(recording, world.camera, frames)
+        ball_blueprint.log_static(recording, world.camera, frames, config.ball_radius_m)
         log = ball_log_fn(frames)
         if team is not None:
             team.log_static(recording)
@@ -421,6 +421,7 @@ class FollowSession:
     save: Path | None
     live: Any = None
     checks: InputChecks = field(default_factory=lambda: InputChecks(Health()))
+    sectors: Any = None  # blueprints.follow.SectorLayout: the laser as the views draw it
 
     async def execute(self) -> Any:
         try:
@@ -516,6 +517,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
     layouts = follow_layouts_from_sim(sim.cameras)
 
+    sectors = follow_blueprint.SectorLayout(safety_m=config.laser.safety_m, height_m=sim.laser.z_m)
     sink = None
     save = None if args.no_rerun else args.save
     recording = open_run_recording(
@@ -530,9 +532,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     )
     if recording is not None:
         frames = FrameLogger(args.video)
-        follow_blueprint.log_static(
-            recording, follow_blueprint.SectorLayout(safety_m=config.laser.safety_m), frames
-        )
+        follow_blueprint.log_static(recording, sectors, frames, layouts)
         sink = RerunSink(recording, make_log_fn(layouts, frames), lossless=not is_live(args, spec))
     tracks = None
     if args.tracks_out:
@@ -561,8 +561,9 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     )
     if save is not None and save.suffix != ".rrd":
         print(f"tracklens: warning: {save} does not end in .rrd", file=sys.stderr)
-    session = FollowSession(spec, checked(messages, checks), follow_run, sink, tracks, save, live)
-    session.checks = checks
+    session = FollowSession(
+        spec, checked(messages, checks), follow_run, sink, tracks, save, live, checks, sectors
+    )
     return session
 
 

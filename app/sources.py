@@ -122,10 +122,22 @@ def follow_cameras_from_sim(specs) -> tuple:
 
 
 def follow_layouts_from_sim(specs) -> tuple:
-    """How the blueprint draws each camera (image size, mount)."""
+    """How the blueprint draws each camera (image size, mount, intrinsics)."""
     from tracklens.blueprints.follow import CameraLayout
+    from tracklens.blueprints.scene import Intrinsics
 
-    return tuple(CameraLayout(s.camera_id, s.width, s.height, s.x_m, s.y_m) for s in specs)
+    return tuple(
+        CameraLayout(
+            s.camera_id,
+            s.width,
+            s.height,
+            s.x_m,
+            s.y_m,
+            s.z_m,
+            Intrinsics(s.width, s.height, s.fx, s.fy, s.cx, s.cy),
+        )
+        for s in specs
+    )
 
 
 def follow_readers():

@@ -7,6 +7,8 @@ label), `estimates/<name>` (point and 2-sigma polygon of that robot's own estima
 `fused` (this robot's covariance intersection, white), `truth` (green, when known),
 `plots/error/{own,team}` (m: this robot's own track, and what it uses with the team),
 `plots/members` (how many estimates were fused). Field frame drawn with x right, y up.
+The fused estimate is also drawn in the ball's 3-D view, in this robot's frame
+(`ball/3d/ball_plane/fused`, a white ellipsoid beside the robot's own track).
 """
 
 from __future__ import annotations
@@ -19,7 +21,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 from tracklens.blueprints.archetypes import default_blueprint, scalar_or_clear, ui_radius
 from tracklens.blueprints.ball.layout import ball_view
+from tracklens.blueprints.ball.paths import SCENE_FUSED
 from tracklens.blueprints.common import covariance_ellipse
+from tracklens.blueprints.scene import covariance_ellipsoid
 
 ROOT = "ball/team"
 FIELD = f"{ROOT}/field"
@@ -148,6 +152,7 @@ def log_team(rec: rr.RecordingStream, view: TeamView) -> None:
         rec.log(FUSED, CLEAR_ALL)
     else:
         _log_estimate(rec, FUSED, *view.fused, FUSED_RGB, 5.0)
+    _log_fused_3d(rec, view)
     if view.truth is None:
         rec.log(TRUTH, CLEAR_ALL)
     else:
@@ -157,6 +162,37 @@ def log_team(rec: rr.RecordingStream, view: TeamView) -> None:
     scalar_or_clear(rec, f"{ERROR}/own", view.own_error_m)
     scalar_or_clear(rec, f"{ERROR}/team", view.team_error_m)
     rec.log(MEMBERS, rr.Scalars(float(view.members)))
+
+
+def in_robot_frame(
+    pose: tuple[float, float, float], x: np.ndarray, P: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """A field-frame position and its 2x2 covariance in the frame of the robot at `pose`."""
+    px, py, th = pose
+    c, s = math.cos(th), math.sin(th)
+    robot_from_field = np.array([[c, s], [-s, c]])
+    mean = robot_from_field @ (np.asarray(x, np.float64)[:2] - (px, py))
+    cov = robot_from_field @ np.asarray(P, np.float64)[:2, :2] @ robot_from_field.T
+    return mean, cov
+
+
+def _log_fused_3d(rec: rr.RecordingStream, view: TeamView) -> None:
+    pose = view.poses.get(view.robot)
+    if view.fused is None or pose is None:
+        rec.log(SCENE_FUSED, rr.Clear(recursive=False))
+        return
+    mean, cov = in_robot_frame(pose, *view.fused)
+    rec.log(
+        SCENE_FUSED,
+        covariance_ellipsoid(
+            (float(mean[0]), float(mean[1])),
+            cov,
+            N_SIGMA,
+            colors=FUSED_RGB,
+            labels=f"team fused {N_SIGMA:g}-sigma",
+            show_labels=False,
+        ),
+    )
 
 
 def _log_estimate(

@@ -291,6 +291,8 @@ def test_the_file_has_the_entity_tree(recording):
         f"{ball.DISTANCE}/measurement", f"{ball.DISTANCE}/track", f"{ball.DISTANCE}/truth",
         f"{ball.BEARING}/measurement", f"{ball.BEARING}/track", f"{ball.BEARING}/truth",
         ball.INNOVATION, f"{ball.NIS}/nis", ball.NIS_BOUNDS, ball.EVENTS,
+        ball.SCENE_ROBOT, ball.SCENE_FOOTPRINT, ball.SCENE_TRACK, ball.SCENE_COVARIANCE,
+        ball.SCENE_MEASUREMENT, ball.SCENE_TRUTH,
     ]:  # fmt: skip
         assert "/" + e in entities, e
 
@@ -435,15 +437,43 @@ def test_the_default_blueprint_is_in_the_file(rrd):
     assert timeline == [["frame"]]
     origins = {v[0] for e in bp.entities() for v in bp.values(e, "ViewBlueprint:space_origin")}
     assert origins == {
-        ball.CAMERA, ball.ACD, ball.EVENTS, ball.TOPDOWN,
+        ball.ROOT, ball.CAMERA, ball.ACD, ball.EVENTS, ball.TOPDOWN,
         ball.DISTANCE, ball.BEARING, ball.INNOVATION, ball.NIS, ball.MODEL_PROBABILITY,
         ball.TURN_COMMAND,
     }  # fmt: skip
     kinds = {v[0] for e in bp.entities() for v in bp.values(e, "ViewBlueprint:class_identifier")}
-    assert kinds == {"2D", "TextLog", "TimeSeries"}
+    assert kinds == {"2D", "3D", "TextLog", "TimeSeries"}
     names = {v[0] for e in bp.entities() for v in bp.values(e, "ContainerBlueprint:display_name")}
     assert "Ball" in names
     assert bp.values("viewport", "ViewportBlueprint:auto_views") == [[False]]
+
+
+def test_the_3d_scene_has_the_camera_pinhole_on_its_mount_and_the_track_ellipsoid(recording):
+    # the camera: a static pose from the config (mount height, pitch) and pinhole, on the
+    # entity whose image it frames
+    [translation] = recording.values(ball.CAMERA, "Transform3D:translation", static=True)
+    np.testing.assert_allclose(translation[0], [0.0, 0.0, CAMERA.mount_height_m], atol=1e-6)
+    [mat] = recording.values(ball.CAMERA, "Transform3D:mat3x3", static=True)
+    forward = np.asarray(mat[0]).reshape(3, 3, order="F")[:, 2]  # rerun stores column-major
+    assert math.degrees(math.atan2(-forward[2], forward[0])) == pytest.approx(CAMERA.pitch_deg)
+    [k] = recording.values(ball.CAMERA, "Pinhole:image_from_camera", static=True)
+    assert k[0][0] == pytest.approx(CAMERA.fx)
+    assert recording.values(ball.CAMERA, "Pinhole:resolution", static=True) == [[[W, H]]]
+    assert recording.values(ball.ROOT, "ViewCoordinates:xyz", static=True)
+    assert "/" + ball.SCENE_ROBOT in recording.entities()
+    # the track's 2-sigma ellipsoid wherever there is a track, cleared on the lost frame
+    tracked = [r.frame for r, _ in FRAMES if r.track is not None]
+    assert recording.frames_with(ball.SCENE_COVARIANCE, "Ellipsoids3D:half_sizes") == tracked
+    assert recording.frames_with(ball.SCENE_COVARIANCE, "Clear:is_recursive") == [3]
+    half = np.asarray(recording.value_at(ball.SCENE_COVARIANCE, "Ellipsoids3D:half_sizes", 0)[0])
+    axes, _ = ellipse_axes(FRAMES[0][0].track.P[:2, :2], 2.0)
+    np.testing.assert_allclose(half[:2], axes, rtol=1e-5)
+    assert recording.frames_with(ball.SCENE_TRACK, "Points3D:positions") == tracked
+    measured = [r.frame for r, _ in FRAMES if r.measurement is not None]
+    assert recording.frames_with(ball.SCENE_MEASUREMENT, "Points3D:positions") == measured
+    # the ball plane lifts the track to the ball's centre
+    [lift] = recording.values(ball.BALL_PLANE, "Transform3D:translation", static=True)
+    assert lift[0][2] == pytest.approx(ball.BALL_RADIUS_M)
 
 
 def test_ball_view_is_a_container_that_composes_into_tabs():

@@ -12,6 +12,7 @@ import rerun.blueprint as rrb
 from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.blueprints import follow
 from tracklens.blueprints.common import topdown
+from tracklens.blueprints.scene import Intrinsics, pan_tilt_rotation
 from tracklens.pipelines.follow.result import (
     CameraView,
     FollowState,
@@ -23,10 +24,12 @@ from tracklens.pipelines.follow.result import (
 from tests.rrd import Recording
 
 W, H = 320, 240
+K = Intrinsics(W, H, 360.0, 360.0, 159.5, 119.5)
 LAYOUT = (
-    follow.CameraLayout("left", W, H, 0.1, 0.175),
-    follow.CameraLayout("right", W, H, 0.1, -0.175),
+    follow.CameraLayout("left", W, H, 0.1, 0.175, 0.6, K),
+    follow.CameraLayout("right", W, H, 0.1, -0.175, 0.6, K),
 )
+SCAN = follow.SectorLayout(height_m=0.3)
 
 
 def stamp(frame: int) -> int:
@@ -141,7 +144,7 @@ def rrd(tmp_path_factory) -> Path:
         properties={"source": "test"},
         recording_name="follow test",
     )
-    follow.log_static(rec)
+    follow.log_static(rec, SCAN, cameras=LAYOUT)
     sink = RerunSink(rec, log_item)
     for r in FRAMES:
         images = {"left": image(r.frame), "right": None if r.frame == 3 else image(r.frame)}
@@ -283,11 +286,43 @@ def test_the_default_blueprint_opens_on_frame(rrd):
     assert bp.values("time_panel", "TimePanelBlueprint:timeline") == [["frame"]]
     origins = {v[0] for e in bp.entities() for v in bp.values(e, "ViewBlueprint:space_origin")}
     assert origins == {
-        "follow/left", "follow/right", follow.TOPDOWN, follow.EVENTS, follow.PAN, follow.TILT,
-        follow.STEERING, follow.SPEED, follow.SECTORS, follow.DISTANCE,
+        follow.ROOT, "follow/left", "follow/right", follow.TOPDOWN, follow.EVENTS, follow.PAN,
+        follow.TILT, follow.STEERING, follow.SPEED, follow.SECTORS, follow.DISTANCE,
     }  # fmt: skip
     names = {v[0] for e in bp.entities() for v in bp.values(e, "ContainerBlueprint:display_name")}
     assert "Follow" in names
+
+
+def test_the_3d_scene_turns_each_camera_by_its_pan_and_tilt(recording):
+    for camera in LAYOUT:
+        root = follow.camera_root(camera.camera_id)
+        [k] = recording.values(root, "Pinhole:image_from_camera", static=True)
+        assert k[0][0] == pytest.approx(K.fx)
+        # a pose per step, at the camera's mount, turned by the step's pan and tilt
+        assert recording.frames_with(root, "Transform3D:mat3x3") == ALL
+        pose = recording.value_at(root, "Transform3D:translation", 1)[0]
+        np.testing.assert_allclose(pose, [camera.x_m, camera.y_m, camera.z_m], atol=1e-6)
+        mat = np.asarray(recording.value_at(root, "Transform3D:mat3x3", 1)[0]).reshape(3, 3)
+        expected = pan_tilt_rotation(math.radians(10.0), math.radians(-5.0))
+        np.testing.assert_allclose(mat.T, expected, atol=1e-6)  # rerun stores column-major
+    assert recording.values(follow.ROOT, "ViewCoordinates:xyz", static=True)
+    # the scan in its plane, at the laser's height; cleared without a scan
+    [lift] = recording.values(follow.SCAN_PLANE, "Transform3D:translation", static=True)
+    assert lift[0][2] == pytest.approx(SCAN.height_m)
+    assert recording.frames_with(follow.SCENE_LASER, "Points3D:positions") == [0, 1, 2, 3, 4]
+    assert recording.frames_with(follow.SCENE_LASER, "Clear:is_recursive") == [5]
+    points = np.asarray(recording.value_at(follow.SCENE_LASER, "Points3D:positions", 0))
+    assert points.shape == (19, 3) and np.all(points[:, 2] == 0.0)
+    assert recording.frames_with(follow.SCENE_SECTORS, "LineStrips3D:strips") == [0, 1, 2, 3, 4]
+    assert recording.frames_with(follow.SCENE_TARGET, "Points3D:positions") == [1, 2]
+    assert "/" + follow.SCENE_ROBOT in recording.entities()
+
+
+def test_the_scene_rotation_is_the_simulators_camera():
+    from tracklens.drivers.sim.indoor.camera import optical_from_robot
+
+    for pan, tilt in [(0.0, 0.0), (0.7, -0.3), (-1.2, 0.4)]:
+        np.testing.assert_allclose(pan_tilt_rotation(pan, tilt), optical_from_robot(pan, tilt).T)
 
 
 def test_follow_view_is_a_container_that_composes_into_tabs():

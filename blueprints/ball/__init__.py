@@ -23,8 +23,17 @@ Entity tree (all under `ball/`, plus `events`):
   IMM's P(model) under `[ball.tracker] model = "imm"`; cleared under the CV tracker).
 - `events`: TextLog.
 
+- `ball/3d` (the 3-D view, robot frame in metres, z up; `ball` carries the view coordinates):
+  `robot` (a box), `footprint` (the camera's ground footprint), `measurement` (at its measured
+  height), `ball_plane` (a static translation to the ball radius) with `track` (the ball, and
+  1 s of velocity), `covariance` (the track's 2-sigma Ellipsoids3D, a thin disc: the track has
+  no height), `truth`, and in a team `fused`. The camera's pose (a static Transform3D from the
+  camera config: mount height and pitch) and its Pinhole sit on `ball/camera`, whose image the
+  3-D view shows in the frustum (lens distortion is not drawn).
+
 Modules: `paths` (the entity tree), `style` (colours, sizes, the ACD chart), `layout` (the
-blueprint), `static` (logged once), `frame` (logged per frame).
+blueprint), `static` (logged once), `frame` (logged per frame), `scene` (the 3-D view's static
+and per-frame parts), `footprint` (the camera's ground footprint).
 
 Whatever a frame does not have (no ACD run, no detection, no track, no truth) is cleared with
 `rr.Clear(recursive=False)` at that frame, so nothing from frame N shows at frame N+1 unless it is
@@ -32,6 +41,7 @@ still true. Clears are logged every such frame (not only on change): the sink ma
 """
 
 from tracklens.blueprints.archetypes import encode_jpeg
+from tracklens.blueprints.ball.footprint import camera_footprint
 from tracklens.blueprints.ball.frame import (
     BallTruthView,
     event_level,
@@ -47,6 +57,7 @@ from tracklens.blueprints.ball.paths import (
     ACD_AXIS,
     ACD_CHOSEN,
     ACD_SCORES,
+    BALL_PLANE,
     BEARING,
     CAMERA,
     CAMERA_TRUTH,
@@ -64,6 +75,14 @@ from tracklens.blueprints.ball.paths import (
     NIS_BOUNDS,
     PLOTS,
     ROOT,
+    SCENE,
+    SCENE_COVARIANCE,
+    SCENE_FOOTPRINT,
+    SCENE_FUSED,
+    SCENE_MEASUREMENT,
+    SCENE_ROBOT,
+    SCENE_TRACK,
+    SCENE_TRUTH,
     TD_COVARIANCE,
     TD_FOOTPRINT,
     TD_GRID,
@@ -74,13 +93,11 @@ from tracklens.blueprints.ball.paths import (
     TOPDOWN,
     TURN_COMMAND,
 )
-from tracklens.blueprints.ball.static import (
-    camera_footprint,
-    log_static,
-)
+from tracklens.blueprints.ball.static import log_static
 from tracklens.blueprints.ball.style import (
     ACD_BAR_SCALE,
     ACD_GRID_SCORES,
+    BALL_RADIUS_M,
     BOUND_RGB,
     CHOSEN_RGB,
     CLASS_BACKGROUND,
@@ -111,6 +128,8 @@ __all__ = [
     "ACD_CHOSEN",
     "ACD_GRID_SCORES",
     "ACD_SCORES",
+    "BALL_PLANE",
+    "BALL_RADIUS_M",
     "BEARING",
     "BOUND_RGB",
     "CAMERA",
@@ -144,6 +163,14 @@ __all__ = [
     "ROBOT_HALF_WIDTH_M",
     "ROBOT_RGB",
     "ROOT",
+    "SCENE",
+    "SCENE_COVARIANCE",
+    "SCENE_FOOTPRINT",
+    "SCENE_FUSED",
+    "SCENE_MEASUREMENT",
+    "SCENE_ROBOT",
+    "SCENE_TRACK",
+    "SCENE_TRUTH",
     "TD_COVARIANCE",
     "TD_FOOTPRINT",
     "TD_GRID",

@@ -32,6 +32,7 @@ from tracklens.blueprints.ball.paths import (
     TD_TRUTH,
     TURN_COMMAND,
 )
+from tracklens.blueprints.ball.scene import log_scene_frame
 from tracklens.blueprints.ball.style import (
     CLASS_BALL,
     CLASS_FOREGROUND,
@@ -334,6 +335,7 @@ def log_frame(
     _log_camera(rec, result, image_bgr, truth, frames or FrameLogger(jpeg_quality=jpeg_quality))
     _log_acd(rec, result)
     _log_topdown_and_plots(rec, result, truth)
+    log_scene_frame(rec, result, truth)
     scalar_or_clear(rec, TURN_COMMAND, turn_rate)
     for text in result.events:
         rec.log(EVENTS, rr.TextLog(text, level=event_level(text)))

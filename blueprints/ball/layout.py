@@ -10,9 +10,12 @@ from tracklens.blueprints.ball.paths import (
     CAMERA,
     DISTANCE,
     EVENTS,
+    IMAGE,
     INNOVATION,
     MODEL_PROBABILITY,
     NIS,
+    ROOT,
+    SCENE,
     TOPDOWN,
     TURN_COMMAND,
 )
@@ -20,7 +23,17 @@ from tracklens.blueprints.ball.style import (
     ACD_BAR_SCALE,
     TOPDOWN_RANGE_M,
 )
+from tracklens.blueprints.scene import scene_view
 from tracklens.pipelines.ball.acd import HUE_MAX
+
+
+def scene_3d_view() -> rrb.Spatial3DView:
+    """The robot, the camera's frustum with its image, the track and its covariance in 3-D."""
+    return scene_view(
+        ROOT,
+        [f"+ {SCENE}/**", f"+ {CAMERA}", f"+ {IMAGE}"],
+        "3-D: camera, track, 2-sigma ellipsoid, truth",
+    )
 
 
 def ball_view() -> rrb.Horizontal:
@@ -64,7 +77,7 @@ def ball_view() -> rrb.Horizontal:
     )
     return rrb.Horizontal(
         rrb.Vertical(
-            camera,
+            rrb.Horizontal(camera, scene_3d_view()),
             rrb.Horizontal(acd, events, column_shares=[3, 2]),
             row_shares=[3, 1.4],
         ),

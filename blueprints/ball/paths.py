@@ -29,4 +29,13 @@ NIS = f"{PLOTS}/nis"
 NIS_BOUNDS = f"{NIS}/bounds95"
 MODEL_PROBABILITY = f"{PLOTS}/model_probability"  # one series per IMM model
 TURN_COMMAND = f"{PLOTS}/turn_command"  # what the run told the base (on a robot)
+SCENE = f"{ROOT}/3d"  # the 3-D view's own entities (robot frame, m, z up)
+SCENE_ROBOT = f"{SCENE}/robot"
+SCENE_FOOTPRINT = f"{SCENE}/footprint"
+SCENE_MEASUREMENT = f"{SCENE}/measurement"
+BALL_PLANE = f"{SCENE}/ball_plane"  # the plane z = ball radius (a static translation)
+SCENE_TRACK = f"{BALL_PLANE}/track"
+SCENE_COVARIANCE = f"{BALL_PLANE}/covariance"
+SCENE_TRUTH = f"{BALL_PLANE}/truth"
+SCENE_FUSED = f"{BALL_PLANE}/fused"  # a team's fused estimate (blueprints.team)
 EVENTS = "events"

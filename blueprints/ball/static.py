@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 from tracklens.blueprints.archetypes import ui_radius
+from tracklens.blueprints.ball.footprint import camera_footprint
 from tracklens.blueprints.ball.paths import (
     ACD_AXIS,
     ACD_CHOSEN,
@@ -31,9 +32,11 @@ from tracklens.blueprints.ball.paths import (
     TD_TRACK,
     TD_TRUTH,
 )
+from tracklens.blueprints.ball.scene import log_scene_static
 from tracklens.blueprints.ball.style import (
     ACD_BAR_SCALE,
     ACD_GRID_SCORES,
+    BALL_RADIUS_M,
     BOUND_RGB,
     CHOSEN_RGB,
     CLASS_BACKGROUND,
@@ -50,7 +53,6 @@ from tracklens.blueprints.ball.style import (
     ROBOT_HALF_LENGTH_M,
     ROBOT_HALF_WIDTH_M,
     ROBOT_RGB,
-    TOPDOWN_RANGE_M,
     TRACK_RGB,
     TRUTH_RGB,
     acd_bar_height,
@@ -59,7 +61,6 @@ from tracklens.blueprints.common import (
     CHI2_2_LOWER_95,
     CHI2_2_UPPER_95,
     circle_polygon,
-    closed,
     hue_rgb,
     topdown,
 )
@@ -75,36 +76,6 @@ def _robot_outline() -> list[np.ndarray]:
     heading = np.array([[0.0, 0.0], [lx + 0.25, 0.0]])
     tip = np.array([[lx + 0.15, 0.08], [lx + 0.25, 0.0], [lx + 0.15, -0.08]])
     return [topdown(s) for s in (body, heading, tip)]
-
-
-def camera_footprint(camera: PinholeCamera, max_range_m: float = TOPDOWN_RANGE_M) -> np.ndarray:
-    """The image border projected on the ground (robot frame, m), closed; clipped at max_range_m.
-
-    Border pixels above the horizon, or seen farther than max_range_m, are put at max_range_m
-    along their ray's horizontal direction.
-    """
-    w, h = camera.width - 1, camera.height - 1
-    n = 16
-    s = np.linspace(0.0, 1.0, n, endpoint=False)
-    border = np.concatenate(
-        [
-            np.column_stack([s * w, np.full(n, h)]),  # bottom, left to right
-            np.column_stack([np.full(n, w), h - s * h]),  # right, bottom to top
-            np.column_stack([w - s * w, np.zeros(n)]),  # top, right to left
-            np.column_stack([np.zeros(n), s * h]),  # left, top to bottom
-        ]
-    )
-    pts = []
-    for u, v in border:
-        g = camera.pixel_to_ground(float(u), float(v))
-        if g is None or float(np.hypot(*g)) > max_range_m:
-            d = camera.ray(float(u), float(v))[:2]
-            norm = float(np.hypot(*d))
-            if norm < 1e-12:
-                continue
-            g = d / norm * max_range_m
-        pts.append(g)
-    return closed(np.asarray(pts))
 
 
 def _styles() -> list[tuple[str, rr.AsComponents]]:
@@ -254,10 +225,14 @@ def log_static(
     rec: rr.RecordingStream,
     camera: PinholeCamera | None = None,
     frames: FrameLogger | None = None,
+    ball_radius_m: float = BALL_RADIUS_M,
 ) -> None:
-    """Annotation context, styling, plot series, robot outline and range rings, all static.
+    """Annotation context, styling, plot series, robot outline and range rings, the 3-D scene's
+    robot and styles, all static.
 
-    With `camera`, also the camera's ground footprint in the top-down view. `frames`: the video
+    With `camera`, also the camera's ground footprint in the top-down view and its pose and
+    pinhole in the 3-D view. `ball_radius_m`: the height the 3-D view draws the track at
+    (the ball's centre at rest) and its size. `frames`: the video
     mode the images are logged in (JPEG when not given; pass the same to `log_frame`). Call once,
     before the first `log_frame` (from any thread: static data needs no timeline).
     """
@@ -355,3 +330,4 @@ def log_static(
             ),
             static=True,
         )
+    log_scene_static(rec, camera, ball_radius_m)

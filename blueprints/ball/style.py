@@ -46,6 +46,8 @@ DRAW_ORDER[CAMERA_TRUTH] = 6.0
 ACD_BAR_SCALE = 100.0
 ACD_GRID_SCORES = (0.0, 0.1, 0.5, 1.0)
 
+BALL_RADIUS_M = 0.11  # the 3-D view's ball where the run gives none (the pipeline's default)
+
 # Top-down view: metres drawn in Spatial2DView coordinates (sx = -y, sy = -x).
 TOPDOWN_RANGE_M = 6.0
 ROBOT_HALF_LENGTH_M = 0.25

@@ -17,11 +17,17 @@ Entity tree (all under `follow/`, plus `events`):
 - `follow/plots`: `pan/{left,right}`, `tilt/{left,right}`, `steering` (deg, left +),
   `speed/{linear,angular}`, `sectors/{front,left,right,safety}` (m), `distance/{estimate,truth}`,
   `clearance` (m, truth).
+- `follow/3d` (the 3-D view, robot frame in metres, z up; `follow` carries the view
+  coordinates): `robot` (a box), `scan` (a static translation to the laser's height) with
+  `points` (the scan) and `sectors` (the three wedges, coloured as in the top-down view),
+  `target` (the estimate, on the ground), `truth`. Each camera's Pinhole (static) and its pose
+  (a Transform3D per step: its mount, turned by the measured pan and tilt) sit on
+  `follow/{left,right}`, whose images the 3-D view shows in the frusta.
 - `events`: TextLog.
 
 Modules: `paths` (the entity tree), `views` (what the app hands over besides the pipeline's
 result), `style` (colours, sizes, the shapes drawn), `layout` (the blueprint), `static` (logged
-once), `frame` (logged per step).
+once), `frame` (logged per step), `scene` (the 3-D view's static and per-step parts).
 
 What a step does not have (no region, no centroid, no laser, no estimate, no truth) is cleared
 with `rr.Clear(recursive=False)` at that frame, every such frame (the sink may drop frames).
@@ -45,6 +51,13 @@ from tracklens.blueprints.follow.paths import (
     PAN,
     PLOTS,
     ROOT,
+    SCAN_PLANE,
+    SCENE,
+    SCENE_LASER,
+    SCENE_ROBOT,
+    SCENE_SECTORS,
+    SCENE_TARGET,
+    SCENE_TRUTH,
     SECTORS,
     SPEED,
     STEERING,
@@ -140,6 +153,13 @@ __all__ = [
     "ROBOT_RGB",
     "ROOT",
     "SAFETY_RGB",
+    "SCAN_PLANE",
+    "SCENE",
+    "SCENE_LASER",
+    "SCENE_ROBOT",
+    "SCENE_SECTORS",
+    "SCENE_TARGET",
+    "SCENE_TRUTH",
     "SECTORS",
     "SPEED",
     "STEERING",

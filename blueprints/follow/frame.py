@@ -28,6 +28,7 @@ from tracklens.blueprints.follow.paths import (
     image_entity,
     region_entity,
 )
+from tracklens.blueprints.follow.scene import log_scene_frame
 from tracklens.blueprints.follow.style import (
     ACTIVE_RGB,
     AXIS_LENGTH_M,
@@ -292,6 +293,7 @@ def log_frame(
             frames,
         )
     _log_topdown(rec, result, laser, truth, layouts, sectors)
+    log_scene_frame(rec, result, laser, truth, layouts, sectors)
     _log_plots(rec, result, truth, sectors)
     for text in (*result.events, *extra_events):
         rec.log(EVENTS, rr.TextLog(text, level=event_level(text)))

@@ -9,14 +9,27 @@ from tracklens.blueprints.follow.paths import (
     DISTANCE,
     EVENTS,
     PAN,
+    ROOT,
+    SCENE,
     SECTORS,
     SPEED,
     STEERING,
     TILT,
     TOPDOWN,
     camera_root,
+    image_entity,
 )
 from tracklens.blueprints.follow.style import TOPDOWN_RANGE_M
+from tracklens.blueprints.scene import scene_view
+
+
+def scene_3d_view(camera_ids: tuple[str, ...] = CAMERA_IDS) -> rrb.Spatial3DView:
+    """The robot, both cameras' frusta (turned by their pan and tilt) with their images, the
+    laser's scan and sectors, the target in 3-D."""
+    cameras = [f"+ {p}" for cid in camera_ids for p in (camera_root(cid), image_entity(cid))]
+    return scene_view(
+        ROOT, [f"+ {SCENE}/**", *cameras], "3-D: cameras at their pan/tilt, laser, target"
+    )
 
 
 def follow_view(camera_ids: tuple[str, ...] = CAMERA_IDS) -> rrb.Horizontal:
@@ -58,7 +71,7 @@ def follow_view(camera_ids: tuple[str, ...] = CAMERA_IDS) -> rrb.Horizontal:
             rrb.Horizontal(top, events, column_shares=[3, 2]),
             row_shares=[1, 1.3],
         ),
-        plots,
+        rrb.Vertical(scene_3d_view(camera_ids), plots, row_shares=[1, 1]),
         column_shares=[3, 2],
         name="Follow",
     )

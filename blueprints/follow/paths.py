@@ -19,6 +19,13 @@ SPEED = f"{PLOTS}/speed"
 SECTORS = f"{PLOTS}/sectors"
 DISTANCE = f"{PLOTS}/distance"
 CLEARANCE = f"{PLOTS}/clearance"
+SCENE = f"{ROOT}/3d"  # the 3-D view's own entities (robot frame, m, z up)
+SCENE_ROBOT = f"{SCENE}/robot"
+SCAN_PLANE = f"{SCENE}/scan"  # the laser's plane (a static translation to its height)
+SCENE_LASER = f"{SCAN_PLANE}/points"
+SCENE_SECTORS = f"{SCAN_PLANE}/sectors"
+SCENE_TARGET = f"{SCENE}/target"
+SCENE_TRUTH = f"{SCENE}/truth"
 EVENTS = "events"
 
 

@@ -30,6 +30,7 @@ from tracklens.blueprints.follow.paths import (
     image_entity,
     region_entity,
 )
+from tracklens.blueprints.follow.scene import log_scene_static
 from tracklens.blueprints.follow.style import (
     CAMERA_RGB,
     CENTROID_RGB,
@@ -48,7 +49,7 @@ from tracklens.blueprints.follow.style import (
     SAFETY_RGB,
     TRUTH_RGB,
 )
-from tracklens.blueprints.follow.views import DEFAULT_SECTORS, SectorLayout
+from tracklens.blueprints.follow.views import DEFAULT_SECTORS, CameraLayout, SectorLayout
 from tracklens.blueprints.video import FrameLogger
 
 
@@ -97,8 +98,10 @@ def log_static(
     rec: rr.RecordingStream,
     sectors: SectorLayout = DEFAULT_SECTORS,
     frames: FrameLogger | None = None,
+    cameras: tuple[CameraLayout, ...] = (),
 ) -> None:
-    """Annotation context, styling, plot series, robot, range rings and safety circle, static.
+    """Annotation context, styling, plot series, robot, range rings and safety circle, the 3-D
+    scene's robot, styles and each camera's pinhole (`cameras`), all static.
 
     `frames`: the video mode the images are logged in (JPEG when not given; pass the same to
     `log_frame`)."""
@@ -159,3 +162,4 @@ def log_static(
         ),
         static=True,
     )
+    log_scene_static(rec, cameras, sectors)

@@ -5,17 +5,21 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from tracklens.blueprints.scene import Intrinsics
 
 
 @dataclass(frozen=True)
 class CameraLayout:
-    """A pan/tilt camera as drawn: image size and its mount on the robot (m, robot frame)."""
+    """A pan/tilt camera as drawn: image size, its mount on the robot (the pan and tilt axes'
+    centre, m, robot frame) and its intrinsics (px; None: the 3-D view draws no frustum)."""
 
     camera_id: str
     width: int
     height: int
     x_m: float = 0.0
     y_m: float = 0.0
+    z_m: float = 0.0
+    intrinsics: Intrinsics | None = None
 
 
 @dataclass(frozen=True)
@@ -26,6 +30,7 @@ class SectorLayout:
     front_half_deg: float = 30.0  # front: |angle| <= this
     side_max_deg: float = 90.0  # left: front_half..side_max, right: the mirror
     safety_m: float = 0.40
+    height_m: float = 0.30  # the scan plane's height above the ground
 
 
 @dataclass(frozen=True)
