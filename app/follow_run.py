@@ -33,7 +33,7 @@ from tracklens.app.follow_csv import FollowTracksWriter, TruthRow
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
 from tracklens.app.rerun_sink import RerunSink
-from tracklens.blueprints.follow import CameraLayout, FollowTruthView, LaserView
+from tracklens.blueprints.follow import EVENTS, CameraLayout, FollowTruthView, LaserView
 from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
@@ -200,7 +200,8 @@ class FollowRun:
         self._flush()
         if self.sink is not None:
             for text in self._pending_events:
-                self.sink.event(max(self.summary.frames - 1, 0), self._now_ns, text, "WARN")
+                frame = max(self.summary.frames - 1, 0)
+                self.sink.event(frame, self._now_ns, text, "WARN", EVENTS)
         self._pending_events = []
 
     def _on_pan_tilt(self, message: PanTiltState) -> None:

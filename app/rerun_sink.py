@@ -24,12 +24,13 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 from tracklens.app.viewer_link import Introduction, Recording, ViewerLink, check_url
+from tracklens.blueprints.archetypes import RUN_EVENTS
 
 log = logging.getLogger(__name__)
 
 FRAME_TIMELINE = "frame"
 SENSOR_TIMELINE = "sensor_time"
-EVENTS_ENTITY = "events"
+EVENTS_ENTITY = RUN_EVENTS
 PROPERTIES_NAME = "tracklens"
 
 
@@ -108,6 +109,7 @@ class _Item:
     payload: Any
     is_event: bool
     level: str = "INFO"
+    entity: str = EVENTS_ENTITY  # an event's TextLog
 
 
 class RerunSink:
@@ -162,9 +164,14 @@ class RerunSink:
         frame item (live)."""
         self._put(_Item(int(frame), int(stamp_ns), item, is_event=False))
 
-    def event(self, frame: int, stamp_ns: int, text: str, level: str = "INFO") -> None:
-        """Queue a line for the `events` TextLog at that frame and time."""
-        self._put(_Item(int(frame), int(stamp_ns), str(text), is_event=True, level=level))
+    def event(
+        self, frame: int, stamp_ns: int, text: str, level: str = "INFO", entity: str = EVENTS_ENTITY
+    ) -> None:
+        """Queue a line for the TextLog at `entity` (the run's `events`) at that frame and time."""
+        item = _Item(
+            int(frame), int(stamp_ns), str(text), is_event=True, level=level, entity=entity
+        )
+        self._put(item)
 
     def _put(self, item: _Item) -> None:
         with self._cond:
@@ -253,7 +260,7 @@ class RerunSink:
     def _log_one(self, item: _Item) -> None:
         self._set_time(item)
         if item.is_event:
-            self._rec.log(EVENTS_ENTITY, rr.TextLog(item.payload, level=item.level))
+            self._rec.log(item.entity, rr.TextLog(item.payload, level=item.level))
         else:
             self._log_fn(self._rec, item.payload)
         if isinstance(self._rec, Recording):

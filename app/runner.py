@@ -25,7 +25,7 @@ from tracklens.app.readings import odometry_reading
 from tracklens.app.rerun_sink import RerunSink
 from tracklens.app.signals import stop_on_signals
 from tracklens.app.tracks_csv import TracksWriter
-from tracklens.blueprints.ball import BallTruthView
+from tracklens.blueprints.ball import EVENTS, BallTruthView
 from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallTruth
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
@@ -244,7 +244,7 @@ class BallRun:
     def _event(self, stamp_ns: int, text: str, level: str = "INFO") -> None:
         self.summary.events.append(text)
         if self.sink is not None:
-            self.sink.event(max(self.summary.frames - 1, 0), stamp_ns, text, level)
+            self.sink.event(max(self.summary.frames - 1, 0), stamp_ns, text, level, EVENTS)
 
 
 def _ms(ns: int) -> str:

@@ -11,11 +11,15 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 CLEAR = rr.Clear(recursive=False)
+# The run's own lines (the sink, the viewers, the health summary, the robot); each pipeline's
+# events are under it (`events/ball`, `events/follow`), so a tab shows its own and the run's.
+RUN_EVENTS = "events"
 NO_LEGEND = rrb.PlotLegend(visible=False)  # a small plot's legend covered a quarter of it
 
 
 def events_view(origin: str) -> rrb.TextLogView:
-    """The events table: frame, level and text; no entity-path column (there is one entity)."""
+    """The events table of one pipeline (`origin`, its events entity) with the run's own lines:
+    frame, level and text; no entity-path column."""
     columns = [
         rrb.components.TextLogColumn("EntityPath", visible=False),
         rrb.components.TextLogColumn("LogLevel"),
@@ -23,6 +27,7 @@ def events_view(origin: str) -> rrb.TextLogView:
     ]
     return rrb.TextLogView(
         origin=origin,
+        contents=[f"+ {origin}", f"+ {RUN_EVENTS}"],
         name="Events",
         columns=rrb.archetypes.TextLogColumns(text_log_columns=columns),
     )

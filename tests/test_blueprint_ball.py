@@ -13,6 +13,7 @@ import pytest
 from rerun.chunk import RrdReader
 from tracklens.app.rerun_sink import RerunSink, open_recording
 from tracklens.blueprints import ball
+from tracklens.blueprints.archetypes import RUN_EVENTS
 from tracklens.blueprints.ball.frame import range_label
 from tracklens.blueprints.common import (
     CHI2_2_LOWER_95,
@@ -415,7 +416,9 @@ def test_events_are_logged_with_levels(recording):
     assert ("ball lost", "WARN") in flat
     assert ("reacquired", "INFO") in flat
     assert recording.frames_with(ball.EVENTS, "TextLog:text").count(4) == 2
-    assert any(t.startswith("rerun sink closed") for t, _ in flat)
+    run_lines = [t[0] for t in recording.values(RUN_EVENTS, "TextLog:text", static=False)]
+    assert any(t.startswith("rerun sink closed") for t in run_lines)
+    assert not any(t.startswith("rerun sink closed") for t, _ in flat)  # the run's, not the ball's
 
 
 def test_recording_properties_are_sent(recording):

@@ -7,9 +7,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from tracklens.blueprints import ball, follow
+from tracklens.blueprints.archetypes import RUN_EVENTS, events_view
 
 from tests.blueprint_tree import TABS, containers
 from tests.rrd import Recording
+
+EVENTS = (ball.EVENTS, follow.EVENTS, RUN_EVENTS)
 
 
 @pytest.mark.slow
@@ -46,6 +50,25 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
     frames = list(range(30))
     assert recording.frames_with("ball/camera/image", "EncodedImage:blob") == frames
     assert recording.frames_with("follow/left/image", "EncodedImage:blob") == frames
+    # each pipeline's events on its own entity: the follower's never in the ball's tab
+    texts = {e: [t[0] for t in recording.values(e, "TextLog:text") if t] for e in EVENTS}
+    assert "target acquired" in texts[follow.EVENTS]
+    assert any(t.startswith("colour found") for t in texts[ball.EVENTS])
+    assert not any("target" in t for t in texts[ball.EVENTS] + texts[RUN_EVENTS])
+    assert any(t.startswith("rerun sink closed") for t in texts[RUN_EVENTS])
+    bp = Recording(path, blueprint=True)
+    logs = [
+        e for e in bp.entities() if bp.values(e, "ViewBlueprint:class_identifier") == [["TextLog"]]
+    ]
+    origins = {bp.values(e, "ViewBlueprint:space_origin")[0][0] for e in logs}
+    assert origins == {ball.EVENTS, follow.EVENTS}
+
+
+def test_each_tabs_events_view_shows_its_pipeline_and_the_run_not_the_other() -> None:
+    for own, other in ((ball.EVENTS, follow.EVENTS), (follow.EVENTS, ball.EVENTS)):
+        rules = events_view(own).contents
+        assert rules == [f"+ {own}", f"+ {RUN_EVENTS}"]  # not recursive: not the other's
+        assert other.startswith(RUN_EVENTS + "/")
 
 
 @pytest.mark.slow

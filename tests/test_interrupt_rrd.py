@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from rerun.chunk import RrdReader
 from tracklens.blueprints import ball
+from tracklens.blueprints.archetypes import RUN_EVENTS
 
 from tests.rrd import Recording
 
@@ -62,6 +63,6 @@ def test_a_signal_mid_run_leaves_a_complete_file(interrupted, sig: signal.Signal
     rec = Recording(path)
     assert rec.frames_with(ball.IMAGE, "EncodedImage:blob") == list(range(frames))
     assert rec.frames_drawn_or_cleared(ball.MASK, "SegmentationImage:buffer") == list(range(frames))
-    texts = [t[0] for t in rec.values(ball.EVENTS, "TextLog:text") if t]
+    texts = [t[0] for t in rec.values(RUN_EVENTS, "TextLog:text") if t]
     assert any(t.startswith("health:") for t in texts)  # the run's health summary, one event
     assert texts[-1].startswith(f"rerun sink closed: {frames + 1} items logged, 0 dropped")

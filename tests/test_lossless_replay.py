@@ -18,6 +18,7 @@ import pytest
 from tracklens.app.session import is_live
 from tracklens.app.sources import SourceSpec
 from tracklens.blueprints import ball
+from tracklens.blueprints.archetypes import RUN_EVENTS
 from tracklens.drivers.sim import BallSimulator
 from tracklens.drivers.sim.simulator import CameraFrame
 
@@ -85,7 +86,7 @@ def test_a_video_replay_keeps_every_frame(video_replays) -> None:
             range(VIDEO_FRAMES)
         )
     assert "dropped" not in stdout, stdout
-    texts = [t[0] for t in a.values(ball.EVENTS, "TextLog:text") if t]
+    texts = [t[0] for t in a.values(RUN_EVENTS, "TextLog:text") if t]
     assert any(t.startswith("rerun sink closed: ") and " 0 dropped" in t for t in texts)
 
 

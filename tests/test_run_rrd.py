@@ -7,6 +7,7 @@ import sys
 
 import pytest
 from tracklens.blueprints import ball
+from tracklens.blueprints.archetypes import RUN_EVENTS
 
 from tests.rrd import Recording
 
@@ -65,7 +66,8 @@ def test_detection_track_covariance_and_innovation_most_frames(recording: Record
 def test_events_say_the_colour_was_found(recording: Recording) -> None:
     texts = [t[0] for t in recording.values(ball.EVENTS, "TextLog:text") if t]
     assert any(t.startswith("colour found") for t in texts)
-    assert any("rerun sink closed" in t for t in texts)
+    run_lines = [t[0] for t in recording.values(RUN_EVENTS, "TextLog:text") if t]
+    assert any("rerun sink closed" in t for t in run_lines)
 
 
 def test_properties_name_the_source(recording: Recording) -> None:

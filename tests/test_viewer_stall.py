@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from tracklens.blueprints import ball
+from tracklens.blueprints.archetypes import RUN_EVENTS
 
 from tests.rrd import Recording
 from tests.viewer_tools import disable_analytics, free_port, rerun_binary, stop
@@ -154,7 +155,7 @@ def test_the_file_is_complete_whatever_the_viewers_do(stalled_run):
 
 
 def test_drops_are_counted_and_reported_as_events(stalled_run):
-    texts = [t[0] for t in stalled_run["recording"].values(ball.EVENTS, "TextLog:text") if t]
+    texts = [t[0] for t in stalled_run["recording"].values(RUN_EVENTS, "TextLog:text") if t]
     late, stalled = stalled_run["late_url"], stalled_run["stalled_url"]
     assert any(late in t and "does not answer" in t for t in texts), "\n".join(texts)
     # the viewer that never reads: its pause is told, as "not keeping up" when the connection

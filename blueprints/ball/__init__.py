@@ -1,6 +1,6 @@
 """Rerun views of the ball tracker (paper 1): the layout, and one frame's results as archetypes.
 
-Entity tree (all under `ball/`, plus `events`):
+Entity tree (all under `ball/`, plus `events/ball`):
 
 - `ball/camera` (pixels): `image` (JPEG), `mask` (SegmentationImage, classes in the
   AnnotationContext logged static on `ball/camera`: 1 = ACD foreground after ground removal,
@@ -21,7 +21,7 @@ Entity tree (all under `ball/`, plus `events`):
   (degrees, left positive), `innovation` (m; two series, x and y), `nis/{nis,bounds95}` (the
   chi-square(2) 2.5% and 97.5% quantiles, two series), `model_probability/{cv,manoeuvre}` (the
   IMM's P(model) under `[ball.tracker] model = "imm"`; cleared under the CV tracker).
-- `events`: TextLog.
+- `events/ball`: TextLog, this pipeline's events (the run's own lines are on `events`).
 
 - `ball/3d` (the 3-D view, robot frame in metres, z up; `ball` carries the view coordinates):
   `robot` (a box), `footprint` (the camera's ground footprint), `measurement` (at its measured

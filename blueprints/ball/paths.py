@@ -1,4 +1,4 @@
-"""The ball pipeline's entity paths: one tree under `ball/`, plus the shared `events`."""
+"""The ball pipeline's entity paths: one tree under `ball/`, plus its events under `events`."""
 
 ROOT = "ball"
 CAMERA = f"{ROOT}/camera"
@@ -38,4 +38,4 @@ SCENE_TRACK = f"{BALL_PLANE}/track"
 SCENE_COVARIANCE = f"{BALL_PLANE}/covariance"
 SCENE_TRUTH = f"{BALL_PLANE}/truth"
 SCENE_FUSED = f"{BALL_PLANE}/fused"  # a team's fused estimate (blueprints.team)
-EVENTS = "events"
+EVENTS = "events/ball"  # this pipeline's events (the run's own: blueprints.archetypes)

@@ -1,6 +1,6 @@
 """Rerun views of the follower (paper 2): the layout, and one control step as archetypes.
 
-Entity tree (all under `follow/`, plus `events`):
+Entity tree (all under `follow/`, plus `events/follow`):
 
 - `follow/{left,right}` (pixels of that pan/tilt camera): `image` (JPEG), `region`
   (SegmentationImage, classes in the AnnotationContext logged static on `follow`: 1 = the grown
@@ -23,7 +23,7 @@ Entity tree (all under `follow/`, plus `events`):
   `target` (the estimate, on the ground), `truth`. Each camera's Pinhole (static) and its pose
   (a Transform3D per step: its mount, turned by the measured pan and tilt) sit on
   `follow/{left,right}`, whose images the 3-D view shows in the frusta.
-- `events`: TextLog.
+- `events/follow`: TextLog, this pipeline's events (the run's own lines are on `events`).
 
 Modules: `paths` (the entity tree), `views` (what the app hands over besides the pipeline's
 result), `style` (colours, sizes, the shapes drawn), `layout` (the blueprint), `static` (logged

@@ -1,4 +1,4 @@
-"""The follower's entity paths: one tree under `follow/`, plus the shared `events`."""
+"""The follower's entity paths: one tree under `follow/`, plus its events under `events`."""
 
 ROOT = "follow"
 CAMERA_IDS = ("left", "right")
@@ -26,7 +26,7 @@ SCENE_LASER = f"{SCAN_PLANE}/points"
 SCENE_SECTORS = f"{SCAN_PLANE}/sectors"
 SCENE_TARGET = f"{SCENE}/target"
 SCENE_TRUTH = f"{SCENE}/truth"
-EVENTS = "events"
+EVENTS = "events/follow"  # this pipeline's events (the run's own: blueprints.archetypes)
 
 
 def camera_root(camera_id: str) -> str:
