@@ -38,6 +38,7 @@ UNKNOWN_TOPIC = "unknown topic"
 DISK_ERROR = "disk error"
 RECORDING_CUT = "recording cut short"
 ROBOT_GONE = "robot gone"
+NEVER_HEARD = "never heard"  # a live stream the pipeline needs: not one sample all run
 
 
 def decode_fault_kind(error: Exception) -> str:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
+import sys
 from collections.abc import AsyncIterator, Iterable, Iterator
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ from tracklens.app.errors import UserError
 from tracklens.app.health import Health
 from tracklens.app.live import LinkEvent, LiveInbox
 from tracklens.app.ros_graph import graph_report, needed_topics
+from tracklens.app.waiting import WaitNotice, needed_unheard, never_heard
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
@@ -72,6 +74,7 @@ class ZenohSource:
         self.needed = needed if needed is not None else needed_topics(codec.topics, "ball")
         self.inbox: LiveInbox | None = None
         self.decoder: DecodeWorker | None = None
+        self.heard: set[str] = set()  # topics a sample came on (decoded or not)
         self._graph_events: list[tuple[str, str]] | None = None
 
     def start(self) -> None:
@@ -100,6 +103,7 @@ class ZenohSource:
             inbox.event(text, level)
 
         def on_raw(raw: RawMessage) -> None:
+            self.heard.add(raw.topic)
             try:
                 decoded = self.codec.decode(raw)
             except Exception as e:  # nothing escapes into zenoh's thread
@@ -121,8 +125,21 @@ class ZenohSource:
         self.link.subscribe(self.codec.subscriptions(), self.decoder.submit)
         self.link.watch("robot", on_robot)
         self.link.announce("tracker")
+        notice = WaitNotice(list(self.link.subscribed.values()), self.link.endpoints)
         async for message in inbox:
+            line = notice.due(bool(self.heard))
+            if line is not None:
+                print(f"tracklens: {line}", file=sys.stderr, flush=True)
             yield message
+
+    def never_heard(self) -> list[str]:
+        """The subscribed topics no sample came on, with their keys."""
+        return never_heard(self.link.subscribed, set(self.heard))
+
+    def count_unheard(self) -> None:
+        """Each thing the pipeline needs that was never heard, as a fault in the summary."""
+        for stream in needed_unheard(self.needed, set(self.heard)):
+            self.health.fault(stream, h.NEVER_HEARD)
 
     def close(self) -> None:
         self.link.close()

@@ -106,6 +106,9 @@ def _report_live(live: Any) -> None:
     heard = ", ".join(f"{s} {n}" for s, n in sorted(inbox.received.items())) or "nothing"
     dropped = ", ".join(f"{s} {n}" for s, n in sorted(inbox.dropped.items())) or "none"
     print(f"tracklens: heard {heard}; dropped (newest frame wins) {dropped}")
+    unheard = live.never_heard() if hasattr(live, "never_heard") else []
+    if unheard:
+        print(f"tracklens: never heard (subscribed, not one sample): {', '.join(unheard)}")
 
 
 def is_live(args: argparse.Namespace, spec: SourceSpec) -> bool:
@@ -138,6 +141,8 @@ def count_viewer_losses(health: Health, sink: Any) -> None:
 def finish_outputs(session: Any, frames: int) -> None:
     """Count what the queues and outputs lost, log the health summary, close every output."""
     health, sink, tracks, live = session.checks.health, session.sink, session.tracks, session.live
+    if live is not None and hasattr(live, "count_unheard"):
+        live.count_unheard()
     if live is not None and live.inbox is not None:
         for stream, n in live.inbox.dropped.items():
             health.loss(stream, "dropped (newer ones came first)", n)

@@ -83,6 +83,14 @@ def session_config(
     return config
 
 
+def connect_endpoints(config: zenoh.Config) -> list[str]:
+    """The endpoints a session connects to (a config may list them per mode: all of them)."""
+    endpoints = json.loads(config.get_json("connect/endpoints") or "[]") or []
+    if isinstance(endpoints, dict):
+        endpoints = [e for per_mode in endpoints.values() for e in per_mode]
+    return [str(e) for e in endpoints]
+
+
 def _stamp_of(sample: zenoh.Sample) -> int:
     """The sample's source time: rmw_zenoh's attachment when it has one, else now."""
     if sample.attachment is not None:
@@ -103,10 +111,14 @@ class ZenohLink:
     one ROS node to the robot's graph: a node token, and a publisher (MP) or subscriber (MS)
     token for each endpoint, each publisher with its own GID in the attachment."""
 
-    def __init__(self, session: zenoh.Session, style: KeyStyle, name: str) -> None:
+    def __init__(
+        self, session: zenoh.Session, style: KeyStyle, name: str, endpoints: Sequence[str] = ()
+    ) -> None:
         self.session = session
         self.style = style
         self.name = name
+        self.endpoints = tuple(endpoints)  # where it connects to (its config's connect list)
+        self.subscribed: dict[str, str] = {}  # topic -> the key expression subscribed to
         self._publishers: dict[str, tuple[zenoh.Publisher, bytes]] = {}  # topic -> (pub, gid)
         self._handles: list = []  # subscribers and tokens, alive as long as the link
         self._sequence = itertools.count(1)
@@ -175,7 +187,7 @@ class ZenohLink:
     @classmethod
     def open(cls, config: zenoh.Config, style: KeyStyle, name: str) -> ZenohLink:
         try:
-            return cls(zenoh.open(config), style, name)
+            return cls(zenoh.open(config), style, name, connect_endpoints(config))
         except zenoh.ZError as e:
             raise ZenohLinkError(f"cannot open a zenoh session: {e}") from None
 
@@ -195,6 +207,7 @@ class ZenohLink:
                 on_raw(RawMessage(topic, ros_type, _stamp_of(sample), sample.payload.to_bytes()))
 
             key = subscribe_key(self.style, topic, ros_type)
+            self.subscribed[topic] = key
             subscriber: zenoh.Subscriber[None] | zenoh.ext.AdvancedSubscriber[None]
             if transient_local:
                 history = zenoh.ext.HistoryConfig(detect_late_publishers=True)
