@@ -112,6 +112,9 @@ def _report_live(live: Any) -> None:
     heard = ", ".join(f"{s} {n}" for s, n in sorted(inbox.received.items())) or "nothing"
     dropped = ", ".join(f"{s} {n}" for s, n in sorted(inbox.dropped.items())) or "none"
     print(f"tracklens: heard {heard}; dropped (newest frame wins) {dropped}")
+    unheard = live.never_heard() if hasattr(live, "never_heard") else []
+    if unheard:
+        print(f"tracklens: never heard (subscribed, not one sample): {', '.join(unheard)}")
 
 
 def is_live(args: argparse.Namespace, spec: SourceSpec) -> bool:
@@ -144,6 +147,8 @@ def count_viewer_losses(health: Health, sink: Any) -> None:
 def finish_outputs(session: Any, frames: int) -> None:
     """Count what the queues and outputs lost, log the health summary, close every output."""
     health, sink, tracks, live = session.checks.health, session.sink, session.tracks, session.live
+    if live is not None and hasattr(live, "count_unheard"):
+        live.count_unheard()
     if live is not None and live.inbox is not None:
         for stream, n in live.inbox.dropped.items():
             health.loss(stream, "dropped (newer ones came first)", n)
@@ -322,7 +327,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     )
     if recording is not None:
         frames = FrameLogger(args.video)
-        ball_blueprint.log_static(recording, world.camera, frames)
+        ball_blueprint.log_static(recording, world.camera, frames, config.ball_radius_m)
         log = ball_log_fn(frames)
         if team is not None:
             team.log_static(recording)
@@ -427,6 +432,7 @@ class FollowSession:
     save: Path | None
     live: Any = None
     checks: InputChecks = field(default_factory=lambda: InputChecks(Health()))
+    sectors: Any = None  # blueprints.follow.SectorLayout: the laser as the views draw it
 
     async def execute(self) -> Any:
         try:
@@ -522,6 +528,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
     layouts = follow_layouts_from_sim(sim.cameras)
 
+    sectors = follow_blueprint.SectorLayout(safety_m=config.laser.safety_m, height_m=sim.laser.z_m)
     sink = None
     save = None if args.no_rerun else args.save
     recording = open_run_recording(
@@ -536,9 +543,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     )
     if recording is not None:
         frames = FrameLogger(args.video)
-        follow_blueprint.log_static(
-            recording, follow_blueprint.SectorLayout(safety_m=config.laser.safety_m), frames
-        )
+        follow_blueprint.log_static(recording, sectors, frames, layouts)
         sink = RerunSink(recording, make_log_fn(layouts, frames), lossless=not is_live(args, spec))
     tracks = None
     if args.tracks_out:
@@ -567,8 +572,9 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     )
     if save is not None and save.suffix != ".rrd":
         print(f"tracklens: warning: {save} does not end in .rrd", file=sys.stderr)
-    session = FollowSession(spec, checked(messages, checks), follow_run, sink, tracks, save, live)
-    session.checks = checks
+    session = FollowSession(
+        spec, checked(messages, checks), follow_run, sink, tracks, save, live, checks, sectors
+    )
     return session
 
 

@@ -1,4 +1,4 @@
-"""The follower's entity paths: one tree under `follow/`, plus the shared `events`."""
+"""The follower's entity paths: one tree under `follow/`, plus its events under `events`."""
 
 ROOT = "follow"
 CAMERA_IDS = ("left", "right")
@@ -19,7 +19,14 @@ SPEED = f"{PLOTS}/speed"
 SECTORS = f"{PLOTS}/sectors"
 DISTANCE = f"{PLOTS}/distance"
 CLEARANCE = f"{PLOTS}/clearance"
-EVENTS = "events"
+SCENE = f"{ROOT}/3d"  # the 3-D view's own entities (robot frame, m, z up)
+SCENE_ROBOT = f"{SCENE}/robot"
+SCAN_PLANE = f"{SCENE}/scan"  # the laser's plane (a static translation to its height)
+SCENE_LASER = f"{SCAN_PLANE}/points"
+SCENE_SECTORS = f"{SCAN_PLANE}/sectors"
+SCENE_TARGET = f"{SCENE}/target"
+SCENE_TRUTH = f"{SCENE}/truth"
+EVENTS = "events/follow"  # this pipeline's events (the run's own: blueprints.archetypes)
 
 
 def camera_root(camera_id: str) -> str:
