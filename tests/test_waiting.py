@@ -47,6 +47,7 @@ def test_what_was_never_heard_names_the_topics_and_keys_that_differ() -> None:
 
 
 @pytest.mark.slow  # a child process and a zenoh session on loopback
+@pytest.mark.realtime
 def test_a_zenoh_run_with_no_robot_says_what_it_waits_for_and_what_it_never_heard(
     tmp_path: Path,
 ) -> None:

@@ -1,0 +1,161 @@
+"""Input checks between a source and a run: a bad sensor message is counted and told, never run.
+
+The pipelines stay pure and trust their inputs; these checks make that safe. Per stream (a
+camera, the odometry, the laser, a pan/tilt unit): the stamp must move forward (a stamp that
+goes backwards or repeats is dropped) and, live, not be ahead of the local clock
+(`app.time_sanity`; a live run's ticks are re-stamped from the admitted stamps); odometry
+must be finite, a scan must have at least one finite range and the length of the stream's
+first scan, an image must be non-empty BGR uint8 of its camera's size (the configured one,
+else the stream's first). A message that fails is replaced by the event that tells it (when
+Health says it is worth telling) or by nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import AsyncIterator, Iterable, Iterator, Mapping
+from typing import Any
+
+import numpy as np
+from tracklens.app import health as h
+from tracklens.app.health import Health
+from tracklens.app.live import LinkEvent, Tick, stream_of
+from tracklens.app.time_sanity import Rebased, Refused, TimeSanity
+from tracklens.drivers.messages import (
+    SENSOR_MESSAGES,
+    CameraFrame,
+    LaserScan,
+    Odometry,
+    PanTiltState,
+)
+
+
+def check_stream(message: Any) -> str:
+    """The stream a message is checked on: a camera, a pan/tilt unit, or the message's type."""
+    if isinstance(message, PanTiltState):
+        return f"pan_tilt/{message.camera_id}"
+    return stream_of(message)
+
+
+class InputChecks:
+    """Checks sensor messages in arrival order; other messages (truth, ticks, events) pass."""
+
+    def __init__(
+        self,
+        health: Health,
+        *,
+        frame_sizes: Mapping[str, tuple[int, int]] | None = None,
+        time: TimeSanity | None = None,
+    ) -> None:
+        self.health = health
+        self._sizes = dict(frame_sizes or {})  # camera_id -> (width, height)
+        self.time = time or TimeSanity()
+        self.events: list[LinkEvent] = []  # told by a check that let its message through
+        self.newest_ns = 0  # the newest good stamp (where the run's summary goes on the timeline)
+        self._scan_length: dict[str, int] = {}
+
+    def problem(self, message: Any) -> tuple[str, str] | None:
+        """(fault kind, detail) of a bad message, or None; a good one sets its stream's state."""
+        stream = check_stream(message)
+        content = self._content_problem(message)
+        if content is not None:
+            return content
+        stamp = message.stamp_ns
+        verdict = self.time.judge(stream, stamp)
+        if isinstance(verdict, Refused):
+            return verdict.kind, verdict.detail
+        if isinstance(verdict, Rebased):
+            text = self.health.fault(stream, h.TIME_REBASED, verdict.detail)
+            if text is not None:
+                self.events.append(LinkEvent(stamp, text, "WARN"))
+        self.newest_ns = max(self.newest_ns, stamp)
+        if isinstance(message, CameraFrame) and message.camera_id not in self._sizes:
+            height, width = message.image.shape[:2]
+            self._sizes[message.camera_id] = (width, height)
+        if isinstance(message, LaserScan):
+            self._scan_length.setdefault(stream, len(message.ranges))
+        return None
+
+    def _content_problem(self, message: Any) -> tuple[str, str] | None:
+        if isinstance(message, Odometry):
+            values = (message.x, message.y, message.theta, message.vx, message.vy, message.omega)
+            if not all(math.isfinite(v) for v in values):
+                return h.NON_FINITE, f"odometry {values}"
+        elif isinstance(message, LaserScan):
+            ranges = np.asarray(message.ranges)
+            if ranges.size == 0:
+                return h.EMPTY_MESSAGE, "a scan with no ranges"
+            expected = self._scan_length.get(check_stream(message))
+            if expected is not None and ranges.size != expected:
+                return h.SCAN_WRONG_LENGTH, f"{ranges.size} ranges, the laser gives {expected}"
+            if not np.isfinite(ranges).any():
+                return h.SCAN_NO_RETURNS, f"none of its {ranges.size} ranges is finite"
+        elif isinstance(message, CameraFrame):
+            return self._image_problem(message)
+        elif (
+            isinstance(message, PanTiltState)
+            and message.ok
+            and not (math.isfinite(message.pan) and math.isfinite(message.tilt))
+        ):
+            return h.NON_FINITE, f"pan {message.pan}, tilt {message.tilt}"
+        return None
+
+    def _image_problem(self, frame: CameraFrame) -> tuple[str, str] | None:
+        image = frame.image
+        if image.size == 0:
+            return h.EMPTY_MESSAGE, f"an image of shape {image.shape}"
+        if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
+            return h.WRONG_ENCODING, f"{image.dtype} {image.shape}, not BGR uint8 (h, w, 3)"
+        expected = self._sizes.get(frame.camera_id)
+        height, width = image.shape[:2]
+        if expected is not None and (width, height) != expected:
+            return h.WRONG_SIZE, f"{width}x{height}, the camera gives {expected[0]}x{expected[1]}"
+        return None
+
+    def admit(self, message: Any) -> Any | None:
+        """The message if it is good; else the event telling its fault, or None. A live
+        run's tick is re-stamped with the clock of the admitted stamps."""
+        if isinstance(message, Tick) and self.time.live:
+            now = self.time.now_ns()
+            return message if now is None else Tick(now)
+        if not isinstance(message, SENSOR_MESSAGES):
+            return message
+        problem = self.problem(message)
+        if problem is None:
+            return message
+        kind, detail = problem
+        text = self.health.fault(check_stream(message), kind, detail)
+        return None if text is None else LinkEvent(self._trusted_ns(message), text, "WARN")
+
+    def _trusted_ns(self, refused: Any) -> int:
+        """When a refused message's event happened: by the admitted stamps, never its own
+        (a stamp from 2038 must not move the run's clock)."""
+        now = self.time.now_ns() if self.time.live else None
+        if now is not None:
+            return now
+        return self.newest_ns or refused.stamp_ns
+
+
+def checked_sync(messages: Iterable[Any], checks: InputChecks) -> Iterator[Any]:
+    """`messages` with the bad ones replaced by their events (for tests and benchmarks)."""
+    for message in messages:
+        admitted = checks.admit(message)
+        yield from _told(checks)
+        if admitted is not None:
+            yield admitted
+
+
+async def checked(messages: AsyncIterator[Any], checks: InputChecks) -> AsyncIterator[Any]:
+    """A run's source with the bad messages replaced by their events."""
+    async for message in messages:
+        admitted = checks.admit(message)
+        for event in _told(checks):
+            yield event
+        if admitted is not None:
+            yield admitted
+
+
+def _told(checks: InputChecks) -> list[LinkEvent]:
+    """The events the checks told while letting a message through (taken once)."""
+    events, checks.events = checks.events, []
+    return events

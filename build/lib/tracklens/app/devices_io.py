@@ -1,0 +1,149 @@
+"""Local devices for a run: an OpenCV camera, a SCIP 2.0 laser and a base on serial ports.
+
+Each device is read by its own thread with blocking, timed-out reads, and its messages go to the
+loop through the LiveInbox (the newest frame wins). A bad line or a silent device is an event
+naming the device and the fault, counted, and the thread carries on: the run's watchdog stops
+the robot when the inputs it steers by go stale.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+import time
+from collections.abc import AsyncIterator, Callable
+from typing import Any
+
+from tracklens.app.errors import UserError
+from tracklens.app.health import Health
+from tracklens.app.live import LiveInbox
+from tracklens.drivers.camera import (
+    CameraDevice,
+    CameraEndedError,
+    CameraOpenError,
+    CameraReadError,
+)
+from tracklens.drivers.devices import DeviceSpec
+from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
+from tracklens.drivers.serial.base import BaseLink, BaseProtocolError
+from tracklens.drivers.serial.scip import ScipError, UrgLaser
+
+FAULT_BACKOFF_S = 0.05
+FILE_FPS = 30.0  # a video file read as a camera, when the spec names no fps
+DEVICE_FAULTS = (TimeoutError, ScipError, BaseProtocolError, CameraReadError, OSError)
+FAULT_KINDS = (  # the first that matches names the fault in the health summary
+    (TimeoutError, "timeout"),
+    (ScipError, "bad SCIP reply"),
+    (BaseProtocolError, "garbled base line"),
+    (CameraReadError, "camera read error"),
+    (OSError, "device error"),
+)
+
+
+def fault_kind(error: Exception) -> str:
+    return next(kind for cls, kind in FAULT_KINDS if isinstance(error, cls))
+
+
+class DeviceSource:
+    """The devices of one DeviceSpec, opened at once (a missing one is a UserError)."""
+
+    def __init__(
+        self, spec: DeviceSpec, camera_id: str = "ball", health: Health | None = None
+    ) -> None:
+        self.spec = spec
+        self.health = health or Health()
+        self.inbox: LiveInbox | None = None
+        self._readers: list[tuple[str, Callable[[], Any]]] = []
+        self._closers: list[Callable[[], None]] = []
+        self._running = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self.base: BaseLink | None = None
+        try:
+            if spec.camera is not None:
+                c = spec.camera
+                camera = CameraDevice(
+                    c.url, camera_id=camera_id, width=c.width, height=c.height, fps=c.fps
+                )
+                read = camera.read
+                if camera.is_file:  # a video file stands in for a camera: at its rate
+                    read = _paced(camera.read, c.fps or FILE_FPS)
+                self._add(str(c), read, camera.close)
+            if spec.laser is not None:
+                laser = UrgLaser(spec.laser.url, baudrate=spec.laser.baud)
+                self._closers.append(laser.close)
+                laser.open()
+                laser.start()
+                self._readers.append((str(spec.laser), laser.read_scan))
+            if spec.base is not None:
+                self.base = BaseLink(spec.base.url, baudrate=spec.base.baud)
+                self._add(str(spec.base), self.base.read_odometry, self.base.close)
+        except (CameraOpenError, ConnectionError, TimeoutError, ScipError) as e:
+            self.close()
+            raise UserError(str(e)) from None
+
+    def _add(self, name: str, read: Callable[[], Any], close: Callable[[], None]) -> None:
+        self._readers.append((name, read))
+        self._closers.append(close)
+
+    async def messages(self) -> AsyncIterator[Any]:
+        inbox = self.inbox = LiveInbox(asyncio.get_running_loop())
+        self._running.set()
+        for name, read in self._readers:
+            thread = threading.Thread(
+                target=self._read_loop, args=(name, read, inbox), name=name, daemon=True
+            )
+            thread.start()
+            self._threads.append(thread)
+        async for message in inbox:
+            yield message
+
+    def _read_loop(self, name: str, read: Callable[[], Any], inbox: LiveInbox) -> None:
+        while self._running.is_set():
+            try:
+                inbox.push(read())
+            except CameraEndedError as e:  # a file's end is the run's end, as a recording's is
+                inbox.event(str(e))
+                inbox.close()
+                return
+            except DEVICE_FAULTS as e:
+                if not self._running.is_set():
+                    return
+                text = self.health.fault(name, fault_kind(e), str(e))
+                if text is not None:
+                    inbox.event(text, "WARN")
+                time.sleep(FAULT_BACKOFF_S)  # a device that fails at once is not spun on
+
+    def close(self) -> None:
+        """Stop the readers (each read times out within its device's timeout), then close."""
+        self._running.clear()
+        for thread in self._threads:
+            thread.join(timeout=2.0)
+        self._threads.clear()
+        for close in self._closers:
+            close()
+        self._closers.clear()
+
+
+def _paced(read: Callable[[], Any], fps: float) -> Callable[[], Any]:
+    period_s = 1.0 / fps
+    due = [time.monotonic()]
+
+    def paced() -> Any:
+        due[0] = max(due[0] + period_s, time.monotonic() - period_s)
+        time.sleep(max(due[0] - time.monotonic(), 0.0))
+        return read()
+
+    return paced
+
+
+class BaseCommands:
+    """Velocity commands to the serial base; pan/tilt has no serial device here."""
+
+    def __init__(self, base: BaseLink) -> None:
+        self.base = base
+
+    def command_velocity(self, command: VelocityCommand) -> None:
+        self.base.send_velocity(command)
+
+    def command_pan_tilt(self, command: PanTiltCommand) -> None:
+        pass

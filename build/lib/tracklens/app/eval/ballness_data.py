@@ -1,0 +1,181 @@
+"""The learned scorer's training data: every real labelled image's ACD candidates, each labelled
+ball / not ball / ignored, as patches, grouped by day for validation across days.
+
+Sources (``../shared/data``; licences in its README):
+- ``robocup_ml/<day>/<robot>/*.jpg`` with YOLO labels (class 0 the ball): one group per day;
+- ``ball_videos/*.mp4`` with ``NAME.labels.csv`` (``frame,u,v,radius_px,visible``): one group per
+  video, every `video_stride`-th frame.
+
+A candidate is a ball when its centre lies in a ball box (within half the labelled radius of a
+video label) and its radius is that of the box within a factor `RADIUS_RANGE`; it is not a ball
+when its centre is outside every ball box grown by a quarter; anything between is left out (a
+highlight inside the ball, a blob half on it).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tracklens.app.eval.images import ball_boxes, find_labelled_images
+from tracklens.pipelines.ball.acd import AcdConfig, Candidate
+from tracklens.pipelines.ball.acd.patches import candidate_patches
+from tracklens.pipelines.ball.acd.sweep import distinct_blobs, sweep_candidates, to_full
+
+RADIUS_RANGE = (0.5, 1.7)  # a ball candidate's radius against the labelled ball's
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A labelled ball: centre and radius, px."""
+
+    u: float
+    v: float
+    r: float
+
+
+@dataclass(frozen=True)
+class LabelledFrame:
+    """One real image and its balls; `group` is its day (or video) for cross-day validation."""
+
+    name: str
+    group: str
+    balls: tuple[Circle, ...]
+    boxes: tuple[tuple[float, float, float, float], ...]  # robocup ball boxes (empty: video)
+
+
+def robocup_frames(root: Path) -> Iterator[tuple[LabelledFrame, np.ndarray]]:
+    """Every labelled image under `root` (robocup_ml), grouped by its day folder."""
+    for item in find_labelled_images(root):
+        image = cv2.imread(str(item.image))
+        if image is None:
+            raise ValueError(f"{item.image}: not a readable image")
+        h, w = image.shape[:2]
+        boxes = tuple(ball_boxes(item.labels, w, h))
+        balls = tuple(
+            Circle((x0 + x1) / 2, (y0 + y1) / 2, max(x1 - x0, y1 - y0) / 2)
+            for x0, y0, x1, y1 in boxes
+        )
+        day = Path(item.session).parts[0]
+        yield LabelledFrame(item.image.name, day, balls, boxes), image
+
+
+def read_video_labels(path: Path) -> dict[int, Circle | None]:
+    """`frame,u,v,radius_px,visible` rows: the ball per frame (None where it is not visible)."""
+    labels: dict[int, Circle | None] = {}
+    with path.open(newline="") as f:
+        for n, row in enumerate(csv.DictReader(f), start=2):
+            try:
+                visible = row["visible"] == "1"
+                labels[int(row["frame"])] = (
+                    Circle(float(row["u"]), float(row["v"]), float(row["radius_px"]))
+                    if visible
+                    else None
+                )
+            except (KeyError, ValueError):
+                raise ValueError(f"{path}:{n}: expected frame,u,v,radius_px,visible") from None
+    return labels
+
+
+def video_frames(
+    video: Path, labels: Path, stride: int
+) -> Iterator[tuple[LabelledFrame, np.ndarray]]:
+    """Every `stride`-th labelled frame of `video`, grouped under the video's name."""
+    wanted = read_video_labels(labels)
+    cap = cv2.VideoCapture(str(video))
+    if not cap.isOpened():
+        raise ValueError(f"{video}: not a readable video")
+    try:
+        index = 0
+        while True:
+            ok, image = cap.read()
+            if not ok:
+                return
+            if index in wanted and index % stride == 0:
+                ball = wanted[index]
+                balls = () if ball is None else (ball,)
+                # Two groups a video, its first and second half, so that a fold can test on
+                # one half of a video trained on the other (there is one labelled video).
+                half = "a" if index < len(wanted) // 2 else "b"
+                group = f"{video.stem}#{half}"
+                frame = LabelledFrame(f"{video.stem}:{index}", group, balls, ())
+                yield frame, image
+            index += 1
+    finally:
+        cap.release()
+
+
+def label_candidate(c: Candidate, frame: LabelledFrame) -> int | None:
+    """1 ball, 0 not a ball, None ignored (see the module's docstring)."""
+    u, v = c.centre
+    lo, hi = RADIUS_RANGE
+    if frame.boxes:
+        for (x0, y0, x1, y1), ball in zip(frame.boxes, frame.balls, strict=True):
+            if x0 <= u <= x1 and y0 <= v <= y1:
+                return 1 if lo * ball.r <= c.radius <= hi * ball.r else None
+            gx, gy = 0.25 * (x1 - x0), 0.25 * (y1 - y0)
+            if x0 - gx <= u <= x1 + gx and y0 - gy <= v <= y1 + gy:
+                return None
+        return 0
+    for ball in frame.balls:
+        d = math.hypot(u - ball.u, v - ball.v)
+        if d <= 0.5 * ball.r:
+            return 1 if lo * ball.r <= c.radius <= hi * ball.r else None
+        if d <= 1.5 * ball.r:
+            return None
+    return 0
+
+
+@dataclass(frozen=True)
+class ImageBlobs:
+    """One image's distinct blobs as the learned mode scores them (at most ``max_scored``)."""
+
+    name: str
+    group: str
+    has_ball: bool
+    patches: np.ndarray  # (N, 4, S, S) uint8: BGR, and the blob mask as 0/255
+    size: np.ndarray  # (N,) float32: the patches' constant fifth channel (`relative_size`)
+    labels: np.ndarray  # (N,) uint8: 1 ball, 0 not, IGNORED
+    hit: np.ndarray  # (N,) bool: chosen, this blob would be a hit (centre in a ball box)
+
+
+IGNORED = 255
+
+
+def image_blobs(
+    image: np.ndarray, frame: LabelledFrame, config: AcdConfig, size: int, context: float
+) -> ImageBlobs:
+    """Every blob the learned mode would score on `image`, with its label."""
+    scale = config.resolved()[2]
+    blobs = [
+        replace(c, contour=to_full(c.contour, scale), holes=())
+        for c in distinct_blobs(sweep_candidates(image, config).candidates)[: config.max_scored]
+    ]
+    labels = np.array(
+        [IGNORED if (y := label_candidate(c, frame)) is None else y for c in blobs], np.uint8
+    )
+    patches = candidate_patches(image, blobs, size, context)
+    patches[:, :3] += 0.5
+    as_bytes = np.clip(np.rint(patches[:, :4] * 255.0), 0, 255).astype(np.uint8)
+    return ImageBlobs(
+        frame.name,
+        frame.group,
+        bool(frame.balls),
+        as_bytes,
+        patches[:, 4, 0, 0].copy(),
+        labels,
+        np.array([is_hit(c.centre, frame) for c in blobs], bool),
+    )
+
+
+def is_hit(centre: tuple[float, float], frame: LabelledFrame) -> bool:
+    """The scoring rule: in a ball box (images), within one radius of the label (video)."""
+    u, v = centre
+    if frame.boxes:
+        return any(x0 <= u <= x1 and y0 <= v <= y1 for x0, y0, x1, y1 in frame.boxes)
+    return any(math.hypot(u - b.u, v - b.v) <= b.r for b in frame.balls)

@@ -1,0 +1,146 @@
+"""The `eval`, `eval-images` and `bench` subcommands: arguments in, files and tables out."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from tracklens.app.errors import UserError
+
+
+def run_command(args: argparse.Namespace) -> int:
+    try:
+        if args.command == "eval":
+            return eval_command(args.suite, args.out)
+        if args.command == "eval-images":
+            return eval_images_command(args.dir, args.out)
+        if args.command == "eval-video":
+            return eval_video_command(
+                args.video, args.labels, args.camera_config, args.config, args.out
+            )
+        if args.command == "train":
+            return train_command(args.data, args.out, args.folds, args.epochs)
+        return bench_command(args.frames, args.scenario, args.out)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+
+
+def eval_command(suite: str, out: Path) -> int:
+    from tracklens.app.eval.evaluate import run_eval
+    from tracklens.app.eval.suites import get_suite
+
+    get_suite(suite)  # an unknown name fails before anything runs
+    results = run_eval(suite, out)
+    print((out / "results.md").read_text())
+    print(f"tracklens: wrote {', '.join(results['files'])} and results.json in {out}")
+    return 0
+
+
+def eval_images_command(folder: Path, out: Path) -> int:
+    import cv2
+    from tqdm import tqdm
+    from tracklens.app.eval.image_views import contact_sheet, write_rrd
+    from tracklens.app.eval.images import (
+        MODES,
+        find_labelled_images,
+        format_table,
+        outcome_line,
+        score_folder,
+    )
+
+    cv2.setNumThreads(1)  # ms per image on one core, as on the robot
+    total = len(find_labelled_images(folder)) * len(MODES)
+    with tqdm(total=total, file=sys.stderr, unit="image") as bar:
+        report, per_image = score_folder(folder, bar.update)
+    print(format_table(report))
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "images.json"
+    path.write_text(json.dumps(report, indent=1) + "\n")
+    lines = out / "images.jsonl"
+    with lines.open("w") as f:
+        for mode, results in per_image.items():
+            for r in results:
+                f.write(json.dumps(outcome_line(mode, r)) + "\n")
+    written = [path, lines]
+    sheet = out / "misses.png"
+    sheet.unlink(missing_ok=True)
+    if contact_sheet(per_image["default"], sheet):
+        written.append(sheet)
+    rrd = out / "images.rrd"
+    write_rrd(per_image, rrd)
+    written.append(rrd)
+    print(f"tracklens: wrote {', '.join(str(p) for p in written)}")
+    return 0
+
+
+def eval_video_command(
+    video: Path, labels: Path, camera_config: Path | None, config: Path | None, out: Path
+) -> int:
+    from tracklens.app.eval.video import eval_video
+
+    if not video.is_file():
+        raise UserError(f"{video}: no such video file")
+    if not labels.is_file():
+        raise UserError(f"{labels}: no such labels file")
+    score, tracks = eval_video(video, labels, camera_config, config)
+    print(f"{video.name}: {score.summary()}")
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "video.json"
+    path.write_text(json.dumps({"video": str(video), **score.as_dict()}, indent=1) + "\n")
+    print(f"tracklens: wrote {path} (the run's rows: {tracks})")
+    return 0
+
+
+def train_command(data: Path, out: Path | None, folds: int, epochs: int) -> int:
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        raise UserError(
+            "training needs the train extra: .venv/bin/pip install -e '.[train]' (or make train)"
+        ) from None
+    from tracklens.app.eval.ballness_train import TrainConfig
+    from tracklens.app.eval.ballness_train import train_command as train
+
+    if not (data / "robocup_ml").is_dir():
+        raise UserError(f"{data}: no robocup_ml folder to train on")
+    config = TrainConfig(data=data, folds=folds, epochs=epochs)
+    return train(config if out is None else TrainConfig(data, out, folds, epochs))
+
+
+def bench_command(frames: int, scenario: str, out: Path | None) -> int:
+    from tracklens.app.eval.bench import format_bench, run_bench
+
+    result = run_bench(frames, scenario)
+    print(format_bench(result))
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / "bench.json"
+        path.write_text(json.dumps(_medians(result), indent=1) + "\n")
+        print(f"tracklens: wrote {path}")
+    return 0
+
+
+def _medians(result: dict) -> dict:
+    """The bench's JSON: median and p95 ms per row instead of every sample."""
+    import numpy as np
+
+    out = {k: v for k, v in result.items() if k != "resolutions"}
+    out["resolutions"] = {
+        name: {
+            "ms": {
+                row: {
+                    "median": float(np.median(1e3 * np.asarray(s))),
+                    "p95": float(np.percentile(1e3 * np.asarray(s), 95)),
+                }
+                for row, s in res["times"].items()
+            },
+            "accuracy": {
+                row: {"hit_rate": rate, "false_per_frame": false}
+                for row, (rate, false) in res["accuracy"].items()
+            },
+        }
+        for name, res in result["resolutions"].items()
+    }
+    return out

@@ -1,0 +1,101 @@
+"""`tracklens eval-video VIDEO --labels CSV`: the ball run on a labelled video, scored per frame.
+
+The video goes through `tracklens run` itself (``--source video:``, ``--no-rerun``,
+``--tracks-out``), so the figures are those of the run a user makes. Labels are
+``frame,u,v,radius_px,visible`` rows (`ballness_data.read_video_labels`). A labelled frame with
+the ball visible is a hit when the run's detection lies within one labelled radius of its
+centre; a detection on a frame whose label says the ball is not visible is false; a frame with
+the ball is tracked when the run's state there is tracking or coasting.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from tracklens.app.eval.ballness_data import Circle, read_video_labels
+
+TRACKING_STATES = ("tracking", "coasting")
+
+
+@dataclass(frozen=True)
+class VideoScore:
+    visible: int  # labelled frames with the ball
+    hits: int  # ... with a detection within one radius of the label
+    tracked: int  # ... with a track running (tracking or coasting)
+    hidden: int  # labelled frames without the ball
+    false: int  # ... with a detection
+    unlabelled: int  # run frames with no label row
+
+    @property
+    def hit_rate(self) -> float:
+        return self.hits / self.visible if self.visible else math.nan
+
+    @property
+    def false_rate(self) -> float:
+        return self.false / self.hidden if self.hidden else math.nan
+
+    @property
+    def tracked_rate(self) -> float:
+        return self.tracked / self.visible if self.visible else math.nan
+
+    def summary(self) -> str:
+        return (
+            f"ball found within one radius on {self.hits}/{self.visible} labelled frames "
+            f"({self.hit_rate:.1%}); a track running on {self.tracked}/{self.visible} "
+            f"({self.tracked_rate:.1%}); detections on {self.false}/{self.hidden} frames "
+            f"without the ball ({self.false_rate:.1%})"
+        )
+
+    def as_dict(self) -> dict:
+        return {
+            **asdict(self),
+            "hit_rate": self.hit_rate,
+            "false_rate": self.false_rate,
+            "tracked_rate": self.tracked_rate,
+        }
+
+
+def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoScore:
+    """Score a `--tracks-out` CSV against video labels."""
+    visible = hits = tracked = hidden = false = unlabelled = 0
+    with tracks_csv.open(newline="") as f:
+        for row in csv.DictReader(f):
+            frame = int(row["frame"])
+            if frame not in labels:
+                unlabelled += 1
+                continue
+            ball = labels[frame]
+            detected = row["detected"] == "1" and row["u"] != ""
+            if ball is None:
+                hidden += 1
+                false += int(detected)
+                continue
+            visible += 1
+            tracked += int(row["state"] in TRACKING_STATES)
+            if detected:
+                d = math.hypot(float(row["u"]) - ball.u, float(row["v"]) - ball.v)
+                hits += int(d <= ball.r)
+    return VideoScore(visible, hits, tracked, hidden, false, unlabelled)
+
+
+def eval_video(
+    video: Path, labels: Path, camera_config: Path | None, config: Path | None
+) -> tuple[VideoScore, Path]:
+    """Run the ball pipeline on `video` through `tracklens run`; its score and the CSV kept."""
+    from tracklens.app.cli import main as cli_main
+
+    truth = read_video_labels(labels)
+    out = Path(tempfile.mkdtemp(prefix="tracklens-eval-video-")) / "tracks.csv"
+    args = ["run", "--source", f"video:{video}", "--no-rerun", "--tracks-out", str(out)]
+    if camera_config is not None:
+        args += ["--camera-config", str(camera_config)]
+    if config is not None:
+        args += ["--config", str(config)]
+    code = cli_main(args)
+    if code != 0 or not out.is_file():
+        raise ValueError(f"{video}: the run failed (exit {code})")
+    return score_tracks(truth, out), out

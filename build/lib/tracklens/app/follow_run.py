@@ -1,0 +1,433 @@
+"""The follower's run loop (paper 2), closed loop: messages in, commands out, every step logged.
+
+Per control step (one frame instant): the newest pan/tilt readings and laser scan are already in
+the pipeline; the pair of camera frames with the same stamp (None for a camera that sent none) is
+one `on_frames` step; its pan/tilt commands and velocity go out at once through `commands`
+(the simulator itself in a closed loop: they take effect from its next step).
+
+Safety (DESIGN.md, Runtime), enforced here whatever the pipeline says:
+- the robot does not move until a target is detected, and stops when it is lost (the pipeline's
+  state; a non-zero command in WAITING or LOST is overridden);
+- the commands are computed from the newest data only: a laser scan older than `stale_ns` at a
+  step (or none yet), or no frame pair for `stale_ns` (checked on every message), is a stale
+  input and publishes a stop that says why;
+- a stop is a published zero VelocityCommand, logged as an event (once per reason, not every
+  step it stays stopped).
+
+The step's outputs (Rerun, CSV) go out when the simulator's truth for that frame arrives, or at
+the next step; Rerun logging is handed to the sink's thread and never waits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from tracklens.app.follow_csv import FollowTracksWriter, TruthRow
+from tracklens.app.health import STALE_NS, Health
+from tracklens.app.live import LinkEvent
+from tracklens.app.rerun_sink import RerunSink
+from tracklens.blueprints.follow import EVENTS, CameraLayout, FollowTruthView, LaserView
+from tracklens.drivers.messages import (
+    CameraFrame,
+    LaserScan,
+    Odometry,
+    PanTiltCommand,
+    PanTiltState,
+    VelocityCommand,
+)
+from tracklens.pipelines.follow.result import FollowState, FollowStepResult
+
+RULE_TEXT = {
+    1: "obstacle on the right: turning left",
+    2: "obstacle on the left: turning right",
+    3: "obstacles on both sides",
+    4: "obstacle in front: turning right",
+}
+
+
+class CommandPort(Protocol):
+    """Where commands go: the simulator (closed loop), a robot link, or a test's recorder."""
+
+    def command_velocity(self, command: VelocityCommand) -> None: ...
+
+    def command_pan_tilt(self, command: PanTiltCommand) -> None: ...
+
+
+class FollowPipelineLike(Protocol):
+    def on_pan_tilt(self, reading: Any) -> None: ...
+
+    def on_laser(self, reading: Any) -> None: ...
+
+    def on_frames(
+        self, stamp_ns: int, images: dict[str, np.ndarray | None]
+    ) -> FollowStepResult: ...
+
+
+@dataclass
+class FollowSummary:
+    frames: int = 0
+    states: Counter = field(default_factory=Counter)
+    detections: int = 0  # steps where at least one camera saw the target
+    first_detection: int | None = None
+    first_motion: int | None = None  # first step with a non-zero published command
+    stops: int = 0
+    stale_stops: int = 0
+    pipeline_s: float = 0.0
+    wall_s: float = 0.0
+    interrupted: str | None = None
+    min_clearance_m: float = math.inf
+    collisions: int = 0
+    events: list[str] = field(default_factory=list)
+
+    def ms_per_frame(self) -> float:
+        return 1e3 * self.pipeline_s / max(self.frames, 1)
+
+
+@dataclass
+class _Out:
+    result: FollowStepResult
+    images: dict[str, np.ndarray | None]
+    laser: LaserView | None
+    stop_reason: str
+    events: tuple[str, ...]
+
+
+def laser_points(scan: LaserScan, x_m: float = 0.0) -> np.ndarray:
+    """The scan's returns (finite, within range) as robot-frame points, (N, 2); the laser sits
+    `x_m` ahead of the robot's origin."""
+    r = np.asarray(scan.ranges, dtype=np.float64)
+    a = scan.angle_min + scan.angle_increment * np.arange(len(r))
+    ok = np.isfinite(r) & (r > 0.0) & (r < scan.range_max)
+    return np.column_stack([x_m + r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok])])
+
+
+def _identity(message: Any) -> Any:
+    return message
+
+
+class FollowRun:
+    """Dispatches messages to the follower, publishes its commands, emits each step."""
+
+    def __init__(
+        self,
+        pipeline: FollowPipelineLike,
+        commands: CommandPort,
+        *,
+        camera_ids: tuple[str, ...] = ("left", "right"),
+        to_pan_tilt: Callable[[PanTiltState], Any] = _identity,
+        to_laser: Callable[[LaserScan], Any] = _identity,
+        to_odometry: Callable[[Odometry], Any] = _identity,
+        truth_type: type | None = None,
+        sink: RerunSink | None = None,
+        tracks: FollowTracksWriter | None = None,
+        max_frames: int | None = None,
+        layouts: tuple[CameraLayout, ...] = (),
+        laser_x_m: float = 0.0,
+        stale_ns: int = STALE_NS,
+        health: Health | None = None,
+    ) -> None:
+        self.pipeline = pipeline
+        self.commands = commands
+        self.camera_ids = camera_ids
+        self.to_pan_tilt = to_pan_tilt
+        self.to_laser = to_laser
+        self.to_odometry = to_odometry
+        self.truth_type = truth_type
+        self.sink = sink
+        self.tracks = tracks
+        self.max_frames = max_frames
+        self.layouts = layouts
+        self.laser_x_m = laser_x_m
+        self.stale_ns = stale_ns
+        self.summary = FollowSummary()
+        self.health = health or Health()
+        self._stale: str | None = None  # the input whose going stale stopped the robot
+        self._now_ns = 0
+        self._frames: dict[str, CameraFrame] = {}
+        self._frames_stamp: int | None = None
+        self._last_step_ns: int | None = None
+        self._laser: LaserScan | None = None
+        self._camera_ok: dict[str, bool] = dict.fromkeys(camera_ids, True)
+        self._moving = False
+        self._stop_reason: str | None = None
+        self._state: FollowState | None = None
+        self._rule: int | None = None
+        self._pipeline_stop: str | None = None
+        self._out: _Out | None = None
+        self._pending_events: list[str] = []
+
+    @property
+    def done(self) -> bool:
+        return self.max_frames is not None and self.summary.frames >= self.max_frames
+
+    # --- messages ----------------------------------------------------------------------------
+
+    def handle(self, message: Any) -> None:
+        if isinstance(message, LinkEvent):
+            self._app_event(message.text)
+            return
+        stamp = getattr(message, "stamp_ns", None)
+        if self.truth_type is not None and isinstance(message, self.truth_type):
+            self._on_truth(message)
+            return
+        if isinstance(stamp, int):
+            if self._frames and stamp > self._frames_stamp and not isinstance(message, CameraFrame):
+                self._step()  # the frame instant is over: step on what arrived
+            self._now_ns = max(self._now_ns, stamp)
+        if isinstance(message, CameraFrame):
+            self._on_frame(message)
+        elif isinstance(message, PanTiltState):
+            self._on_pan_tilt(message)
+        elif isinstance(message, LaserScan):
+            self._laser = message
+            self.pipeline.on_laser(self.to_laser(message))
+        elif isinstance(message, Odometry):
+            on_odometry = getattr(self.pipeline, "on_odometry", None)
+            if on_odometry is not None:  # tells the follower whether the robot is still
+                on_odometry(self.to_odometry(message))
+        self._watchdog()
+
+    def finish(self) -> None:
+        if self._frames:
+            self._step()
+        self._flush()
+        if self.sink is not None:
+            for text in self._pending_events:
+                frame = max(self.summary.frames - 1, 0)
+                self.sink.event(frame, self._now_ns, text, "WARN", EVENTS)
+        self._pending_events = []
+
+    def _on_pan_tilt(self, message: PanTiltState) -> None:
+        was_ok = self._camera_ok.get(message.camera_id, True)
+        self._camera_ok[message.camera_id] = message.ok
+        if was_ok and not message.ok:
+            self._app_event(f"camera {message.camera_id} failed: following with the other camera")
+        elif not was_ok and message.ok:
+            self._app_event(f"camera {message.camera_id} is back")
+        self.pipeline.on_pan_tilt(self.to_pan_tilt(message))
+
+    def _on_frame(self, message: CameraFrame) -> None:
+        if self._frames and (
+            message.stamp_ns != self._frames_stamp or message.camera_id in self._frames
+        ):
+            self._step()
+        self._frames[message.camera_id] = message
+        self._frames_stamp = message.stamp_ns
+        expected = [c for c in self.camera_ids if self._camera_ok.get(c, True)]
+        if all(c in self._frames for c in expected):
+            self._step()
+
+    def _on_truth(self, truth: Any) -> None:
+        if self._frames and self._frames_stamp is not None and truth.stamp_ns >= self._frames_stamp:
+            self._step()
+        out = self._out
+        if out is not None and out.result.stamp_ns == truth.stamp_ns:
+            self._emit(out, truth)
+            self._out = None
+
+    # --- one control step ------------------------------------------------------------------
+
+    def _step(self) -> None:
+        self._flush()
+        frames, self._frames = self._frames, {}
+        stamp = max(f.stamp_ns for f in frames.values())
+        self._frames_stamp = None
+        images = {cid: (frames[cid].image if cid in frames else None) for cid in self.camera_ids}
+        t0 = time.perf_counter()
+        result = self.pipeline.on_frames(stamp, images)
+        self.summary.pipeline_s += time.perf_counter() - t0
+        self._last_step_ns = stamp
+
+        result, stop_reason = self._safety(result, stamp)
+        for view in result.cameras:
+            self.commands.command_pan_tilt(
+                PanTiltCommand(stamp, view.camera_id, view.pan_command, view.tilt_command)
+            )
+        moving = result.linear != 0.0 or result.angular != 0.0
+        if moving:
+            reason = result.state.value if result.rule is None else f"rule {result.rule}"
+            self._publish(VelocityCommand(stamp, result.linear, 0.0, result.angular, reason))
+            self._stop_reason = None
+            if self._stale is not None:
+                self._app_event(self.health.recovered(self._stale))
+                self._stale = None
+        else:
+            self._publish(VelocityCommand.stop(stamp, stop_reason))
+            if stop_reason != self._stop_reason:
+                self.summary.stops += 1
+                if not any(e.startswith("stop") for e in result.events):
+                    self._app_event(f"stop: {stop_reason}")  # the pipeline did not say it
+                self._stop_reason = stop_reason
+        self._moving = moving
+
+        self._transition_events(result)
+        self._count(result, moving)
+        events = (*self._pending_events,)
+        self._pending_events = []
+        laser = (
+            None if self._laser is None else LaserView(laser_points(self._laser, self.laser_x_m))
+        )
+        self._out = _Out(result, images, laser, "" if moving else stop_reason, events)
+
+    def _safety(self, result: FollowStepResult, stamp: int) -> tuple[FollowStepResult, str]:
+        """The published result (a stop overrides the pipeline's command) and why it stops."""
+        state = result.state
+        if state == FollowState.WAITING:
+            reason = "waiting for a target (the robot stays still until one is seen)"
+        elif state == FollowState.LOST:
+            reason = "target lost"
+        elif state == FollowState.STOPPED:
+            said = [e.removeprefix("stop: ") for e in result.events if e.startswith("stop: ")]
+            if said:
+                self._pipeline_stop = said[-1]
+            reason = self._pipeline_stop or "the pipeline stopped"
+        else:
+            reason = ""
+        if reason:
+            if result.linear != 0.0 or result.angular != 0.0:
+                result = dataclasses.replace(result, linear=0.0, angular=0.0)
+            return result, reason
+        stale = self._stale_laser(stamp)
+        if stale:
+            self.summary.stale_stops += 1
+            result = dataclasses.replace(result, state=FollowState.STOPPED, linear=0.0, angular=0.0)
+            return result, stale
+        return result, f"zero command while {state}"
+
+    def _stale_laser(self, stamp: int) -> str:
+        if self._laser is None:
+            return "stale input: no laser scan yet"
+        age = stamp - self._laser.stamp_ns
+        if age > self.stale_ns:
+            if self._stale != "LaserScan":
+                self.health.stale_stop("LaserScan", age - self.stale_ns)
+                self._stale = "LaserScan"
+            return (
+                f"stale input: laser scan {age / 1e6:.0f} ms old (limit {self.stale_ns / 1e6:.0f})"
+            )
+        return ""
+
+    def _watchdog(self) -> None:
+        """Between steps: no frame pair for longer than the limit while moving is a stale stop."""
+        if not self._moving or self._last_step_ns is None:
+            return
+        age = self._now_ns - self._last_step_ns
+        if age > self.stale_ns:
+            reason = (
+                f"stale input: no camera frame pair for {age / 1e6:.0f} ms"
+                f" (limit {self.stale_ns / 1e6:.0f})"
+            )
+            self._publish(VelocityCommand.stop(self._now_ns, reason))
+            self._moving = False
+            self._stop_reason = reason
+            self.summary.stops += 1
+            self.summary.stale_stops += 1
+            self.health.stale_stop("camera frames", age - self.stale_ns)
+            self._stale = "camera frames"
+            self._app_event(f"stop: {reason}")  # logged with the next step, or at the end
+
+    def _publish(self, command: VelocityCommand) -> None:
+        self.commands.command_velocity(command)
+
+    def _app_event(self, text: str) -> None:
+        self.summary.events.append(f"frame {self.summary.frames}: {text}")
+        self._pending_events.append(text)
+
+    def _transition_events(self, result: FollowStepResult) -> None:
+        """Events the pipeline did not state itself: acquired, colour learned, rule, lost."""
+        said = " ".join(result.events).lower()
+        seen = any(v.detected for v in result.cameras)
+        prev = self._state
+        if (
+            seen
+            and prev in (None, FollowState.WAITING, FollowState.LOST)
+            and "acquired" not in said
+        ):
+            self._app_event("target acquired")
+        if result.rule is not None and result.rule != self._rule and "rule" not in said:
+            self._app_event(f"rule {result.rule} fired: {RULE_TEXT.get(result.rule, '')}")
+        if result.rule is None and self._rule is not None and "rule" not in said:
+            self._app_event(f"rule {self._rule} ended: back on the target's route")
+        self._rule = result.rule
+        if (
+            result.state == FollowState.LOST
+            and prev not in (FollowState.LOST, None)
+            and "lost" not in said
+        ):
+            self._app_event("target lost")
+        self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
+        self._state = result.state
+
+    def _count(self, result: FollowStepResult, moving: bool) -> None:
+        s = self.summary
+        s.frames += 1
+        s.states[result.state.value] += 1
+        if any(v.detected for v in result.cameras):
+            s.detections += 1
+            if s.first_detection is None:
+                s.first_detection = result.frame
+        if moving and s.first_motion is None:
+            s.first_motion = result.frame
+
+    # --- outputs -----------------------------------------------------------------------------
+
+    def _flush(self) -> None:
+        if self._out is not None:
+            self._emit(self._out, None)
+            self._out = None
+
+    def _emit(self, out: _Out, truth: Any | None) -> None:
+        result = out.result
+        truth_view = None
+        row = None
+        events = out.events
+        if truth is not None:
+            visible = {c.camera_id: float(c.visible_fraction) for c in truth.cameras}
+            truth_view = FollowTruthView(
+                float(truth.target_distance_m),
+                float(truth.target_bearing_rad),
+                float(truth.clearance_m),
+                bool(truth.collided),
+                visible,
+            )
+            row = TruthRow(
+                float(truth.target_distance_m),
+                float(truth.clearance_m),
+                bool(truth.collided),
+                visible,
+                float(truth.robot_x),
+                float(truth.robot_y),
+                float(truth.robot_theta),
+            )
+            self.summary.min_clearance_m = min(self.summary.min_clearance_m, row.clearance_m)
+            if row.collided:
+                self.summary.collisions += 1
+                events = (*events, "collision (truth): the robot touches an obstacle")
+        if self.tracks is not None:
+            self.tracks.write(result, out.stop_reason, row)
+        if self.sink is not None:
+            self.sink.submit(
+                result.frame, result.stamp_ns, (result, out.images, out.laser, truth_view, events)
+            )
+
+
+def make_log_fn(
+    layouts: tuple[CameraLayout, ...], frames: Any = None
+) -> Callable[[Any, Any], None]:
+    """The sink's log function for FollowRun's items (`frames`: a blueprints.video.FrameLogger)."""
+    from tracklens.blueprints import follow as follow_blueprint
+
+    def log(rec: Any, item: Any) -> None:
+        result, images, laser, truth, events = item
+        follow_blueprint.log_frame(
+            rec, result, images, laser, truth, cameras=layouts, extra_events=events, frames=frames
+        )
+
+    return log

@@ -1,0 +1,139 @@
+"""Live sources into the loop: the newest frame wins, a short queue for the rest, and ticks.
+
+Messages arrive on other threads (zenoh callbacks, serial and camera readers) and are handed to
+the asyncio loop with `call_soon_threadsafe` (DESIGN.md, Runtime). Per camera only the newest
+frame is kept: a frame that waits is a frame too late, and each one replaced is counted as
+dropped. Every other stream keeps a short bounded queue (the oldest is dropped, and counted).
+What is waiting is handed on in stamp order, so odometry is applied before the frame it precedes.
+
+When nothing arrives, a `Tick` comes every `tick_s` carrying the sensors' clock as it must be
+now (the newest stamp plus the wall time since it arrived), so a run's watchdog can stop the
+robot when its inputs go stale even though no message says so.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections import Counter, deque
+from collections.abc import AsyncIterator
+from dataclasses import dataclass
+from typing import Any
+
+from tracklens.app.time_sanity import FUTURE_TOLERANCE_NS
+from tracklens.drivers.messages import CameraFrame
+
+QUEUE_LENGTH = 32
+TICK_S = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Tick:
+    """No message for a while: the sensors' clock now, estimated (ns)."""
+
+    stamp_ns: int
+
+
+@dataclass(frozen=True, slots=True)
+class LinkEvent:
+    """Something about a link rather than a sensor: a peer appeared or went away, a bad sample."""
+
+    stamp_ns: int
+    text: str
+    level: str = "INFO"
+
+
+def stream_of(message: Any) -> str:
+    """The stream a message belongs to, for queues and counts: `frame/<camera>` or its type."""
+    if isinstance(message, CameraFrame):
+        return f"frame/{message.camera_id}"
+    return type(message).__name__
+
+
+class LiveInbox:
+    """Thread-safe `push` from anywhere; `async for` in the loop's task."""
+
+    def __init__(
+        self,
+        loop: asyncio.AbstractEventLoop,
+        *,
+        queue_length: int = QUEUE_LENGTH,
+        tick_s: float = TICK_S,
+    ) -> None:
+        self._loop = loop
+        self._queue_length = queue_length
+        self._tick_s = tick_s
+        self._frames: dict[str, CameraFrame] = {}
+        self._queues: dict[str, deque] = {}
+        self._ready = asyncio.Event()
+        self._closed = False
+        self._clock_offset_ns: int | None = None  # sensor stamp minus monotonic at arrival
+        self.received: Counter[str] = Counter()
+        self.dropped: Counter[str] = Counter()
+
+    # --- any thread ---------------------------------------------------------------------------
+
+    def push(self, message: Any) -> None:
+        self._loop.call_soon_threadsafe(self._accept, message, time.monotonic_ns())
+
+    def event(self, text: str, level: str = "INFO") -> None:
+        self._loop.call_soon_threadsafe(self._accept_event, text, level)
+
+    def close(self) -> None:
+        """End the stream (the loop's `async for` finishes once what is waiting is handed on)."""
+        self._loop.call_soon_threadsafe(self._close)
+
+    # --- the loop's thread ----------------------------------------------------------------
+
+    def sensor_now_ns(self) -> int:
+        if self._clock_offset_ns is None:
+            return time.time_ns()
+        return time.monotonic_ns() + self._clock_offset_ns
+
+    def _accept(self, message: Any, arrived_ns: int) -> None:
+        stream = stream_of(message)
+        if not isinstance(message, LinkEvent):
+            self.received[stream] += 1
+        stamp = getattr(message, "stamp_ns", None)
+        if isinstance(stamp, int) and stamp - time.time_ns() <= FUTURE_TOLERANCE_NS:
+            self._clock_offset_ns = stamp - arrived_ns  # a stamp from the future moves nothing
+        if isinstance(message, CameraFrame):
+            if message.camera_id in self._frames:
+                self.dropped[stream] += 1
+            self._frames[message.camera_id] = message
+        else:
+            queue = self._queues.setdefault(stream, deque())
+            if len(queue) >= self._queue_length:
+                queue.popleft()
+                self.dropped[stream] += 1
+            queue.append(message)
+        self._ready.set()
+
+    def _accept_event(self, text: str, level: str) -> None:
+        self._accept(LinkEvent(self.sensor_now_ns(), text, level), time.monotonic_ns())
+
+    def _close(self) -> None:
+        self._closed = True
+        self._ready.set()
+
+    def _take(self) -> list[Any]:
+        waiting = list(self._frames.values())
+        self._frames.clear()
+        for queue in self._queues.values():
+            waiting.extend(queue)
+            queue.clear()
+        waiting.sort(key=lambda m: getattr(m, "stamp_ns", 0))
+        return waiting
+
+    async def __aiter__(self) -> AsyncIterator[Any]:
+        while True:
+            try:
+                await asyncio.wait_for(self._ready.wait(), self._tick_s)
+            except TimeoutError:
+                yield Tick(self.sensor_now_ns())
+                continue
+            self._ready.clear()
+            for message in self._take():
+                yield message
+            if self._closed:
+                return

@@ -1,0 +1,184 @@
+"""The ball camera's model from the robot itself: K, D and the distortion model from
+``camera_info`` (live, from a recording, or a ``camera_calibration`` YAML given with
+``--camera-info``), height and pitch from ``/tf_static`` (base_link to the camera_info's frame).
+The TOML camera (or the simulator's) is the fallback for whatever the robot does not say; the
+summary notes where each value came from."""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tracklens.app.config import WorldConfig
+from tracklens.app.errors import UserError
+from tracklens.app.health import Health
+from tracklens.drivers.recording import RecordingError
+from tracklens.drivers.ros2.camera_info import (
+    CAMERA_INFO,
+    TF_MESSAGE,
+    CameraCalibration,
+    Transform,
+    camera_mount,
+    decode_camera_info,
+    decode_tf,
+    load_calibration_yaml,
+)
+from tracklens.drivers.ros2.codec import DecodeError
+from tracklens.drivers.ros2.topics import RawMessage, TopicNames
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+
+LIVE_TIMEOUT_S = 2.0  # how long a live run waits for camera_info (and /tf_static) at its start
+
+
+@dataclass
+class Geometry:
+    """What the robot said about its camera, and where: (value, source) pairs."""
+
+    calibration: CameraCalibration | None = None
+    calibration_source: str = ""
+    transforms: list[Transform] = field(default_factory=list)
+    transforms_source: str = ""
+    problems: list[str] = field(default_factory=list)
+
+    def take(self, raw: RawMessage, topics: TopicNames, where: str) -> None:
+        """Keep the first camera_info and every /tf_static transform in ``raw``."""
+        topic = raw.topic.strip("/")
+        try:
+            if topic == topics.camera_info and self.calibration is None:
+                self.calibration = decode_camera_info(raw.data)
+                self.calibration_source = f"camera_info on /{topic} ({where})"
+            elif topic == topics.tf_static:
+                self.transforms += decode_tf(raw.data)
+                self.transforms_source = f"/{topic} ({where})"
+        except DecodeError as e:
+            self.problems.append(f"/{topic}: {e}")
+
+
+def camera_from(
+    base: PinholeCamera, geometry: Geometry, base_source: str
+) -> tuple[PinholeCamera, str]:
+    """``base`` with what ``geometry`` knows put in; the note saying where each part came from."""
+    camera, cal = base, geometry.calibration
+    notes = []
+    if cal is not None:
+        model = cal.distortion_model
+        coefficients = cal.d
+        if model in ("", "none") or not any(coefficients):
+            model, coefficients = "none", ()
+        elif model == "plumb_bob":
+            coefficients = coefficients[:5]
+        camera = dataclasses.replace(
+            camera,
+            width=cal.width,
+            height=cal.height,
+            fx=cal.fx,
+            fy=cal.fy,
+            cx=cal.cx,
+            cy=cal.cy,
+            distortion_model=model,
+            distortion=tuple(coefficients),
+        )
+        notes.append(f"K and D ({model}) from {geometry.calibration_source}")
+    else:
+        notes.append(
+            f"K from {base_source}, no distortion"
+            if not base.distorted
+            else f"K and D ({base.distortion_model}) from {base_source}"
+        )
+    mount = None
+    if geometry.transforms and cal is not None and cal.frame_id:
+        try:
+            mount = camera_mount(geometry.transforms, cal.frame_id)
+        except ValueError as e:
+            geometry.problems.append(str(e))
+    if mount is not None:
+        camera = dataclasses.replace(
+            camera, mount_height_m=mount.height_m, pitch_deg=mount.pitch_deg
+        )
+        notes.append(
+            f"height {mount.height_m:.3f} m and pitch {mount.pitch_deg:.1f} deg from"
+            f" {geometry.transforms_source} ({' -> '.join(mount.chain)})"
+        )
+        if abs(mount.yaw_deg) > 1.0 or abs(mount.roll_deg) > 1.0:
+            notes.append(
+                f"yaw {mount.yaw_deg:.1f} and roll {mount.roll_deg:.1f} deg ignored (the model"
+                " has neither)"
+            )
+    else:
+        notes.append(f"height and pitch from {base_source}")
+    notes += geometry.problems
+    return camera, "; ".join(notes)
+
+
+def recorded_geometry(raws: Iterable[RawMessage], topics: TopicNames, where: str) -> Geometry:
+    """camera_info and /tf_static from a recording's messages (stops once it has both)."""
+    geometry = Geometry()
+    try:
+        for raw in raws:
+            geometry.take(raw, topics, where)
+            if geometry.calibration is not None and geometry.transforms:
+                break
+    except RecordingError:  # a cut file: what came before it counts; the replay tells the cut
+        pass
+    return geometry
+
+
+def live_geometry(live: Any, topics: TopicNames, timeout_s: float = LIVE_TIMEOUT_S) -> Geometry:
+    """camera_info and /tf_static (transient local: a late joiner gets it) from a live robot,
+    waiting up to ``timeout_s`` for them."""
+    geometry, lock, got = Geometry(), threading.Lock(), threading.Event()
+    done = [False]
+
+    def on_raw(raw: RawMessage) -> None:
+        with lock:
+            if done[0]:
+                return
+            geometry.take(raw, topics, "the robot")
+            if geometry.calibration is not None and geometry.transforms:
+                got.set()
+
+    live.start()
+    live.link.subscribe([(topics.camera_info, CAMERA_INFO)], on_raw)
+    live.link.subscribe([(topics.tf_static, TF_MESSAGE)], on_raw, transient_local=True)
+    got.wait(timeout_s)
+    with lock:
+        done[0] = True
+    if geometry.calibration is None:
+        geometry.problems.append(f"no camera_info on /{topics.camera_info} within {timeout_s:g} s")
+    return geometry
+
+
+def with_robot_camera(
+    world: WorldConfig,
+    base_source: str,
+    *,
+    yaml_path: Path | None,
+    recording: Iterable[RawMessage] | None,
+    live: Any,
+    topics: TopicNames,
+    health: Health,
+) -> WorldConfig:
+    """``world`` with the camera the robot (or ``--camera-info``) describes; noted in
+    ``health``."""
+    if recording is not None:
+        geometry = recorded_geometry(recording, topics, "the recording")
+    elif live is not None and hasattr(live, "link"):
+        geometry = live_geometry(live, topics)
+    else:
+        geometry = Geometry()
+    if yaml_path is not None:
+        try:
+            geometry.calibration = load_calibration_yaml(yaml_path)
+        except ValueError as e:
+            raise UserError(str(e)) from None
+        geometry.calibration_source = str(yaml_path)
+    try:
+        camera, note = camera_from(world.camera, geometry, base_source)
+    except ValueError as e:  # a model PinholeCamera refuses (coefficients of the wrong count)
+        raise UserError(f"camera: {e}") from None
+    health.note("camera", note)
+    return dataclasses.replace(world, camera=camera)

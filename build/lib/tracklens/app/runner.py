@@ -1,0 +1,290 @@
+"""The asyncio runtime: one source's messages through the ball pipeline to the outputs.
+
+Odometry goes to the tracker's prediction as it arrives; each camera frame is one pipeline step.
+The simulator's truth for a frame follows the frame, so a frame's outputs (Rerun, CSV) are
+emitted when its truth arrives or the next frame does. Rerun logging is handed to the sink's
+own thread and never waits.
+
+With a command port (a live robot, or the simulator as a separate process), each frame also
+sends a turn towards the tracked ball (`pipelines.ball.gaze`). The robot is never commanded from
+stale data: no track, odometry older than `stale_ns`, or no camera frame for `stale_ns` (checked
+on every message and on the live source's ticks) each publish a stop that says why. A live
+run's colour search runs off the loop (app.colour_search), so no frame waits on it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import AsyncIterator
+from dataclasses import dataclass, field
+
+import numpy as np
+from tracklens.app.colour_search import OffLoopSearch
+from tracklens.app.health import STALE_NS, Health
+from tracklens.app.live import LinkEvent
+from tracklens.app.readings import odometry_reading
+from tracklens.app.rerun_sink import RerunSink
+from tracklens.app.signals import stop_on_signals
+from tracklens.app.tracks_csv import TracksWriter
+from tracklens.blueprints.ball import EVENTS, BallTruthView
+from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
+from tracklens.drivers.sim import BallTruth
+from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
+from tracklens.pipelines.ball.pipeline import BallPipeline, SearchedColour
+from tracklens.pipelines.ball.result import BallFrameResult, TrackState
+
+
+class SourceError(Exception):
+    """The source's data does not fit the configuration (for example the frame size)."""
+
+
+@dataclass
+class RunSummary:
+    frames: int = 0
+    skipped_frames: int = 0
+    states: Counter = field(default_factory=Counter)
+    detections: int = 0
+    pipeline_s: float = 0.0
+    wall_s: float = 0.0
+    interrupted: str | None = None
+    hue: str | None = None
+    commands: int = 0
+    turning: int = 0  # commands with a non-zero turn
+    stops: int = 0  # times the robot was stopped (once per reason)
+    ranges: Counter = field(default_factory=Counter)  # range source -> frames measured with it
+    events: list[str] = field(default_factory=list)
+    search_s: list[float] = field(default_factory=list)  # each colour search off the loop
+
+    def ms_per_frame(self) -> float:
+        return 1e3 * self.pipeline_s / max(self.frames, 1)
+
+
+@dataclass
+class _Pending:
+    result: BallFrameResult
+    image: np.ndarray
+    turn_rate: float | None = None  # the command this frame sent (None: no command port)
+
+
+class BallRun:
+    """Dispatches messages to the pipeline and the finished frames to the sink and the CSV."""
+
+    def __init__(
+        self,
+        pipeline: BallPipeline,
+        source_name: str,
+        sink: RerunSink | None = None,
+        tracks: TracksWriter | None = None,
+        max_frames: int | None = None,
+        commands=None,
+        gaze: GazeConfig | None = None,
+        stale_ns: int = STALE_NS,
+        health: Health | None = None,
+    ) -> None:
+        self.pipeline = pipeline
+        self.source_name = source_name
+        self.sink = sink
+        self.tracks = tracks
+        self.max_frames = max_frames
+        self.commands = commands  # anything with command_velocity(VelocityCommand), or None
+        self.gaze = gaze or GazeConfig()
+        self.stale_ns = stale_ns
+        self.summary = RunSummary()
+        self.health = health or Health()
+        self._stale: str | None = None  # the input that is stale now (the robot is stopped)
+        self._resume: str | None = None  # the input whose stop has not been followed by a turn
+        self._camera = "frame/ball"
+        self._pending: _Pending | None = None
+        self._odometry_ns: int | None = None
+        self._frame_ns: int | None = None
+        self._moving = False
+        self._stop_reason: str | None = None
+        self.search = OffLoopSearch(pipeline) if pipeline.search_elsewhere else None
+
+    @property
+    def done(self) -> bool:
+        return self.max_frames is not None and self.summary.frames >= self.max_frames
+
+    def handle(self, message: CameraFrame | Odometry | BallTruth | LinkEvent) -> None:
+        if isinstance(message, LinkEvent):
+            self._event(message.stamp_ns, message.text, message.level)
+        elif isinstance(message, Odometry):
+            self._odometry_ns = message.stamp_ns
+            self.pipeline.on_odometry(odometry_reading(message))
+        elif isinstance(message, CameraFrame):
+            self._on_frame(message)
+        elif (
+            isinstance(message, BallTruth)
+            and self._pending is not None
+            and self._pending.result.frame == message.frame
+        ):
+            self._emit(self._pending, message)
+            self._pending = None
+        stamp = getattr(message, "stamp_ns", None)
+        if isinstance(stamp, int):
+            self._watchdog(stamp)
+
+    def finish(self) -> None:
+        if self.search is not None:
+            self.search.close()
+            self.summary.search_s = self.search.search_s
+        self._flush()
+        if self._moving:
+            self._stop(self._frame_ns or 0, "the run ended")
+
+    # --- commands ------------------------------------------------------------------------------
+
+    def _command(self, result: BallFrameResult) -> float | None:
+        """Send this frame's command; its turn rate (0 for a stop), None without a port."""
+        if self.commands is None:
+            return None
+        stamp = result.stamp_ns
+        if result.track is None or result.state not in (TrackState.TRACKING, TrackState.COASTING):
+            self._stop(stamp, f"no ball track ({result.state.value})")
+            return 0.0
+        if self._odometry_ns is None or stamp - self._odometry_ns > self.stale_ns:
+            if self._odometry_ns is None:
+                self._stop(stamp, "stale input: odometry (none yet)")
+            else:
+                age = stamp - self._odometry_ns
+                reason = f"stale input: odometry ({_ms(age)}, limit {_ms(self.stale_ns)})"
+                self._stale_stop(stamp, "Odometry", age, reason)
+            return 0.0
+        self._stale = None
+        if self._resume is not None:
+            self._event(stamp, self.health.recovered(self._resume))
+            self._resume = None
+        x, y = result.track.x[:2]
+        omega = turn_rate(float(x), float(y), self.gaze)
+        self._send(VelocityCommand(stamp, 0.0, 0.0, omega, "facing the ball"))
+        self._moving = omega != 0.0
+        self._stop_reason = None
+        self.summary.turning += omega != 0.0
+        return omega
+
+    def _watchdog(self, now_ns: int) -> None:
+        """No camera frame for longer than the limit: a stop, whether it was turning or not."""
+        if self.commands is None or self._frame_ns is None or self._stale == self._camera:
+            return
+        if now_ns - self._frame_ns > self.stale_ns:
+            age = now_ns - self._frame_ns
+            reason = f"stale input: no camera frame for {_ms(age)} (limit {_ms(self.stale_ns)})"
+            self._stale_stop(now_ns, self._camera, age, reason)
+
+    def _stale_stop(self, stamp_ns: int, stream: str, age_ns: int, reason: str) -> None:
+        """A stop for `stream` being `age_ns` old: told and counted once until it recovers."""
+        if self._stale == stream:
+            self._send(VelocityCommand.stop(stamp_ns, reason))
+            return
+        self.health.stale_stop(stream, age_ns - self.stale_ns)
+        self._stale = self._resume = stream
+        self._stop(stamp_ns, reason)
+
+    def _stop(self, stamp_ns: int, reason: str) -> None:
+        self._send(VelocityCommand.stop(stamp_ns, reason))
+        self._moving = False
+        if reason != self._stop_reason:
+            self.summary.stops += 1
+            self._event(stamp_ns, f"stop: {reason}", "WARN")
+            self._stop_reason = reason
+
+    def _send(self, command: VelocityCommand) -> None:
+        self.summary.commands += 1
+        self.commands.command_velocity(command)
+
+    def _on_frame(self, message: CameraFrame) -> None:
+        self._flush()
+        camera = self.pipeline.camera
+        if message.image.shape != (camera.height, camera.width, 3):
+            shape = "x".join(str(n) for n in message.image.shape)
+            text = (
+                f"{self.source_name}: frame is {shape} (height x width x channels), but the camera"
+                f" config says camera.width = {camera.width}, camera.height = {camera.height}"
+                " with 3 colour channels"
+            )
+            if self.summary.frames == 0:
+                raise SourceError(text + "; pass --camera-config FILE.toml to match the source")
+            self.summary.skipped_frames += 1
+            self._event(message.stamp_ns, f"frame skipped: {text}", "WARN")
+            return
+        self._camera = f"frame/{message.camera_id}"
+        if self._stale == self._camera:
+            self._stale = None  # frames again; turning again is the recovery
+        t0 = time.perf_counter()
+        searched = self._searched(message.stamp_ns)
+        result = self.pipeline.on_frame(message.stamp_ns, message.image, searched)
+        self.summary.pipeline_s += time.perf_counter() - t0
+        if self.search is not None:
+            self.search.offer(result.frame, message.image)
+        self.summary.frames += 1
+        self.summary.states[result.state.value] += 1
+        if result.odm is not None and result.odm.detection is not None:
+            self.summary.detections += 1
+        if result.hue is not None:
+            self.summary.hue = str(result.hue)
+        if result.range_source is not None:
+            self.summary.ranges[result.range_source.value] += 1
+        if result.refusal is not None:
+            self.health.refused_start(str(result.refusal.reason), result.refusal.streak == 1)
+        self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
+        self._pending = _Pending(result, message.image)
+        self._frame_ns = message.stamp_ns
+        self._pending.turn_rate = self._command(result)
+
+    def _searched(self, stamp_ns: int) -> SearchedColour | None:
+        """The off-loop search done since the last frame, if any; one that failed is told and
+        counted, and the next is offered as it falls due."""
+        if self.search is None:
+            return None
+        try:
+            return self.search.collect()
+        except Exception as e:  # one bad search does not end a live run
+            text = self.health.fault("colour search", "failed", f"{type(e).__name__}: {e}")
+            if text is not None:
+                self._event(stamp_ns, text, "WARN")
+            return None
+
+    def _flush(self) -> None:
+        if self._pending is not None:
+            self._emit(self._pending, None)
+            self._pending = None
+
+    def _emit(self, pending: _Pending, truth: BallTruth | None) -> None:
+        result = pending.result
+        if self.tracks is not None:
+            cells = None if truth is None else (truth.x_m, truth.y_m, truth.visible_fraction)
+            self.tracks.write(result, cells)
+        if self.sink is not None:
+            view = None
+            if truth is not None:
+                view = BallTruthView(
+                    truth.x_m, truth.y_m, truth.u, truth.v, truth.radius_px, truth.visible_fraction
+                )
+            item = (result, pending.image, view, pending.turn_rate)
+            self.sink.submit(result.frame, result.stamp_ns, item)
+
+    def _event(self, stamp_ns: int, text: str, level: str = "INFO") -> None:
+        self.summary.events.append(text)
+        if self.sink is not None:
+            self.sink.event(max(self.summary.frames - 1, 0), stamp_ns, text, level, EVENTS)
+
+
+def _ms(ns: int) -> str:
+    return f"{ns / 1e6:.0f} ms"
+
+
+async def run(run: BallRun, messages: AsyncIterator) -> RunSummary:
+    """Drive the run until the source ends, --frames is reached, or SIGINT/SIGTERM arrives."""
+    start = time.perf_counter()
+    with stop_on_signals() as stop:
+        try:
+            async for message in messages:
+                if stop.is_set() or (run.done and isinstance(message, CameraFrame)):
+                    break
+                run.handle(message)
+            run.finish()
+        finally:
+            run.summary.wall_s = time.perf_counter() - start
+            run.summary.interrupted = stop.name
+    return run.summary

@@ -1,0 +1,164 @@
+"""Wiring `run --team`: the team link on the run's zenoh session, the team's messages into the
+run's inbox, the team's Rerun layout, and the team's report."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import AsyncIterator, Callable
+from dataclasses import dataclass
+from typing import Any
+
+from tracklens.app.errors import UserError
+from tracklens.app.runner import RunSummary
+from tracklens.app.session import BallSession, prepare_ball_run
+from tracklens.app.sources import SourceKind
+from tracklens.app.team_csv import TeamTracksWriter
+from tracklens.app.team_run import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
+from tracklens.blueprints import team as team_blueprint
+from tracklens.drivers.team_link import TeamLink, check_robot_name
+from tracklens.drivers.team_message import TeamBallMessage, TeamMessageError
+from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT
+from tracklens.pipelines.ball.team_fusion import TeamFusion, TeamFusionConfig
+
+
+class TeamMode:
+    """The hooks `prepare_ball_run` calls for a team run."""
+
+    def __init__(self, robot: str, team_out: Any, members: tuple[str, ...] = ()) -> None:
+        self.robot = robot
+        self.members = members  # the team's robot names (empty: anyone who joins)
+        self.team_tracks = TeamTracksWriter(team_out) if team_out is not None else None
+        self.link: TeamLink | None = None
+        self.run: TeamBallRun | None = None
+
+    def blueprint(self) -> Any:
+        return team_blueprint.blueprint()
+
+    def log_static(self, recording: Any) -> None:
+        team_blueprint.log_static(recording)
+
+    @staticmethod
+    def log_fn(ball_log: Callable[[Any, Any], None]) -> Callable[[Any, Any], None]:
+        """The ball's log function, with the team's views logged beside it."""
+
+        def log(recording: Any, item: Any) -> None:
+            if isinstance(item, team_blueprint.TeamView):
+                team_blueprint.log_team(recording, item)
+            else:
+                ball_log(recording, item)
+
+        return log
+
+    def messages(self, live: Any, messages: AsyncIterator) -> AsyncIterator:
+        self.link = TeamLink(live.link.session, self.robot)
+        return _team_messages(live, messages, self.link)
+
+    def make_run(self, *args: Any, **kwargs: Any) -> TeamBallRun:
+        fusion = TeamFusion(TeamFusionConfig(members=self.members))
+        self.run = TeamBallRun(
+            *args,
+            robot=self.robot,
+            link=self.link,
+            fusion=fusion,
+            team_tracks=self.team_tracks,
+            **kwargs,
+        )
+        return self.run
+
+    def close(self) -> None:
+        if self.link is not None:
+            self.link.close()
+        if self.team_tracks is not None:
+            self.team_tracks.close()
+
+
+async def _team_messages(live: Any, messages: AsyncIterator, link: TeamLink) -> AsyncIterator:
+    """The run's messages, with the team's joined into the same inbox once it exists."""
+    first = await anext(messages)  # the live source's inbox is made as its stream begins
+    inbox = live.inbox
+
+    def on_estimate(robot: str, message: TeamBallMessage | TeamMessageError) -> None:
+        if isinstance(message, TeamMessageError):
+            inbox.push(TeamGarbled(robot, str(message)))
+        else:
+            inbox.push(TeamHeard(message.stamp_ns, robot, message))
+
+    def on_member(robot: str, alive: bool) -> None:
+        inbox.push(TeamMember(robot, alive, time.time_ns()))
+
+    link.join(on_estimate, on_member)
+    link.watch_truth(inbox.push)
+    yield first
+    async for message in messages:
+        yield message
+
+
+@dataclass
+class TeamSession:
+    ball: BallSession
+    mode: TeamMode
+
+    @property
+    def spec(self) -> Any:
+        return self.ball.spec
+
+    async def execute(self) -> RunSummary:
+        try:
+            return await self.ball.execute()
+        finally:
+            self.mode.close()
+
+    def report(self, summary: RunSummary) -> None:
+        self.ball.report(summary)
+        run = self.mode.run
+        if run is None:
+            return
+        team, verdicts = run.team, run.verdicts
+        heard = ", ".join(f"{n} {v}" for v, n in sorted(verdicts.items())) or "nothing"
+        print(
+            f"tracklens: team {self.mode.robot}: sent {team.sent} estimates"
+            f" ({team.bytes_sent} bytes, {team.bytes_per_s():.0f} B/s); heard {heard},"
+            f" {team.garbled} garbled; own estimate on {team.own_frames} of {team.frames}"
+            f" frames, the team's on {team.team_frames}"
+        )
+        for name, errors in (("own track", team.own_errors), ("with the team", team.team_errors)):
+            if errors:
+                mean = sum(errors) / len(errors)
+                print(
+                    f"tracklens: team {self.mode.robot}: error {name}: mean {mean:.3f} m,"
+                    f" max {max(errors):.3f} m over {len(errors)} frames"
+                )
+        for text in team.warnings:
+            print(f"tracklens: team {self.mode.robot}: {text}")
+        for robot, wall_ns in team.departures:
+            print(f"tracklens: team {self.mode.robot}: {robot} left at wall {wall_ns / 1e9:.3f} s")
+        if self.mode.team_tracks is not None:
+            print(f"tracklens: wrote {self.mode.team_tracks.path}")
+
+
+def prepare_team_run(args: argparse.Namespace) -> TeamSession:
+    if args.source != SourceKind.ZENOH:
+        raise UserError(f"--team needs --source zenoh (the team talks on zenoh), not {args.source}")
+    if args.robot is None:
+        raise UserError("--team needs --robot ID: the robot's name in the team and its namespace")
+    if args.pipeline != "ball":
+        raise UserError("--team is for the ball pipeline")
+    try:
+        check_robot_name(args.robot)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    if args.zenoh_connect is None and args.zenoh_config is None:
+        args.zenoh_connect = DEFAULT_ENDPOINT  # a client of the field's router (sim-team's)
+    members = tuple(m for m in (getattr(args, "team_members", None) or "").split(",") if m)
+    try:
+        for member in members:
+            check_robot_name(member)
+    except ValueError as e:
+        raise UserError(f"--team-members: {e}") from None
+    mode = TeamMode(args.robot, args.team_out, members)
+    try:
+        return TeamSession(prepare_ball_run(args, team=mode), mode)
+    except BaseException:
+        mode.close()
+        raise

@@ -1,0 +1,320 @@
+"""Live viewers (gRPC) that can stall, vanish and come back without the robot noticing.
+
+rerun 0.41's `GrpcSink` buffers without bound while nothing listens at its address (about 1 MB/s
+at 30 fps of JPEG frames, measured), its `set_sinks` waits up to 5 s for an address that does
+not answer, and after 16 s without a connection it gives up for good. So a viewer is not a sink
+on the file's recording: each `ViewerLink` has its own recording stream (same application and
+recording id, so a viewer merges it with the file's), its own thread and a small drop-oldest
+queue. After every item the thread flushes with a timeout; a flush that times out pauses the
+link (queued items are dropped and counted) and every `retry_s` the link tries again with a
+fresh gRPC sink, which also frees what the old one held. What rerun holds for a viewer is thus
+one item and the static data; the queue holds at most `maxsize` items.
+
+`Recording` stands in for a `RecordingStream` in the logging thread: every call goes to the
+file's stream at once and is recorded; `end_item` hands one item's calls to each link. Static
+calls are kept and sent again (with the blueprint, name and properties) whenever a link
+(re)connects, so a viewer that comes back shows the styling, annotation context and layout.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import rerun as rr
+import rerun.blueprint as rrb
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Call:
+    """One recorded `RecordingStream` method call."""
+
+    method: str
+    args: tuple
+    kwargs: dict = field(default_factory=dict)
+
+    def apply(self, rec: rr.RecordingStream) -> None:
+        getattr(rec, self.method)(*self.args, **self.kwargs)
+
+
+@dataclass(frozen=True)
+class Introduction:
+    """What a viewer is sent on every (re)connection, before the static data."""
+
+    application_id: str
+    recording_id: str
+    blueprint: rrb.Blueprint | None
+    recording_name: str
+    properties: dict[str, str]
+    properties_name: str
+
+
+_stuck: list[str] = []  # links whose thread did not end on close (see `any_stuck`)
+_abandoned: list[rr.RecordingStream] = []  # never dropped: their drop would wait on the viewer
+
+
+def any_stuck() -> bool:
+    """True if a viewer link ended unconnected or its thread is still inside rerun: rerun's exit
+    handler (and the stream's drop) would wait on that viewer, so end the process with
+    `os._exit` once the outputs are closed."""
+    return bool(_stuck or _abandoned)
+
+
+def check_url(url: str) -> None:
+    """ValueError naming the URL if rerun would not take it as a viewer's address."""
+    try:
+        rr.GrpcSink(url)  # parses the URL; connects nothing
+    except RuntimeError as e:
+        raise ValueError(f"viewer URL {url}: {e} (use rerun+http://HOST:PORT/proxy)") from None
+
+
+class ViewerLink:
+    """One gRPC viewer or server: a thread, a bounded drop-oldest queue, pause and resume.
+
+    `submit` never blocks. `state_changes()` returns the pause/resume lines since the last call
+    (the logging thread turns them into events).
+    """
+
+    def __init__(
+        self,
+        url: str,
+        intro: Introduction,
+        *,
+        maxsize: int = 8,
+        flush_timeout_s: float = 1.0,
+        retry_s: float = 2.0,
+    ) -> None:
+        if maxsize < 1:
+            raise ValueError("maxsize must be at least 1")
+        check_url(url)
+        self.url = url
+        self._intro = intro
+        self._maxsize = maxsize
+        self._flush_timeout_s = flush_timeout_s
+        self._retry_s = retry_s
+        self._statics: dict[tuple, Call] = {}
+        self._queue: deque[list[Call]] = deque()
+        self._cond = threading.Condition()
+        self._closing = False
+        self._changes: list[tuple[str, str]] = []
+        self.dropped = 0
+        self.sent = 0
+        self.pauses = 0
+        self.connected = False
+        self._thread = threading.Thread(target=self._run, name=f"viewer {url}", daemon=True)
+        self._thread.start()
+
+    # --- logging thread side ---------------------------------------------------------------
+
+    def add_static(self, call: Call) -> None:
+        """Kept for every (re)connection; a later static call on the same entity with the same
+        archetypes replaces the earlier one (so the set stays as small as the static data)."""
+        key = (str(call.args[0]), *(type(a).__name__ for a in call.args[1:]))
+        with self._cond:
+            self._statics.pop(key, None)
+            self._statics[key] = call
+
+    def submit(self, calls: list[Call]) -> None:
+        with self._cond:
+            if self._closing:
+                self.dropped += 1
+                return
+            if len(self._queue) >= self._maxsize:
+                self._queue.popleft()
+                self.dropped += 1
+            self._queue.append(calls)
+            self._cond.notify()
+
+    def state_changes(self) -> list[tuple[str, str]]:
+        """(level, text) lines about this link since the last call."""
+        with self._cond:
+            out, self._changes = self._changes, []
+        return out
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """Send what is queued if the viewer keeps up, then stop; waits at most `timeout_s`."""
+        with self._cond:
+            self._closing = True
+            self._cond.notify_all()
+        self._thread.join(timeout_s)
+        if self._thread.is_alive():
+            _stuck.append(self.url)
+            log.warning("viewer %s: still closing after %.1f s; leaving it", self.url, timeout_s)
+
+    # --- the link's own thread -------------------------------------------------------------
+
+    def _say(self, level: str, text: str) -> None:
+        with self._cond:
+            self._changes.append((level, text))
+        log.log(logging.WARNING if level == "WARN" else logging.INFO, text)
+
+    def _new_stream(self) -> rr.RecordingStream:
+        return rr.RecordingStream(
+            self._intro.application_id,
+            recording_id=self._intro.recording_id,
+            make_default=False,
+            make_thread_default=False,
+            send_properties=False,
+        )
+
+    def _connect(self, rec: rr.RecordingStream) -> bool:
+        """A fresh gRPC sink (the old one's buffer is dropped), the introduction, the statics."""
+        intro = self._intro
+        rec.set_sinks(rr.GrpcSink(self.url), default_blueprint=intro.blueprint)
+        rec.send_recording_name(intro.recording_name)
+        if intro.properties:
+            rec.send_property(intro.properties_name, rr.AnyValues(**intro.properties))
+        with self._cond:
+            statics = list(self._statics.values())
+        for call in statics:
+            call.apply(rec)
+        return self._flush(rec)
+
+    def _flush(self, rec: rr.RecordingStream) -> bool:
+        try:
+            rec.flush(timeout_sec=self._flush_timeout_s)
+        except Exception:
+            return False
+        return True
+
+    def _next(self) -> list[Call] | None:
+        with self._cond:
+            while not self._queue and not self._closing:
+                self._cond.wait()
+            return self._queue.popleft() if self._queue else None
+
+    def _drop_queued(self) -> None:
+        with self._cond:
+            self.dropped += len(self._queue)
+            self._queue.clear()
+
+    def _wait_retry(self) -> bool:
+        """Sleep until the next retry; False if closing began."""
+        with self._cond:
+            self._cond.wait_for(lambda: self._closing, self._retry_s)
+            return not self._closing
+
+    def _run(self) -> None:
+        rec = self._new_stream()
+        self.connected = self._connect(rec)
+        if not self.connected:
+            self._pause(f"viewer {self.url} does not answer: dropping log items until it does")
+        while True:
+            if self.connected:
+                calls = self._next()
+                if calls is None:
+                    break
+                for call in calls:
+                    call.apply(rec)
+                if self._flush(rec):
+                    self.sent += 1
+                else:
+                    self._pause(
+                        f"viewer {self.url} is not keeping up (flush took over "
+                        f"{self._flush_timeout_s:g} s): dropping log items until it does"
+                    )
+                continue
+            self._drop_queued()
+            if not self._wait_retry():
+                break
+            if self._probe(rec):
+                self.connected = True
+                self._say(
+                    "INFO",
+                    f"viewer {self.url} is back: logging resumed "
+                    f"({self.dropped} log items dropped for it so far)",
+                )
+        self._drop_queued()
+        if self.connected:
+            self._flush(rec)
+            rec.disconnect()
+        else:  # dropping or disconnecting a stalled gRPC stream waits on it without end
+            _abandoned.append(rec)
+
+    def _probe(self, rec: rr.RecordingStream) -> bool:
+        """Is the viewer keeping up again? A flush that times out means a connection that
+        stalls (wait: a new sink would wait on the old one's flush without end); one that fails
+        at once means rerun gave up on the address (about 16 s without a connection): a fresh
+        sink then connects again (waiting up to about 5 s where nothing answers)."""
+        t0 = time.monotonic()
+        if self._flush(rec):
+            return True
+        if time.monotonic() - t0 < 0.5 * self._flush_timeout_s:
+            return self._connect(rec)
+        return False
+
+    def _pause(self, text: str) -> None:
+        self.connected = False
+        self.pauses += 1
+        self._say("WARN", text)
+
+
+class Recording:
+    """The file's recording stream and the viewer links, driven as one from the logging thread.
+
+    Has the `RecordingStream` methods the blueprints use (`log`, `set_time`, `send_columns`) and
+    the ones the sink uses (`flush`, `disconnect`, `is_enabled`). With no file the stream is
+    disabled (its calls are cheap no-ops) and only the links get data.
+    """
+
+    def __init__(self, stream: rr.RecordingStream, links: list[ViewerLink]) -> None:
+        self.stream = stream
+        self.links = links
+        self._calls: list[Call] = []
+
+    def is_enabled(self) -> bool:
+        return self.stream.is_enabled() or bool(self.links)
+
+    def get_recording_id(self) -> str:
+        return self.stream.get_recording_id()
+
+    def log(self, *args: Any, **kwargs: Any) -> None:
+        self.stream.log(*args, **kwargs)
+        self._record(Call("log", args, kwargs), static=bool(kwargs.get("static")))
+
+    def set_time(self, *args: Any, **kwargs: Any) -> None:
+        self.stream.set_time(*args, **kwargs)
+        self._record(Call("set_time", args, kwargs))
+
+    def send_columns(self, *args: Any, **kwargs: Any) -> None:
+        self.stream.send_columns(*args, **kwargs)
+        self._record(Call("send_columns", args, kwargs))
+
+    def _record(self, call: Call, static: bool = False) -> None:
+        if not self.links:
+            return
+        if static:
+            for link in self.links:
+                link.add_static(call)
+            return
+        self._calls.append(call)
+
+    def end_item(self) -> list[tuple[str, str]]:
+        """Hand this item's calls to every link; returns the links' pause/resume lines."""
+        calls, self._calls = self._calls, []
+        changes: list[tuple[str, str]] = []
+        for link in self.links:
+            if calls:
+                link.submit(calls)
+            changes += link.state_changes()
+        return changes
+
+    @property
+    def viewer_dropped(self) -> int:
+        return sum(link.dropped for link in self.links)
+
+    def flush(self, timeout_sec: float = 1e38) -> None:
+        self.stream.flush(timeout_sec=timeout_sec)
+
+    def disconnect(self) -> None:
+        """Close the file (its footer) first, then the links."""
+        self.stream.disconnect()
+        deadline = time.monotonic() + 6.0
+        for link in self.links:
+            link.close(max(deadline - time.monotonic(), 0.5))

@@ -1,0 +1,41 @@
+"""The ball pipeline's entity paths: one tree under `ball/`, plus its events under `events`."""
+
+ROOT = "ball"
+CAMERA = f"{ROOT}/camera"
+IMAGE = f"{CAMERA}/image"
+MASK = f"{CAMERA}/mask"
+CONTOURS = f"{CAMERA}/contours"
+ENCLOSING = f"{CAMERA}/enclosing"
+CHOSEN = f"{CAMERA}/chosen"
+DETECTION = f"{CAMERA}/detection"
+CAMERA_TRUTH = f"{CAMERA}/truth"
+ACD = f"{ROOT}/acd"
+ACD_SCORES = f"{ACD}/scores"
+ACD_CHOSEN = f"{ACD}/chosen"
+ACD_AXIS = f"{ACD}/axis"
+TOPDOWN = f"{ROOT}/topdown"
+TD_GRID = f"{TOPDOWN}/grid"
+TD_ROBOT = f"{TOPDOWN}/robot"
+TD_FOOTPRINT = f"{TOPDOWN}/footprint"
+TD_MEASUREMENT = f"{TOPDOWN}/measurement"
+TD_TRACK = f"{TOPDOWN}/track"
+TD_COVARIANCE = f"{TOPDOWN}/covariance"
+TD_TRUTH = f"{TOPDOWN}/truth"
+PLOTS = f"{ROOT}/plots"
+DISTANCE = f"{PLOTS}/distance"
+BEARING = f"{PLOTS}/bearing"
+INNOVATION = f"{PLOTS}/innovation"
+NIS = f"{PLOTS}/nis"
+NIS_BOUNDS = f"{NIS}/bounds95"
+MODEL_PROBABILITY = f"{PLOTS}/model_probability"  # one series per IMM model
+TURN_COMMAND = f"{PLOTS}/turn_command"  # what the run told the base (on a robot)
+SCENE = f"{ROOT}/3d"  # the 3-D view's own entities (robot frame, m, z up)
+SCENE_ROBOT = f"{SCENE}/robot"
+SCENE_FOOTPRINT = f"{SCENE}/footprint"
+SCENE_MEASUREMENT = f"{SCENE}/measurement"
+BALL_PLANE = f"{SCENE}/ball_plane"  # the plane z = ball radius (a static translation)
+SCENE_TRACK = f"{BALL_PLANE}/track"
+SCENE_COVARIANCE = f"{BALL_PLANE}/covariance"
+SCENE_TRUTH = f"{BALL_PLANE}/truth"
+SCENE_FUSED = f"{BALL_PLANE}/fused"  # a team's fused estimate (blueprints.team)
+EVENTS = "events/ball"  # this pipeline's events (the run's own: blueprints.archetypes)

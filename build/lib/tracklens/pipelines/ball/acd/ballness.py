@@ -1,0 +1,87 @@
+"""The learned scorer: P(ball) of a candidate's patch, from a small CNN run through OpenCV's dnn.
+
+The network (`app.eval.ballness_train`, trained on the real RoboCup images and the hand-held
+video of ``../shared/data``) reads a `patches.candidate_patch` and returns one logit; the
+confidence is its sigmoid. ``threshold`` was calibrated on training days only: below it a
+candidate is not a ball, and a frame none of whose candidates reaches it says "no ball".
+The weights and their metadata ship beside this module (``ballness.onnx``, ``ballness.json``,
+the data's licences in ``ballness.LICENCE``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tracklens.pipelines.ball.acd.patches import candidate_patch
+
+MODEL_DIR = Path(__file__).resolve().parent
+DEFAULT_MODEL = MODEL_DIR / "ballness.onnx"
+
+
+@dataclass(frozen=True)
+class BallnessMeta:
+    """What the network was trained with, and its calibrated threshold."""
+
+    patch_size: int
+    context: float  # patch half-side / enclosing radius
+    threshold: float  # confidence at and above which a candidate is a ball
+
+
+class BallnessScorer:
+    """P(ball) of candidate patches. Not thread-safe (one cv2.dnn net): one scorer a thread."""
+
+    def __init__(self, onnx: bytes, meta: BallnessMeta) -> None:
+        self.meta = meta
+        self._net = cv2.dnn.readNetFromONNX(np.frombuffer(onnx, np.uint8))
+
+    @classmethod
+    def load(cls, path: Path) -> BallnessScorer:
+        """The network at `path` (.onnx) with its metadata beside it (same name, .json)."""
+        meta_path = path.with_suffix(".json")
+        try:
+            onnx = path.read_bytes()
+            raw = json.loads(meta_path.read_text())
+            meta = BallnessMeta(
+                int(raw["patch_size"]), float(raw["context"]), float(raw["threshold"])
+            )
+            return cls(onnx, meta)
+        except (OSError, ValueError, KeyError, TypeError, cv2.error) as exc:
+            raise ValueError(f"ball scorer {path}: {exc}") from exc
+
+    def confidences(self, patches: np.ndarray) -> np.ndarray:
+        """(N,) float: sigmoid of the network's logit for each (4, S, S) patch."""
+        if len(patches) == 0:
+            return np.zeros(0)
+        self._net.setInput(np.ascontiguousarray(patches, np.float32))
+        logits = self._net.forward().reshape(-1).astype(np.float64)
+        return 1.0 / (1.0 + np.exp(-logits))
+
+
+@cache
+def _shipped() -> tuple[bytes, BallnessMeta]:
+    scorer = BallnessScorer.load(DEFAULT_MODEL)
+    return DEFAULT_MODEL.read_bytes(), scorer.meta
+
+
+def default_scorer() -> BallnessScorer:
+    """A scorer on the shipped network, whose file is read once per process. A cv2.dnn net is
+    not thread-safe: each pipeline (or thread) makes its own."""
+    onnx, meta = _shipped()
+    return BallnessScorer(onnx, meta)
+
+
+def blob_confidence(
+    scorer: BallnessScorer, image_bgr: np.ndarray, contour: np.ndarray
+) -> tuple[float, tuple[float, float], float]:
+    """(P(ball), enclosing centre, enclosing radius) of one blob outline (full-res pixels), as
+    the network saw the sweep's candidates: centred on the blob's minimum enclosing circle."""
+    (u, v), r = cv2.minEnclosingCircle(contour.reshape(-1, 1, 2).astype(np.float32))
+    radius = r + 0.5  # to the outer edge of the pixels, as the sweep's candidates
+    meta = scorer.meta
+    patch = candidate_patch(image_bgr, (u, v), radius, contour, meta.patch_size, meta.context)
+    return float(scorer.confidences(patch[None])[0]), (u, v), radius

@@ -1,0 +1,38 @@
+"""Hue intervals on OpenCV's 0..179 hue circle, and the sweep's windows of them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+HUE_MAX = 180  # OpenCV's 8-bit hue runs 0..179
+
+
+@dataclass(frozen=True)
+class HueInterval:
+    """An inclusive OpenCV hue interval; lo > hi wraps through 180 (reds)."""
+
+    lo: int
+    hi: int
+
+    def contains(self, hue: float) -> bool:
+        h = hue % HUE_MAX
+        return self.lo <= h <= self.hi if self.lo <= self.hi else (h >= self.lo or h <= self.hi)
+
+    @property
+    def centre(self) -> float:
+        width = (self.hi - self.lo) % HUE_MAX
+        return (self.lo + width / 2.0) % HUE_MAX
+
+    def __str__(self) -> str:
+        return f"{self.lo}-{self.hi}"
+
+
+def hue_distance(a: float, b: float) -> float:
+    """Circular distance between two OpenCV hues."""
+    d = abs(a - b) % HUE_MAX
+    return min(d, HUE_MAX - d)
+
+
+def hue_windows(width: int, step: int) -> tuple[HueInterval, ...]:
+    """Windows of `width` hues starting every `step`; the last ones wrap through 180."""
+    return tuple(HueInterval(lo, (lo + width - 1) % HUE_MAX) for lo in range(0, HUE_MAX, step))

@@ -1,0 +1,361 @@
+"""Spherical object detection (ODM), paper 1 section III-B.
+
+Every frame is thresholded on the hue interval the ACD found (with the ACD's S and V bounds and
+the named background colours removed where they overlap that interval), noise is removed by a
+morphological opening (no blur by default: `OdmConfig.blur_ksize`), and the position is a
+centroid from the image's spatial moments, x-bar = m10 / m00, y-bar = m01 / m00. The 0/1 mask is
+made by one threshold (no copy when the whole frame was processed).
+
+- ``"literal"``: the paper: the centroid of *all* white pixels. Any other blob of that hue pulls
+  it off the ball.
+- ``"default"``: one blob, the one that best fits a ball (the ACD's roundness with its evidence
+  prior, see `pipelines.ball.acd.blob_roundness`), times a Gaussian factor on its distance to
+  `predicted_px` when a prediction is given. With a prediction only a window around it is
+  processed (blur, HSV and all), falling back to the whole frame when the window holds nothing.
+  Beyond the paper, the centre is not the blob's moment centroid: in dim light the ball's
+  shaded underside falls below the V bound, and the lit cap's centroid sits 4-9 px above the
+  centre (bench/dim_light.py). The blob grows into the connected pixels of its hue and S down to
+  `dark_v_min` (the dark part), and the centre and radius are a least-squares circle fitted to
+  that blob's outermost contour points (`OdmConfig.centre`; bench/dim_light.py and
+  bench/ball2_track.py compare the choices).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import cv2
+import numpy as np
+from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness
+from tracklens.pipelines.ball.background import boxes_for
+from tracklens.pipelines.ranges import ranged
+
+CENTRES = ("fit", "enclosing", "moments")  # OdmConfig.centre's choices
+_CIRCLE_FIT_MIN_POINTS = 6  # fewer outline points: the enclosing circle instead of a fit
+_FIT_ROUNDS = 5  # fit_outer_circle's refits at most
+
+
+@dataclass(frozen=True)
+class Detection:
+    u: float  # ball centre, px (literal: the paper's x-bar = m10 / m00; default: OdmConfig.centre)
+    v: float  # ball centre, px (literal: y-bar = m01 / m00)
+    radius_px: float  # apparent radius (literal: the minimum enclosing circle's)
+    area_px: float  # m00 of the detected blob
+    contour: np.ndarray = field(repr=False)  # (N, 2) int32 outline of the detected blob
+    radius_sigma_px: float = 1.0  # the radius's uncertainty: its silhouette's RMS off the circle
+    confidence: float | None = None  # P(ball) from a scorer; None: not scored
+
+
+@dataclass(frozen=True)
+class OdmResult:
+    mask: np.ndarray = field(repr=False)  # uint8 0/1, the hue-thresholded, denoised image
+    detection: Detection | None
+
+
+@dataclass(frozen=True)
+class OdmConfig:
+    mode: str = "default"  # "default" (best ball-like blob) or "literal" (all pixels, the paper)
+    s_min: int = ranged(60, ge=0, le=255)  # S and V bounds: keep them equal to the AcdConfig's
+    v_min: int = ranged(50, ge=0, le=255)
+    s_max: int = ranged(255, ge=0, le=255)
+    v_max: int = ranged(255, ge=0, le=255)
+    # a box blur before HSV (1: none). Off by default: the opening is the
+    # paper's noise removal, a 3x3 blur cost 0.15 ms of a 640x480 frame and changed neither the
+    # simulator centroids (< 1 px) nor ball2's (24/24, errors within 0.3 px)
+    blur_ksize: int = ranged(1, ge=0, le=99)
+    open_ksize: int = ranged(3, ge=0, le=99)  # the paper's "removing noise": an opening (0: none)
+    min_area_px: float = 12.0  # default mode: smaller blobs are ignored
+    evidence_area_px: float = 50.0  # roundness prior, as in AcdConfig
+    prior_roundness: float = ranged(0.4, ge=0, le=1)
+    roi_half_px: int = 96  # with predicted_px: process only this square around it (0: never)
+    roi_fallback: bool = True  # nothing found in the window, or a blob cut by its edge: the whole
+    # frame
+    # default mode: Gaussian weight on the distance to predicted_px
+    distance_sigma_px: float = ranged(48.0, gt=0)
+    # default mode: the blob's connected pixels of its hue and S with V down to this join it (the
+    # ball's shaded side; dark_v_min >= v_min: the lit part alone)
+    dark_v_min: int = ranged(20, ge=0, le=255)
+    # default mode: the centre and radius from "fit" (a least-squares circle on the outer
+    # contour, `fit_outer_circle`), "enclosing" (the minimum enclosing circle) or "moments" (the
+    # moment centroid, the enclosing circle's radius)
+    centre: str = "fit"
+    fit_trim_px: float = 1.5  # "fit": outline points this far inside the circle are not the edge
+    # (a digitised edge strays about 1 px: at 1.0 the fit drifts outwards on a clean ball)
+    radius_sigma_px: float = 0.5  # floor of Detection.radius_sigma_px (pixel quantisation)
+
+    def __post_init__(self) -> None:
+        if self.centre not in CENTRES:
+            known = ", ".join(CENTRES)
+            raise ValueError(f"unknown ODM centre {self.centre!r} (known: {known})")
+        if not self.radius_sigma_px > 0.0:
+            raise ValueError(f"radius_sigma_px must be positive, got {self.radius_sigma_px}")
+
+
+def hue_mask(hsv: np.ndarray, interval: HueInterval, config: OdmConfig) -> np.ndarray:
+    """uint8 0/255: pixels in the hue interval (wrapping through 180) and the S/V bounds."""
+    lo_sv, hi_sv = (config.s_min, config.v_min), (config.s_max, config.v_max)
+    if interval.lo <= interval.hi:
+        return cv2.inRange(hsv, (interval.lo, *lo_sv), (interval.hi, *hi_sv))
+    a = cv2.inRange(hsv, (interval.lo, *lo_sv), (HUE_MAX - 1, *hi_sv))
+    return cv2.bitwise_or(a, cv2.inRange(hsv, (0, *lo_sv), (interval.hi, *hi_sv)))
+
+
+def _hues_overlap(a_lo: int, a_hi: int, b_lo: int, b_hi: int) -> bool:
+    def hues(lo: int, hi: int) -> set[int]:
+        return set(range(lo, hi + 1)) if lo <= hi else set(range(lo, HUE_MAX)) | set(range(hi + 1))
+
+    return bool(hues(a_lo, a_hi) & hues(b_lo, b_hi))
+
+
+def _remove_background(
+    mask: np.ndarray,
+    hsv: np.ndarray,
+    interval: HueInterval,
+    config: OdmConfig,
+    names: tuple[str, ...],
+) -> None:
+    for box in boxes_for(names):
+        if box.s_hi < config.s_min or box.s_lo > config.s_max:
+            continue
+        if box.v_hi < config.v_min or box.v_lo > config.v_max:
+            continue
+        if not _hues_overlap(box.h_lo, box.h_hi, interval.lo, interval.hi):
+            continue
+        cv2.bitwise_and(mask, cv2.bitwise_not(box.mask(hsv)), dst=mask)
+
+
+def detect_ball(
+    image_bgr: np.ndarray,
+    interval: HueInterval,
+    config: OdmConfig,
+    *,
+    background: tuple[str, ...] = ("green", "white"),
+    predicted_px: tuple[float, float] | None = None,
+) -> OdmResult:
+    """Threshold on `interval`, denoise, and measure the ball (literal: the moment centroid)."""
+    if config.mode not in ("default", "literal"):
+        raise ValueError(f"unknown ODM mode {config.mode!r} (default or literal)")
+    h, w = image_bgr.shape[:2]
+    if predicted_px is not None and config.roi_half_px > 0:
+        u, v = predicted_px
+        if math.isfinite(u) and math.isfinite(v):
+            r = config.roi_half_px
+            x0, y0 = max(0, int(u) - r), max(0, int(v) - r)
+            x1, y1 = min(w, int(u) + r + 1), min(h, int(v) + r + 1)
+            if x0 < x1 and y0 < y1:
+                window = (x0, y0, x1, y1)
+                result = _detect(image_bgr, interval, config, background, predicted_px, window)
+                det = result.detection
+                if not config.roi_fallback or (det is not None and not _cut(det, window, w, h)):
+                    return result
+    return _detect(image_bgr, interval, config, background, predicted_px, (0, 0, w, h))
+
+
+def _cut(det: Detection, window: tuple[int, int, int, int], w: int, h: int) -> bool:
+    """Whether the blob touches an edge of the window that is not the image's (it may go on
+    beyond it: a thrown ball far from its prediction)."""
+    x0, y0, x1, y1 = window
+    lo, hi = det.contour.min(axis=0), det.contour.max(axis=0)
+    return bool(
+        (lo[0] <= x0 and x0 > 0)
+        or (lo[1] <= y0 and y0 > 0)
+        or (hi[0] >= x1 - 1 and x1 < w)
+        or (hi[1] >= y1 - 1 and y1 < h)
+    )
+
+
+def _detect(
+    image_bgr: np.ndarray,
+    interval: HueInterval,
+    config: OdmConfig,
+    background: tuple[str, ...],
+    predicted_px: tuple[float, float] | None,
+    roi: tuple[int, int, int, int],
+) -> OdmResult:
+    h, w = image_bgr.shape[:2]
+    x0, y0, x1, y1 = roi
+    # Blur a slightly larger window so the blur at its edges sees real pixels.
+    m = config.blur_ksize // 2
+    bx0, by0, bx1, by1 = max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m)
+    crop = image_bgr[by0:by1, bx0:bx1]
+    if config.blur_ksize > 1:
+        crop = cv2.blur(crop, (config.blur_ksize, config.blur_ksize))
+    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)
+    hsv = hsv[y0 - by0 : y1 - by0, x0 - bx0 : x1 - bx0]
+    mask = hue_mask(hsv, interval, config)
+    _remove_background(mask, hsv, interval, config, background)
+    if config.open_ksize > 1:
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (config.open_ksize,) * 2)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
+    if config.mode == "literal":
+        detection = _all_pixels(mask, config, x0, y0)
+    else:
+        pred = None if predicted_px is None else (predicted_px[0] - x0, predicted_px[1] - y0)
+        best = _best_blob(mask, config, pred)
+        detection = (
+            None
+            if best is None
+            else _measure_blob(best, mask, hsv, interval, config, background, x0, y0)
+        )
+    mask01 = cv2.threshold(mask, 0, 1, cv2.THRESH_BINARY)[1]  # (np.minimum cost 0.2 ms here)
+    if (x0, y0, x1, y1) == (0, 0, w, h):
+        return OdmResult(mask=mask01, detection=detection)
+    full = np.zeros((h, w), np.uint8)
+    full[y0:y1, x0:x1] = mask01
+    return OdmResult(mask=full, detection=detection)
+
+
+def _all_pixels(mask: np.ndarray, config: OdmConfig, x0: int, y0: int) -> Detection | None:
+    """The paper: the centroid (x-bar, y-bar) = (m10 / m00, m01 / m00) of every white pixel."""
+    mo = cv2.moments(mask, binaryImage=True)
+    if mo["m00"] <= 0:
+        return None
+    pts = cv2.findNonZero(mask)
+    (cx, cy), r = cv2.minEnclosingCircle(pts)
+    hull = cv2.convexHull(pts).reshape(-1, 2)
+    return Detection(
+        u=x0 + mo["m10"] / mo["m00"],
+        v=y0 + mo["m01"] / mo["m00"],
+        radius_px=r + 0.5,
+        area_px=mo["m00"],
+        contour=(hull + np.array([x0, y0], np.int32)).astype(np.int32),
+        radius_sigma_px=_radius_sigma(hull, cx, cy, r, config),
+    )
+
+
+def _best_blob(
+    mask: np.ndarray, config: OdmConfig, pred: tuple[float, float] | None
+) -> np.ndarray | None:
+    """The outer contour of the blob that best fits a ball (and the prediction, when given)."""
+    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    if hierarchy is None:
+        return None
+    hier = hierarchy[0]
+    holes: dict[int, list[np.ndarray]] = {}
+    for k, hh in enumerate(hier):
+        if hh[3] >= 0:
+            holes.setdefault(int(hh[3]), []).append(contours[k])
+    a0, q0 = config.evidence_area_px, config.prior_roundness
+    best, best_fit = None, -1.0
+    for k, c in enumerate(contours):
+        if hier[k][3] >= 0:
+            continue
+        pix, fill, solidity, (x, y), _ = blob_roundness(c, holes.get(k, ()))
+        if pix < config.min_area_px:
+            continue
+        fit = (pix * fill * solidity + a0 * q0) / (pix + a0)
+        if pred is not None:
+            d2 = (x - pred[0]) ** 2 + (y - pred[1]) ** 2
+            fit *= math.exp(-0.5 * d2 / config.distance_sigma_px**2)
+        if fit > best_fit:
+            best, best_fit = c, fit
+    return best
+
+
+def _measure_blob(
+    contour: np.ndarray,
+    mask: np.ndarray,
+    hsv: np.ndarray,
+    interval: HueInterval,
+    config: OdmConfig,
+    background: tuple[str, ...],
+    x0: int,
+    y0: int,
+) -> Detection | None:
+    """The chosen blob, grown into its dark part, and its centre and radius (config.centre)."""
+    h, w = mask.shape
+    bx, by, bw, bh = cv2.boundingRect(contour)
+    m = max(bw, bh) // 2 + 2  # the dark part lies within a radius of the lit cap
+    wx0, wy0, wx1, wy1 = max(0, bx - m), max(0, by - m), min(w, bx + bw + m), min(h, by + bh + m)
+    blob = np.zeros((wy1 - wy0, wx1 - wx0), np.uint8)
+    cv2.drawContours(blob, [contour - np.array([wx0, wy0], np.int32)], -1, 255, -1)
+    cv2.bitwise_and(blob, mask[wy0:wy1, wx0:wx1], dst=blob)
+    if config.dark_v_min < config.v_min:
+        blob = _with_dark_part(blob, hsv[wy0:wy1, wx0:wx1], interval, config, background)
+    mo = cv2.moments(blob, binaryImage=True)
+    if mo["m00"] <= 0:
+        return None
+    outlines, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    outline = max(outlines, key=len).reshape(-1, 2)
+    (cx, cy), r = cv2.minEnclosingCircle(outline)
+    if config.centre == "fit" and len(outline) >= _CIRCLE_FIT_MIN_POINTS:
+        cx, cy, r = fit_outer_circle(outline, config.fit_trim_px)
+    elif config.centre == "moments":
+        cx, cy = mo["m10"] / mo["m00"], mo["m01"] / mo["m00"]
+    return Detection(
+        u=x0 + wx0 + cx,
+        v=y0 + wy0 + cy,
+        radius_px=r + 0.5,  # outline points are the edge pixels' centres: the edge is 0.5 px out
+        area_px=mo["m00"],
+        contour=(outline + np.array([x0 + wx0, y0 + wy0], np.int32)).astype(np.int32),
+        radius_sigma_px=_radius_sigma(outline, cx, cy, r, config),
+    )
+
+
+def _with_dark_part(
+    lit: np.ndarray,
+    hsv: np.ndarray,
+    interval: HueInterval,
+    config: OdmConfig,
+    background: tuple[str, ...],
+) -> np.ndarray:
+    """The lit blob and the pixels of its hue and S, V down to dark_v_min, connected to it."""
+    dark_config = replace(config, v_min=config.dark_v_min)
+    dark = hue_mask(hsv, interval, dark_config)
+    _remove_background(dark, hsv, interval, dark_config, background)
+    if config.open_ksize > 1:
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (config.open_ksize,) * 2)
+        dark = cv2.morphologyEx(dark, cv2.MORPH_OPEN, kernel)
+    _, labels = cv2.connectedComponents(cv2.bitwise_or(dark, lit), connectivity=8)
+    touching = np.unique(labels[lit > 0])
+    return np.where(np.isin(labels, touching[touching > 0]), 255, 0).astype(np.uint8)
+
+
+def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
+    """The least-squares circle (Kasa's algebraic fit) through (N, 2) points: (cx, cy, r).
+
+    Solves x^2 + y^2 = 2 cx x + 2 cy y + c in the least-squares sense (its 3x3 normal
+    equations, on coordinates centred for conditioning), r^2 = c + cx^2 + cy^2.
+    """
+    p = points.astype(np.float64)
+    mean = p.mean(axis=0)
+    q = p - mean
+    a = np.column_stack([2.0 * q, np.ones(len(q))])
+    try:
+        cx, cy, c = np.linalg.solve(a.T @ a, a.T @ (q * q).sum(axis=1))
+    except np.linalg.LinAlgError:  # collinear points: no circle
+        return float(mean[0]), float(mean[1]), 0.0
+    return (
+        float(cx + mean[0]),
+        float(cy + mean[1]),
+        math.sqrt(max(float(c + cx * cx + cy * cy), 0.0)),
+    )
+
+
+def fit_outer_circle(points: np.ndarray, trim_px: float) -> tuple[float, float, float]:
+    """The least-squares circle through the outermost of (N, 2) outline points: (cx, cy, r).
+
+    Whatever the mask misses of a ball (its dark side, a washed-out highlight, an occluder's
+    edge) lies inside the ball's silhouette, so the outline points more than trim_px inside the
+    fitted circle are dropped and the circle fitted again, until the kept points stay the same
+    (at most _FIT_ROUNDS times: on a blob that is no circle it would creep on).
+    """
+    kept = np.ones(len(points), bool)
+    cx, cy, r = fit_circle(points)
+    for _ in range(_FIT_ROUNDS):
+        inside = np.hypot(points[:, 0] - cx, points[:, 1] - cy) < r - trim_px
+        if inside.sum() > len(points) - _CIRCLE_FIT_MIN_POINTS or np.array_equal(~inside, kept):
+            break
+        kept = ~inside
+        cx, cy, r = fit_circle(points[kept])
+    return cx, cy, r
+
+
+def _radius_sigma(outline: np.ndarray, cx: float, cy: float, r: float, config: OdmConfig) -> float:
+    """The radius's uncertainty: the RMS distance off the circle of the outline points on the
+    silhouette (those not more than fit_trim_px inside it), at least the floor."""
+    off = np.hypot(outline[:, 0] - cx, outline[:, 1] - cy) - r
+    edge = off[off >= -config.fit_trim_px]
+    rms = float(np.sqrt(np.mean(edge * edge))) if edge.size else math.inf
+    return max(config.radius_sigma_px, rms)

@@ -1,0 +1,433 @@
+"""The ball tracker of paper 1, end to end: ACD -> ODM -> range -> Kalman filter.
+
+ACD runs on the first frame, then every `acd_period_frames` (the paper: "repeated after a
+pre-determined time interval") and whenever the ball is lost. A live caller may run that search
+elsewhere (`search_elsewhere`: `colour_search` on another thread, its `SearchedColour` handed to
+a later frame), so that no frame waits on it. The tracker coasts through
+`max_missed_frames` frames without a measurement, then declares the ball lost and searches again.
+Beyond the paper, a detection is ranged from the ground plane, from its apparent radius, or both
+(`pipelines.ball.ranging`), so a ball held in the air or seen by a level camera is tracked too; a
+detection refused as a track start says why (`StartRefused`), once per streak.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
+from tracklens.pipelines.ball.acd.ballness import blob_confidence, default_scorer
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.imm import ImmTracker
+from tracklens.pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
+from tracklens.pipelines.ball.ranging import BallPosition, RangeSource, locate_ball
+from tracklens.pipelines.ball.result import (
+    BallFrameResult,
+    Innovation,
+    RefusalReason,
+    StartRefused,
+    TrackState,
+)
+from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
+from tracklens.pipelines.odometry import OdometryReading
+from tracklens.pipelines.ranges import ranged
+
+
+@dataclass(frozen=True)
+class BallPipelineConfig:
+    ball_radius_m: float = ranged(0.11, gt=0)
+    background: tuple[str, ...] = ("green", "white")
+    acd_period_frames: int = ranged(150, gt=0)  # re-run ACD every 5 s at 30 fps, for lighting drift
+    # A re-run changes colour only for a winner at least this good. ACD's score is 1 - roundness
+    # evidence x colour contrast: a whole ball on the simulated field scores about 0.8, the best
+    # blob of a view without a ball 0.99 and more.
+    acd_switch_score: float = 0.9
+    # ... and only if the colour in use sees less of the ball
+    acd_keep_coverage: float = ranged(0.7, ge=0, le=1)
+    # farther, a ball is a few pixels: anything of its hue could be it
+    max_range_m: float = ranged(11.0, gt=0)
+    max_missed_frames: int = 30  # coast this long (1 s at 30 fps) before the ball is lost
+    restart_after_rejections: int = 5  # this many gated-out measurements in a row restart the track
+    radius_range_min_px: float = 4.0  # a smaller ball is too few pixels to range by its size
+    radius_range_max_rel_sigma: float = 0.25  # nor one whose radius is this uncertain (sigma_r/r)
+    # A detection's confidence (Detection.confidence, when a scorer gave one) needed to start a
+    # track, where no scorer's calibrated threshold applies; an unscored detection (None) is not
+    # held to it.
+    min_start_confidence: float = 0.5
+    # The ball's colour when it is known: ACD never runs (to judge the tracker apart from the
+    # colour search, as bench/ball2_track.py --hue does).
+    known_hue: HueInterval | None = None
+    acd: AcdConfig = field(default_factory=AcdConfig)
+    odm: OdmConfig = field(default_factory=OdmConfig)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+
+
+def make_tracker(config: TrackerConfig) -> BallTracker | ImmTracker:
+    """The tracker `config.model` names: "cv" (the paper's filter) or "imm" (model switching)."""
+    return ImmTracker(config) if config.model == "imm" else BallTracker(config)
+
+
+@dataclass(frozen=True)
+class SearchedColour:
+    """A colour search made off the control loop: on frame `frame`'s image, adopted later."""
+
+    frame: int
+    acd: AcdResult
+
+
+class BallPipeline:
+    """Feed it odometry and camera frames in timestamp order; it returns one result per frame.
+
+    With `search_elsewhere`, `on_frame` never runs the colour search itself: the caller runs
+    `colour_search` when `search_due` (it reads only the immutable config, and has a scorer of
+    its own, so another thread may run it) and hands the result to a later `on_frame`.
+    """
+
+    def __init__(
+        self, config: BallPipelineConfig, camera: PinholeCamera, *, search_elsewhere: bool = False
+    ) -> None:
+        self.config = config
+        self.camera = camera
+        self.search_elsewhere = search_elsewhere
+        self.tracker = make_tracker(config.tracker)
+        self.hue: HueInterval | None = config.known_hue
+        self.state = TrackState.SEARCHING
+        self._frame = -1
+        self._last_acd_frame: int | None = None
+        self._missed = 0
+        self._rejections = 0
+        self._was_lost = False
+        self._last_detection_area: float | None = None
+        self._height = config.ball_radius_m  # the tracked ball centre's last measured height
+        self._range_source: RangeSource | None = None  # the range the track last used
+        self._refused: tuple[RefusalReason, int, int] | None = None  # (reason, last frame, streak)
+        self.scorer = default_scorer() if config.acd.mode == "default" else None
+        # the search's own network: a cv2.dnn net is not to be run by two threads at once
+        own = self.scorer is not None and search_elsewhere
+        self._search_scorer = default_scorer() if own else self.scorer
+        self._no_ball_told = False
+
+    def on_odometry(self, reading: OdometryReading) -> None:
+        self.tracker.on_odometry(reading)
+
+    @property
+    def frame(self) -> int:
+        """The index of the last frame given to `on_frame` (-1 before the first)."""
+        return self._frame
+
+    def on_frame(
+        self, stamp_ns: int, image: np.ndarray, searched: SearchedColour | None = None
+    ) -> BallFrameResult:
+        """One frame's result. `searched`: a search made elsewhere since the last frame, adopted
+        now (its candidates are those of its own, earlier, image)."""
+        self._frame += 1
+        if image.shape[:2] != (self.camera.height, self.camera.width):
+            raise ValueError(
+                f"frame {self._frame} is {image.shape[1]}x{image.shape[0]}, "
+                f"the camera is {self.camera.width}x{self.camera.height}"
+            )
+        events: list[str] = []
+        self.tracker.predict_to(stamp_ns)
+        if searched is None and not self.search_elsewhere and self.search_due:
+            searched = SearchedColour(self._frame, self.colour_search(image))
+        acd = None if searched is None else self._adopt(searched, events)
+        if self.hue is None:
+            return self._result(stamp_ns, acd, None, None, None, events, None)
+
+        predicted = self._predicted_pixel()
+        odm = detect_ball(
+            image,
+            self.hue,
+            self.config.odm,
+            background=self.config.background,
+            predicted_px=predicted,
+        )
+        odm = self._scored(image, odm)
+        det = odm.detection
+        self._last_detection_area = None if det is None else det.area_px
+        position = None if det is None else self._locate(det)
+        if self.tracker.active and position is not None and self._too_far(position):
+            position = None
+        innovation = None
+        if not self.tracker.active:
+            refusal = None if det is None else self._start_refusal(det, position)
+            if position is None or refusal is not None:
+                if refusal is not None and refusal.reason is RefusalReason.CONFIDENCE:
+                    odm = replace(odm, detection=None)  # not a ball: the frame says none
+                self._miss(events)
+                return self._result(stamp_ns, acd, odm, position, None, events, refusal)
+            self.tracker.start(stamp_ns, position.xy, position.cov)
+            self._refused = None
+            verb = "reacquired" if self._was_lost else "acquired"
+            self._hit(events, f"ball {verb}, range from {position.source}", position)
+        elif position is None:
+            self._miss(events)
+        else:
+            innovation, used = self.tracker.update(position.xy, position.cov)
+            if used:
+                self._rejections = 0
+                self._hit(events, None, position)
+            elif self._rejections + 1 >= self.config.restart_after_rejections:
+                # So many rejections in a row: the track, not the measurements, is taken to be
+                # wrong (started from a bad measurement, or the ball was kicked).
+                self.tracker.start(stamp_ns, position.xy, position.cov)
+                self._rejections = 0
+                self._hit(
+                    events,
+                    f"track restarted after {self.config.restart_after_rejections}"
+                    f" rejected measurements, range from {position.source}",
+                    position,
+                )
+            else:
+                self._rejections += 1
+                events.append(f"measurement rejected: NIS {innovation.nis:.1f}")
+                self._miss(events)
+        return self._result(stamp_ns, acd, odm, position, innovation, events, None)
+
+    @property
+    def search_due(self) -> bool:
+        """Whether ACD is due on the image of frame `frame` (its schedule: first, lost, period)."""
+        if self.config.known_hue is not None:
+            return False
+        if self.hue is None or self.state is TrackState.LOST or self._last_acd_frame is None:
+            return True
+        return self._frame - self._last_acd_frame >= self.config.acd_period_frames
+
+    def colour_search(self, image: np.ndarray) -> AcdResult:
+        """ACD on `image`: the sweep, its candidates and their scores. Changes nothing."""
+        return detect_colour(
+            image, self.config.acd, self.camera, self.config.ball_radius_m, self._search_scorer
+        )
+
+    def _adopt(self, searched: SearchedColour, events: list[str]) -> AcdResult:
+        """The search's colour becomes the ball's, if it found one worth switching to."""
+        self._last_acd_frame = searched.frame
+        acd = searched.acd
+        self._tell_no_ball(acd, events)
+        found = acd.interval
+        if found is None or found == self.hue:
+            return acd
+        if self.hue is not None and not self._credible(acd):
+            return acd
+        events.append(
+            f"colour found: hue {found}" if self.hue is None else f"colour now hue {found}"
+        )
+        self.hue = found
+        return acd
+
+    def _tell_no_ball(self, acd: AcdResult, events: list[str]) -> None:
+        """Once per streak of sweeps that found no candidate confident enough: "no ball"."""
+        if acd.chosen is not None or acd.threshold is None:
+            self._no_ball_told = False
+            return
+        if self._no_ball_told:
+            return
+        self._no_ball_told = True
+        best = max((c.confidence for c in acd.candidates), default=None)
+        scored = (
+            "no candidate"
+            if best is None
+            else f"best P(ball) {best:.2f} of {len(acd.candidates)} candidates"
+        )
+        events.append(f"no ball: {scored} (threshold {acd.threshold:.2f})")
+
+    def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
+        """The ODM's detection with its P(ball), for `_start_refusal` and the viewer.
+
+        A running track is not held to it: the network rates a far, small rendered ball low
+        (0.1-0.4 on exp1's far stretch), and refusing those lost 8 % of exp1's tracked frames;
+        on ball2.mp4 refusing under half the threshold cost 11 points of hits for 10 points
+        fewer false detections."""
+        det = odm.detection
+        if det is None or self.scorer is None:
+            return odm
+        p, _, _ = blob_confidence(self.scorer, image, det.contour)
+        return replace(odm, detection=replace(det, confidence=p))
+
+    def _start_threshold(self) -> float:
+        """The confidence a start needs: the scorer's calibrated threshold, where there is one."""
+        return (
+            self.config.min_start_confidence if self.scorer is None else self.scorer.meta.threshold
+        )
+
+    def _credible(self, acd: AcdResult) -> bool:
+        """Whether a re-run's winner may replace the colour in use (the first run always does).
+
+        Beyond the paper: with the ball out of view the sweep still picks *something*, so a
+        re-run must find a whole, round blob; while tracking it must be the tracked ball, and
+        the colour in use must be failing it (its mask covers under `acd_keep_coverage` of the
+        blob ACD found): a colour that still sees the whole ball is kept.
+        """
+        chosen = acd.chosen
+        if chosen is None or chosen.score > self.config.acd_switch_score:
+            return False
+        if self._clipped(chosen.centre[0], chosen.centre[1], chosen.radius):
+            return False
+        if not self.tracker.active:
+            return True
+        predicted = self._predicted_pixel()
+        if predicted is None:
+            return False
+        if float(np.hypot(*np.subtract(chosen.centre, predicted))) > 2.0 * chosen.radius + 5.0:
+            return False
+        seen = self._last_detection_area
+        return seen is None or seen < self.config.acd_keep_coverage * chosen.pixel_area
+
+    def _start_refusal(self, det: Detection, position: BallPosition | None) -> StartRefused | None:
+        """Why `det` may not begin a track (None: it may).
+
+        Beyond the paper: a new track starts only from a whole ball (not cut by the border), of
+        a scored confidence at least `min_start_confidence`, with a range within `max_range_m`,
+        and, when ranged from the ground alone, of the size the ground plane expects there; a
+        cut or undersized blob (noise, a far speck of the same hue) may continue a track but not
+        begin one. A ball ranged by its radius (lifted, or no ground point) has no expected size.
+        """
+        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
+        range_m = None if position is None else float(np.hypot(*position.xy))
+        reason = None
+        if self._clipped(det.u, det.v, det.radius_px):
+            reason = RefusalReason.CLIPPED
+        elif det.confidence is not None and det.confidence < self._start_threshold():
+            reason = RefusalReason.CONFIDENCE
+        elif position is None:
+            reason = RefusalReason.NO_RANGE
+        elif self._too_far(position):
+            reason = RefusalReason.TOO_FAR
+        elif position.source is RangeSource.GROUND and not self._ground_sized(det, expected):
+            reason = RefusalReason.SIZE
+        if reason is None:
+            return None
+        streak = 1
+        if self._refused is not None:
+            last_reason, last_frame, last_streak = self._refused
+            if last_reason is reason and self._frame - last_frame <= self.config.max_missed_frames:
+                streak = last_streak + 1
+        self._refused = (reason, self._frame, streak)
+        return StartRefused(
+            reason=reason,
+            radius_px=det.radius_px,
+            expected_px=expected,
+            range_m=range_m,
+            confidence=det.confidence,
+            threshold=self._start_threshold(),
+            streak=streak,
+        )
+
+    def _too_far(self, position: BallPosition) -> bool:
+        return float(np.hypot(*position.xy)) > self.config.max_range_m
+
+    @staticmethod
+    def _ground_sized(det: Detection, expected: float | None) -> bool:
+        """A whole ball of the size the ground plane expects at its pixel."""
+        if expected is None:
+            return False
+        ratio = det.radius_px / expected
+        return 0.5 <= ratio <= 2.0 and det.area_px >= 0.5 * math.pi * expected**2
+
+    def _hidden_part_px(self, det: Detection) -> float:
+        """Beyond the paper: a blob smaller than the whole ball the ground plane expects there is
+        partly hidden (a robot passing in front): its centroid moves towards the part seen, by
+        about the hidden share of the radius (6.5 px with 16 % seen in exp1), so that is its
+        uncertainty. A whole ball gives ~0."""
+        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
+        if expected is None:
+            return 0.0
+        seen = min(1.0, det.area_px / (math.pi * expected**2))
+        return (1.0 - seen) * expected
+
+    def _clipped(self, u: float, v: float, radius: float) -> bool:
+        """Whether a blob's enclosing circle crosses the image border (part of it is unseen)."""
+        w, h = self.camera.width, self.camera.height
+        return u - radius < 0.5 or v - radius < 0.5 or u + radius > w - 1.5 or v + radius > h - 1.5
+
+    def _predicted_pixel(self) -> tuple[float, float] | None:
+        p = self.tracker.predicted_position()
+        if p is None:
+            return None
+        uv = self.camera.project(np.array([p[0], p[1], self._height]))
+        return None if uv is None else (float(uv[0]), float(uv[1]))
+
+    def _locate(self, det: Detection) -> BallPosition | None:
+        """The ball centre from the ground plane and the apparent radius (pipelines.ball.ranging),
+        with its covariance from pixel noise; None where neither ranges it. The radius is used
+        only from a whole ball (not cut by the border) large and sure enough to range by."""
+        sigma_px = self.config.tracker.pixel_sigma
+        clipped = self._clipped(det.u, det.v, det.radius_px)
+        if clipped:
+            # Beyond the paper: a ball cut by the image border has its centroid pulled inwards
+            # by up to its radius, so that is its uncertainty.
+            sigma_px = max(sigma_px, det.radius_px)
+        else:
+            sigma_px = max(sigma_px, self._hidden_part_px(det))
+        usable = (
+            not clipped
+            and det.radius_px >= self.config.radius_range_min_px
+            and det.radius_sigma_px <= self.config.radius_range_max_rel_sigma * det.radius_px
+        )
+        return locate_ball(
+            self.camera,
+            det.u,
+            det.v,
+            self.config.ball_radius_m,
+            sigma_px,
+            self.config.tracker.measurement_floor_m,
+            (det.radius_px, det.radius_sigma_px) if usable else None,
+        )
+
+    def _hit(self, events: list[str], event: str | None, position: BallPosition) -> None:
+        if event:
+            events.append(event)
+        elif position.source is not self._range_source:
+            events.append(f"range now from {position.source}")
+        self._range_source = position.source
+        self._height = position.height_m
+        self._missed = 0
+        self._was_lost = False
+        self.state = TrackState.TRACKING
+
+    def _miss(self, events: list[str]) -> None:
+        if not self.tracker.active:
+            self.state = TrackState.LOST if self._was_lost else TrackState.SEARCHING
+            return
+        self._missed += 1
+        if self._missed > self.config.max_missed_frames:
+            self.tracker.drop()
+            self._range_source = None
+            self._was_lost = True
+            self.state = TrackState.LOST
+            events.append(f"ball lost after {self._missed} frames unseen")
+        else:
+            self.state = TrackState.COASTING
+
+    def _result(
+        self,
+        stamp_ns: int,
+        acd: AcdResult | None,
+        odm: OdmResult | None,
+        position: BallPosition | None,
+        innovation: Innovation | None,
+        events: list[str],
+        refusal: StartRefused | None,
+    ) -> BallFrameResult:
+        if refusal is not None and refusal.streak == 1:
+            events.append(refusal.text())
+        return BallFrameResult(
+            frame=self._frame,
+            stamp_ns=stamp_ns,
+            state=self.state,
+            hue=self.hue,
+            acd=acd,
+            odm=odm,
+            measurement=None if position is None else position.xy,
+            measurement_cov=None if position is None else position.cov,
+            track=self.tracker.estimate(),
+            innovation=innovation,
+            mode_probabilities=(
+                self.tracker.mode_probabilities() if isinstance(self.tracker, ImmTracker) else None
+            ),
+            events=tuple(events),
+            range_source=None if position is None else position.source,
+            ball_height_m=None if position is None else position.height_m,
+            refusal=refusal,
+        )

@@ -1,0 +1,1 @@
+"""Baseline ball detectors for the benchmark: what the paper's pipeline is measured against."""
