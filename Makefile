@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test test-fast lint typecheck format bench train clean
+.PHONY: install run test test-pythons test-fast lint typecheck format bench train clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,27 @@ test: $(STAMP) typecheck
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not realtime"
 	$(BIN)/python -m pytest -q -m realtime
+	$(MAKE) --no-print-directory test-pythons
+
+# The suite's fast part (not slow, not realtime) on the other supported Pythons, each in its own
+# .venv-3.X, where pyenv or PATH has that Python (a missing one is skipped, and said).
+OTHER_PYTHONS := 3.10 3.12 3.13
+
+test-pythons:
+	@for v in $(OTHER_PYTHONS); do \
+	  py=$$(ls -d $$HOME/.pyenv/versions/$$v.*/bin/python 2>/dev/null | tail -n 1); \
+	  [ -n "$$py" ] || py=$$(command -v python$$v || true); \
+	  if [ -z "$$py" ]; then echo "test-pythons: no Python $$v here: skipped"; continue; fi; \
+	  venv=.venv-$$v; \
+	  if [ ! $$venv/.installed -nt pyproject.toml ] || [ ! $$venv/.installed -nt constraints.txt ]; then \
+	    $$py -m venv $$venv && $$venv/bin/pip install --quiet --upgrade pip \
+	      && $$venv/bin/pip install --quiet -c constraints.txt -e '.[dev]' \
+	      && touch $$venv/.installed || exit 1; \
+	  fi; \
+	  echo "test-pythons: Python $$v ($$py)"; \
+	  $$venv/bin/python -m pytest -q -p no:cacheprovider -m "not slow and not realtime" \
+	    -n auto --dist loadfile || exit 1; \
+	done
 
 # the quick loop while working: lint, types and the tests not marked slow (under a minute)
 test-fast: $(STAMP) typecheck
