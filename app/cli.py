@@ -123,6 +123,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="A,B,C",
         help="with --team: the team's robot names; estimates from any other are refused",
     )
+    run.add_argument(
+        "--team-key",
+        metavar="FILE",
+        help="with --team: a shared secret; estimates are signed, and unsigned or replayed ones"
+        " refused (docs/security.md)",
+    )
     _zenoh_arguments(run, connect=True)
 
     team = commands.add_parser(

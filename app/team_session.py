@@ -17,7 +17,7 @@ from tracklens.app.team_csv import TeamTracksWriter
 from tracklens.app.team_run import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
 from tracklens.blueprints import team as team_blueprint
 from tracklens.drivers.team_link import TeamLink, check_robot_name
-from tracklens.drivers.team_message import TeamBallMessage, TeamMessageError
+from tracklens.drivers.team_message import TeamBallMessage, TeamMessageError, read_team_key
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT
 from tracklens.pipelines.ball.team_fusion import TeamFusion, TeamFusionConfig
 
@@ -25,9 +25,16 @@ from tracklens.pipelines.ball.team_fusion import TeamFusion, TeamFusionConfig
 class TeamMode:
     """The hooks `prepare_ball_run` calls for a team run."""
 
-    def __init__(self, robot: str, team_out: Any, members: tuple[str, ...] = ()) -> None:
+    def __init__(
+        self,
+        robot: str,
+        team_out: Any,
+        members: tuple[str, ...] = (),
+        key: bytes | None = None,
+    ) -> None:
         self.robot = robot
         self.members = members  # the team's robot names (empty: anyone who joins)
+        self.key = key  # the team key: estimates signed and checked (None: not)
         self.team_tracks = TeamTracksWriter(team_out) if team_out is not None else None
         self.link: TeamLink | None = None
         self.run: TeamBallRun | None = None
@@ -51,7 +58,7 @@ class TeamMode:
         return log
 
     def messages(self, live: Any, messages: AsyncIterator) -> AsyncIterator:
-        self.link = TeamLink(live.link.session, self.robot)
+        self.link = TeamLink(live.link.session, self.robot, self.key)
         return _team_messages(live, messages, self.link)
 
     def make_run(self, *args: Any, **kwargs: Any) -> TeamBallRun:
@@ -156,7 +163,13 @@ def prepare_team_run(args: argparse.Namespace) -> TeamSession:
             check_robot_name(member)
     except ValueError as e:
         raise UserError(f"--team-members: {e}") from None
-    mode = TeamMode(args.robot, args.team_out, members)
+    key = None
+    if getattr(args, "team_key", None) is not None:
+        try:
+            key = read_team_key(args.team_key)
+        except ValueError as e:
+            raise UserError(f"--team-key: {e}") from None
+    mode = TeamMode(args.robot, args.team_out, members, key)
     try:
         return TeamSession(prepare_ball_run(args, team=mode), mode)
     except BaseException:

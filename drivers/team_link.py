@@ -3,12 +3,17 @@
 
 It rides on a session the app already has open (the one its sensor streams come by), so a
 robot is one zenoh participant. Callbacks run on zenoh's threads and must be thread-safe.
+
+With a team key every estimate is signed and checked (drivers.team_message.sign_estimate), and
+a robot's sequence numbers must rise: an estimate heard before, replayed, is refused. A robot
+that leaves and joins again (its liveliness token) starts its sequence afresh.
 """
 
 from __future__ import annotations
 
 import contextlib
 import re
+import threading
 from collections.abc import Callable
 
 import zenoh
@@ -20,6 +25,8 @@ from tracklens.drivers.team_message import (
     decode_truth,
     encode_estimate,
     encode_truth,
+    sign_estimate,
+    verify_estimate,
 )
 from tracklens.drivers.zenoh_link import ALIVE_PREFIX
 
@@ -45,9 +52,12 @@ def estimate_key(robot: str) -> str:
 class TeamLink:
     """This robot's side of the team: publish its estimate, hear the others', see who is in."""
 
-    def __init__(self, session: zenoh.Session, robot: str) -> None:
+    def __init__(self, session: zenoh.Session, robot: str, key: bytes | None = None) -> None:
         self.session = session
         self.robot = check_robot_name(robot)
+        self.key = key
+        self._last_sequence: dict[str, int] = {}  # robot -> the last signed estimate's
+        self._lock = threading.Lock()
         self._publisher = session.declare_publisher(
             estimate_key(robot),
             congestion_control=zenoh.CongestionControl.DROP,  # a late estimate is worthless
@@ -61,6 +71,8 @@ class TeamLink:
     def publish(self, message: TeamBallMessage) -> int:
         """Send this robot's estimate; the payload's size in bytes."""
         payload = encode_estimate(message)
+        if self.key is not None:
+            payload = sign_estimate(payload, self.key, self.robot)
         self._publisher.put(payload)
         self.bytes_sent += len(payload)
         self.sent += 1
@@ -79,13 +91,15 @@ class TeamLink:
             if robot == self.robot:
                 return
             try:
-                on_estimate(robot, decode_estimate(sample.payload.to_bytes()))
+                on_estimate(robot, self._decoded(robot, sample.payload.to_bytes()))
             except TeamMessageError as e:
                 on_estimate(robot, e)
 
         def member(sample: zenoh.Sample) -> None:
             robot = str(sample.key_expr).rsplit("/", 1)[-1]
             if robot != self.robot:
+                with self._lock:
+                    self._last_sequence.pop(robot, None)  # a robot back afresh counts from 0
                 on_member(robot, sample.kind == zenoh.SampleKind.PUT)
 
         liveliness = self.session.liveliness()
@@ -94,6 +108,20 @@ class TeamLink:
             liveliness.declare_subscriber(f"{ALIVE_PREFIX}/team/*", member, history=True),
             self.session.declare_subscriber(f"{TEAM_PREFIX}/*/ball", estimate),
         ]
+
+    def _decoded(self, robot: str, payload: bytes) -> TeamBallMessage:
+        """The estimate in `payload`; with a team key, only a signed one newer than the last."""
+        if self.key is None:
+            return decode_estimate(payload)
+        message = decode_estimate(verify_estimate(payload, self.key, robot))
+        with self._lock:
+            last = self._last_sequence.get(robot)
+            if last is not None and message.sequence <= last:
+                raise TeamMessageError(
+                    f"replayed: sequence {message.sequence}, already heard {last} from {robot}"
+                )
+            self._last_sequence[robot] = message.sequence
+        return message
 
     def watch_truth(self, on_truth: Callable[[SimBallTruth], None]) -> None:
         """The simulator's ball truth, when a `sim-team` publishes it."""

@@ -10,10 +10,17 @@ a later layout can be told apart. The robot's name is not in the payload: it is 
     u8 version | u8 track state | u32 sequence | i64 stamp_ns |
     f32 x[4] (robot frame: px, py, vx, vy) | f32 P upper triangle (10, row by row) |
     f32 pose (x, y, theta; field frame) | f32 pose covariance upper triangle (6)
+
+With a team key (`--team-key`), each estimate is followed by a 16-byte HMAC-SHA256 tag over the
+sender's name and the payload (`sign_estimate`), so a publisher without the key cannot speak for
+a robot, nor replay one robot's estimate as another's; a replay of a robot's own estimate is
+refused by its sequence number (drivers.team_link).
 """
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import struct
 from dataclasses import dataclass
 
@@ -26,6 +33,8 @@ _ESTIMATE = struct.Struct(_HEADER + "4f10f3f6f")
 _TRUTH = struct.Struct("<Bq4f")
 ESTIMATE_SIZE = _ESTIMATE.size
 TRUTH_SIZE = _TRUTH.size
+TAG_SIZE = 16  # HMAC-SHA256, truncated (RFC 2104 allows it; 128 bits)
+MIN_KEY_SIZE = 16
 _UPPER4 = np.triu_indices(4)
 _UPPER3 = np.triu_indices(3)
 
@@ -99,6 +108,45 @@ def decode_estimate(payload: bytes) -> TeamBallMessage:
         (values[14], values[15], values[16]),
         _symmetric(tuple(values[17:23]), 3, _UPPER3),
     )
+
+
+def _tag(key: bytes, robot: str, payload: bytes) -> bytes:
+    return hmac.new(key, robot.encode() + b"\0" + payload, hashlib.sha256).digest()[:TAG_SIZE]
+
+
+def sign_estimate(payload: bytes, key: bytes, robot: str) -> bytes:
+    """The estimate `robot` sends, followed by its tag under the team key."""
+    return payload + _tag(key, robot, payload)
+
+
+def verify_estimate(signed: bytes, key: bytes, robot: str) -> bytes:
+    """The payload of an estimate signed by `robot` with the team key; TeamMessageError if it
+    carries no tag or a wrong one (another key, another robot's name, a changed byte)."""
+    if len(signed) != ESTIMATE_SIZE + TAG_SIZE:
+        raise TeamMessageError(
+            f"{len(signed)} bytes, a signed team estimate has {ESTIMATE_SIZE + TAG_SIZE}"
+            " (unsigned, or not from this team)"
+        )
+    payload, tag = signed[:ESTIMATE_SIZE], signed[ESTIMATE_SIZE:]
+    if not hmac.compare_digest(tag, _tag(key, robot, payload)):
+        raise TeamMessageError("bad MAC: not signed with the team key for this robot")
+    return payload
+
+
+def read_team_key(path: str) -> bytes:
+    """The team key in file `path` (its bytes, surrounding whitespace stripped); ValueError
+    naming the file when it is missing or too short to be a key."""
+    try:
+        with open(path, "rb") as f:
+            key = f.read().strip()
+    except OSError as e:
+        raise ValueError(f"team key {path}: {e.strerror}") from None
+    if len(key) < MIN_KEY_SIZE:
+        raise ValueError(
+            f"team key {path}: {len(key)} bytes, at least {MIN_KEY_SIZE} are needed"
+            " (e.g. `python -c 'import secrets; print(secrets.token_hex(32))' > team.key`)"
+        )
+    return key
 
 
 def encode_truth(truth: SimBallTruth) -> bytes:

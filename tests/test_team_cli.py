@@ -15,6 +15,10 @@ from tracklens.app.cli import main
         (["sim-team", "--robots", "9"], "1 to 4 robots"),
         (["sim-team", "--scenario", "exp1"], "unknown team scenario"),
         (["sim-team", "--fps", "60"], "--fps must be in"),
+        (
+            ["run", "--team", "--source", "zenoh", "--robot", "r1", "--team-key", "absent.key"],
+            "--team-key: team key absent.key",
+        ),
     ],
 )
 def test_team_mistakes_are_named(argv: list[str], message: str, capsys) -> None:
