@@ -76,7 +76,7 @@ def open_recording(
     if stdout or save is not None:
         rec.send_recording_name(recording_name)
         if values:
-            rec.send_property(PROPERTIES_NAME, rr.AnyValues(**values))
+            rec.send_property(PROPERTIES_NAME, rr.AnyValues(drop_untyped_nones=True, **values))
     intro = Introduction(
         application_id, recording_id, blueprint, recording_name, values, PROPERTIES_NAME
     )
@@ -130,7 +130,7 @@ class RerunSink:
     def __init__(
         self,
         rec: Recording | rr.RecordingStream,
-        log_fn: Callable[[rr.RecordingStream, Any], None],
+        log_fn: Callable[[Recording | rr.RecordingStream, Any], None],
         maxsize: int = 64,
         *,
         lossless: bool = False,

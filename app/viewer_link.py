@@ -169,7 +169,9 @@ class ViewerLink:
         rec.set_sinks(rr.GrpcSink(self.url), default_blueprint=intro.blueprint)
         rec.send_recording_name(intro.recording_name)
         if intro.properties:
-            rec.send_property(intro.properties_name, rr.AnyValues(**intro.properties))
+            rec.send_property(
+                intro.properties_name, rr.AnyValues(drop_untyped_nones=True, **intro.properties)
+            )
         with self._cond:
             statics = list(self._statics.values())
         for call in statics:
@@ -269,7 +271,7 @@ class Recording:
         self._calls: list[Call] = []
 
     def is_enabled(self) -> bool:
-        return self.stream.is_enabled() or bool(self.links)
+        return rr.is_enabled(self.stream) or bool(self.links)
 
     def get_recording_id(self) -> str:
         return self.stream.get_recording_id()
