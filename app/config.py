@@ -16,7 +16,7 @@ import types
 import typing
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from tracklens.app.compat import tomllib
 from tracklens.drivers.ros2.graph import DISTROS
@@ -30,7 +30,10 @@ from tracklens.pipelines.ball.tracker import TrackerConfig
 from tracklens.pipelines.follow.pipeline import FollowConfig
 from tracklens.pipelines.ranges import Range, range_of, ranged
 
-T = TypeVar("T")
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+T = TypeVar("T", bound="DataclassInstance")
 
 
 class ConfigError(Exception):
@@ -148,7 +151,7 @@ def load_follow_config(path: Path | None, defaults: dict[str, Any]) -> FollowCon
         _reject_unknown(data, PIPELINE_TABLES, path, "")
     table = _table(data, "follow", path)
     try:
-        config = _build(FollowConfig, table, path, "follow")
+        config = _build(FollowConfig, table, path, "follow") if path is not None else FollowConfig()
         return dataclasses.replace(config, **{k: v for k, v in defaults.items() if k not in table})
     except ValueError as e:
         raise ConfigError(f"{path}: [follow]: {e}") from None
@@ -277,6 +280,6 @@ def _coerce(value: Any, hint: Any, path: Path, key: str) -> Any:
         return value
     if hint is Any:
         return value
-    if dataclasses.is_dataclass(hint) and isinstance(value, dict):
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint) and isinstance(value, dict):
         return _build(hint, value, path, key)
     raise ConfigError(f"{path}: {key} cannot be set from a config file")

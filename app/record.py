@@ -44,11 +44,12 @@ async def record_zenoh(
     """Record until a signal (returned by name) or `duration_s`; samples are written in the
     loop's thread, in arrival order."""
     loop = asyncio.get_running_loop()
+
+    def on_raw(raw: RawMessage) -> None:  # on zenoh's thread: written in the loop's
+        loop.call_soon_threadsafe(write, recorder, raw, progress)
+
     with stop_on_signals() as stop:
-        link.subscribe(
-            [*codec.subscriptions(), *codec.publications()],
-            lambda raw: loop.call_soon_threadsafe(write, recorder, raw, progress),
-        )
+        link.subscribe([*codec.subscriptions(), *codec.publications()], on_raw)
         link.announce("recorder")
         progress.out.write(f"{progress.label}: listening; Ctrl-C to stop\n")
         progress.out.flush()

@@ -15,7 +15,7 @@ CAMERAS = ("camera", "left", "right")
 
 def needed_topics(topics: TopicNames, pipeline: str) -> list[tuple[str, ...]]:
     """For each thing `pipeline` needs, the topics any one of which provides it."""
-    out = []
+    out: list[tuple[str, ...]] = []
     for field in NEEDS[pipeline]:
         base = getattr(topics, field)
         out.append((base, f"{base}/{COMPRESSED_SUFFIX}") if field in CAMERAS else (base,))
