@@ -63,7 +63,7 @@ class CommandPort(Protocol):
 class FollowPipelineLike(Protocol):
     def on_pan_tilt(self, reading: Any) -> None: ...
 
-    def on_laser(self, reading: Any) -> None: ...
+    def on_laser(self, reading: Any) -> object: ...  # its sectors are not used here
 
     def on_frames(
         self, stamp_ns: int, images: dict[str, np.ndarray | None]
@@ -178,7 +178,8 @@ class FollowRun:
             self._on_truth(message)
             return
         if isinstance(stamp, int):
-            if self._frames and stamp > self._frames_stamp and not isinstance(message, CameraFrame):
+            held = self._frames_stamp if self._frames else None  # the held frames' stamp
+            if held is not None and stamp > held and not isinstance(message, CameraFrame):
                 self._step()  # the frame instant is over: step on what arrived
             self._now_ns = max(self._now_ns, stamp)
         if isinstance(message, CameraFrame):

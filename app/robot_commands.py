@@ -94,6 +94,7 @@ def record_command(args: argparse.Namespace) -> int:
         if sim is not None:
             work = record_stream(sim.stream(args.duration), codec, recorder, progress)
         else:
+            assert link is not None  # not the simulator: the link was opened above
             work = record_zenoh(link, codec, recorder, progress, args.duration)
         interrupted = asyncio.run(work)
     finally:

@@ -341,6 +341,7 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
         pipeline, str(spec), sink, tracks, args.frames, commands=commands, health=health
     )
     if messages is None:
+        assert stream is not None  # the simulator or a video file (the others gave messages)
         messages = replay(stream, realtime=args.realtime)
     checks = InputChecks(
         health, time=for_source(spec.kind, getattr(args, "clock_tolerance_ms", None))

@@ -12,6 +12,7 @@ import asyncio
 import time
 from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
+from typing import Protocol, TypeVar
 
 from tracklens.app.readings import laser_reading, odometry_reading, pan_tilt_reading
 from tracklens.drivers.messages import CameraFrame, Odometry
@@ -21,6 +22,16 @@ from tracklens.pipelines.compat import StrEnum
 
 SimMessage = CameraFrame | Odometry | BallTruth
 YIELD_EVERY = 8  # let the event loop breathe (signals, other tasks) every few messages
+
+
+class Stamped(Protocol):
+    """A message with its sensor stamp: what replay() paces by."""
+
+    @property
+    def stamp_ns(self) -> int: ...
+
+
+M = TypeVar("M", bound=Stamped)
 
 
 class SourceKind(StrEnum):
@@ -74,7 +85,7 @@ def pinhole_from_sim(camera: SimCamera) -> PinholeCamera:
     )
 
 
-async def replay(messages: Iterable[SimMessage], *, realtime: bool = False) -> AsyncIterator:
+async def replay(messages: Iterable[M], *, realtime: bool = False) -> AsyncIterator[M]:
     """Hand a finite, timestamp-ordered stream to the loop; paced by stamps when realtime."""
     start_wall: float | None = None
     start_stamp = 0

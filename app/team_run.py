@@ -77,9 +77,10 @@ class TeamSummary:
     warnings: list[str] = field(default_factory=list)  # rejections and departures
 
     def bytes_per_s(self) -> float:
-        if self.first_stamp_ns is None or self.last_stamp_ns == self.first_stamp_ns:
+        first, last = self.first_stamp_ns, self.last_stamp_ns
+        if first is None or last is None or last == first:
             return 0.0
-        return self.bytes_sent / ((self.last_stamp_ns - self.first_stamp_ns) * 1e-9)
+        return self.bytes_sent / ((last - first) * 1e-9)
 
 
 @dataclass
