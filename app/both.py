@@ -15,13 +15,17 @@ import time
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from tracklens.app.rerun_sink import RerunSink
-from tracklens.app.runner import run
+from tracklens.app.rerun_sink import EVENTS_ENTITY, RerunSink
+from tracklens.app.runner import BallRun, RunSummary, run
 from tracklens.blueprints.archetypes import tabbed_blueprint
 from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import CameraFrame
+
+if TYPE_CHECKING:
+    from tracklens.app.follow_run import FollowRun, FollowSummary
+    from tracklens.app.session import BallSession, FollowSession
 
 BALL, FOLLOW = "ball", "follow"
 
@@ -43,8 +47,10 @@ class TaggedSink:
     def submit(self, frame: int, stamp_ns: int, item: Any) -> None:
         self.sink.submit(frame, stamp_ns, (self.tag, item))
 
-    def event(self, *args: Any, **kwargs: Any) -> None:
-        self.sink.event(*args, **kwargs)
+    def event(
+        self, frame: int, stamp_ns: int, text: str, level: str = "INFO", entity: str = EVENTS_ENTITY
+    ) -> None:
+        self.sink.event(frame, stamp_ns, text, level, entity)
 
     def __getattr__(self, name: str) -> Any:  # dropped counts and the like
         return getattr(self.sink, name)
@@ -60,8 +66,8 @@ def tagged_log_fn(logs: dict[str, Callable[[Any, Any], None]]) -> Callable[[Any,
 
 @dataclass
 class BothSummary:
-    ball: Any
-    follow: Any
+    ball: RunSummary
+    follow: FollowSummary
     wall_s: float = 0.0
     interrupted: str | None = None
 
@@ -69,8 +75,8 @@ class BothSummary:
 class BothRuns:
     """The two runs behind the one-run interface of `app.runner.run`."""
 
-    def __init__(self, ball_run: Any, follow_run: Any) -> None:
-        self.runs = {BALL: ball_run, FOLLOW: follow_run}
+    def __init__(self, ball_run: BallRun, follow_run: FollowRun) -> None:
+        self.runs: dict[str, BallRun | FollowRun] = {BALL: ball_run, FOLLOW: follow_run}
         self.summary = BothSummary(ball_run.summary, follow_run.summary)
 
     @property
@@ -149,11 +155,11 @@ def _scenarios(args: argparse.Namespace) -> tuple[str | None, str | None]:
 
 @dataclass
 class BothSession:
-    ball: Any  # app.session.BallSession, its outputs off
-    follow: Any  # app.session.FollowSession, its outputs off
+    ball: BallSession  # its outputs off
+    follow: FollowSession  # its outputs off
     runs: BothRuns
     sink: RerunSink | None
-    save: Any
+    save: Path | None
 
     @property
     def spec(self) -> str:

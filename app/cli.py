@@ -9,10 +9,14 @@ import math
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tracklens.app import __version__
 from tracklens.app.errors import UserError
 from tracklens.app.output_paths import check_outputs
+
+if TYPE_CHECKING:
+    from tracklens.app.runner import S, Session, SummaryLike
 
 DEFAULT_RRD = Path("tracklens.rrd")
 DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"  # where `rerun` listens by default
@@ -344,32 +348,39 @@ def run_command(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, warnings: list[str]) -> int:
     from tracklens.app import viewers
-    from tracklens.app.options import print_warnings
     from tracklens.app.session import prepare_ball_run, prepare_follow_run
     from tracklens.app.viewing import linger
 
+    summary: SummaryLike
     try:
         if args.team:
             from tracklens.app.team_session import prepare_team_run
 
-            session = prepare_team_run(args)
+            summary = _execute(prepare_team_run(args), warnings)
         elif args.pipeline == "follow":
-            session = prepare_follow_run(args)
+            summary = _execute(prepare_follow_run(args), warnings)
         elif args.pipeline == "both":
             from tracklens.app.both import prepare_both_run
 
-            session = prepare_both_run(args)
+            summary = _execute(prepare_both_run(args), warnings)
         else:
-            session = prepare_ball_run(args)
-        print_warnings(warnings)
-        print(f"tracklens: running {session.spec} (Ctrl-C stops it)", flush=True)
-        summary = asyncio.run(session.execute())
-        session.report(summary)
+            summary = _execute(prepare_ball_run(args), warnings)
         if not summary.interrupted:
             linger(args.serve or args.spawn)
     finally:
         viewers.stop_all()
     return 130 if summary.interrupted == "SIGINT" else 0
+
+
+def _execute(session: Session[S], warnings: list[str]) -> S:
+    """Run a prepared session to its end and print its report."""
+    from tracklens.app.options import print_warnings
+
+    print_warnings(warnings)
+    print(f"tracklens: running {session.spec} (Ctrl-C stops it)", flush=True)
+    summary = asyncio.run(session.execute())
+    session.report(summary)
+    return summary
 
 
 if __name__ == "__main__":

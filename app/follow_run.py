@@ -32,7 +32,7 @@ import numpy as np
 from tracklens.app.follow_csv import FollowTracksWriter, TruthRow
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
-from tracklens.app.rerun_sink import RerunSink
+from tracklens.app.rerun_sink import FrameSink
 from tracklens.blueprints.follow import EVENTS, CameraLayout, FollowTruthView, LaserView
 from tracklens.drivers.messages import (
     CameraFrame,
@@ -125,7 +125,7 @@ class FollowRun:
         to_laser: Callable[[LaserScan], Any] = _identity,
         to_odometry: Callable[[Odometry], Any] = _identity,
         truth_type: type | None = None,
-        sink: RerunSink | None = None,
+        sink: FrameSink | None = None,
         tracks: FollowTracksWriter | None = None,
         max_frames: int | None = None,
         layouts: tuple[CameraLayout, ...] = (),

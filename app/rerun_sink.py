@@ -18,7 +18,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import rerun as rr
@@ -100,6 +100,17 @@ def close_recording(rec: Recording | rr.RecordingStream, timeout_s: float = 10.0
         rr.unregister_shutdown()
         return False
     return complete
+
+
+class FrameSink(Protocol):
+    """Where a run hands its frames' items and its events: a RerunSink, or one run's view of
+    a shared one (app.both.TaggedSink)."""
+
+    def submit(self, frame: int, stamp_ns: int, item: Any) -> None: ...
+
+    def event(
+        self, frame: int, stamp_ns: int, text: str, level: str = ..., entity: str = ...
+    ) -> None: ...
 
 
 @dataclass(frozen=True)

@@ -18,13 +18,14 @@ import time
 from collections import Counter
 from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 from tracklens.app.colour_search import OffLoopSearch
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
 from tracklens.app.readings import odometry_reading
-from tracklens.app.rerun_sink import RerunSink
+from tracklens.app.rerun_sink import FrameSink
 from tracklens.app.signals import stop_on_signals
 from tracklens.app.tracks_csv import TracksWriter
 from tracklens.blueprints.ball import EVENTS, BallTruthView
@@ -74,7 +75,7 @@ class BallRun:
         self,
         pipeline: BallPipeline,
         source_name: str,
-        sink: RerunSink | None = None,
+        sink: FrameSink | None = None,
         tracks: TracksWriter | None = None,
         max_frames: int | None = None,
         commands=None,
@@ -274,7 +275,44 @@ def _ms(ns: int) -> str:
     return f"{ns / 1e6:.0f} ms"
 
 
-async def run(run: BallRun, messages: AsyncIterator) -> RunSummary:
+class SummaryLike(Protocol):
+    """What run() records on any run's summary."""
+
+    wall_s: float
+    interrupted: str | None
+
+
+S = TypeVar("S", bound=SummaryLike)
+S_co = TypeVar("S_co", bound=SummaryLike, covariant=True)
+
+
+class Run(Protocol[S_co]):
+    """What run() drives: a BallRun (or a team's), a FollowRun, or both's BothRuns."""
+
+    @property
+    def summary(self) -> S_co: ...
+
+    @property
+    def done(self) -> bool: ...
+
+    def handle(self, message: Any) -> None: ...
+
+    def finish(self) -> None: ...
+
+
+class Session(Protocol[S]):
+    """A prepared run, as the CLI drives it: app.session's ball and follow sessions, a team's,
+    or both's. `report` takes the summary `execute` returned."""
+
+    @property
+    def spec(self) -> object: ...
+
+    async def execute(self) -> S: ...
+
+    def report(self, summary: S) -> None: ...
+
+
+async def run(run: Run[S], messages: AsyncIterator[Any]) -> S:
     """Drive the run until the source ends, --frames is reached, or SIGINT/SIGTERM arrives."""
     start = time.perf_counter()
     with stop_on_signals() as stop:

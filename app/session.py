@@ -9,7 +9,7 @@ import sys
 from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tracklens.app import __version__
 from tracklens.app import health as h
@@ -39,6 +39,10 @@ from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, DEFAULT_SCENARI
 from tracklens.drivers.video import VideoFileSource, VideoOpenError
 from tracklens.pipelines.ball.background import BACKGROUND_COLOURS
 from tracklens.pipelines.ball.pipeline import BallPipeline
+
+if TYPE_CHECKING:
+    from tracklens.app.follow_csv import FollowTracksWriter
+    from tracklens.app.follow_run import FollowRun, FollowSummary
 
 APPLICATION_ID = "tracklens"
 
@@ -427,21 +431,21 @@ KNOWN_INTENSITY_HALF_WIDTH = 15.0
 class FollowSession:
     spec: SourceSpec
     messages: AsyncIterator
-    follow_run: Any
+    follow_run: FollowRun
     sink: RerunSink | None
-    tracks: Any
+    tracks: FollowTracksWriter | None
     save: Path | None
     live: Any = None
     checks: InputChecks = field(default_factory=lambda: InputChecks(Health()))
     sectors: Any = None  # blueprints.follow.SectorLayout: the laser as the views draw it
 
-    async def execute(self) -> Any:
+    async def execute(self) -> FollowSummary:
         try:
             return await run(self.follow_run, self.messages)
         finally:
             finish_outputs(self, self.follow_run.summary.frames)
 
-    def report(self, summary: Any) -> None:
+    def report(self, summary: FollowSummary) -> None:
         states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
         clearance = (
             f"; min clearance {summary.min_clearance_m:.2f} m, {summary.collisions} collisions"
