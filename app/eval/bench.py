@@ -18,7 +18,9 @@ import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import partial
 from pathlib import Path
+from typing import TypeVar
 
 import cv2
 import numpy as np
@@ -94,7 +96,10 @@ def scaled(rec: Recorded, camera: PinholeCamera, factor: float) -> tuple[Recorde
     return Recorded(messages, truths), cam
 
 
-def timed(fn: Callable[[], object]) -> tuple[float, object]:
+T = TypeVar("T")
+
+
+def timed(fn: Callable[[], T]) -> tuple[float, T]:
     t0 = cpu_clock()
     out = fn()
     return cpu_clock() - t0, out
@@ -141,11 +146,16 @@ def kalman_steps(n: int = 3000) -> list[float]:
     tracker.on_odometry(OdometryReading(0, 0.0, 0.0, 0.0))
     R = np.diag([1e-3, 1e-3])
     tracker.start(0, np.array([3.0, 0.5]), R)
+
+    def step(reading: OdometryReading, z: np.ndarray) -> None:
+        tracker.on_odometry(reading)
+        tracker.update(z, R)
+
     out = []
     for k in range(1, n + 1):
         reading = OdometryReading(k * 30_000_000, 0.01 * k, 0.0, 0.001 * k, 0.3, 0.0, 0.03)
         z = np.array([3.0 - 0.01 * k, 0.5])
-        out.append(timed(lambda r=reading, z=z: (tracker.on_odometry(r), tracker.update(z, R)))[0])
+        out.append(timed(partial(step, reading, z))[0])
     return out
 
 
@@ -162,16 +172,16 @@ def bench_resolution(rec: Recorded, camera: PinholeCamera, kalman: list[float]) 
         log.disconnect()
     radius = BallPipelineConfig().ball_radius_m
     literal, default = AcdConfig(mode="literal"), AcdConfig()
-    acd_lit = [timed(lambda im=im: detect_colour(im, literal)) for im in images]
-    acd_def = [timed(lambda im=im: detect_colour(im, default, camera, radius)) for im in images]
+    acd_lit = [timed(partial(detect_colour, im, literal)) for im in images]
+    acd_def = [timed(partial(detect_colour, im, default, camera, radius)) for im in images]
     hue = next(r.hue for r in results if r.hue is not None)
-    odm_full = [timed(lambda im=im: detect_ball(im, hue, OdmConfig())) for im in images]
+    odm_full = [timed(partial(detect_ball, im, hue, OdmConfig())) for im in images]
     predicted = [None] + [
         (r.odm.detection.u, r.odm.detection.v) if r.odm and r.odm.detection else None
         for r in results[:-1]
     ]
     odm_roi = [
-        timed(lambda im=im, p=p: detect_ball(im, hue, OdmConfig(), predicted_px=p))[0]
+        timed(partial(detect_ball, im, hue, OdmConfig(), predicted_px=p))[0]
         for im, p in zip(images, predicted, strict=True)
         if p is not None
     ]
@@ -180,12 +190,12 @@ def bench_resolution(rec: Recorded, camera: PinholeCamera, kalman: list[float]) 
         max_radius_px=round(80 * camera.width / 640),
         accumulator=30.0 * camera.width / 640,
     )
-    hough = [timed(lambda im=im: detect_circle(im, hough_cfg)) for im in images]
+    hough = [timed(partial(detect_circle, im, hough_cfg)) for im in images]
     t = rec.truths[0]
     r0 = max(2, round(t.radius_px * 0.7))  # the inscribed square: ball pixels only
     window = (max(0, round(t.u) - r0), max(0, round(t.v) - r0), 2 * r0, 2 * r0)
     camshift = CamShiftTracker(images[0], window, CamShiftConfig())
-    shift = [timed(lambda im=im: camshift.step(im)) for im in images]
+    shift = [timed(partial(camshift.step, im)) for im in images]
 
     def chosen(res) -> Point:
         return None if res.chosen is None else res.chosen.centre
@@ -226,10 +236,11 @@ def run_bench(frames: int = 300, scenario: str = "exp3", hue: int = 0) -> dict:
     rec = record(scenario, frames, hue)
     camera = pinhole_from_sim(BallSimulator(scenario).camera)
     kalman = kalman_steps()
-    out = {"scenario": scenario, "hue": hue, "frames": len(rec.truths), "resolutions": {}}
+    resolutions: dict[str, dict] = {}
+    out = {"scenario": scenario, "hue": hue, "frames": len(rec.truths), "resolutions": resolutions}
     for name, factor in RESOLUTIONS.items():
         rec_s, cam_s = scaled(rec, camera, factor)
-        out["resolutions"][name] = bench_resolution(rec_s, cam_s, kalman)
+        resolutions[name] = bench_resolution(rec_s, cam_s, kalman)
     return out
 
 

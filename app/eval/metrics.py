@@ -93,9 +93,9 @@ class Reacquisition:
 
 
 def reacquisitions(
-    t_s: Sequence[float],
-    visible: Sequence[float],
-    tracking: Sequence[bool],
+    t_s: Sequence[float] | np.ndarray,
+    visible: Sequence[float] | np.ndarray,
+    tracking: Sequence[bool] | np.ndarray,
     threshold: float = 0.5,
     min_frames: int = 3,
 ) -> list[Reacquisition]:
@@ -180,12 +180,12 @@ class FollowStats:
 
 
 def follow_stats(
-    clearance_m: Sequence[float],
-    collided: Sequence[bool],
-    visible: Sequence[float],
-    detected: Sequence[bool],
-    distance_m: Sequence[float],
-    following: Sequence[bool],
+    clearance_m: Sequence[float] | np.ndarray,
+    collided: Sequence[bool] | np.ndarray,
+    visible: Sequence[float] | np.ndarray,
+    detected: Sequence[bool] | np.ndarray,
+    distance_m: Sequence[float] | np.ndarray,
+    following: Sequence[bool] | np.ndarray,
     follow_distance_m: float,
 ) -> FollowStats:
     n = len(clearance_m)

@@ -147,9 +147,9 @@ def write_rrd(
         if name == "exp2":
             series |= {f"bearing_deg/{k}": v for k, v in bearing_series(run).items()}
         _log_series(rec, f"eval/{name}", run.t_s, series)
-    for name, run in follows.items():
-        series = {"distance_m": run.distance_m, "clearance_m": run.clearance_m}
-        _log_series(rec, f"eval/follow/{name}", run.t_s, series)
+    for name, follow in follows.items():
+        series = {"distance_m": follow.distance_m, "clearance_m": follow.clearance_m}
+        _log_series(rec, f"eval/follow/{name}", follow.t_s, series)
     rec.flush()
     rec.disconnect()
     return path

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict
+from typing import TypedDict
 
 import numpy as np
 from tracklens.app.eval import metrics
@@ -20,37 +21,47 @@ Tick = Callable[[str], None]
 ACD_MODES = {"default": AcdConfig(), "literal": AcdConfig(mode="literal")}
 
 
+class _AcdJudgement(TypedDict):
+    """One ACD mode on one still."""
+
+    interval: str | None
+    correct: bool
+    on_ball: bool
+
+
 def acd_section(suite: Suite, tick: Tick) -> dict:
     """ACD on simulator stills: is the interval it returns the ball's hue, and is its chosen blob
     on the ball, per hue x distance x light, for the default and the paper-literal mode."""
     camera = pinhole_from_sim(DEFAULT_CAMERA)
-    stills = []
+    stills: list[dict[str, object]] = []
+    judged: list[tuple[float, dict[str, _AcdJudgement]]] = []  # each still's light, its modes
     for hue in suite.acd_hues:
         for distance in suite.acd_distances_m:
             for light in suite.lights:
                 tick(f"ACD hue {hue} at {distance} m, light {light}")
                 frame = render_still(distance, 0.0, ball_hue=hue, light=light, seed=suite.seed)
-                row = {"hue": hue, "distance_m": distance, "light": light}
+                modes: dict[str, _AcdJudgement] = {}
                 for mode, config in ACD_MODES.items():
                     res = detect_colour(frame.image, config, camera, BALL_RADIUS_M)
                     iv = res.interval
                     on_ball = res.chosen is not None and math.hypot(
                         res.chosen.centre[0] - frame.truth.u, res.chosen.centre[1] - frame.truth.v
                     ) <= max(frame.truth.radius_px, 2.0)
-                    row[mode] = {
+                    modes[mode] = {
                         "interval": None if iv is None else str(iv),
                         "correct": iv is not None and iv.contains(hue),
                         "on_ball": bool(on_ball),
                     }
-                stills.append(row)
+                stills.append({"hue": hue, "distance_m": distance, "light": light, **modes})
+                judged.append((light, modes))
     summary = {}
     for mode in ACD_MODES:
         summary[mode] = {
-            "correct": sum(r[mode]["correct"] for r in stills),
-            "on_ball": sum(r[mode]["on_ball"] for r in stills),
+            "correct": sum(m[mode]["correct"] for _, m in judged),
+            "on_ball": sum(m[mode]["on_ball"] for _, m in judged),
             "stills": len(stills),
             "correct_by_light": {
-                str(light): sum(r[mode]["correct"] for r in stills if r["light"] == light)
+                str(light): sum(m[mode]["correct"] for lit, m in judged if lit == light)
                 for light in suite.lights
             },
         }
