@@ -15,7 +15,7 @@ install: $(STAMP)
 
 # mypy finds the tracklens package through a link, since this folder is the package itself
 MYPY_ROOT := $(VENV)/mypy
-TYPED := tracklens.pipelines tracklens.drivers tracklens.blueprints
+TYPED := tracklens.pipelines tracklens.drivers tracklens.blueprints tracklens.app
 
 $(MYPY_ROOT)/tracklens: $(STAMP)
 	mkdir -p $(MYPY_ROOT)
