@@ -32,7 +32,7 @@ import numpy as np
 from tracklens.app.follow_csv import FollowTracksWriter, TruthRow
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
-from tracklens.app.rerun_sink import RerunSink
+from tracklens.app.rerun_sink import FrameSink
 from tracklens.blueprints.follow import EVENTS, CameraLayout, FollowTruthView, LaserView
 from tracklens.drivers.messages import (
     CameraFrame,
@@ -63,7 +63,7 @@ class CommandPort(Protocol):
 class FollowPipelineLike(Protocol):
     def on_pan_tilt(self, reading: Any) -> None: ...
 
-    def on_laser(self, reading: Any) -> None: ...
+    def on_laser(self, reading: Any) -> object: ...  # its sectors are not used here
 
     def on_frames(
         self, stamp_ns: int, images: dict[str, np.ndarray | None]
@@ -125,7 +125,7 @@ class FollowRun:
         to_laser: Callable[[LaserScan], Any] = _identity,
         to_odometry: Callable[[Odometry], Any] = _identity,
         truth_type: type | None = None,
-        sink: RerunSink | None = None,
+        sink: FrameSink | None = None,
         tracks: FollowTracksWriter | None = None,
         max_frames: int | None = None,
         layouts: tuple[CameraLayout, ...] = (),
@@ -178,7 +178,8 @@ class FollowRun:
             self._on_truth(message)
             return
         if isinstance(stamp, int):
-            if self._frames and stamp > self._frames_stamp and not isinstance(message, CameraFrame):
+            held = self._frames_stamp if self._frames else None  # the held frames' stamp
+            if held is not None and stamp > held and not isinstance(message, CameraFrame):
                 self._step()  # the frame instant is over: step on what arrived
             self._now_ns = max(self._now_ns, stamp)
         if isinstance(message, CameraFrame):

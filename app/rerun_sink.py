@@ -18,7 +18,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import rerun as rr
@@ -76,7 +76,7 @@ def open_recording(
     if stdout or save is not None:
         rec.send_recording_name(recording_name)
         if values:
-            rec.send_property(PROPERTIES_NAME, rr.AnyValues(**values))
+            rec.send_property(PROPERTIES_NAME, rr.AnyValues(drop_untyped_nones=True, **values))
     intro = Introduction(
         application_id, recording_id, blueprint, recording_name, values, PROPERTIES_NAME
     )
@@ -100,6 +100,17 @@ def close_recording(rec: Recording | rr.RecordingStream, timeout_s: float = 10.0
         rr.unregister_shutdown()
         return False
     return complete
+
+
+class FrameSink(Protocol):
+    """Where a run hands its frames' items and its events: a RerunSink, or one run's view of
+    a shared one (app.both.TaggedSink)."""
+
+    def submit(self, frame: int, stamp_ns: int, item: Any) -> None: ...
+
+    def event(
+        self, frame: int, stamp_ns: int, text: str, level: str = ..., entity: str = ...
+    ) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -130,7 +141,7 @@ class RerunSink:
     def __init__(
         self,
         rec: Recording | rr.RecordingStream,
-        log_fn: Callable[[rr.RecordingStream, Any], None],
+        log_fn: Callable[[Recording | rr.RecordingStream, Any], None],
         maxsize: int = 64,
         *,
         lossless: bool = False,
