@@ -77,8 +77,10 @@ class Robot(threading.Thread):
 
 async def measure(frames: int, every: int, seed: int, folder: Path, rerun: bool) -> list:
     sim = BallSimulator("exp1", seed=seed)
-    pipeline = BallPipeline(
-        BallPipelineConfig(ball_radius_m=sim.ball_radius_m), pinhole_from_sim(sim.camera)
+    pipeline = BallPipeline(  # as a live run builds it: the colour search off the loop
+        BallPipelineConfig(ball_radius_m=sim.ball_radius_m),
+        pinhole_from_sim(sim.camera),
+        search_elsewhere=True,
     )
     sink = None
     if rerun:

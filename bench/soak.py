@@ -169,8 +169,10 @@ class Robot(threading.Thread):
 
 async def soak(minutes: float, period_s: float, seed: int, folder: Path) -> dict:
     sim = BallSimulator("exp1", seed=seed)
-    pipeline = BallPipeline(
-        BallPipelineConfig(ball_radius_m=sim.ball_radius_m), pinhole_from_sim(sim.camera)
+    pipeline = BallPipeline(  # as a live run builds it: the colour search off the loop
+        BallPipelineConfig(ball_radius_m=sim.ball_radius_m),
+        pinhole_from_sim(sim.camera),
+        search_elsewhere=True,
     )
     rec = open_recording(
         "tracklens-soak",
