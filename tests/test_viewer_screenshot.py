@@ -15,6 +15,7 @@ import time
 import cv2
 import numpy as np
 import pytest
+import rerun.blueprint as rrb
 from tracklens.blueprints import ball
 
 from tests.viewer_tools import headless_viewer
@@ -65,7 +66,14 @@ def green_fraction(image: np.ndarray) -> float:
 
 
 def ball_camera_name() -> str:
-    return ball.ball_view().contents[0].contents[0].name
+    """The name of the Ball tab's 2-D view of the camera (wherever the layout puts it)."""
+
+    def walk(node) -> list:
+        if isinstance(node, rrb.Spatial2DView):
+            return [node]
+        return [v for child in getattr(node, "contents", None) or [] for v in walk(child)]
+
+    return next(v.name for v in walk(ball.ball_view()) if v.origin == ball.paths.CAMERA)
 
 
 def decode(png: bytes) -> np.ndarray:
