@@ -1,8 +1,0 @@
-"""tracklens: the process (CLI, configuration, runtime, Rerun sink)."""
-
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("tracklens")
-except PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0.0.0+unknown"

@@ -1,1 +1,0 @@
-"""Baseline ball detectors for the benchmark: what the paper's pipeline is measured against."""
