@@ -111,11 +111,6 @@ class BallPipeline:
     def on_odometry(self, reading: OdometryReading) -> None:
         self.tracker.on_odometry(reading)
 
-    @property
-    def frame(self) -> int:
-        """The index of the last frame given to `on_frame` (-1 before the first)."""
-        return self._frame
-
     def on_frame(
         self, stamp_ns: int, image: np.ndarray, searched: SearchedColour | None = None
     ) -> BallFrameResult:
