@@ -15,11 +15,9 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import dataclasses
 import tempfile
 import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 from tracklens.app.checks import InputChecks, checked
@@ -32,23 +30,11 @@ from tracklens.app.sources import pinhole_from_sim
 from tracklens.app.time_sanity import TimeSanity
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints.video import FrameLogger
-from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame
+from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import BallSimulator
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 
-from bench.soak import rss_mib
-
-
-def laps(seed: int) -> Iterator:
-    """exp1's sensor messages, lap after lap, the stamps running on."""
-    sim = BallSimulator("exp1", seed=seed)
-    lap_ns = round(sim.info.duration_s * 1e9)
-    lap = 0
-    while True:
-        for message in sim.stream():
-            if isinstance(message, SENSOR_MESSAGES):
-                yield dataclasses.replace(message, stamp_ns=message.stamp_ns + lap * lap_ns)
-        lap += 1
+from bench.soak import laps, rss_mib
 
 
 class Robot(threading.Thread):

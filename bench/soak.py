@@ -28,6 +28,7 @@ import threading
 import time
 import traceback
 from collections import Counter
+from collections.abc import Iterator
 from pathlib import Path
 
 from tracklens.app.checks import InputChecks, checked
@@ -77,6 +78,18 @@ def rss_mib() -> float:
     return float("nan")
 
 
+def laps(seed: int) -> Iterator:
+    """exp1's sensor messages, lap after lap, the stamps running on."""
+    sim = BallSimulator("exp1", seed=seed)
+    lap_ns = round(sim.info.duration_s * 1e9)
+    lap = 0
+    while True:
+        for message in sim.stream():
+            if isinstance(message, SENSOR_MESSAGES):
+                yield dataclasses.replace(message, stamp_ns=message.stamp_ns + lap * lap_ns)
+        lap += 1
+
+
 class TimedPort:
     """The robot: times each stale-input stop against when that input was last pushed."""
 
@@ -117,16 +130,6 @@ class Robot(threading.Thread):
         self.error: str | None = None
         self._stopped = threading.Event()
 
-    def laps(self):
-        sim = BallSimulator("exp1", seed=self.seed)
-        lap_ns = round(sim.info.duration_s * 1e9)
-        lap = 0
-        while True:
-            for message in sim.stream():
-                if isinstance(message, SENSOR_MESSAGES):
-                    yield dataclasses.replace(message, stamp_ns=message.stamp_ns + lap * lap_ns)
-            lap += 1
-
     def run(self) -> None:
         try:
             self._publish()
@@ -139,7 +142,7 @@ class Robot(threading.Thread):
         t0 = time.monotonic()
         first: int | None = None
         pace_ns = 0  # the stamp the robot's pace follows: a hostile one far ahead does not move it
-        for message in self.faults.stream(self.laps()):
+        for message in self.faults.stream(laps(self.seed)):
             first = message.stamp_ns if first is None else first
             if message.stamp_ns - max(pace_ns, first) < 1_000_000_000:
                 pace_ns = message.stamp_ns
