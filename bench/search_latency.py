@@ -34,6 +34,7 @@ from tracklens.app.sources import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallSimulator
 from tracklens.drivers.video import VideoFileSource
+from tracklens.pipelines.ball.acd import AcdResult
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 
@@ -49,8 +50,11 @@ class TimedPort:
         self.sent.append((time.time_ns(), command.stamp_ns))
 
 
-def source_frames(args: argparse.Namespace) -> tuple[list[np.ndarray], PinholeCamera, float]:
-    """The frames to replay, the camera and the ball radius."""
+def source_frames(
+    args: argparse.Namespace,
+) -> tuple[list[np.ndarray], PinholeCamera, BallPipelineConfig]:
+    """The frames to replay, the camera and the pipeline's config (ACD every `--acd-period`)."""
+    period = {"acd_period_frames": args.acd_period}
     if args.images is not None:
         paths = sorted(glob.glob(args.images, recursive=True))[:IMAGES_MAX]
         if not paths:
@@ -58,24 +62,33 @@ def source_frames(args: argparse.Namespace) -> tuple[list[np.ndarray], PinholeCa
         images = [cv2.imread(p) for p in paths]
         h, w = images[0].shape[:2]
         images = [im for im in images if im is not None and im.shape[:2] == (h, w)]
-        return images, PinholeCamera(w, h, 400.0, 400.0, w / 2, h / 2, 0.8, 20.0), 0.11
+        camera = PinholeCamera(w, h, 400.0, 400.0, w / 2, h / 2, 0.8, 20.0)
+        return images, camera, BallPipelineConfig(ball_radius_m=0.11, **period)
     if args.video is None:
         sim = BallSimulator("exp1")
         images = [m.image for m in sim.stream(duration_s=10.0) if isinstance(m, CameraFrame)]
-        return images, pinhole_from_sim(sim.camera), sim.ball_radius_m
+        config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m, **period)
+        return images, pinhole_from_sim(sim.camera), config
     world = load_world(args.camera_config)
     images = [f.image for f in VideoFileSource(args.video).frames() if isinstance(f, CameraFrame)]
-    return images, world.camera, world.ball_radius_m
+    config = dataclasses.replace(load_pipeline_config(None, world), **period)
+    return images, world.camera, config
 
 
 def measure(args: argparse.Namespace, elsewhere: bool) -> dict[str, float]:
-    images, camera, radius = source_frames(args)
-    config = BallPipelineConfig(ball_radius_m=radius, acd_period_frames=args.acd_period)
-    if args.camera_config is not None:
-        config = load_pipeline_config(None, load_world(args.camera_config))
-        config = dataclasses.replace(config, acd_period_frames=args.acd_period)
+    images, camera, config = source_frames(args)
+    pipeline = BallPipeline(config, camera, search_elsewhere=elsewhere)
+    search, search_s = pipeline.colour_search, []
+
+    def timed_search(image: np.ndarray) -> AcdResult:  # inline or on the worker: each one timed
+        t0 = time.perf_counter()
+        acd = search(image)
+        search_s.append(time.perf_counter() - t0)
+        return acd
+
+    pipeline.colour_search = timed_search  # type: ignore[method-assign]
     port = TimedPort()
-    run = BallRun(BallPipeline(config, camera, search_elsewhere=elsewhere), "bench", commands=port)
+    run = BallRun(pipeline, "bench", commands=port)
     arrived: set[int] = set()  # the frames' stamps: their arrival time (wall clock ns)
     dropped = 0
 
@@ -106,7 +119,7 @@ def measure(args: argparse.Namespace, elsewhere: bool) -> dict[str, float]:
 
     asyncio.run(main())
     latency_ms = np.array([(t - s) / 1e6 for t, s in port.sent if s in arrived])
-    search_ms = np.array(run.summary.search_s) * 1e3
+    search_ms = np.array(search_s) * 1e3
     return {
         "frames pushed": len(arrived),
         "commands": len(latency_ms),
@@ -114,7 +127,7 @@ def measure(args: argparse.Namespace, elsewhere: bool) -> dict[str, float]:
         "p50": float(np.percentile(latency_ms, 50)),
         "p99": float(np.percentile(latency_ms, 99)),
         "max": float(latency_ms.max()),
-        "searches": len(search_ms) if elsewhere else run.summary.frames // args.acd_period + 1,
+        "searches": len(search_ms),
         "search median": float(np.median(search_ms)) if len(search_ms) else float("nan"),
     }
 
