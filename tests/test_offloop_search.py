@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import threading
 import time
 
@@ -13,7 +14,7 @@ from tracklens.app.colour_search import OffLoopSearch
 from tracklens.app.live import LiveInbox
 from tracklens.app.runner import BallRun
 from tracklens.app.sources import pinhole_from_sim
-from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
+from tracklens.drivers.messages import CameraFrame, VelocityCommand
 from tracklens.drivers.sim import BallSimulator
 from tracklens.pipelines.ball.acd import AcdResult
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, SearchedColour
@@ -100,11 +101,7 @@ def test_while_a_slow_search_runs_every_frame_is_commanded_at_once_and_then_a_tr
             t0, first = time.monotonic(), messages[0].stamp_ns
             for message in messages:
                 time.sleep(max(t0 + (message.stamp_ns - first) / 1e9 - time.monotonic(), 0.0))
-                stamp = time.time_ns()
-                if isinstance(message, CameraFrame):
-                    inbox.push(CameraFrame(stamp, message.camera_id, message.image))
-                elif isinstance(message, Odometry):
-                    inbox.push(Odometry(stamp, *[getattr(message, f) for f in ODOMETRY]))
+                inbox.push(dataclasses.replace(message, stamp_ns=time.time_ns()))
             inbox.close()
 
         thread = threading.Thread(target=robot)
@@ -121,6 +118,3 @@ def test_while_a_slow_search_runs_every_frame_is_commanded_at_once_and_then_a_tr
     assert max(lag_ms) < SLOW_SEARCH_S * 1e3 / 2, max(lag_ms)  # none waited on the search
     assert run.search is not None and run.search.searches >= 1
     assert any(c.reason == "facing the ball" for _, c in port.sent)  # its colour was adopted
-
-
-ODOMETRY = ("x", "y", "theta", "vx", "vy", "omega")
