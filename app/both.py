@@ -25,7 +25,8 @@ from tracklens.drivers.messages import CameraFrame
 
 if TYPE_CHECKING:
     from tracklens.app.follow_run import FollowRun, FollowSummary
-    from tracklens.app.session import BallSession, FollowSession
+    from tracklens.app.follow_session import FollowSession
+    from tracklens.app.session import BallSession
 
 BALL, FOLLOW = "ball", "follow"
 
@@ -194,13 +195,8 @@ class BothSession:
 
 def prepare_both_run(args: argparse.Namespace) -> BothSession:
     from tracklens.app.follow_run import make_log_fn
-    from tracklens.app.session import (
-        ball_log_fn,
-        is_live,
-        open_run_recording,
-        prepare_ball_run,
-        prepare_follow_run,
-    )
+    from tracklens.app.follow_session import prepare_follow_run
+    from tracklens.app.session import ball_log_fn, is_live, open_run_recording, prepare_ball_run
     from tracklens.blueprints import ball as ball_blueprint
     from tracklens.blueprints import follow as follow_blueprint
 

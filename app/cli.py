@@ -354,7 +354,8 @@ def run_command(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, warnings: list[str]) -> int:
     from tracklens.app import viewers
-    from tracklens.app.session import prepare_ball_run, prepare_follow_run
+    from tracklens.app.follow_session import prepare_follow_run
+    from tracklens.app.session import prepare_ball_run
     from tracklens.app.viewing import linger
 
     summary: SummaryLike

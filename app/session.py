@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import sys
 from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from tracklens.app import __version__
 from tracklens.app import health as h
@@ -18,7 +17,6 @@ from tracklens.app.config import (
     ConfigError,
     RosConfig,
     WorldConfig,
-    load_follow_config,
     load_pipeline_config,
     load_ros_config,
     load_world,
@@ -39,10 +37,6 @@ from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, DEFAULT_SCENARI
 from tracklens.drivers.video import VideoFileSource, VideoOpenError
 from tracklens.pipelines.ball.background import BACKGROUND_COLOURS
 from tracklens.pipelines.ball.pipeline import BallPipeline
-
-if TYPE_CHECKING:
-    from tracklens.app.follow_csv import FollowTracksWriter
-    from tracklens.app.follow_run import FollowRun, FollowSummary
 
 APPLICATION_ID = "tracklens"
 
@@ -88,10 +82,10 @@ class BallSession:
                 f"tracklens: {summary.commands} velocity commands sent ({summary.turning} turning,"
                 f" {summary.stops} stops)"
             )
-        _report_outputs(summary, self.live, self.sink, self.tracks, self.save, self.checks.health)
+        report_outputs(summary, self.live, self.sink, self.tracks, self.save, self.checks.health)
 
 
-def _report_outputs(
+def report_outputs(
     summary: Any, live: Any, sink: Any, tracks: Any, save: Path | None, health: Health
 ) -> None:
     """The end of every run's report: what a live source heard, what was dropped, what was
@@ -204,12 +198,12 @@ def _world_for(
     return load_world(Path(__file__).with_name("default_camera.toml"))
 
 
-def _image_limits(sizes: dict[str, tuple[int, int]]) -> dict[str, ImageLimits]:
+def image_limits(sizes: dict[str, tuple[int, int]]) -> dict[str, ImageLimits]:
     """Per camera id, the largest image decoded: its configured (width, height) with a margin."""
     return {camera_id: ImageLimits.for_camera(w, h) for camera_id, (w, h) in sizes.items()}
 
 
-def _ros_streams(
+def ros_streams(
     args: argparse.Namespace,
     spec: SourceSpec,
     health: Health,
@@ -312,13 +306,13 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
             )
         config = load_pipeline_config(args.config, world)
         if sim is None and stream is None:  # a robot, a recording or devices: opened last
-            limits = _image_limits({"ball": (world.camera.width, world.camera.height)})
-            messages, live, commands = _ros_streams(args, spec, health, limits)
+            limits = image_limits({"ball": (world.camera.width, world.camera.height)})
+            messages, live, commands = ros_streams(args, spec, health, limits)
             if team is not None:
                 messages = team.messages(live, messages)
         world = _robot_world(args, spec, world, live, health)
         if limits is not None:  # the robot's own camera, once it is known
-            limits.update(_image_limits({"ball": (world.camera.width, world.camera.height)}))
+            limits.update(image_limits({"ball": (world.camera.width, world.camera.height)}))
     except (ConfigError, VideoOpenError, ValueError) as e:
         raise UserError(str(e)) from None
 
@@ -418,176 +412,3 @@ def ball_log_fn(frames: FrameLogger) -> Any:
         )
 
     return log
-
-
-# --------------------------------------------------------------------------------------------
-# The follower (paper 2): closed loop in the indoor simulator
-
-KNOWN_HUE_HALF_WIDTH_DEG = 15.0  # the paper's example: a T-shirt's hue 310-340, intensity 125-145
-KNOWN_INTENSITY_HALF_WIDTH = 15.0
-
-
-@dataclass
-class FollowSession:
-    spec: SourceSpec
-    messages: AsyncIterator
-    follow_run: FollowRun
-    sink: RerunSink | None
-    tracks: FollowTracksWriter | None
-    save: Path | None
-    live: Any = None
-    checks: InputChecks = field(default_factory=lambda: InputChecks(Health()))
-    sectors: Any = None  # blueprints.follow.SectorLayout: the laser as the views draw it
-
-    async def execute(self) -> FollowSummary:
-        try:
-            return await run(self.follow_run, self.messages)
-        finally:
-            finish_outputs(self, self.follow_run.summary.frames)
-
-    def report(self, summary: FollowSummary) -> None:
-        states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
-        clearance = (
-            f"; min clearance {summary.min_clearance_m:.2f} m, {summary.collisions} collisions"
-            if math.isfinite(summary.min_clearance_m)
-            else ""
-        )
-        print(
-            f"tracklens: {summary.frames} frames from {self.spec} in {summary.wall_s:.1f} s "
-            f"(pipeline {summary.ms_per_frame():.2f} ms/frame); target seen in "
-            f"{summary.detections}; {states or 'no frames'}; {summary.stops} stops"
-            f" ({summary.stale_stops} for stale inputs){clearance}"
-        )
-        _report_outputs(summary, self.live, self.sink, self.tracks, self.save, self.checks.health)
-
-
-def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]:
-    """A predetermined colour's hue and intensity ranges about its rendered H and I."""
-    h, i = KNOWN_HUE_HALF_WIDTH_DEG, KNOWN_INTENSITY_HALF_WIDTH
-    hue = ((hue_deg - h) % 360.0, (hue_deg + h) % 360.0)
-    return hue, (max(intensity - i, 0.0), min(intensity + i, 255.0))
-
-
-def follow_defaults(info: Any) -> dict[str, Any]:
-    """The FollowConfig values a run takes from the app and the scenario (its ScenarioInfo):
-    the stale limits, and the target's colour where the scenario makes it known."""
-    from tracklens.app.health import STALE_NS
-
-    timeout_s = STALE_NS / 1e9
-    defaults: dict[str, Any] = {"laser_timeout_s": timeout_s, "camera_timeout_s": timeout_s}
-    if info.known_colour:
-        hue, intensity = known_colour_ranges(info.target.hue_deg, info.target.intensity)
-        defaults |= {"known_hue_deg": hue, "known_intensity": intensity}
-    return defaults
-
-
-def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
-    from tracklens.app.follow_csv import FollowTracksWriter
-    from tracklens.app.follow_run import FollowRun, make_log_fn
-    from tracklens.app.sources import (
-        follow_cameras_from_sim,
-        follow_layouts_from_sim,
-        follow_readers,
-    )
-    from tracklens.blueprints import follow as follow_blueprint
-    from tracklens.pipelines.follow.pipeline import FollowPipeline
-
-    try:
-        from tracklens.drivers.sim.indoor import (
-            DEFAULT_FOLLOW_SCENARIO,
-            FOLLOW_SCENARIOS,
-            FollowSimulator,
-            FollowTruth,
-        )
-    except ImportError as e:
-        raise UserError(f"the indoor simulator is not available: {e}") from None
-    try:
-        spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_FOLLOW_SCENARIO)
-    except ValueError as e:
-        raise UserError(str(e)) from None
-    if spec.kind in (SourceKind.VIDEO, SourceKind.DEVICES):
-        raise UserError("--pipeline follow needs two pan/tilt cameras: sim, zenoh or mcap:PATH")
-    scenario = (
-        spec.target if spec.kind == SourceKind.SIM else args.scenario or DEFAULT_FOLLOW_SCENARIO
-    )
-    if scenario not in FOLLOW_SCENARIOS:
-        known = ", ".join(FOLLOW_SCENARIOS)
-        raise UserError(f"unknown follow scenario '{scenario}' (known: {known})")
-    if args.camera_config is not None:
-        raise UserError("--camera-config is for the ball pipeline")
-    # a robot's pan/tilt cameras and laser are the simulator's (the geometry of paper 2's robot);
-    # the scenario names the target's colour when it is known
-    sim = FollowSimulator(scenario, seed=args.seed)
-    info = sim.info
-    defaults = follow_defaults(info)
-    health = Health()
-    try:
-        config = load_follow_config(args.config, defaults)
-        messages = live = None
-        commands: Any = sim
-        if spec.kind != SourceKind.SIM:
-            limits = _image_limits({c.camera_id: (c.width, c.height) for c in sim.cameras})
-            messages, live, commands = _ros_streams(args, spec, health, limits, "follow")
-    except ConfigError as e:
-        raise UserError(str(e)) from None
-    pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
-    layouts = follow_layouts_from_sim(sim.cameras)
-
-    sectors = follow_blueprint.SectorLayout(safety_m=config.laser.safety_m, height_m=sim.laser.z_m)
-    sink = None
-    save = None if args.no_rerun else args.save
-    recording = open_run_recording(
-        args,
-        spec,
-        follow_blueprint.blueprint(),
-        {
-            "known_colour": str(info.known_colour),
-            "target_hue_deg": f"{info.target.hue_deg:.0f}",
-            "target_intensity": f"{info.target.intensity:.0f}",
-        },
-    )
-    if recording is not None:
-        frames = FrameLogger(args.video)
-        follow_blueprint.log_static(recording, sectors, frames, layouts)
-        sink = RerunSink(recording, make_log_fn(layouts, frames), lossless=not is_live(args, spec))
-    tracks = None
-    if args.tracks_out:
-        tracks = FollowTracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))
-    to_pan_tilt, to_laser, to_odometry = follow_readers()
-    follow_run = FollowRun(
-        pipeline,
-        commands if commands is not None else _NoCommands(),
-        to_pan_tilt=to_pan_tilt,
-        to_laser=to_laser,
-        to_odometry=to_odometry,
-        truth_type=FollowTruth,
-        sink=sink,
-        tracks=tracks,
-        max_frames=args.frames,
-        layouts=layouts,
-        laser_x_m=sim.laser.x_m,
-        health=health,
-    )
-    if messages is None:
-        messages = replay(sim.stream(), realtime=args.realtime)
-    checks = InputChecks(
-        health,
-        frame_sizes={c.camera_id: (c.width, c.height) for c in layouts},
-        time=for_source(spec.kind, getattr(args, "clock_tolerance_ms", None)),
-    )
-    if save is not None and save.suffix != ".rrd":
-        print(f"tracklens: warning: {save} does not end in .rrd", file=sys.stderr)
-    session = FollowSession(
-        spec, checked(messages, checks), follow_run, sink, tracks, save, live, checks, sectors
-    )
-    return session
-
-
-class _NoCommands:
-    """A recording is not a robot: its replay computes the commands and sends them nowhere."""
-
-    def command_velocity(self, command: Any) -> None:
-        pass
-
-    def command_pan_tilt(self, command: Any) -> None:
-        pass

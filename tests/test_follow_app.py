@@ -257,7 +257,7 @@ def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[st
     """Run a scenario to its end in process (no Rerun); `blind_from`: from that frame on both
     cameras see a flat grey image (the target is gone for the follower, not for the truth)."""
     from tracklens.app.follow_run import FollowRun
-    from tracklens.app.session import follow_defaults
+    from tracklens.app.follow_session import follow_defaults
     from tracklens.app.sources import follow_cameras_from_sim, follow_readers
     from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 

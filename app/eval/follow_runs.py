@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from tracklens.app.follow_csv import TruthRow
 from tracklens.app.follow_run import FollowRun
-from tracklens.app.session import follow_defaults
+from tracklens.app.follow_session import follow_defaults
 from tracklens.app.sources import follow_cameras_from_sim, follow_readers
 from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 from tracklens.pipelines.follow.result import FollowState, FollowStepResult
