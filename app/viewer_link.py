@@ -89,6 +89,7 @@ class ViewerLink:
         maxsize: int = 8,
         flush_timeout_s: float = 1.0,
         retry_s: float = 2.0,
+        silent_s: float = 8.0,
     ) -> None:
         if maxsize < 1:
             raise ValueError("maxsize must be at least 1")
@@ -98,11 +99,14 @@ class ViewerLink:
         self._maxsize = maxsize
         self._flush_timeout_s = flush_timeout_s
         self._retry_s = retry_s
+        self._silent_s = silent_s
         self._statics: dict[tuple, Call] = {}
         self._queue: deque[list[Call]] = deque()
         self._cond = threading.Condition()
         self._closing = False
         self._changes: list[tuple[str, str]] = []
+        self._told_dropping = False  # a drop was told; reset when the link is back
+        self._silent_since: float | None = None  # first drop nobody has told yet
         self.dropped = 0
         self.sent = 0
         self.pauses = 0
@@ -128,6 +132,7 @@ class ViewerLink:
             if len(self._queue) >= self._maxsize:
                 self._queue.popleft()
                 self.dropped += 1
+                self._tell_if_silent()
             self._queue.append(calls)
             self._cond.notify()
 
@@ -153,6 +158,28 @@ class ViewerLink:
         with self._cond:
             self._changes.append((level, text))
         log.log(logging.WARNING if level == "WARN" else logging.INFO, text)
+
+    def _tell_dropping(self, text: str) -> None:
+        """A pause is told once; the caller holds `_cond`."""
+        self._told_dropping = True
+        self._silent_since = None
+        self._changes.append(("WARN", text))
+        log.warning(text)
+
+    def _tell_if_silent(self) -> None:
+        """The link's thread tells a pause once a flush or connection times out; but a thread
+        stuck inside rerun (a handshake that stalls without end) tells nothing. Drops that go
+        untold for `silent_s` are told from the logging side. The caller holds `_cond`."""
+        if self._told_dropping:
+            return
+        now = time.monotonic()
+        if self._silent_since is None:
+            self._silent_since = now
+        elif now - self._silent_since > self._silent_s:
+            self._tell_dropping(
+                f"viewer {self.url} does not answer (its link sent nothing for "
+                f"{self._silent_s:g} s): dropping log items until it does"
+            )
 
     def _new_stream(self) -> rr.RecordingStream:
         return rr.RecordingStream(
@@ -216,6 +243,8 @@ class ViewerLink:
                     call.apply(rec)
                 if self._flush(rec):
                     self.sent += 1
+                    with self._cond:
+                        self._silent_since = None
                 else:
                     self._pause(
                         f"viewer {self.url} is not keeping up (flush took over "
@@ -227,6 +256,9 @@ class ViewerLink:
                 break
             if self._probe(rec):
                 self.connected = True
+                with self._cond:
+                    self._told_dropping = False
+                    self._silent_since = None
                 self._say(
                     "INFO",
                     f"viewer {self.url} is back: logging resumed "
@@ -254,7 +286,9 @@ class ViewerLink:
     def _pause(self, text: str) -> None:
         self.connected = False
         self.pauses += 1
-        self._say("WARN", text)
+        with self._cond:
+            if not self._told_dropping:
+                self._tell_dropping(text)
 
 
 class Recording:
