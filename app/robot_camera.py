@@ -7,6 +7,7 @@ summary notes where each value came from."""
 from __future__ import annotations
 
 import dataclasses
+import sys
 import threading
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -32,6 +33,7 @@ from tracklens.drivers.ros2.topics import RawMessage, TopicNames
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 LIVE_TIMEOUT_S = 2.0  # how long a live run waits for camera_info (and /tf_static) at its start
+QUIET_WAIT_S = 0.25  # a wait longer than this is said on stderr
 
 
 @dataclass
@@ -144,7 +146,16 @@ def live_geometry(live: Any, topics: TopicNames, timeout_s: float = LIVE_TIMEOUT
     live.start()
     live.link.subscribe([(topics.camera_info, CAMERA_INFO)], on_raw)
     live.link.subscribe([(topics.tf_static, TF_MESSAGE)], on_raw, transient_local=True)
-    got.wait(timeout_s)
+    if timeout_s <= QUIET_WAIT_S:
+        got.wait(timeout_s)
+    elif not got.wait(QUIET_WAIT_S):
+        print(
+            f"tracklens: waiting up to {timeout_s:g} s for the camera's geometry"
+            f" (/{topics.camera_info}, /{topics.tf_static})…",
+            file=sys.stderr,
+            flush=True,
+        )
+        got.wait(timeout_s - QUIET_WAIT_S)
     with lock:
         done[0] = True
     if geometry.calibration is None:
