@@ -214,7 +214,10 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
         pipeline = ball.ball_run.pipeline
         ball_blueprint.log_static(recording, pipeline.camera, frames, pipeline.config.ball_radius_m)
         follow_blueprint.log_static(recording, follow.sectors, frames, follow_run.layouts)
-        logs = {BALL: ball_log_fn(frames), FOLLOW: make_log_fn(follow_run.layouts, frames)}
+        logs = {
+            BALL: ball_log_fn(frames),
+            FOLLOW: make_log_fn(follow_run.layouts, follow.sectors, frames),
+        }
         live = is_live(args, ball.spec) or is_live(args, follow.spec)
         sink = RerunSink(recording, tagged_log_fn(logs), lossless=not live)
         ball.ball_run.sink = TaggedSink(sink, BALL)

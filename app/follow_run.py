@@ -33,7 +33,13 @@ from tracklens.app.follow_csv import FollowTracksWriter, TruthRow
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.live import LinkEvent
 from tracklens.app.rerun_sink import FrameSink
-from tracklens.blueprints.follow import EVENTS, CameraLayout, FollowTruthView, LaserView
+from tracklens.blueprints.follow import (
+    EVENTS,
+    CameraLayout,
+    FollowTruthView,
+    LaserView,
+    SectorLayout,
+)
 from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
@@ -420,15 +426,24 @@ class FollowRun:
 
 
 def make_log_fn(
-    layouts: tuple[CameraLayout, ...], frames: Any = None
+    layouts: tuple[CameraLayout, ...], sectors: SectorLayout, frames: Any = None
 ) -> Callable[[Any, Any], None]:
-    """The sink's log function for FollowRun's items (`frames`: a blueprints.video.FrameLogger)."""
+    """The sink's log function for FollowRun's items, drawing the laser's sectors as the run's
+    config splits them (`frames`: a blueprints.video.FrameLogger)."""
     from tracklens.blueprints import follow as follow_blueprint
 
     def log(rec: Any, item: Any) -> None:
         result, images, laser, truth, events = item
         follow_blueprint.log_frame(
-            rec, result, images, laser, truth, cameras=layouts, extra_events=events, frames=frames
+            rec,
+            result,
+            images,
+            laser,
+            truth,
+            cameras=layouts,
+            sectors=sectors,
+            extra_events=events,
+            frames=frames,
         )
 
     return log

@@ -30,6 +30,7 @@ from tracklens.app.session import (
 )
 from tracklens.app.sources import SourceKind, SourceSpec, replay
 from tracklens.app.time_sanity import for_source
+from tracklens.blueprints.follow import DEFAULT_SECTORS, SectorLayout
 from tracklens.blueprints.video import FrameLogger
 
 KNOWN_HUE_HALF_WIDTH_DEG = 15.0  # the paper's example: a T-shirt's hue 310-340, intensity 125-145
@@ -46,7 +47,7 @@ class FollowSession:
     save: Path | None
     live: Any = None
     checks: InputChecks = field(default_factory=lambda: InputChecks(Health()))
-    sectors: Any = None  # blueprints.follow.SectorLayout: the laser as the views draw it
+    sectors: SectorLayout = DEFAULT_SECTORS  # the laser as the views draw it
 
     async def execute(self) -> FollowSummary:
         try:
@@ -142,7 +143,10 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
     layouts = follow_layouts_from_sim(sim.cameras)
 
-    sectors = follow_blueprint.SectorLayout(safety_m=config.laser.safety_m, height_m=sim.laser.z_m)
+    laser = config.laser
+    sectors = follow_blueprint.SectorLayout(
+        laser.front_deg, laser.left_deg, laser.right_deg, laser.safety_m, height_m=sim.laser.z_m
+    )
     sink = None
     save = None if args.no_rerun else args.save
     recording = open_run_recording(
@@ -158,7 +162,9 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     if recording is not None:
         frames = FrameLogger(args.video)
         follow_blueprint.log_static(recording, sectors, frames, layouts)
-        sink = RerunSink(recording, make_log_fn(layouts, frames), lossless=not is_live(args, spec))
+        sink = RerunSink(
+            recording, make_log_fn(layouts, sectors, frames), lossless=not is_live(args, spec)
+        )
     tracks = None
     if args.tracks_out:
         tracks = FollowTracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))

@@ -139,14 +139,25 @@ def _indoor():
     pytest.importorskip("tracklens.pipelines.follow.pipeline")
 
 
+# the sectors and the safety distance as a user configures them, not the defaults
+LASER_CONFIG = """
+[follow.laser]
+safety_m = 0.55
+front_deg = [-20.0, 20.0]
+left_deg = [20.0, 100.0]
+right_deg = [-100.0, -20.0]
+"""
+
+
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory) -> Path:
     _indoor()
     out = tmp_path_factory.mktemp("follow")
+    (out / "follow.toml").write_text(LASER_CONFIG)
     result = subprocess.run(
         [
             sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow",
-            "--scenario", "known_colour", "--frames", "150",
+            "--scenario", "known_colour", "--frames", "150", "--config", "follow.toml",
             "--tracks-out", "f.csv", "--save", "f.rrd",
         ],
         cwd=out, capture_output=True, text=True, timeout=600,
@@ -195,6 +206,13 @@ def test_cli_rrd_has_images_regions_grid_laser_and_command(cli_run):
     assert rec.frames_with(follow.TD_LASER, "Points2D:positions") == frames
     assert rec.frames_with(follow.TD_COMMAND, "Arrows2D:vectors") == frames
     assert rec.frames_with(follow.TD_SECTORS, "LineStrips2D:strips") == frames
+    # each frame's wedges span the configured sectors, and say the configured distance
+    front = np.asarray(rec.value_at(follow.TD_SECTORS, "LineStrips2D:strips", 10)[0])
+    half_angle = np.degrees(np.arctan2(np.abs(front[1:-1, 0]), np.abs(front[1:-1, 1]))).max()
+    assert half_angle == pytest.approx(20.0, abs=0.5)
+    labels = [rec.value_at(follow.TD_SECTORS, "LineStrips2D:labels", f) for f in frames]
+    states = {label.split("(")[1] for each in labels if each for label in each}
+    assert states <= {"clear)", "within 55 cm)"}, states
     assert len(rec.frames_with(follow.TD_TARGET, "Points2D:positions")) > 100
     assert rec.frames_with(follow.TD_TRUTH, "Points2D:positions") == frames
     texts = [t[0] for t in rec.values(follow.EVENTS, "TextLog:text") if t]

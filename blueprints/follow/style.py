@@ -81,8 +81,7 @@ def sector_wedge(lo_deg: float, hi_deg: float, radius: float, n: int = 16) -> np
 
 
 def sector_bounds(layout: SectorLayout) -> dict[str, tuple[float, float]]:
-    f, s = layout.front_half_deg, layout.side_max_deg
-    return {"front": (-f, f), "left": (f, s), "right": (-s, -f)}
+    return {"front": layout.front_deg, "left": layout.left_deg, "right": layout.right_deg}
 
 
 def command_vector(linear: float, angular: float, horizon_s: float = 1.0) -> np.ndarray:

@@ -24,11 +24,12 @@ class CameraLayout:
 
 @dataclass(frozen=True)
 class SectorLayout:
-    """The laser's three sectors (angles from the robot's x axis, left positive) and the safety
-    distance, as the pipeline splits them."""
+    """The laser's three sectors (angles from the robot's x axis, left positive, degrees) and the
+    safety distance, as the pipeline splits them (`pipelines.follow.laser.LaserConfig`)."""
 
-    front_half_deg: float = 30.0  # front: |angle| <= this
-    side_max_deg: float = 90.0  # left: front_half..side_max, right: the mirror
+    front_deg: tuple[float, float] = (-30.0, 30.0)
+    left_deg: tuple[float, float] = (30.0, 90.0)
+    right_deg: tuple[float, float] = (-90.0, -30.0)
     safety_m: float = 0.40
     height_m: float = 0.30  # the scan plane's height above the ground
 
