@@ -18,7 +18,7 @@ from tracklens.pipelines.ball.acd.ballness import (
     blob_confidence,
     default_scorer,
 )
-from tracklens.pipelines.ball.acd.patches import candidate_patch, relative_size
+from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS, candidate_patch, relative_size
 
 
 def _disk_image() -> np.ndarray:
@@ -27,24 +27,23 @@ def _disk_image() -> np.ndarray:
     return img
 
 
-def test_a_patch_is_centred_on_the_circle_with_the_blob_as_its_mask() -> None:
-    contour = cv2.ellipse2Poly((80, 60), (20, 20), 0, 0, 360, 5).reshape(-1, 2)
-    patch = candidate_patch(_disk_image(), (80.0, 60.0), 20.5, contour, 20, 1.6)
-    assert patch.shape == (5, 20, 20) and patch.dtype == np.float32
+def test_a_patch_is_centred_on_the_circle_with_its_size_as_a_channel() -> None:
+    patch = candidate_patch(_disk_image(), (80.0, 60.0), 20.5, 20, 1.6)
+    assert patch.shape == (4, 20, 20) and patch.dtype == np.float32
     red = patch[2] + 0.5  # BGR channel 2, back to 0..1
     assert red[10, 10] == pytest.approx(1.0, abs=0.02)  # the disk's centre is red
     assert red[0, 0] == pytest.approx(200 / 255, abs=0.02)  # the corner is the background
-    # The mask is the disk: about pi r^2 of the patch's (2 x 1.6 r)^2.
-    assert patch[3].mean() == pytest.approx(np.pi / (2 * 1.6) ** 2, abs=0.06)
-    assert patch[3][10, 10] == 1.0 and patch[3][0, 0] == 0.0
-    assert (patch[4] == relative_size(20.5, 120)).all()  # the size channel, constant
-    bigger = candidate_patch(_disk_image(), (80.0, 60.0), 41.0, contour, 20, 1.6)
-    assert bigger[4, 0, 0] > patch[4, 0, 0]
+    # The disk fills about pi r^2 of the patch's (2 x 1.6 r)^2.
+    assert (red > 0.9).mean() == pytest.approx(np.pi / (2 * 1.6) ** 2, abs=0.06)
+    assert (patch[3] == relative_size(20.5, 120)).all()  # the size channel, constant
+    bigger = candidate_patch(_disk_image(), (80.0, 60.0), 41.0, 20, 1.6)
+    assert bigger[3, 0, 0] > patch[3, 0, 0]
 
 
 def test_a_patch_off_the_image_repeats_the_border() -> None:
-    patch = candidate_patch(_disk_image(), (0.0, 0.0), 10.0, None, 20, 1.6)
-    assert np.isfinite(patch).all() and patch[3].sum() > 0
+    patch = candidate_patch(_disk_image(), (0.0, 0.0), 10.0, 20, 1.6)
+    assert np.isfinite(patch).all()
+    assert patch[2, 0, 0] == patch[2, 0, 1] == pytest.approx(200 / 255 - 0.5, abs=0.02)
 
 
 def test_the_shipped_network_loads_with_its_metadata() -> None:
@@ -53,9 +52,10 @@ def test_the_shipped_network_loads_with_its_metadata() -> None:
     assert scorer.meta.patch_size == meta["patch_size"]
     assert 0.0 < scorer.meta.threshold < 1.0
     assert DEFAULT_MODEL.stat().st_size < 10 * 2**20
-    p = scorer.confidences(np.zeros((3, 5, meta["patch_size"], meta["patch_size"]), np.float32))
+    size = meta["patch_size"]
+    p = scorer.confidences(np.zeros((3, PATCH_CHANNELS, size, size), np.float32))
     assert p.shape == (3,) and ((p >= 0) & (p <= 1)).all()
-    assert len(scorer.confidences(np.zeros((0, 5, 20, 20), np.float32))) == 0
+    assert len(scorer.confidences(np.zeros((0, PATCH_CHANNELS, size, size), np.float32))) == 0
 
 
 def test_a_broken_model_file_is_a_clear_error(tmp_path) -> None:
@@ -124,7 +124,7 @@ def _blobs(group: str, has_ball: bool, hit: list[bool]) -> ImageBlobs:
         "x",
         group,
         has_ball,
-        np.zeros((n, 4, 2, 2), np.uint8),
+        np.zeros((n, 3, 2, 2), np.uint8),
         np.zeros(n),
         np.zeros(n),
         np.array(hit),

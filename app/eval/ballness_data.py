@@ -138,8 +138,8 @@ class ImageBlobs:
     name: str
     group: str
     has_ball: bool
-    patches: np.ndarray  # (N, 4, S, S) uint8: BGR, and the blob mask as 0/255
-    size: np.ndarray  # (N,) float32: the patches' constant fifth channel (`relative_size`)
+    patches: np.ndarray  # (N, 3, S, S) uint8: BGR
+    size: np.ndarray  # (N,) float32: the patches' constant fourth channel (`relative_size`)
     labels: np.ndarray  # (N,) uint8: 1 ball, 0 not, IGNORED
     hit: np.ndarray  # (N,) bool: chosen, this blob would be a hit (centre in a ball box)
 
@@ -161,13 +161,13 @@ def image_blobs(
     )
     patches = candidate_patches(image, blobs, size, context)
     patches[:, :3] += 0.5
-    as_bytes = np.clip(np.rint(patches[:, :4] * 255.0), 0, 255).astype(np.uint8)
+    as_bytes = np.clip(np.rint(patches[:, :3] * 255.0), 0, 255).astype(np.uint8)
     return ImageBlobs(
         frame.name,
         frame.group,
         bool(frame.balls),
         as_bytes,
-        patches[:, 4, 0, 0].copy(),
+        patches[:, 3, 0, 0].copy(),
         labels,
         np.array([is_hit(c.centre, frame) for c in blobs], bool),
     )

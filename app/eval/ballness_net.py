@@ -1,9 +1,10 @@
 """The ball scorer's network and its training augmentation (torch: the ``train`` extra only).
 
 Three 3x3 convolutions (16, 32, 64 channels), each halving the 20x20 patch, then the mean over
-the 2x2 map and one linear logit: about 1.4 M multiply-adds a patch (on two folds of RoboCup
-days, width 16 and 20 epochs ranked the ball first in 82 % of images, width 8 and 10 epochs in
-68 %).
+the 2x2 map and one linear logit: about 1.4 M multiply-adds a patch. Three of them, trained from
+different seeds, are shipped as one graph (`MeanLogit`). Tried on a fold of RoboCup days and
+not kept: width 32 and 30 epochs, a 32x32 patch of 2.5 radii (both ranked the ball first less
+often), flipped copies at test time (no gain).
 """
 
 from __future__ import annotations
@@ -36,6 +37,17 @@ class BallnessNet(nn.Module):
         return self.logit(self.features(x).mean(dim=(2, 3)))
 
 
+class MeanLogit(nn.Module):
+    """Networks averaged: the mean of their logits (one ONNX graph, one `cv2.dnn` call)."""
+
+    def __init__(self, members: list[nn.Module]) -> None:
+        super().__init__()
+        self.members = nn.ModuleList(members)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.stack([m(x) for m in self.members]).mean(dim=0)
+
+
 def hue_rotation(angle: float) -> np.ndarray:
     """The 3x3 matrix that turns RGB's hue by `angle` radians about the grey axis (Rodrigues)."""
     c, s = math.cos(angle), math.sin(angle)
@@ -60,7 +72,7 @@ def augment(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
     gain = torch.from_numpy(rng.uniform(0.6, 1.4, (n, 1, 1, 1)).astype(np.float32))
     offset = torch.from_numpy(rng.uniform(-0.1, 0.1, (n, 1, 1, 1)).astype(np.float32))
     colour = (colour * gain + offset).clamp(0.0, 1.0) - 0.5
-    out = torch.cat([colour, x[:, 3:]], dim=1)  # the mask and the size channel unchanged
+    out = torch.cat([colour, x[:, 3:]], dim=1)  # the size channel unchanged
     flip = torch.from_numpy(rng.random(n) < 0.5)
     out[flip] = out[flip].flip(3)
     return out

@@ -49,8 +49,9 @@ class TrainConfig:
     out: Path = DEFAULT_MODEL
     folds: int = 3
     epochs: int = 16
+    members: int = 3  # networks averaged (`train_ensemble`)
     seed: int = 0
-    cache: Path = Path("out/train/blobs-v2.npz")
+    cache: Path = Path("out/train/blobs-v3.npz")
 
 
 @dataclass(frozen=True)
@@ -156,6 +157,16 @@ def calibrate(images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]) -
     return best_t
 
 
+def train_ensemble(images: Sequence[ImageBlobs], config: TrainConfig, seed: int):
+    """`config.members` networks trained from different seeds, as one module whose logit is
+    their mean: one network's confidences swing from seed to seed, and with them the calibrated
+    threshold (two seeds of the same folds: 376 and 432 of 770 RoboCup images hit)."""
+    from tracklens.app.eval.ballness_net import MeanLogit
+
+    members = [train_network(images, config.epochs, seed + 1000 * m) for m in range(config.members)]
+    return MeanLogit(members).eval()  # a module in training mode: torch.onnx.export restores it
+
+
 def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> torch.nn.Module
     """The CNN trained on `images`' labelled blobs (hue-rotated, flipped, brightness-jittered).
 
@@ -224,9 +235,8 @@ def _as_float(patches: np.ndarray, size: np.ndarray) -> np.ndarray:
     """Stored patches back to `candidate_patch`'s floats, the size channel appended."""
     n, _, h, w = patches.shape
     x = np.empty((n, PATCH_CHANNELS, h, w), np.float32)
-    x[:, :4] = patches / np.float32(255.0)
-    x[:, :3] -= 0.5
-    x[:, 4] = size[:, None, None]
+    x[:, :3] = patches / np.float32(255.0) - np.float32(0.5)
+    x[:, 3] = size[:, None, None]
     return x
 
 
@@ -260,7 +270,7 @@ def cross_validate(
         fit = [i for i in rest if i.group not in calib_groups]
         calib = [i for i in rest if i.group in calib_groups]
         t0 = time.monotonic()
-        net = train_network(fit, config.epochs, config.seed + k)
+        net = train_ensemble(fit, config, config.seed + k)
         threshold = calibrate(calib, predict(net, calib))
         thresholds.append(threshold)
         test_index = [n for n, i in enumerate(images) if i.group in test_groups]
@@ -285,6 +295,7 @@ def export(net, path: Path, meta: BallnessMeta, report: dict) -> None:
     """The network as ONNX (batch axis free), its metadata beside it, checked through cv2.dnn."""
     import torch
 
+    net.eval()  # BatchNorm's running statistics, in the graph and in the check below
     path.parent.mkdir(parents=True, exist_ok=True)
     dummy = torch.zeros(1, PATCH_CHANNELS, meta.patch_size, meta.patch_size)
     torch.onnx.export(
@@ -337,7 +348,7 @@ def train_command(config: TrainConfig) -> int:
     # The shipped network's threshold: calibrated on every training day's out-of-fold
     # confidences (each image scored by a network that never saw its day).
     threshold = calibrate(images, held_out)
-    net = train_network(images, config.epochs, config.seed)
+    net = train_ensemble(images, config, config.seed)
     total = sum(robocup.values(), Counts())
     report = {
         "trained_on": sorted({i.group for i in images}),

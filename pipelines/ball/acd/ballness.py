@@ -54,7 +54,7 @@ class BallnessScorer:
             raise ValueError(f"ball scorer {path}: {exc}") from exc
 
     def confidences(self, patches: np.ndarray) -> np.ndarray:
-        """(N,) float: sigmoid of the network's logit for each (4, S, S) patch."""
+        """(N,) float: sigmoid of the network's logit for each (4, S, S) `candidate_patch`."""
         if len(patches) == 0:
             return np.zeros(0)
         self._net.setInput(np.ascontiguousarray(patches, np.float32))
@@ -83,5 +83,5 @@ def blob_confidence(
     (u, v), r = cv2.minEnclosingCircle(contour.reshape(-1, 1, 2).astype(np.float32))
     radius = r + 0.5  # to the outer edge of the pixels, as the sweep's candidates
     meta = scorer.meta
-    patch = candidate_patch(image_bgr, (u, v), radius, contour, meta.patch_size, meta.context)
+    patch = candidate_patch(image_bgr, (u, v), radius, meta.patch_size, meta.context)
     return float(scorer.confidences(patch[None])[0]), (u, v), radius

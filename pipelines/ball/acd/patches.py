@@ -1,9 +1,12 @@
 """What the learned scorer sees of a candidate: a square patch of the image round its enclosing
-circle, with the blob's own pixels as a fourth channel and its size against the image's height
-as a fifth (constant) one.
+circle, with its size against the image's height as a fourth (constant) channel.
 
 The patch spans ``context`` times the circle's diameter, so the ring round the blob (the field,
 the wall, the hand) is in it: a ball is a round blob unlike its surroundings, with a shaded rim.
+The blob's own pixels are not in the patch: on real images the sweep's blob of a ball is often
+a fragment (the lit cap, a strip between two seams), and a network shown that mask learned to
+trust its shape; without it the ball was ranked first on 75 % of held-out days' images instead
+of 71 %, and far fewer hits fell under the calibrated threshold (71 % against 48 %).
 Colour is in the patch, but training rotates every patch's hue (`app.eval.ballness_train`), so
 the scorer learns shape, shading and texture, not which colour the ball was on the training days.
 """
@@ -17,11 +20,11 @@ import cv2
 import numpy as np
 from tracklens.pipelines.ball.acd.result import Candidate
 
-PATCH_CHANNELS = 5  # B, G, R, blob mask, relative size
+PATCH_CHANNELS = 4  # B, G, R, relative size
 
 
 def relative_size(radius: float, image_height: int) -> float:
-    """The fifth channel: ln(r / image height), scaled to about -1..1 over the sizes a ball has
+    """The fourth channel: ln(r / image height), scaled to about -1..1 over the sizes a ball has
     (a RoboCup ball far off is 3 px of 800, a ball held before a camera a fifth of the height)."""
     return (math.log(max(radius, 0.5) / image_height) + 4.0) / 2.0
 
@@ -30,15 +33,11 @@ def candidate_patch(
     image_bgr: np.ndarray,
     centre: tuple[float, float],
     radius: float,
-    contour: np.ndarray | None,
     size: int,
     context: float,
 ) -> np.ndarray:
-    """(5, size, size) float32: BGR in [-0.5, 0.5], the blob mask in {0, 1}, `relative_size`.
-
-    `contour` is the blob's outline in full-resolution pixels (None: the mask is the circle).
-    Outside the image the patch repeats the border pixels (and the mask is 0 there).
-    """
+    """(4, size, size) float32: BGR in [-0.5, 0.5] and `relative_size`, of the circle at
+    `centre` (full-resolution pixels). Outside the image the patch repeats the border pixels."""
     half = max(6.0, context * radius)
     u, v = centre
     # The affine map from the patch's pixel grid to the image's: patch pixel (i + 0.5) covers
@@ -50,25 +49,17 @@ def candidate_patch(
     patch = cv2.warpAffine(
         image_bgr, to_patch, (size, size), flags=flags, borderMode=cv2.BORDER_REPLICATE
     )
-    mask = np.zeros((size, size), np.float32)
-    if contour is not None and len(contour) >= 3:
-        pts = cv2.transform(contour.reshape(-1, 1, 2).astype(np.float32), to_patch)
-        cv2.fillPoly(mask, [np.rint(pts).astype(np.int32)], 1.0)
-    else:
-        c = (size - 1) / 2.0
-        cv2.circle(mask, (round(c), round(c)), max(1, round(radius / k)), 1.0, -1)
     out = np.empty((PATCH_CHANNELS, size, size), np.float32)
     out[:3] = patch.transpose(2, 0, 1) / 255.0 - 0.5
-    out[3] = mask
-    out[4] = relative_size(radius, image_bgr.shape[0])
+    out[3] = relative_size(radius, image_bgr.shape[0])
     return out
 
 
 def candidate_patches(
     image_bgr: np.ndarray, candidates: Sequence[Candidate], size: int, context: float
 ) -> np.ndarray:
-    """(N, 5, size, size) float32: `candidate_patch` of each candidate (contours full-res)."""
+    """(N, 4, size, size) float32: `candidate_patch` of each candidate."""
     out = np.empty((len(candidates), PATCH_CHANNELS, size, size), np.float32)
     for i, c in enumerate(candidates):
-        out[i] = candidate_patch(image_bgr, c.centre, c.radius, c.contour, size, context)
+        out[i] = candidate_patch(image_bgr, c.centre, c.radius, size, context)
     return out
