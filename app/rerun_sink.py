@@ -34,6 +34,14 @@ EVENTS_ENTITY = RUN_EVENTS
 PROPERTIES_NAME = "tracklens"
 
 
+# The file's stream batches its rows for up to 4 s (rerun's default: 0.2 s). An .rrd's footer
+# indexes every chunk, and rerun keeps that index in memory until the file is closed: with
+# 0.2 s batches a live run at 30 fps grew about 40 KB a frame (`python -m bench.live_rss`).
+# Nobody watches the file as it is written (a viewer has its own stream, `viewer_link`), and a
+# run that ends by a signal flushes the batch; only a kill -9 loses up to the last 4 s.
+FILE_BATCHING = rr.ChunkBatcherConfig(flush_tick=4.0, flush_num_bytes=8 * 2**20)
+
+
 def open_recording(
     application_id: str,
     *,
@@ -67,6 +75,7 @@ def open_recording(
         make_default=False,
         make_thread_default=False,
         default_enabled=save is not None or stdout,
+        batcher_config=FILE_BATCHING if save is not None and not stdout else None,
     )
     values = {k: str(v) for k, v in properties.items()}
     if stdout:

@@ -1,11 +1,12 @@
 """RSS of a live-style ball run logging to Rerun, over 10,000 frames (it prints figures; not a
 test).
 
-    python -m bench.live_rss [--frames 10000] [--every 1000] [--no-rerun]
+    python -m bench.live_rss [--frames 10000] [--every 1000] [--fps 30] [--no-rerun]
 
 The simulator (exp1, lap after lap, stamps running on) feeds a LiveInbox from its own thread, as
 a robot's zenoh callbacks do, one frame at a time as the loop takes them (so no frame is dropped
-at the source and the run is as fast as the machine). The loop runs the input checks and the
+at the source), at most `--fps` frames a second: a live camera's pace (30: 10,000 frames take
+5.6 minutes); `--fps 0` runs as fast as the machine. The loop runs the input checks and the
 ball run; its Rerun sink is a live one (newest-wins) writing a .rrd to a temporary folder (the
 file is deleted at the end). Prints the process's RSS every `--every` frames and its growth from
 frame 1,000 to the last (the target: flat within 10 %).
@@ -40,18 +41,22 @@ from bench.soak import laps, rss_mib
 class Robot(threading.Thread):
     """Pushes the messages into the inbox; after each frame, waits until the loop took it."""
 
-    def __init__(self, inbox: LiveInbox, frames: int, seed: int) -> None:
+    def __init__(self, inbox: LiveInbox, frames: int, seed: int, fps: float) -> None:
         super().__init__(name="rss-robot", daemon=True)
         self.inbox, self.frames, self.seed = inbox, frames, seed
+        self.period_s = 1.0 / fps if fps > 0 else 0.0
         self.taken = threading.Semaphore(0)
         self.stopped = threading.Event()
 
     def run(self) -> None:
         sent = 0
+        started = time.monotonic()
         try:
             for message in laps(self.seed):
                 if sent >= self.frames or self.stopped.is_set():
                     return
+                if isinstance(message, CameraFrame) and self.period_s:
+                    time.sleep(max(0.0, started + sent * self.period_s - time.monotonic()))
                 self.inbox.push(message)
                 if isinstance(message, CameraFrame):
                     sent += 1
@@ -61,7 +66,9 @@ class Robot(threading.Thread):
             self.inbox.close()
 
 
-async def measure(frames: int, every: int, seed: int, folder: Path, rerun: bool) -> list:
+async def measure(
+    frames: int, every: int, seed: int, fps: float, folder: Path, rerun: bool
+) -> list:
     sim = BallSimulator("exp1", seed=seed)
     pipeline = BallPipeline(  # as a live run builds it: the colour search off the loop
         BallPipelineConfig(ball_radius_m=sim.ball_radius_m),
@@ -84,7 +91,7 @@ async def measure(frames: int, every: int, seed: int, folder: Path, rerun: bool)
     health = Health()
     run = BallRun(pipeline, "live rss", sink, None, health=health)
     inbox = LiveInbox(asyncio.get_running_loop())
-    robot = Robot(inbox, frames, seed)
+    robot = Robot(inbox, frames, seed, fps)
     samples: list[tuple[int, float, float]] = []
     started = time.monotonic()
     robot.start()
@@ -112,11 +119,12 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=10_000)
     parser.add_argument("--every", type=int, default=1_000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--fps", type=float, default=30.0, help="the camera's rate (0: unpaced)")
     parser.add_argument("--no-rerun", action="store_true", help="log nothing (the baseline)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="tracklens-rss-") as tmp:
         samples = asyncio.run(
-            measure(args.frames, args.every, args.seed, Path(tmp), not args.no_rerun)
+            measure(args.frames, args.every, args.seed, args.fps, Path(tmp), not args.no_rerun)
         )
     first = next((s for s in samples if s[0] >= 1_000), None)
     if first is None or samples[-1][0] == first[0]:

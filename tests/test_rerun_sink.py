@@ -12,7 +12,7 @@ import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
-from tracklens.app.rerun_sink import RerunSink, open_recording
+from tracklens.app.rerun_sink import RerunSink, close_recording, open_recording
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
@@ -248,3 +248,18 @@ def test_no_output_means_a_disabled_recording():
     sink.submit(0, 0, 1.0)
     sink.close()
     assert sink.logged == 1 and sink.errors == 0
+
+
+def test_the_file_batches_a_live_run_s_rows_into_few_chunks(tmp_path):
+    """An .rrd's footer indexes every chunk, held in memory until the file closes; rows logged
+    at a camera's pace (20 Hz here, 1.5 s) go into one chunk an entity, not one per 0.2 s."""
+    path = tmp_path / "paced.rrd"
+    rec = file_recording(path)
+    for frame in range(30):
+        rec.set_time("frame", sequence=frame)
+        rec.log("paced", rr.Scalars([float(frame)]))
+        time.sleep(0.05)
+    close_recording(rec)
+    chunks = [c for c in RrdReader(path).stream() if c.entity_path == "/paced"]
+    assert len(chunks) <= 2, f"{len(chunks)} chunks for 30 rows"
+    assert sum(c.num_rows for c in chunks) == 30
