@@ -4,6 +4,7 @@ and the input checks. Each either gives a result or its own clear error, never a
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from tracklens.app.checks import InputChecks
+from tracklens.app.checks import InputChecks, check_stream
 from tracklens.app.config import (
     ConfigError,
     WorldConfig,
@@ -20,7 +21,7 @@ from tracklens.app.config import (
     load_ros_config,
     load_world,
 )
-from tracklens.app.health import Health
+from tracklens.app.health import TIME_REBASED, Health
 from tracklens.app.live import LinkEvent
 from tracklens.app.sources import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry
@@ -186,9 +187,18 @@ def test_fuzz_the_checks_pass_a_message_or_tell_a_fault(stamps, values, ranges, 
             assert admitted is None or admitted is message or isinstance(admitted, LinkEvent)
             if admitted is message:
                 passed.append(message)
-    assert len(passed) + health.total_faults() == 3 * len(stamps)
+    # a re-based stamp is let through and told (a fault of its own kind): every other message
+    # is either let through or refused and counted
+    streams = {check_stream(m) for m in passed}
+    rebased = {s: health.fault_count(s, TIME_REBASED) for s in streams}
+    refused = health.total_faults() - sum(rebased.values())
+    assert len(passed) + refused == 3 * len(stamps)
     if not all(math.isfinite(v) for v in values):
         assert not any(isinstance(m, Odometry) for m in passed)
     for kind in (Odometry, LaserScan, CameraFrame):
-        stamps_passed = [m.stamp_ns for m in passed if isinstance(m, kind)]
-        assert stamps_passed == sorted(set(stamps_passed))  # forward only, no repeats
+        mine = [m for m in passed if isinstance(m, kind)]
+        stamps_passed = [m.stamp_ns for m in mine]
+        assert len(set(stamps_passed)) == len(stamps_passed)  # no repeats
+        # forward only, but where the stream was re-based onto a new timeline
+        back = sum(b < a for a, b in itertools.pairwise(stamps_passed))
+        assert back <= (rebased.get(check_stream(mine[0]), 0) if mine else 0)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from tracklens.app import health as h
 from tracklens.app.checks import InputChecks, checked_sync
-from tracklens.app.health import Health
+from tracklens.app.health import TIME_REPEATED, Health
 from tracklens.app.live import LinkEvent, Tick
 from tracklens.app.time_sanity import Rebased, Refused, TimeSanity, for_source
 from tracklens.drivers.messages import CameraFrame, Odometry
@@ -86,6 +86,17 @@ def test_stamps_that_only_go_back_and_forth_are_never_rebased():
     verdicts = [sanity.judge("s", 9_000 - (i % 2) * 500) for i in range(20)]  # not moving on
     assert all(isinstance(v, Refused) for v in verdicts)
     assert not any(isinstance(v, Rebased) for v in verdicts)
+
+
+def test_rising_stamps_that_reach_the_last_one_are_not_a_new_timeline():
+    """Found by the fuzz test: candidates rising from behind onto the last admitted stamp were
+    re-based onto it, letting a repeated stamp through."""
+    sanity = TimeSanity(rebase_after=3)
+    assert sanity.judge("s", 10) is None
+    assert all(isinstance(sanity.judge("s", t), Refused) for t in (7, 8))
+    repeat = sanity.judge("s", 10)
+    assert isinstance(repeat, Refused) and repeat.kind == TIME_REPEATED
+    assert sanity.judge("s", 11) is None  # the old timeline goes on
 
 
 def test_a_live_tick_carries_the_admitted_clock_not_a_refused_stamp():
