@@ -11,6 +11,7 @@ global or thread-local default, so two recordings can coexist in one process.
 from __future__ import annotations
 
 import logging
+import os
 import threading
 import time
 import uuid
@@ -34,12 +35,38 @@ EVENTS_ENTITY = RUN_EVENTS
 PROPERTIES_NAME = "tracklens"
 
 
-# The file's stream batches its rows for up to 4 s (rerun's default: 0.2 s). An .rrd's footer
-# indexes every chunk, and rerun keeps that index in memory until the file is closed: with
-# 0.2 s batches a live run at 30 fps grew about 40 KB a frame (`python -m bench.live_rss`).
+# The file's stream batches its rows for up to 4 s or 8 MiB (rerun's default: 0.2 s). An .rrd's
+# footer indexes every chunk, and rerun keeps that index in memory until the file is closed:
+# with 0.2 s batches a live run at 30 fps grew about 40 KB a frame (`python -m bench.live_rss`).
 # Nobody watches the file as it is written (a viewer has its own stream, `viewer_link`), and a
-# run that ends by a signal flushes the batch; only a kill -9 loses up to the last 4 s.
-FILE_BATCHING = rr.ChunkBatcherConfig(flush_tick=4.0, flush_num_bytes=8 * 2**20)
+# run that ends by a signal flushes the batch; a kill -9 or a full disk loses the batch.
+FILE_FLUSH_TICK_S = 4.0
+FILE_FLUSH_BYTES = 8 * 2**20
+
+
+def file_batching() -> rr.ChunkBatcherConfig:
+    """The file stream's batching; rerun's own variables (RERUN_FLUSH_TICK_SECS,
+    RERUN_FLUSH_NUM_BYTES, RERUN_FLUSH_NUM_ROWS) still win where they are set."""
+    config = rr.ChunkBatcherConfig(
+        flush_tick=_env_number("RERUN_FLUSH_TICK_SECS", FILE_FLUSH_TICK_S, float),
+        flush_num_bytes=_env_number("RERUN_FLUSH_NUM_BYTES", FILE_FLUSH_BYTES, int),
+    )
+    if "RERUN_FLUSH_NUM_ROWS" in os.environ:
+        config.flush_num_rows = _env_number("RERUN_FLUSH_NUM_ROWS", 0, int)
+    return config
+
+
+def _env_number(name: str, default: float, kind: type) -> Any:
+    text = os.environ.get(name)
+    if text is None:
+        return kind(default)
+    try:
+        value = kind(text)
+    except ValueError:
+        raise ValueError(f"{name}={text!r} is not a number") from None
+    if value < 0:
+        raise ValueError(f"{name}={text!r} is negative")
+    return value
 
 
 def open_recording(
@@ -75,7 +102,7 @@ def open_recording(
         make_default=False,
         make_thread_default=False,
         default_enabled=save is not None or stdout,
-        batcher_config=FILE_BATCHING if save is not None and not stdout else None,
+        batcher_config=file_batching() if save is not None and not stdout else None,
     )
     values = {k: str(v) for k, v in properties.items()}
     if stdout:
