@@ -35,13 +35,15 @@ EVENTS_ENTITY = RUN_EVENTS
 PROPERTIES_NAME = "tracklens"
 
 
-# The file's stream batches its rows for up to 4 s or 8 MiB (rerun's default: 0.2 s). An .rrd's
+# The file's stream batches its rows for up to 1 s or 2 MiB (rerun's default: 0.2 s). An .rrd's
 # footer indexes every chunk, and rerun keeps that index in memory until the file is closed:
 # with 0.2 s batches a live run at 30 fps grew about 40 KB a frame (`python -m bench.live_rss`).
-# Nobody watches the file as it is written (a viewer has its own stream, `viewer_link`), and a
-# run that ends by a signal flushes the batch; a kill -9 or a full disk loses the batch.
-FILE_FLUSH_TICK_S = 4.0
-FILE_FLUSH_BYTES = 8 * 2**20
+# Longer batches grow it less but raise the high-water mark (4 s or 8 MiB: 60 MB more in
+# tests/test_viewer_stall.py's 20 s run, against 23 MB). Nobody watches the file as it is
+# written (a viewer has its own stream, `viewer_link`), and a run that ends by a signal flushes
+# the batch; a kill -9 or a full disk loses the batch.
+FILE_FLUSH_TICK_S = 1.0
+FILE_FLUSH_BYTES = 2 * 2**20
 
 
 def file_batching() -> rr.ChunkBatcherConfig:

@@ -12,7 +12,12 @@ import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
-from tracklens.app.rerun_sink import RerunSink, close_recording, open_recording
+from tracklens.app.rerun_sink import (
+    FILE_FLUSH_TICK_S,
+    RerunSink,
+    close_recording,
+    open_recording,
+)
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
@@ -252,14 +257,17 @@ def test_no_output_means_a_disabled_recording():
 
 def test_the_file_batches_a_live_run_s_rows_into_few_chunks(tmp_path):
     """An .rrd's footer indexes every chunk, held in memory until the file closes; rows logged
-    at a camera's pace (20 Hz here, 1.5 s) go into one chunk an entity, not one per 0.2 s."""
+    at a camera's pace go into a chunk an entity per FILE_FLUSH_TICK_S, not one per 0.2 s."""
     path = tmp_path / "paced.rrd"
     rec = file_recording(path)
+    t0 = time.monotonic()
     for frame in range(30):
         rec.set_time("frame", sequence=frame)
         rec.log("paced", rr.Scalars([float(frame)]))
-        time.sleep(0.05)
+        time.sleep(0.03)
+    elapsed = time.monotonic() - t0
     close_recording(rec)
     chunks = [c for c in RrdReader(path).stream() if c.entity_path == "/paced"]
-    assert len(chunks) <= 2, f"{len(chunks)} chunks for 30 rows"
+    # rerun's 0.2 s default gives elapsed / 0.2 chunks (about 5 here)
+    assert len(chunks) <= elapsed / FILE_FLUSH_TICK_S + 1.5, f"{len(chunks)} in {elapsed:.1f} s"
     assert sum(c.num_rows for c in chunks) == 30
