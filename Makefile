@@ -59,7 +59,7 @@ test-fast: $(STAMP) typecheck
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q -m "not slow"
 
-# The learned ball scorer from ../shared/data (CPU, about 13 minutes on 2 cores): writes
+# The learned ball scorer from ../shared/data (CPU, about 10 minutes on 2 cores): writes
 # pipelines/ball/acd/ballness.onnx and .json. CI never trains.
 train: $(STAMP)
 	$(BIN)/pip install --quiet -c constraints.txt -e '.[train]'
