@@ -144,7 +144,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     layouts = follow_layouts_from_sim(sim.cameras)
 
     laser = config.laser
-    sectors = follow_blueprint.SectorLayout(
+    sectors = SectorLayout(
         laser.front_deg, laser.left_deg, laser.right_deg, laser.safety_m, height_m=sim.laser.z_m
     )
     sink = None

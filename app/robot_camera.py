@@ -151,7 +151,7 @@ def live_geometry(live: Any, topics: TopicNames, timeout_s: float = LIVE_TIMEOUT
     elif not got.wait(QUIET_WAIT_S):
         print(
             f"tracklens: waiting up to {timeout_s:g} s for the camera's geometry"
-            f" (/{topics.camera_info}, /{topics.tf_static})…",
+            f" (/{topics.camera_info}, /{topics.tf_static})...",
             file=sys.stderr,
             flush=True,
         )

@@ -92,8 +92,10 @@ class TimeSanity:
         kind = h.TIME_REPEATED if stamp_ns == state.last_ns else h.TIME_BACKWARDS
         step_ms = (stamp_ns - state.last_ns) / 1e6
         detail = f"stamp {stamp_ns} ns after {state.last_ns} ns ({step_ms:+.1f} ms)"
-        if kind == h.TIME_REPEATED:  # never a new timeline: rising candidates that reach the
-            return Refused(kind, detail)  # last stamp would re-base onto a repeat
+        # A repeat is never a new timeline: rising candidates that reached the last stamp
+        # would re-base onto it.
+        if kind == h.TIME_REPEATED:
+            return Refused(kind, detail)
         if state.candidate_ns is not None and stamp_ns > state.candidate_ns:
             state.candidates += 1
         else:

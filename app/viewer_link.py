@@ -160,11 +160,10 @@ class ViewerLink:
         log.log(logging.WARNING if level == "WARN" else logging.INFO, text)
 
     def _tell_dropping(self, text: str) -> None:
-        """A pause is told once; the caller holds `_cond`."""
+        """A pause is told once; the caller holds `_cond` (a re-entrant lock)."""
         self._told_dropping = True
         self._silent_since = None
-        self._changes.append(("WARN", text))
-        log.warning(text)
+        self._say("WARN", text)
 
     def _tell_if_silent(self) -> None:
         """The link's thread tells a pause once a flush or connection times out; but a thread

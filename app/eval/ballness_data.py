@@ -17,7 +17,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -25,7 +25,7 @@ import numpy as np
 from tracklens.app.eval.images import ball_boxes, find_labelled_images
 from tracklens.pipelines.ball.acd import AcdConfig, Candidate
 from tracklens.pipelines.ball.acd.patches import candidate_patches
-from tracklens.pipelines.ball.acd.sweep import distinct_blobs, sweep_candidates, to_full
+from tracklens.pipelines.ball.acd.sweep import distinct_blobs, sweep_candidates
 
 RADIUS_RANGE = (0.5, 1.7)  # a ball candidate's radius against the labelled ball's
 
@@ -151,11 +151,8 @@ def image_blobs(
     image: np.ndarray, frame: LabelledFrame, config: AcdConfig, size: int, context: float
 ) -> ImageBlobs:
     """Every blob the learned mode would score on `image`, with its label."""
-    scale = config.resolved()[2]
-    blobs = [
-        replace(c, contour=to_full(c.contour, scale), holes=())
-        for c in distinct_blobs(sweep_candidates(image, config).candidates)[: config.max_scored]
-    ]
+    # centres and radii are full-resolution already; the patch no longer needs the contour
+    blobs = distinct_blobs(sweep_candidates(image, config).candidates)[: config.max_scored]
     labels = np.array(
         [IGNORED if (y := label_candidate(c, frame)) is None else y for c in blobs], np.uint8
     )

@@ -164,7 +164,7 @@ def train_ensemble(images: Sequence[ImageBlobs], config: TrainConfig, seed: int)
     from tracklens.app.eval.ballness_net import MeanLogit
 
     members = [train_network(images, config.epochs, seed + 1000 * m) for m in range(config.members)]
-    return MeanLogit(members).eval()  # a module in training mode: torch.onnx.export restores it
+    return MeanLogit(members)
 
 
 def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> torch.nn.Module
@@ -295,7 +295,9 @@ def export(net, path: Path, meta: BallnessMeta, report: dict) -> None:
     """The network as ONNX (batch axis free), its metadata beside it, checked through cv2.dnn."""
     import torch
 
-    net.eval()  # BatchNorm's running statistics, in the graph and in the check below
+    # BatchNorm's running statistics, in the graph and in the check below (torch.onnx.export
+    # restores the module's mode, and a new wrapper round eval-mode networks is in training)
+    net.eval()
     path.parent.mkdir(parents=True, exist_ok=True)
     dummy = torch.zeros(1, PATCH_CHANNELS, meta.patch_size, meta.patch_size)
     torch.onnx.export(

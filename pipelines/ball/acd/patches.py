@@ -5,8 +5,8 @@ The patch spans ``context`` times the circle's diameter, so the ring round the b
 the wall, the hand) is in it: a ball is a round blob unlike its surroundings, with a shaded rim.
 The blob's own pixels are not in the patch: on real images the sweep's blob of a ball is often
 a fragment (the lit cap, a strip between two seams), and a network shown that mask learned to
-trust its shape; without it the ball was ranked first on 75 % of held-out days' images instead
-of 71 %, and far fewer hits fell under the calibrated threshold (71 % against 48 %).
+trust its shape; without it one network ranked the ball first on 76 % of held-out days' RoboCup
+images instead of 72 % (the same folds and seed; docs/RESULTS.md).
 Colour is in the patch, but training rotates every patch's hue (`app.eval.ballness_train`), so
 the scorer learns shape, shading and texture, not which colour the ball was on the training days.
 """
