@@ -13,10 +13,10 @@ from typing import TYPE_CHECKING
 
 from tracklens.app import __version__
 from tracklens.app.errors import UserError
-from tracklens.app.output_paths import check_outputs
+from tracklens.app.outputs.paths import check_outputs
 
 if TYPE_CHECKING:
-    from tracklens.app.runner import S, Session, SummaryLike
+    from tracklens.app.runs.ball import S, Session, SummaryLike
 
 DEFAULT_RRD = Path("tracklens.rrd")
 DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"  # where `rerun` listens by default
@@ -249,19 +249,19 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "scenarios":
             return list_scenarios()
         if args.command == "keys":
-            from tracklens.app.keys import keys_command
+            from tracklens.app.commands.keys import keys_command
 
             return keys_command(args)
         if args.command == "sim-robot":
-            from tracklens.app.robot_commands import sim_robot_command
+            from tracklens.app.commands.robot import sim_robot_command
 
             return sim_robot_command(args)
         if args.command == "sim-team":
-            from tracklens.app.sim_team import sim_team_command
+            from tracklens.app.commands.sim_team import sim_team_command
 
             return sim_team_command(args)
         if args.command == "record":
-            from tracklens.app.robot_commands import record_command
+            from tracklens.app.commands.robot import record_command
 
             return record_command(args)
         if args.command in ("eval", "eval-images", "eval-video", "bench", "train"):
@@ -279,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
 def _exit_if_stuck(code: int) -> None:
     """`os._exit` when a viewer that stopped reading holds a rerun thread: rerun's exit handler
     would wait on it without end. The outputs (the .rrd's footer) are closed by then."""
-    from tracklens.app.viewer_link import any_stuck
+    from tracklens.app.outputs.viewer_link import any_stuck
 
     if any_stuck():
         sys.stdout.flush()
@@ -353,21 +353,21 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, warnings: list[str]) -> int:
-    from tracklens.app import viewers
-    from tracklens.app.follow_session import prepare_follow_run
-    from tracklens.app.session import prepare_ball_run
-    from tracklens.app.viewing import linger
+    from tracklens.app.outputs import viewers
+    from tracklens.app.outputs.viewing import linger
+    from tracklens.app.runs.ball_session import prepare_ball_run
+    from tracklens.app.runs.follow_session import prepare_follow_run
 
     summary: SummaryLike
     try:
         if args.team:
-            from tracklens.app.team_session import prepare_team_run
+            from tracklens.app.runs.team_session import prepare_team_run
 
             summary = _execute(prepare_team_run(args), warnings)
         elif args.pipeline == "follow":
             summary = _execute(prepare_follow_run(args), warnings)
         elif args.pipeline == "both":
-            from tracklens.app.both import prepare_both_run
+            from tracklens.app.runs.both import prepare_both_run
 
             summary = _execute(prepare_both_run(args), warnings)
         else:

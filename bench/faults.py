@@ -7,7 +7,7 @@ applies to every message of that stream in the window, without one to the first 
 after `at_s`. `applied` counts what was done, so a test or the soak can compare it with what the
 run's health summary counted.
 
-Message faults (stream as `app.checks.check_stream` names it, e.g. "frame/ball", "Odometry",
+Message faults (stream as `app.sources.checks.check_stream` names it, e.g. "frame/ball", "Odometry",
 "LaserScan", "pan_tilt/left"; for camera_fails the camera id):
     drop          the message is not delivered (a stream that stops for a while)
     nan           odometry x and omega, or a pan/tilt angle, become NaN
@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from tracklens.app.checks import check_stream
+from tracklens.app.sources.checks import check_stream
 from tracklens.drivers.messages import (
     SENSOR_MESSAGES,
     CameraFrame,

@@ -21,14 +21,14 @@ import threading
 import time
 from pathlib import Path
 
-from tracklens.app.checks import InputChecks, checked
 from tracklens.app.health import Health
-from tracklens.app.live import LiveInbox
-from tracklens.app.rerun_sink import RerunSink, open_recording
-from tracklens.app.runner import BallRun
-from tracklens.app.session import ball_log_fn
-from tracklens.app.sources import pinhole_from_sim
-from tracklens.app.time_sanity import TimeSanity
+from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
+from tracklens.app.runs.ball import BallRun
+from tracklens.app.runs.ball_session import ball_log_fn
+from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.live import LiveInbox
+from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.time_sanity import TimeSanity
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import CameraFrame

@@ -1,5 +1,5 @@
 """Command latency while the colour search runs: inline (every frame waits on it) against off
-the control loop (app.colour_search), the way a live run does it.
+the control loop (app.runs.colour_search), the way a live run does it.
 
 A robot thread pushes frames at 30 Hz and odometry at 50 Hz into the live inbox, in real time;
 the loop runs the ball pipeline and sends a command per frame. The latency of a command is the
@@ -26,11 +26,11 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from tracklens.app.checks import InputChecks, checked
 from tracklens.app.config import load_pipeline_config, load_world
-from tracklens.app.live import LiveInbox
-from tracklens.app.runner import BallRun
-from tracklens.app.sources import pinhole_from_sim
+from tracklens.app.runs.ball import BallRun
+from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.live import LiveInbox
+from tracklens.app.sources.spec import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallSimulator
 from tracklens.drivers.video import VideoFileSource

@@ -31,15 +31,15 @@ from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 
-from tracklens.app.checks import InputChecks, checked
 from tracklens.app.health import STALE_NS, Health
-from tracklens.app.live import LinkEvent, LiveInbox
-from tracklens.app.rerun_sink import RerunSink, open_recording
-from tracklens.app.ros_io import decoded
-from tracklens.app.runner import BallRun
-from tracklens.app.sources import pinhole_from_sim
-from tracklens.app.time_sanity import TimeSanity
-from tracklens.app.tracks_csv import TracksWriter
+from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
+from tracklens.app.outputs.tracks_csv import TracksWriter
+from tracklens.app.runs.ball import BallRun
+from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.live import LinkEvent, LiveInbox
+from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.time_sanity import TimeSanity
+from tracklens.app.sources.zenoh import decoded
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, VelocityCommand
 from tracklens.drivers.ros2.topics import Ros2Codec

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from tracklens.app.rerun_sink import close_recording, open_recording
+from tracklens.app.outputs.rerun_sink import close_recording, open_recording
 from tracklens.blueprints import ball, follow, team
 from tracklens.blueprints.archetypes import tabbed_blueprint
 

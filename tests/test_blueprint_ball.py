@@ -11,7 +11,7 @@ import numpy as np
 import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
-from tracklens.app.rerun_sink import RerunSink, open_recording
+from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
 from tracklens.blueprints import ball
 from tracklens.blueprints.archetypes import RUN_EVENTS
 from tracklens.blueprints.ball.frame import range_label

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 import rerun.blueprint as rrb
-from tracklens.app.rerun_sink import RerunSink, open_recording
+from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
 from tracklens.blueprints import follow
 from tracklens.blueprints.common import topdown
 from tracklens.blueprints.scene import Intrinsics, pan_tilt_rotation

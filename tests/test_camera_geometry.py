@@ -17,8 +17,8 @@ from rosbags.rosbag2 import Writer
 from scipy.spatial.transform import Rotation
 from tracklens.app.config import ConfigError, RosConfig, WorldConfig, load_world
 from tracklens.app.health import Health
-from tracklens.app.robot_camera import with_robot_camera
-from tracklens.app.ros_io import ZenohSource
+from tracklens.app.sources.robot_camera import with_robot_camera
+from tracklens.app.sources.zenoh import ZenohSource
 from tracklens.drivers.recording import read_recording
 from tracklens.drivers.ros2.camera_info import (
     CAMERA_INFO,

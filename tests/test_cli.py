@@ -10,7 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from tracklens.app.tracks_csv import COLUMNS
+from tracklens.app.outputs.tracks_csv import COLUMNS
 
 
 def tracklens(*args: str, cwd: Path) -> subprocess.CompletedProcess:

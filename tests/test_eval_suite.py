@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from tracklens.app.cli import main
-from tracklens.app.eval.bench import RESOLUTIONS, run_bench
+from tracklens.app.eval.stage_bench import RESOLUTIONS, run_bench
 from tracklens.app.eval.suites import SUITES
 
 from tests.rrd import Recording

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 from tracklens.app import health as h
-from tracklens.app.checks import InputChecks, checked_sync
 from tracklens.app.cli import main
-from tracklens.app.follow_run import FollowRun
 from tracklens.app.health import Health
-from tracklens.app.ros_io import decoded, recorded_messages
+from tracklens.app.runs.follow import FollowRun
+from tracklens.app.sources.checks import InputChecks, checked_sync
+from tracklens.app.sources.zenoh import decoded, recorded_messages
 from tracklens.drivers.recording import McapRecorder
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import TYPESTORE

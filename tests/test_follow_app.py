@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tracklens.app.follow_csv import COLUMNS, FollowTracksWriter
-from tracklens.app.follow_run import FollowRun
 from tracklens.app.health import STALE_NS
+from tracklens.app.outputs.follow_csv import COLUMNS, FollowTracksWriter
+from tracklens.app.runs.follow import FollowRun
 from tracklens.drivers.messages import CameraFrame, LaserScan, PanTiltState
 from tracklens.pipelines.follow.result import FollowState
 
@@ -258,7 +258,7 @@ class _Rows:
         self.last = None
 
     def write(self, result, stop_reason, truth) -> None:
-        from tracklens.app.follow_csv import row
+        from tracklens.app.outputs.follow_csv import row
 
         self.rows.append(dict(zip(COLUMNS, row(result, stop_reason, truth), strict=True)))
         self.last = result
@@ -274,9 +274,9 @@ def _iou(region: np.ndarray | None, truth: np.ndarray) -> float:
 def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[str, str]]:
     """Run a scenario to its end in process (no Rerun); `blind_from`: from that frame on both
     cameras see a flat grey image (the target is gone for the follower, not for the truth)."""
-    from tracklens.app.follow_run import FollowRun
-    from tracklens.app.follow_session import follow_defaults
-    from tracklens.app.sources import follow_cameras_from_sim, follow_readers
+    from tracklens.app.runs.follow import FollowRun
+    from tracklens.app.runs.follow_session import follow_defaults
+    from tracklens.app.sources.spec import follow_cameras_from_sim, follow_readers
     from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 
     indoor = pytest.importorskip("tracklens.drivers.sim.indoor")
@@ -350,7 +350,7 @@ def test_region_growing_matches_the_truth_mask(scenario):
 @pytest.mark.slow
 def test_unknown_colour_learns_the_movers_colour():
     _indoor()
-    from tracklens.app.sources import follow_cameras_from_sim, follow_readers
+    from tracklens.app.sources.spec import follow_cameras_from_sim, follow_readers
     from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
     from tracklens.pipelines.follow.hsi import hue_distance_deg
     from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from tracklens.app.checks import InputChecks, check_stream
 from tracklens.app.config import (
     ConfigError,
     WorldConfig,
@@ -22,8 +21,9 @@ from tracklens.app.config import (
     load_world,
 )
 from tracklens.app.health import TIME_REBASED, Health
-from tracklens.app.live import LinkEvent
-from tracklens.app.sources import pinhole_from_sim
+from tracklens.app.sources.checks import InputChecks, check_stream
+from tracklens.app.sources.live import LinkEvent
+from tracklens.app.sources.spec import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry
 from tracklens.drivers.recording import McapRecorder, RecordingError, read_recording
 from tracklens.drivers.ros2.topics import RawMessage

@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from tracklens.app import health as h
-from tracklens.app.checks import InputChecks
 from tracklens.app.cli import main
-from tracklens.app.disk_guard import GuardedFile
 from tracklens.app.health import Health, decode_fault_kind
-from tracklens.app.live import LinkEvent
+from tracklens.app.outputs.disk_guard import GuardedFile
+from tracklens.app.sources.checks import InputChecks
+from tracklens.app.sources.live import LinkEvent
 from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
 from tracklens.drivers.ros2 import codec
 from tracklens.drivers.ros2.codec import DecodeError

@@ -7,7 +7,8 @@ import os
 from pathlib import Path
 
 import pytest
-from tracklens.app import cli, viewers
+from tracklens.app import cli
+from tracklens.app.outputs import viewers
 
 
 def run_cli(capsys, *argv: str) -> tuple[int, str]:
@@ -46,7 +47,7 @@ def test_a_bad_output_path_is_one_line_and_exit_2_before_anything_starts(
 
 
 def test_a_good_output_path_leaves_no_probe_behind(in_tmp: Path, capsys):
-    from tracklens.app.output_paths import check_output_file, check_output_folder
+    from tracklens.app.outputs.paths import check_output_file, check_output_folder
 
     check_output_file(in_tmp / "x.rrd", "--save")
     check_output_folder(in_tmp / "new" / "deeper", "--out")

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from tracklens.app import health as h
 from tracklens.app.health import Health
-from tracklens.app.ros_io import decoded
+from tracklens.app.sources.zenoh import decoded
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.ros2.codec import DecodeError, decode_image, encode_image
 from tracklens.drivers.ros2.image_limits import HARD_MAX_PIXELS, ImageLimits
@@ -159,7 +159,7 @@ def test_over_loopback_a_bomb_is_refused_and_counted_and_the_run_reaches_its_fra
 def test_decoding_is_off_the_callback_thread_newest_image_wins_order_kept():
     import threading
 
-    from tracklens.app.decode_worker import DecodeWorker
+    from tracklens.app.sources.decode_worker import DecodeWorker
 
     release = threading.Event()
     handled: list[tuple[str, int]] = []

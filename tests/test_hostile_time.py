@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from tracklens.app import health as h
-from tracklens.app.checks import InputChecks, checked_sync
 from tracklens.app.health import TIME_REPEATED, Health
-from tracklens.app.live import LinkEvent, Tick
-from tracklens.app.time_sanity import Rebased, Refused, TimeSanity, for_source
+from tracklens.app.sources.checks import InputChecks, checked_sync
+from tracklens.app.sources.live import LinkEvent, Tick
+from tracklens.app.sources.time_sanity import Rebased, Refused, TimeSanity, for_source
 from tracklens.drivers.messages import CameraFrame, Odometry
 
 from tests.net import free_endpoint, tracklens, wait_for_line

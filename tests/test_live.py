@@ -7,7 +7,7 @@ import threading
 
 import numpy as np
 import pytest
-from tracklens.app.live import LinkEvent, LiveInbox, Tick
+from tracklens.app.sources.live import LinkEvent, LiveInbox, Tick
 from tracklens.drivers.messages import CameraFrame, Odometry
 
 from tests.ball_runs import Port, ball_run

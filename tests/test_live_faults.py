@@ -10,9 +10,9 @@ import time
 
 import numpy as np
 import pytest
-from tracklens.app.checks import InputChecks, checked
 from tracklens.app.health import Health
-from tracklens.app.live import LiveInbox
+from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.live import LiveInbox
 from tracklens.drivers.messages import CameraFrame, VelocityCommand
 
 from bench.faults import Fault, FaultInjector

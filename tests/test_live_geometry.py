@@ -6,7 +6,7 @@ from __future__ import annotations
 import threading
 import time
 
-from tracklens.app.robot_camera import live_geometry
+from tracklens.app.sources.robot_camera import live_geometry
 from tracklens.drivers.ros2.topics import TopicNames
 
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import cv2
 import pytest
-from tracklens.app.session import is_live
-from tracklens.app.sources import SourceSpec
+from tracklens.app.runs.ball_session import is_live
+from tracklens.app.sources.spec import SourceSpec
 from tracklens.blueprints import ball
 from tracklens.blueprints.archetypes import RUN_EVENTS
 from tracklens.drivers.sim import BallSimulator

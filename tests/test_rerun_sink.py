@@ -12,7 +12,7 @@ import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
-from tracklens.app.rerun_sink import (
+from tracklens.app.outputs.rerun_sink import (
     FILE_FLUSH_TICK_S,
     RerunSink,
     close_recording,

@@ -9,8 +9,8 @@ import pytest
 import xxhash
 import zenoh
 from tracklens.app.config import RosConfig
-from tracklens.app.ros_graph import graph_report, needed_topics
-from tracklens.app.ros_io import ZenohSource
+from tracklens.app.sources.ros_graph import graph_report, needed_topics
+from tracklens.app.sources.zenoh import ZenohSource
 from tracklens.drivers.messages import VelocityCommand
 from tracklens.drivers.ros2.graph import (
     HUMBLE_HASH,

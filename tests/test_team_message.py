@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from tracklens.app.sim_team import field_truth, team_simulators
+from tracklens.app.commands.sim_team import field_truth, team_simulators
 from tracklens.drivers.sim.team import TEAM_SCENARIOS, build_team
 from tracklens.drivers.team_link import check_robot_name, estimate_key
 from tracklens.drivers.team_message import (

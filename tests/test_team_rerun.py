@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from tracklens.app.rerun_sink import RerunSink, open_recording
-from tracklens.app.team_session import TeamMode
+from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
+from tracklens.app.runs.team_session import TeamMode
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints import team as team_blueprint
 

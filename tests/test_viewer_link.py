@@ -7,7 +7,7 @@ import threading
 import time
 
 import rerun as rr
-from tracklens.app.viewer_link import Introduction, ViewerLink
+from tracklens.app.outputs.viewer_link import Introduction, ViewerLink
 
 URL = "rerun+http://127.0.0.1:9/proxy"  # never connected: the link below stubs rerun's calls
 INTRO = Introduction("tracklens-test", "rec", None, "test", {}, "tracklens")

@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 import rerun as rr
-from tracklens.app.viewing import config_properties, warn_if_exposed
+from tracklens.app.outputs.viewing import config_properties, warn_if_exposed
 from tracklens.blueprints.archetypes import tabbed_blueprint
 from tracklens.blueprints.ball import ball_view
 from tracklens.blueprints.follow import follow_view

@@ -7,7 +7,7 @@ import signal
 from pathlib import Path
 
 import pytest
-from tracklens.app.waiting import WaitNotice, needed_unheard, never_heard
+from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_heard
 
 from tests.net import free_endpoint, tracklens, wait_for_line
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 import zenoh
-from tracklens.app.keys import make_ca, make_certificate
+from tracklens.app.commands.keys import make_ca, make_certificate
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 pytestmark = [

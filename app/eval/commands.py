@@ -110,7 +110,7 @@ def train_command(data: Path, out: Path | None, folds: int, epochs: int) -> int:
 
 
 def bench_command(frames: int, scenario: str, out: Path | None) -> int:
-    from tracklens.app.eval.bench import format_bench, run_bench
+    from tracklens.app.eval.stage_bench import format_bench, run_bench
 
     result = run_bench(frames, scenario)
     print(format_bench(result))

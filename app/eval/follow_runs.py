@@ -6,10 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from tracklens.app.follow_csv import TruthRow
-from tracklens.app.follow_run import FollowRun
-from tracklens.app.follow_session import follow_defaults
-from tracklens.app.sources import follow_cameras_from_sim, follow_readers
+from tracklens.app.outputs.follow_csv import TruthRow
+from tracklens.app.runs.follow import FollowRun
+from tracklens.app.runs.follow_session import follow_defaults
+from tracklens.app.sources.spec import follow_cameras_from_sim, follow_readers
 from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 from tracklens.pipelines.follow.result import FollowState, FollowStepResult
 

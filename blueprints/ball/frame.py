@@ -329,8 +329,8 @@ def log_frame(
     `turn_rate`: the command the run sent at this frame, on a robot (None: none was sent).
 
     Encodes the image here (`frames`: the video mode, JPEG at `jpeg_quality` when not given):
-    call it from the logging thread (app.rerun_sink), not the control path. Styling comes from
-    `log_static`, which must have been called once on `rec` (with the same video mode).
+    call it from the logging thread (app.outputs.rerun_sink), not the control path. Styling comes
+    from `log_static`, which must have been called once on `rec` (with the same video mode).
     """
     _log_camera(rec, result, image_bgr, truth, frames or FrameLogger(jpeg_quality=jpeg_quality))
     _log_acd(rec, result)

@@ -273,7 +273,7 @@ def log_frame(
     """Log everything of one step. The caller has set the timelines on `rec` in this thread.
 
     Encodes the images here (`frames`: the video mode, JPEG at `jpeg_quality` when not given):
-    call it from the logging thread (app.rerun_sink). `images` maps a
+    call it from the logging thread (app.outputs.rerun_sink). `images` maps a
     camera id to its BGR frame (None or missing: no frame this step, the image is cleared).
     `cameras` places the optical axes in the top-down view; `sectors` is how the pipeline split
     the laser. The motion mask (colour learning) is drawn on the first camera. `log_static` must

@@ -153,7 +153,7 @@ class Ros2Codec:
                 JOINT_STATE,
                 lambda r: [*codec.decode_pan_tilt_commands(r.data)],
             ),
-            # camera geometry: read before the run (app.robot_camera), nothing for the loop
+            # camera geometry: read before the run (app.sources.robot_camera), nothing for the loop
             topics.camera_info: (CAMERA_INFO, lambda r: []),
             topics.tf_static: (TF_MESSAGE, lambda r: []),
         }

@@ -1,5 +1,5 @@
 """One `tracklens run --pipeline follow`: the indoor simulator or a robot, the follower of
-paper 2, and its outputs, wired from the CLI's arguments (the ball's run is app.session)."""
+paper 2, and its outputs, wired from the CLI's arguments (the ball's: app.runs.ball_session)."""
 
 from __future__ import annotations
 
@@ -11,15 +11,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tracklens.app.checks import InputChecks, checked
 from tracklens.app.config import ConfigError, load_follow_config
 from tracklens.app.errors import UserError
-from tracklens.app.follow_csv import FollowTracksWriter
-from tracklens.app.follow_run import FollowRun, FollowSummary
 from tracklens.app.health import Health
-from tracklens.app.rerun_sink import RerunSink
-from tracklens.app.runner import run
-from tracklens.app.session import (
+from tracklens.app.outputs.follow_csv import FollowTracksWriter
+from tracklens.app.outputs.rerun_sink import RerunSink
+from tracklens.app.runs.ball import run
+from tracklens.app.runs.ball_session import (
     disk_reporter,
     finish_outputs,
     image_limits,
@@ -28,8 +26,10 @@ from tracklens.app.session import (
     report_outputs,
     ros_streams,
 )
-from tracklens.app.sources import SourceKind, SourceSpec, replay
-from tracklens.app.time_sanity import for_source
+from tracklens.app.runs.follow import FollowRun, FollowSummary
+from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.spec import SourceKind, SourceSpec, replay
+from tracklens.app.sources.time_sanity import for_source
 from tracklens.blueprints.follow import DEFAULT_SECTORS, SectorLayout
 from tracklens.blueprints.video import FrameLogger
 
@@ -92,9 +92,9 @@ def follow_defaults(info: Any) -> dict[str, Any]:
 
 
 def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
-    from tracklens.app.follow_csv import FollowTracksWriter
-    from tracklens.app.follow_run import FollowRun, make_log_fn
-    from tracklens.app.sources import (
+    from tracklens.app.outputs.follow_csv import FollowTracksWriter
+    from tracklens.app.runs.follow import FollowRun, make_log_fn
+    from tracklens.app.sources.spec import (
         follow_cameras_from_sim,
         follow_layouts_from_sim,
         follow_readers,

@@ -6,7 +6,7 @@ import csv
 from collections.abc import Callable
 from pathlib import Path
 
-from tracklens.app.disk_guard import GuardedFile
+from tracklens.app.outputs.disk_guard import GuardedFile
 from tracklens.pipelines.ball.result import BallFrameResult
 
 COLUMNS = (

@@ -24,7 +24,7 @@ from typing import Any, Protocol
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from tracklens.app.viewer_link import Introduction, Recording, ViewerLink, check_url
+from tracklens.app.outputs.viewer_link import Introduction, Recording, ViewerLink, check_url
 from tracklens.blueprints.archetypes import RUN_EVENTS
 
 log = logging.getLogger(__name__)
@@ -142,7 +142,7 @@ def close_recording(rec: Recording | rr.RecordingStream, timeout_s: float = 10.0
 
 class FrameSink(Protocol):
     """Where a run hands its frames' items and its events: a RerunSink, or one run's view of
-    a shared one (app.both.TaggedSink)."""
+    a shared one (app.runs.both.TaggedSink)."""
 
     def submit(self, frame: int, stamp_ns: int, item: Any) -> None: ...
 

@@ -14,7 +14,7 @@ import contextlib
 from collections.abc import Iterable
 from typing import Any
 
-from tracklens.app.progress import Progress
+from tracklens.app.outputs.progress import Progress
 from tracklens.app.signals import stop_on_signals
 from tracklens.drivers.messages import SENSOR_MESSAGES
 from tracklens.drivers.recording import McapRecorder

@@ -17,16 +17,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tracklens.app.rerun_sink import EVENTS_ENTITY, RerunSink
-from tracklens.app.runner import BallRun, RunSummary, run
+from tracklens.app.outputs.rerun_sink import EVENTS_ENTITY, RerunSink
+from tracklens.app.runs.ball import BallRun, RunSummary, run
 from tracklens.blueprints.archetypes import tabbed_blueprint
 from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import CameraFrame
 
 if TYPE_CHECKING:
-    from tracklens.app.follow_run import FollowRun, FollowSummary
-    from tracklens.app.follow_session import FollowSession
-    from tracklens.app.session import BallSession
+    from tracklens.app.runs.ball_session import BallSession
+    from tracklens.app.runs.follow import FollowRun, FollowSummary
+    from tracklens.app.runs.follow_session import FollowSession
 
 BALL, FOLLOW = "ball", "follow"
 
@@ -74,7 +74,7 @@ class BothSummary:
 
 
 class BothRuns:
-    """The two runs behind the one-run interface of `app.runner.run`."""
+    """The two runs behind the one-run interface of `app.runs.ball.run`."""
 
     def __init__(self, ball_run: BallRun, follow_run: FollowRun) -> None:
         self.runs: dict[str, BallRun | FollowRun] = {BALL: ball_run, FOLLOW: follow_run}
@@ -167,7 +167,7 @@ class BothSession:
         return f"{self.ball.spec} and {self.follow.spec}"
 
     async def execute(self) -> BothSummary:
-        from tracklens.app.session import close_outputs, count_sink_losses, finish_outputs
+        from tracklens.app.runs.ball_session import close_outputs, count_sink_losses, finish_outputs
 
         streams = {BALL: self.ball.messages, FOLLOW: self.follow.messages}
         start = time.perf_counter()
@@ -184,7 +184,7 @@ class BothSession:
         return summary
 
     def report(self, summary: BothSummary) -> None:
-        from tracklens.app.viewing import report_drops
+        from tracklens.app.outputs.viewing import report_drops
 
         self.ball.report(summary.ball)
         self.follow.report(summary.follow)
@@ -194,9 +194,14 @@ class BothSession:
 
 
 def prepare_both_run(args: argparse.Namespace) -> BothSession:
-    from tracklens.app.follow_run import make_log_fn
-    from tracklens.app.follow_session import prepare_follow_run
-    from tracklens.app.session import ball_log_fn, is_live, open_run_recording, prepare_ball_run
+    from tracklens.app.runs.ball_session import (
+        ball_log_fn,
+        is_live,
+        open_run_recording,
+        prepare_ball_run,
+    )
+    from tracklens.app.runs.follow import make_log_fn
+    from tracklens.app.runs.follow_session import prepare_follow_run
     from tracklens.blueprints import ball as ball_blueprint
     from tracklens.blueprints import follow as follow_blueprint
 

@@ -16,7 +16,7 @@ from typing import Any
 
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
-from tracklens.app.live import LiveInbox
+from tracklens.app.sources.live import LiveInbox
 from tracklens.drivers.camera import (
     CameraDevice,
     CameraEndedError,

@@ -64,7 +64,7 @@ class Progress:
 
 def counted(messages: Iterable[Any], progress: Progress) -> Iterator[Any]:
     """The same messages, each counted by its stream as it passes; the final line at the end."""
-    from tracklens.app.live import stream_of
+    from tracklens.app.sources.live import stream_of
 
     for message in messages:
         progress.count(stream_of(message))

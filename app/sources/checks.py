@@ -3,7 +3,7 @@
 The pipelines stay pure and trust their inputs; these checks make that safe. Per stream (a
 camera, the odometry, the laser, a pan/tilt unit): the stamp must move forward (a stamp that
 goes backwards or repeats is dropped) and, live, not be ahead of the local clock
-(`app.time_sanity`; a live run's ticks are re-stamped from the admitted stamps); odometry
+(`app.sources.time_sanity`; a live run's ticks are re-stamped from the admitted stamps); odometry
 must be finite, a scan must have at least one finite range and the length of the stream's
 first scan, an image must be non-empty BGR uint8 of its camera's size (the configured one,
 else the stream's first). A message that fails is replaced by the event that tells it (when
@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 from tracklens.app import health as h
 from tracklens.app.health import Health
-from tracklens.app.live import LinkEvent, Tick, stream_of
-from tracklens.app.time_sanity import Rebased, Refused, TimeSanity
+from tracklens.app.sources.live import LinkEvent, Tick, stream_of
+from tracklens.app.sources.time_sanity import Rebased, Refused, TimeSanity
 from tracklens.drivers.messages import (
     SENSOR_MESSAGES,
     CameraFrame,

@@ -20,7 +20,7 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import Any
 
-from tracklens.app.time_sanity import FUTURE_TOLERANCE_NS
+from tracklens.app.sources.time_sanity import FUTURE_TOLERANCE_NS
 from tracklens.drivers.messages import CameraFrame
 
 QUEUE_LENGTH = 32

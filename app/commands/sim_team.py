@@ -25,9 +25,9 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from tracklens.app.live import stream_of
-from tracklens.app.progress import Progress
+from tracklens.app.outputs.progress import Progress
 from tracklens.app.signals import stop_on_signals
+from tracklens.app.sources.live import stream_of
 from tracklens.drivers.messages import SENSOR_MESSAGES
 from tracklens.drivers.ros2.topics import Ros2Codec
 from tracklens.drivers.sim import DEFAULT_CAMERA, BallSimulator, BallTruth

@@ -16,9 +16,9 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
-from tracklens.app.live import stream_of
-from tracklens.app.progress import Progress
+from tracklens.app.outputs.progress import Progress
 from tracklens.app.signals import stop_on_signals
+from tracklens.app.sources.live import stream_of
 from tracklens.drivers.messages import SENSOR_MESSAGES, PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec

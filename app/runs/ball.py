@@ -9,7 +9,7 @@ With a command port (a live robot, or the simulator as a separate process), each
 sends a turn towards the tracked ball (`pipelines.ball.gaze`). The robot is never commanded from
 stale data: no track, odometry older than `stale_ns`, or no camera frame for `stale_ns` (checked
 on every message and on the live source's ticks) each publish a stop that says why. A live
-run's colour search runs off the loop (app.colour_search), so no frame waits on it.
+run's colour search runs off the loop (app.runs.colour_search), so no frame waits on it.
 """
 
 from __future__ import annotations
@@ -21,13 +21,13 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, TypeVar
 
 import numpy as np
-from tracklens.app.colour_search import OffLoopSearch
 from tracklens.app.health import STALE_NS, Health
-from tracklens.app.live import LinkEvent
-from tracklens.app.readings import odometry_reading
-from tracklens.app.rerun_sink import FrameSink
+from tracklens.app.outputs.rerun_sink import FrameSink
+from tracklens.app.outputs.tracks_csv import TracksWriter
+from tracklens.app.runs.colour_search import OffLoopSearch
 from tracklens.app.signals import stop_on_signals
-from tracklens.app.tracks_csv import TracksWriter
+from tracklens.app.sources.live import LinkEvent
+from tracklens.app.sources.readings import odometry_reading
 from tracklens.blueprints.ball import EVENTS, BallTruthView
 from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallTruth
@@ -301,8 +301,8 @@ class Run(Protocol[S_co]):
 
 
 class Session(Protocol[S]):
-    """A prepared run, as the CLI drives it: app.session's ball and follow sessions, a team's,
-    or both's. `report` takes the summary `execute` returned."""
+    """A prepared run, as the CLI drives it: the ball's, the follower's, a team's or both's
+    (app.runs). `report` takes the summary `execute` returned."""
 
     @property
     def spec(self) -> object: ...

@@ -17,12 +17,12 @@ from typing import Any
 
 from tracklens.app import health as h
 from tracklens.app.config import RosConfig
-from tracklens.app.decode_worker import DecodeWorker
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
-from tracklens.app.live import LinkEvent, LiveInbox
-from tracklens.app.ros_graph import graph_report, needed_topics
-from tracklens.app.waiting import WaitNotice, needed_unheard, never_heard
+from tracklens.app.sources.decode_worker import DecodeWorker
+from tracklens.app.sources.live import LinkEvent, LiveInbox
+from tracklens.app.sources.ros_graph import graph_report, needed_topics
+from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_heard
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
@@ -53,10 +53,10 @@ def decode_fault(health: Health, raw: RawMessage, error: Exception) -> LinkEvent
 
 
 class ZenohSource:
-    """The robot's sensor topics, decoded on a worker thread (app.decode_worker) and handed to
-    the loop. In the rmw_zenoh style it first reads the robot's graph: its nodes, its distro
-    (when `ros.distro` is "auto") and the `needed` topics (see app.ros_graph) that nobody
-    publishes."""
+    """The robot's sensor topics, decoded on a worker thread (app.sources.decode_worker) and
+    handed to the loop. In the rmw_zenoh style it first reads the robot's graph: its nodes, its
+    distro (when `ros.distro` is "auto") and the `needed` topics (see app.sources.ros_graph) that
+    nobody publishes."""
 
     def __init__(
         self,

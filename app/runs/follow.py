@@ -29,10 +29,10 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-from tracklens.app.follow_csv import FollowTracksWriter, TruthRow
 from tracklens.app.health import STALE_NS, Health
-from tracklens.app.live import LinkEvent
-from tracklens.app.rerun_sink import FrameSink
+from tracklens.app.outputs.follow_csv import FollowTracksWriter, TruthRow
+from tracklens.app.outputs.rerun_sink import FrameSink
+from tracklens.app.sources.live import LinkEvent
 from tracklens.blueprints.follow import (
     EVENTS,
     CameraLayout,

@@ -14,7 +14,7 @@ from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
 from typing import Protocol, TypeVar
 
-from tracklens.app.readings import laser_reading, odometry_reading, pan_tilt_reading
+from tracklens.app.sources.readings import laser_reading, odometry_reading, pan_tilt_reading
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallTruth, SimCamera
 from tracklens.pipelines.ball.ground_plane import PinholeCamera

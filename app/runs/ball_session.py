@@ -12,7 +12,6 @@ from typing import Any
 
 from tracklens.app import __version__
 from tracklens.app import health as h
-from tracklens.app.checks import InputChecks, checked
 from tracklens.app.config import (
     ConfigError,
     RosConfig,
@@ -23,13 +22,14 @@ from tracklens.app.config import (
 )
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
-from tracklens.app.progress import Progress, counted
-from tracklens.app.rerun_sink import RerunSink, open_recording
-from tracklens.app.runner import BallRun, RunSummary, SourceError, run
-from tracklens.app.sources import SourceKind, SourceSpec, pinhole_from_sim, replay
-from tracklens.app.time_sanity import for_source
-from tracklens.app.tracks_csv import TracksWriter
-from tracklens.app.viewing import config_properties, report_drops, start_viewers
+from tracklens.app.outputs.progress import Progress, counted
+from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
+from tracklens.app.outputs.tracks_csv import TracksWriter
+from tracklens.app.outputs.viewing import config_properties, report_drops, start_viewers
+from tracklens.app.runs.ball import BallRun, RunSummary, SourceError, run
+from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.spec import SourceKind, SourceSpec, pinhole_from_sim, replay
+from tracklens.app.sources.time_sanity import for_source
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.ros2.image_limits import ImageLimits
@@ -195,7 +195,7 @@ def _world_for(
             file=sys.stderr,
         )
         return WorldConfig(pinhole_from_sim(DEFAULT_CAMERA), BALL_RADIUS_M)
-    return load_world(Path(__file__).with_name("default_camera.toml"))
+    return load_world(Path(__file__).parents[1] / "default_camera.toml")
 
 
 def image_limits(sizes: dict[str, tuple[int, int]]) -> dict[str, ImageLimits]:
@@ -214,7 +214,7 @@ def ros_streams(
     port). `image_limits` (camera id -> the largest image decoded) is read at each decode: the
     caller updates it once the robot's camera is known."""
     if spec.kind == SourceKind.DEVICES:
-        from tracklens.app.devices_io import BaseCommands, DeviceSource
+        from tracklens.app.sources.devices import BaseCommands, DeviceSource
         from tracklens.drivers.devices import parse_device_spec
 
         try:
@@ -223,8 +223,8 @@ def ros_streams(
             raise UserError(str(e)) from None
         commands = BaseCommands(devices.base) if devices.base is not None else None
         return devices.messages(), devices, commands
-    from tracklens.app.ros_graph import needed_topics
-    from tracklens.app.ros_io import (
+    from tracklens.app.sources.ros_graph import needed_topics
+    from tracklens.app.sources.zenoh import (
         ZenohCommands,
         ZenohSource,
         check_recording,
@@ -255,7 +255,7 @@ def _robot_world(
     args: argparse.Namespace, spec: SourceSpec, world: WorldConfig, live: Any, health: Health
 ) -> WorldConfig:
     """The world with the camera that `--camera-info`, the robot or the recording describes."""
-    from tracklens.app.robot_camera import with_robot_camera
+    from tracklens.app.sources.robot_camera import with_robot_camera
 
     if (
         spec.kind not in (SourceKind.ZENOH, SourceKind.MCAP)
@@ -280,7 +280,7 @@ def _robot_world(
 
 
 def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
-    """The ball run; `team` (app.team_session.TeamMode) makes it one robot of a team."""
+    """The ball run; `team` (app.runs.team_session.TeamMode) makes it one robot of a team."""
     health = Health()
     try:
         spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_SCENARIO)

@@ -10,11 +10,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from tracklens.app.errors import UserError
-from tracklens.app.runner import RunSummary
-from tracklens.app.session import BallSession, prepare_ball_run
-from tracklens.app.sources import SourceKind
-from tracklens.app.team_csv import TeamTracksWriter
-from tracklens.app.team_run import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
+from tracklens.app.outputs.team_csv import TeamTracksWriter
+from tracklens.app.runs.ball import RunSummary
+from tracklens.app.runs.ball_session import BallSession, prepare_ball_run
+from tracklens.app.runs.team import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
+from tracklens.app.sources.spec import SourceKind
 from tracklens.blueprints import team as team_blueprint
 from tracklens.drivers.team_link import TeamLink, check_robot_name
 from tracklens.drivers.team_message import TeamBallMessage, TeamMessageError, read_team_key

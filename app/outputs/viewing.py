@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from tracklens.app import viewers
 from tracklens.app.errors import UserError
+from tracklens.app.outputs import viewers
 
 CONFIG_TEXT_LIMIT = 16_384  # characters of a config file kept in the recording's properties
 

@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from tracklens.app.readings import odometry_reading
-from tracklens.app.runner import BallRun
-from tracklens.app.team_csv import TeamTracksWriter
+from tracklens.app.outputs.team_csv import TeamTracksWriter
+from tracklens.app.runs.ball import BallRun
+from tracklens.app.sources.readings import odometry_reading
 from tracklens.blueprints import team as team_blueprint
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.team_link import TeamLink

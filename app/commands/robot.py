@@ -1,5 +1,6 @@
-"""The `sim-robot` and `record` commands: argument checks, then the work in app.sim_robot and
-app.record. A user's mistake is a UserError (one line, exit 2)."""
+"""The `sim-robot` and `record` commands: argument checks, then the work in
+app.commands.sim_robot and app.commands.record. A user's mistake is a UserError (one line,
+exit 2)."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ import sys
 
 from tracklens.app.config import ConfigError, load_ros_config
 from tracklens.app.errors import UserError
-from tracklens.app.progress import Progress
-from tracklens.app.sources import SourceKind, SourceSpec
+from tracklens.app.outputs.progress import Progress
+from tracklens.app.sources.spec import SourceKind, SourceSpec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT
 
 
@@ -25,8 +26,8 @@ def _ros(args: argparse.Namespace):
 
 
 def sim_robot_command(args: argparse.Namespace) -> int:
-    from tracklens.app.ros_io import link_name, open_link
-    from tracklens.app.sim_robot import serve, simulator_for
+    from tracklens.app.commands.sim_robot import serve, simulator_for
+    from tracklens.app.sources.zenoh import link_name, open_link
     from tracklens.drivers.sim import DEFAULT_SCENARIO
 
     scenario = args.scenario or DEFAULT_SCENARIO
@@ -63,9 +64,9 @@ def sim_robot_command(args: argparse.Namespace) -> int:
 
 
 def record_command(args: argparse.Namespace) -> int:
-    from tracklens.app.record import record_stream, record_zenoh
-    from tracklens.app.ros_io import link_name, open_link
-    from tracklens.app.sim_robot import simulator_for
+    from tracklens.app.commands.record import record_stream, record_zenoh
+    from tracklens.app.commands.sim_robot import simulator_for
+    from tracklens.app.sources.zenoh import link_name, open_link
     from tracklens.drivers.recording import McapRecorder
 
     try:

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from tracklens.app.disk_guard import GuardedFile
+from tracklens.app.outputs.disk_guard import GuardedFile
 from tracklens.pipelines.follow.result import CameraView, FollowStepResult
 
 CAMERA_IDS = ("left", "right")

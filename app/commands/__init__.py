@@ -1,0 +1,1 @@
+"""The CLI's subcommands besides `run`, one module each."""

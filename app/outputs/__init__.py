@@ -1,0 +1,1 @@
+"""Where a run's results go: the Rerun sink and its viewers, and the CSV writers."""
