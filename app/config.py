@@ -23,6 +23,7 @@ from tracklens.drivers.ros2.graph import DISTROS
 from tracklens.drivers.ros2.keys import KeyStyle
 from tracklens.drivers.ros2.topics import TopicNames
 from tracklens.pipelines.ball.acd import AcdConfig
+from tracklens.pipelines.ball.gaze import GazeConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig
 from tracklens.pipelines.ball.pipeline import BallPipelineConfig
@@ -111,7 +112,8 @@ def load_world(path: Path) -> WorldConfig:
 
 
 def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineConfig:
-    """Parse `--config`: a [ball] table with [ball.acd], [ball.odm], [ball.tracker] sub-tables."""
+    """Parse `--config`: a [ball] table with [ball.acd], [ball.odm], [ball.tracker] and
+    [ball.gaze] (the turn towards the ball) sub-tables."""
     data = read_toml(path) if path is not None else {}
     if path is not None:
         _reject_unknown(data, PIPELINE_TABLES, path, "")
@@ -120,10 +122,16 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
     if path is None:
         return base
     overrides: dict[str, Any] = {}
-    for name, cls in (("acd", AcdConfig), ("odm", OdmConfig), ("tracker", TrackerConfig)):
+    tables = (
+        ("acd", AcdConfig),
+        ("odm", OdmConfig),
+        ("tracker", TrackerConfig),
+        ("gaze", GazeConfig),
+    )
+    for name, cls in tables:
         if name in ball:
             overrides[name] = _build(cls, _table(ball, name, path), path, f"ball.{name}")
-    scalars = {k: v for k, v in ball.items() if k not in ("acd", "odm", "tracker")}
+    scalars = {k: v for k, v in ball.items() if k not in dict(tables)}
     allowed = {"acd_period_frames", "max_missed_frames"}
     _reject_unknown(scalars, allowed, path, "ball.")
     hints = typing.get_type_hints(BallPipelineConfig)

@@ -24,12 +24,12 @@ from pathlib import Path
 from tracklens.app.health import Health
 from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
 from tracklens.app.runs.ball import BallRun
-from tracklens.app.runs.ball_session import ball_log_fn
 from tracklens.app.sources.checks import InputChecks, checked
 from tracklens.app.sources.live import LiveInbox
 from tracklens.app.sources.spec import pinhole_from_sim
 from tracklens.app.sources.time_sanity import TimeSanity
 from tracklens.blueprints import ball as ball_blueprint
+from tracklens.blueprints.items import ItemLog
 from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import BallSimulator
@@ -87,7 +87,7 @@ async def measure(
         )
         log_frames = FrameLogger()
         ball_blueprint.log_static(rec, pipeline.camera, log_frames, sim.ball_radius_m)
-        sink = RerunSink(rec, ball_log_fn(log_frames))  # live: newest-wins, as on a robot
+        sink = RerunSink(rec, ItemLog(log_frames))  # live: newest-wins, as on a robot
     health = Health()
     run = BallRun(pipeline, "live rss", sink, None, health=health)
     inbox = LiveInbox(asyncio.get_running_loop())

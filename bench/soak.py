@@ -41,6 +41,8 @@ from tracklens.app.sources.spec import pinhole_from_sim
 from tracklens.app.sources.time_sanity import TimeSanity
 from tracklens.app.sources.zenoh import decoded
 from tracklens.blueprints import ball as ball_blueprint
+from tracklens.blueprints.items import ItemLog
+from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, VelocityCommand
 from tracklens.drivers.ros2.topics import Ros2Codec
 from tracklens.drivers.sim import BallSimulator
@@ -185,10 +187,7 @@ async def soak(minutes: float, period_s: float, seed: int, folder: Path) -> dict
         properties={},
         recording_name="soak",
     )
-    sink = RerunSink(
-        rec,
-        lambda rec, item: ball_blueprint.log_frame(rec, *item[:3], turn_rate=item[3]),
-    )  # an item is (result, image, truth view, turn rate), as the ball run submits it
+    sink = RerunSink(rec, ItemLog(FrameLogger()))  # the ball run's items log themselves
     tracks = TracksWriter(folder / "soak.csv")
     inbox = LiveInbox(asyncio.get_running_loop())
     health = Health()

@@ -58,6 +58,10 @@ class TeamView:
     team_error_m: float | None = None
     members: int = 0  # estimates fused
 
+    def log_to(self, rec: rr.RecordingStream, frames: object) -> None:
+        """As a sink item (blueprints.items.FrameItem): the team's views have no image."""
+        log_team(rec, self)
+
 
 def screen(points: np.ndarray) -> np.ndarray:
     """Field (x, y) to Spatial2DView (x right, y down): y flips so the field's y is up."""

@@ -148,13 +148,14 @@ class Items:
 
 
 @pytest.mark.slow
-def test_each_frame_logs_the_turn_it_commanded() -> None:
+def test_each_frame_commands_the_turn_its_result_logs() -> None:
     port, sink = Port(), Items()
     run, sim = ball_run(port)
     run.sink = sink
     for message in sim.stream(duration_s=3.0):
         run.handle(message)
     run.finish()
-    logged = [item[3] for item in sink.items]
-    assert logged == [c.angular_z for c in port.sent[: len(logged)]]
-    assert any(rate != 0.0 for rate in logged)
+    logged = [item.result.turn_rate for item in sink.items]
+    # no track yet (None) is a stop; in order and on time, the rest is sent as the result says
+    assert [rate or 0.0 for rate in logged] == [c.angular_z for c in port.sent[: len(logged)]]
+    assert any(rate for rate in logged)

@@ -6,9 +6,10 @@ from pathlib import Path
 
 import numpy as np
 from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
-from tracklens.app.runs.team_session import TeamMode
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints import team as team_blueprint
+from tracklens.blueprints.items import ItemLog
+from tracklens.blueprints.video import FrameLogger
 
 from tests.rrd import Recording
 
@@ -41,14 +42,11 @@ def test_the_team_view_logs_robots_estimates_fused_truth_and_errors(tmp_path: Pa
         recording_name="team",
     )
     team_blueprint.log_static(rec)
-    ball_items: list = []
-    sink = RerunSink(rec, TeamMode.log_fn(lambda _rec, item: ball_items.append(item)))
+    sink = RerunSink(rec, ItemLog(FrameLogger()))
     sink.submit(0, 1_000, view((0.0, 0.0)))
     sink.submit(1, 2_000, view(None))
-    sink.submit(1, 2_000, "a ball frame")
     sink.close()
     assert sink.errors == 0
-    assert ball_items == ["a ball frame"]  # what is not the team's goes to the ball's logging
     entities = Recording(path).entities()
     for entity in (
         team_blueprint.FIELD,

@@ -141,8 +141,8 @@ def close_recording(rec: Recording | rr.RecordingStream, timeout_s: float = 10.0
 
 
 class FrameSink(Protocol):
-    """Where a run hands its frames' items and its events: a RerunSink, or one run's view of
-    a shared one (app.runs.both.TaggedSink)."""
+    """Where a run hands its frames' items (blueprints.items.FrameItem) and its events: a
+    RerunSink (shared by both runs of `--pipeline both`), or a test's recorder."""
 
     def submit(self, frame: int, stamp_ns: int, item: Any) -> None: ...
 

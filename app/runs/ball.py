@@ -6,9 +6,10 @@ emitted when its truth arrives or the next frame does. Rerun logging is handed t
 own thread and never waits.
 
 With a command port (a live robot, or the simulator as a separate process), each frame also
-sends a turn towards the tracked ball (`pipelines.ball.gaze`). The robot is never commanded from
-stale data: no track, odometry older than `stale_ns`, or no camera frame for `stale_ns` (checked
-on every message and on the live source's ticks) each publish a stop that says why. A live
+sends the pipeline's turn towards the tracked ball (`BallFrameResult.turn_rate`). The robot is
+never commanded from stale data: no track, odometry older than `stale_ns`, or no camera frame
+for `stale_ns` (checked on every message and on the live source's ticks) each publish a stop
+that says why. A live
 run's colour search runs off the loop (app.runs.colour_search), so no frame waits on it.
 """
 
@@ -28,12 +29,11 @@ from tracklens.app.runs.colour_search import OffLoopSearch
 from tracklens.app.signals import stop_on_signals
 from tracklens.app.sources.live import LinkEvent
 from tracklens.app.sources.readings import odometry_reading
-from tracklens.blueprints.ball import EVENTS, BallTruthView
+from tracklens.blueprints.ball import EVENTS, BallFrame, BallTruthView
 from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallTruth
-from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.pipeline import BallPipeline, SearchedColour
-from tracklens.pipelines.ball.result import BallFrameResult, TrackState
+from tracklens.pipelines.ball.result import BallFrameResult
 
 
 class SourceError(Exception):
@@ -65,7 +65,6 @@ class RunSummary:
 class _Pending:
     result: BallFrameResult
     image: np.ndarray
-    turn_rate: float | None = None  # the command this frame sent (None: no command port)
 
 
 class BallRun:
@@ -79,7 +78,6 @@ class BallRun:
         tracks: TracksWriter | None = None,
         max_frames: int | None = None,
         commands=None,
-        gaze: GazeConfig | None = None,
         stale_ns: int = STALE_NS,
         health: Health | None = None,
     ) -> None:
@@ -89,7 +87,6 @@ class BallRun:
         self.tracks = tracks
         self.max_frames = max_frames
         self.commands = commands  # anything with command_velocity(VelocityCommand), or None
-        self.gaze = gaze or GazeConfig()
         self.stale_ns = stale_ns
         self.summary = RunSummary()
         self.health = health or Health()
@@ -136,14 +133,14 @@ class BallRun:
 
     # --- commands ------------------------------------------------------------------------------
 
-    def _command(self, result: BallFrameResult) -> float | None:
-        """Send this frame's command; its turn rate (0 for a stop), None without a port."""
+    def _command(self, result: BallFrameResult) -> None:
+        """Send this frame's command: the pipeline's turn, or a stop that says why."""
         if self.commands is None:
-            return None
+            return
         stamp = result.stamp_ns
-        if result.track is None or result.state not in (TrackState.TRACKING, TrackState.COASTING):
+        if result.turn_rate is None:
             self._stop(stamp, f"no ball track ({result.state.value})")
-            return 0.0
+            return
         if self._odometry_ns is None or stamp - self._odometry_ns > self.stale_ns:
             if self._odometry_ns is None:
                 self._stop(stamp, "stale input: odometry (none yet)")
@@ -151,18 +148,16 @@ class BallRun:
                 age = stamp - self._odometry_ns
                 reason = f"stale input: odometry ({_ms(age)}, limit {_ms(self.stale_ns)})"
                 self._stale_stop(stamp, "Odometry", age, reason)
-            return 0.0
+            return
         self._stale = None
         if self._resume is not None:
             self._event(stamp, self.health.recovered(self._resume))
             self._resume = None
-        x, y = result.track.x[:2]
-        omega = turn_rate(float(x), float(y), self.gaze)
+        omega = result.turn_rate
         self._send(VelocityCommand(stamp, 0.0, 0.0, omega, "facing the ball"))
         self._moving = omega != 0.0
         self._stop_reason = None
         self.summary.turning += omega != 0.0
-        return omega
 
     def _watchdog(self, now_ns: int) -> None:
         """No camera frame for longer than the limit: a stop, whether it was turning or not."""
@@ -231,7 +226,7 @@ class BallRun:
         self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
         self._pending = _Pending(result, message.image)
         self._frame_ns = message.stamp_ns
-        self._pending.turn_rate = self._command(result)
+        self._command(result)
 
     def _searched(self, stamp_ns: int) -> SearchedColour | None:
         """The off-loop search done since the last frame, if any; one that failed is told and
@@ -262,7 +257,7 @@ class BallRun:
                 view = BallTruthView(
                     truth.x_m, truth.y_m, truth.u, truth.v, truth.radius_px, truth.visible_fraction
                 )
-            item = (result, pending.image, view, pending.turn_rate)
+            item = BallFrame(result, pending.image, view)
             self.sink.submit(result.frame, result.stamp_ns, item)
 
     def _event(self, stamp_ns: int, text: str, level: str = "INFO") -> None:

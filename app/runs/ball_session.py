@@ -31,6 +31,7 @@ from tracklens.app.sources.checks import InputChecks, checked
 from tracklens.app.sources.spec import SourceKind, SourceSpec, pinhole_from_sim, replay
 from tracklens.app.sources.time_sanity import for_source
 from tracklens.blueprints import ball as ball_blueprint
+from tracklens.blueprints.items import ItemLog
 from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.ros2.image_limits import ImageLimits
 from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, DEFAULT_SCENARIO, BallSimulator
@@ -326,11 +327,9 @@ def prepare_ball_run(args: argparse.Namespace, team: Any = None) -> BallSession:
     if recording is not None:
         frames = FrameLogger(args.video)
         ball_blueprint.log_static(recording, world.camera, frames, config.ball_radius_m)
-        log = ball_log_fn(frames)
         if team is not None:
             team.log_static(recording)
-            log = team.log_fn(log)
-        sink = RerunSink(recording, log, lossless=not is_live(args, spec))
+        sink = RerunSink(recording, ItemLog(frames), lossless=not is_live(args, spec))
     tracks = None
     if args.tracks_out:
         tracks = TracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))
@@ -400,15 +399,3 @@ def _open_outputs(
         },
         recording_name=f"tracklens {args.pipeline} on {spec}",
     )
-
-
-def ball_log_fn(frames: FrameLogger) -> Any:
-    """The sink's log function for the ball run's items (the ball run's and `both`'s)."""
-
-    def log(recording, item) -> None:
-        result, image, truth, turn_rate = item
-        ball_blueprint.log_frame(
-            recording, result, image, truth, frames=frames, turn_rate=turn_rate
-        )
-
-    return log

@@ -12,14 +12,15 @@ from __future__ import annotations
 import argparse
 import asyncio
 import time
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tracklens.app.outputs.rerun_sink import EVENTS_ENTITY, RerunSink
+from tracklens.app.outputs.rerun_sink import RerunSink
 from tracklens.app.runs.ball import BallRun, RunSummary, run
 from tracklens.blueprints.archetypes import tabbed_blueprint
+from tracklens.blueprints.items import ItemLog
 from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import CameraFrame
 
@@ -37,32 +38,6 @@ class Routed:
 
     to: str
     message: Any
-
-
-class TaggedSink:
-    """One run's view of the shared sink: its items are tagged with the run's name."""
-
-    def __init__(self, sink: RerunSink, tag: str) -> None:
-        self.sink, self.tag = sink, tag
-
-    def submit(self, frame: int, stamp_ns: int, item: Any) -> None:
-        self.sink.submit(frame, stamp_ns, (self.tag, item))
-
-    def event(
-        self, frame: int, stamp_ns: int, text: str, level: str = "INFO", entity: str = EVENTS_ENTITY
-    ) -> None:
-        self.sink.event(frame, stamp_ns, text, level, entity)
-
-    def __getattr__(self, name: str) -> Any:  # dropped counts and the like
-        return getattr(self.sink, name)
-
-
-def tagged_log_fn(logs: dict[str, Callable[[Any, Any], None]]) -> Callable[[Any, Any], None]:
-    def log(recording: Any, tagged: Any) -> None:
-        tag, item = tagged
-        logs[tag](recording, item)
-
-    return log
 
 
 @dataclass
@@ -195,12 +170,10 @@ class BothSession:
 
 def prepare_both_run(args: argparse.Namespace) -> BothSession:
     from tracklens.app.runs.ball_session import (
-        ball_log_fn,
         is_live,
         open_run_recording,
         prepare_ball_run,
     )
-    from tracklens.app.runs.follow import make_log_fn
     from tracklens.app.runs.follow_session import prepare_follow_run
     from tracklens.blueprints import ball as ball_blueprint
     from tracklens.blueprints import follow as follow_blueprint
@@ -219,13 +192,9 @@ def prepare_both_run(args: argparse.Namespace) -> BothSession:
         pipeline = ball.ball_run.pipeline
         ball_blueprint.log_static(recording, pipeline.camera, frames, pipeline.config.ball_radius_m)
         follow_blueprint.log_static(recording, follow.sectors, frames, follow_run.layouts)
-        logs = {
-            BALL: ball_log_fn(frames),
-            FOLLOW: make_log_fn(follow_run.layouts, follow.sectors, frames),
-        }
         live = is_live(args, ball.spec) or is_live(args, follow.spec)
-        sink = RerunSink(recording, tagged_log_fn(logs), lossless=not live)
-        ball.ball_run.sink = TaggedSink(sink, BALL)
-        follow_run.sink = TaggedSink(sink, FOLLOW)
+        sink = RerunSink(recording, ItemLog(frames), lossless=not live)  # each item logs itself
+        ball.ball_run.sink = sink
+        follow_run.sink = sink
     save = None if args.no_rerun else args.save
     return BothSession(ball, follow, runs, sink, save)

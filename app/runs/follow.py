@@ -34,8 +34,10 @@ from tracklens.app.outputs.follow_csv import FollowTracksWriter, TruthRow
 from tracklens.app.outputs.rerun_sink import FrameSink
 from tracklens.app.sources.live import LinkEvent
 from tracklens.blueprints.follow import (
+    DEFAULT_SECTORS,
     EVENTS,
     CameraLayout,
+    FollowFrame,
     FollowTruthView,
     LaserView,
     SectorLayout,
@@ -135,6 +137,7 @@ class FollowRun:
         tracks: FollowTracksWriter | None = None,
         max_frames: int | None = None,
         layouts: tuple[CameraLayout, ...] = (),
+        sectors: SectorLayout = DEFAULT_SECTORS,
         laser_x_m: float = 0.0,
         stale_ns: int = STALE_NS,
         health: Health | None = None,
@@ -150,6 +153,7 @@ class FollowRun:
         self.tracks = tracks
         self.max_frames = max_frames
         self.layouts = layouts
+        self.sectors = sectors
         self.laser_x_m = laser_x_m
         self.stale_ns = stale_ns
         self.summary = FollowSummary()
@@ -420,30 +424,7 @@ class FollowRun:
         if self.tracks is not None:
             self.tracks.write(result, out.stop_reason, row)
         if self.sink is not None:
-            self.sink.submit(
-                result.frame, result.stamp_ns, (result, out.images, out.laser, truth_view, events)
+            item = FollowFrame(
+                result, out.images, out.laser, truth_view, events, self.layouts, self.sectors
             )
-
-
-def make_log_fn(
-    layouts: tuple[CameraLayout, ...], sectors: SectorLayout, frames: Any = None
-) -> Callable[[Any, Any], None]:
-    """The sink's log function for FollowRun's items, drawing the laser's sectors as the run's
-    config splits them (`frames`: a blueprints.video.FrameLogger)."""
-    from tracklens.blueprints import follow as follow_blueprint
-
-    def log(rec: Any, item: Any) -> None:
-        result, images, laser, truth, events = item
-        follow_blueprint.log_frame(
-            rec,
-            result,
-            images,
-            laser,
-            truth,
-            cameras=layouts,
-            sectors=sectors,
-            extra_events=events,
-            frames=frames,
-        )
-
-    return log
+            self.sink.submit(result.frame, result.stamp_ns, item)

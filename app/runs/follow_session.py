@@ -31,6 +31,7 @@ from tracklens.app.sources.checks import InputChecks, checked
 from tracklens.app.sources.spec import SourceKind, SourceSpec, replay
 from tracklens.app.sources.time_sanity import for_source
 from tracklens.blueprints.follow import DEFAULT_SECTORS, SectorLayout
+from tracklens.blueprints.items import ItemLog
 from tracklens.blueprints.video import FrameLogger
 
 KNOWN_HUE_HALF_WIDTH_DEG = 15.0  # the paper's example: a T-shirt's hue 310-340, intensity 125-145
@@ -93,7 +94,7 @@ def follow_defaults(info: Any) -> dict[str, Any]:
 
 def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     from tracklens.app.outputs.follow_csv import FollowTracksWriter
-    from tracklens.app.runs.follow import FollowRun, make_log_fn
+    from tracklens.app.runs.follow import FollowRun
     from tracklens.app.sources.spec import (
         follow_cameras_from_sim,
         follow_layouts_from_sim,
@@ -162,9 +163,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
     if recording is not None:
         frames = FrameLogger(args.video)
         follow_blueprint.log_static(recording, sectors, frames, layouts)
-        sink = RerunSink(
-            recording, make_log_fn(layouts, sectors, frames), lossless=not is_live(args, spec)
-        )
+        sink = RerunSink(recording, ItemLog(frames), lossless=not is_live(args, spec))
     tracks = None
     if args.tracks_out:
         tracks = FollowTracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))
@@ -180,6 +179,7 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         tracks=tracks,
         max_frames=args.frames,
         layouts=layouts,
+        sectors=sectors,
         laser_x_m=sim.laser.x_m,
         health=health,
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,18 +44,6 @@ class TeamMode:
 
     def log_static(self, recording: Any) -> None:
         team_blueprint.log_static(recording)
-
-    @staticmethod
-    def log_fn(ball_log: Callable[[Any, Any], None]) -> Callable[[Any, Any], None]:
-        """The ball's log function, with the team's views logged beside it."""
-
-        def log(recording: Any, item: Any) -> None:
-            if isinstance(item, team_blueprint.TeamView):
-                team_blueprint.log_team(recording, item)
-            else:
-                ball_log(recording, item)
-
-        return log
 
     def messages(self, live: Any, messages: AsyncIterator) -> AsyncIterator:
         self.link = TeamLink(live.link.session, self.robot, self.key)

@@ -43,6 +43,7 @@ still true. Clears are logged every such frame (not only on change): the sink ma
 from tracklens.blueprints.archetypes import encode_jpeg
 from tracklens.blueprints.ball.footprint import camera_footprint
 from tracklens.blueprints.ball.frame import (
+    BallFrame,
     BallTruthView,
     event_level,
     log_frame,
@@ -183,6 +184,7 @@ __all__ = [
     "TRACK_RGB",
     "TRUTH_RGB",
     "TURN_COMMAND",
+    "BallFrame",
     "BallTruthView",
     "acd_bar_height",
     "acd_bars",

@@ -323,10 +323,8 @@ def log_frame(
     *,
     jpeg_quality: int = 80,
     frames: FrameLogger | None = None,
-    turn_rate: float | None = None,
 ) -> None:
     """Log everything of one frame. The caller has set the timelines on `rec` in this thread.
-    `turn_rate`: the command the run sent at this frame, on a robot (None: none was sent).
 
     Encodes the image here (`frames`: the video mode, JPEG at `jpeg_quality` when not given):
     call it from the logging thread (app.outputs.rerun_sink), not the control path. Styling comes
@@ -336,6 +334,18 @@ def log_frame(
     _log_acd(rec, result)
     _log_topdown_and_plots(rec, result, truth)
     log_scene_frame(rec, result, truth)
-    scalar_or_clear(rec, TURN_COMMAND, turn_rate)
+    scalar_or_clear(rec, TURN_COMMAND, result.turn_rate)
     for text in result.events:
         rec.log(EVENTS, rr.TextLog(text, level=event_level(text)))
+
+
+@dataclass(frozen=True)
+class BallFrame:
+    """One ball frame, as the run hands it to the sink (blueprints.items.FrameItem)."""
+
+    result: BallFrameResult
+    image: np.ndarray  # BGR, not to be changed once handed over
+    truth: BallTruthView | None = None  # the simulator's, when it has one
+
+    def log_to(self, rec: rr.RecordingStream, frames: FrameLogger) -> None:
+        log_frame(rec, self.result, self.image, self.truth, frames=frames)

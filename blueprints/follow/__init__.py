@@ -35,6 +35,7 @@ with `rr.Clear(recursive=False)` at that frame, every such frame (the sink may d
 
 from tracklens.blueprints.follow.frame import (
     WARN_WORDS,
+    FollowFrame,
     event_level,
     log_frame,
     region_classes,
@@ -178,6 +179,7 @@ __all__ = [
     "TRUTH_RGB",
     "WARN_WORDS",
     "CameraLayout",
+    "FollowFrame",
     "FollowTruthView",
     "LaserView",
     "SectorLayout",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import rerun as rr
@@ -297,3 +298,29 @@ def log_frame(
     _log_plots(rec, result, truth, sectors)
     for text in (*result.events, *extra_events):
         rec.log(EVENTS, rr.TextLog(text, level=event_level(text)))
+
+
+@dataclass(frozen=True)
+class FollowFrame:
+    """One follower step, as the run hands it to the sink (blueprints.items.FrameItem)."""
+
+    result: FollowStepResult
+    images: dict[str, np.ndarray | None]  # BGR per camera id, not to be changed once handed over
+    laser: LaserView | None
+    truth: FollowTruthView | None
+    events: tuple[str, ...]  # the run's own lines for this step (stale stops, camera failures)
+    cameras: tuple[CameraLayout, ...]  # the run's camera layouts (static for the run)
+    sectors: SectorLayout  # how the run's config splits the laser (static for the run)
+
+    def log_to(self, rec: rr.RecordingStream, frames: FrameLogger) -> None:
+        log_frame(
+            rec,
+            self.result,
+            self.images,
+            self.laser,
+            self.truth,
+            cameras=self.cameras,
+            sectors=self.sectors,
+            extra_events=self.events,
+            frames=frames,
+        )

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
 from tracklens.pipelines.ball.acd.ballness import blob_confidence, default_scorer
+from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.imm import ImmTracker
 from tracklens.pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
@@ -27,6 +28,7 @@ from tracklens.pipelines.ball.result import (
     Innovation,
     RefusalReason,
     StartRefused,
+    TrackEstimate,
     TrackState,
 )
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
@@ -61,6 +63,7 @@ class BallPipelineConfig:
     acd: AcdConfig = field(default_factory=AcdConfig)
     odm: OdmConfig = field(default_factory=OdmConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    gaze: GazeConfig = field(default_factory=GazeConfig)
 
 
 def make_tracker(config: TrackerConfig) -> BallTracker | ImmTracker:
@@ -407,6 +410,7 @@ class BallPipeline:
     ) -> BallFrameResult:
         if refusal is not None and refusal.streak == 1:
             events.append(refusal.text())
+        track = self.tracker.estimate()
         return BallFrameResult(
             frame=self._frame,
             stamp_ns=stamp_ns,
@@ -416,7 +420,7 @@ class BallPipeline:
             odm=odm,
             measurement=None if position is None else position.xy,
             measurement_cov=None if position is None else position.cov,
-            track=self.tracker.estimate(),
+            track=track,
             innovation=innovation,
             mode_probabilities=(
                 self.tracker.mode_probabilities() if isinstance(self.tracker, ImmTracker) else None
@@ -425,4 +429,12 @@ class BallPipeline:
             range_source=None if position is None else position.source,
             ball_height_m=None if position is None else position.height_m,
             refusal=refusal,
+            turn_rate=self._turn_rate(track),
         )
+
+    def _turn_rate(self, track: TrackEstimate | None) -> float | None:
+        """The turn towards the ball (pipelines.ball.gaze) while there is a track to face."""
+        if track is None or self.state not in (TrackState.TRACKING, TrackState.COASTING):
+            return None
+        x, y = track.x[:2]
+        return turn_rate(float(x), float(y), self.config.gaze)
