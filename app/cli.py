@@ -1,10 +1,15 @@
-"""`tracklens`: the command line. A user's mistake is one line on stderr and exit status 2."""
+"""`tracklens`: the command line. A user's mistake is one line on stderr and exit status 2.
+
+The arguments are parsed here into the typed options of app.options; nothing below this module
+sees an `argparse.Namespace`.
+"""
 
 from __future__ import annotations
 
 import argparse
 import asyncio
 import contextlib
+import dataclasses
 import math
 import os
 import sys
@@ -13,13 +18,25 @@ from typing import TYPE_CHECKING
 
 from tracklens.app import __version__
 from tracklens.app.errors import UserError
-from tracklens.app.outputs.paths import check_outputs
+from tracklens.app.options import (
+    DEFAULT_RRD,
+    DEFAULT_VIEWER_URL,
+    STDOUT,
+    OutputOptions,
+    RecordOptions,
+    RunOptions,
+    SimOptions,
+    SimRobotOptions,
+    SimTeamOptions,
+    TeamOptions,
+    ZenohOptions,
+    check_options,
+)
+from tracklens.app.outputs.paths import check_output_file, check_output_folder
+from tracklens.app.sources.spec import SOURCE_USAGE
 
 if TYPE_CHECKING:
-    from tracklens.app.runs.ball import S, Session, SummaryLike
-
-DEFAULT_RRD = Path("tracklens.rrd")
-DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"  # where `rerun` listens by default
+    from tracklens.app.runs.loop import S, Session, SummaryLike
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,12 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
         " both at once (one recording, a tab each)",
     )
     run.add_argument("--scenario", default=None, help="simulator scenario (see `scenarios`)")
-    run.add_argument(
-        "--source",
-        default="sim",
-        help="sim (default), sim:SCENARIO, video:PATH (a video file), zenoh (a robot or"
-        " `tracklens sim-robot`), mcap:PATH (an MCAP file or a ROS 2 bag folder)",
-    )
+    run.add_argument("--source", default="sim", help="; ".join(SOURCE_USAGE.values()))
     run.add_argument(
         "--camera-config", type=Path, help="TOML: [camera], [ball], [background] of a real source"
     )
@@ -245,35 +257,126 @@ def _zenoh_arguments(parser: argparse.ArgumentParser, *, connect: bool) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        check_outputs(args)
-        if args.command == "scenarios":
-            return list_scenarios()
-        if args.command == "keys":
-            from tracklens.app.commands.keys import keys_command
-
-            return keys_command(args)
-        if args.command == "sim-robot":
-            from tracklens.app.commands.robot import sim_robot_command
-
-            return sim_robot_command(args)
-        if args.command == "sim-team":
-            from tracklens.app.commands.sim_team import sim_team_command
-
-            return sim_team_command(args)
-        if args.command == "record":
-            from tracklens.app.commands.robot import record_command
-
-            return record_command(args)
-        if args.command in ("eval", "eval-images", "eval-video", "bench", "train"):
-            from tracklens.app.eval.commands import run_command as run_eval_command
-
-            return run_eval_command(args)
-        code = run_command(args)
+        code = _command(args)
     except UserError as e:
         print(f"tracklens: error: {e}", file=sys.stderr)
         return 2
     _exit_if_stuck(code)
     return code
+
+
+def _command(args: argparse.Namespace) -> int:
+    """Each subcommand's options from its arguments, then the command."""
+    command = args.command
+    if command == "run":
+        return run_command(run_options(args))
+    if command == "scenarios":
+        return list_scenarios()
+    if command == "keys":
+        from tracklens.app.commands.keys import keys_command
+
+        return keys_command(args.dir, args.names, args.also or [])
+    if command == "sim-robot":
+        from tracklens.app.commands.sim_robot import sim_robot_command
+
+        sim = SimOptions(args.scenario, args.seed, args.ball_hue, args.ball_saturation, args.light)
+        zenoh = ZenohOptions(args.zenoh_config)
+        return sim_robot_command(
+            SimRobotOptions(sim, args.duration, args.listen, args.config, zenoh)
+        )
+    if command == "sim-team":
+        from tracklens.app.commands.sim_team import sim_team_command
+
+        return sim_team_command(
+            SimTeamOptions(
+                args.robots,
+                args.scenario,
+                args.fps,
+                args.seed,
+                args.duration,
+                args.listen,
+                args.config,
+                args.wait_trackers,
+            )
+        )
+    if command == "record":
+        from tracklens.app.commands.record import record_command
+
+        check_output_file(args.out, "--out")
+        zenoh = ZenohOptions(args.zenoh_config, args.zenoh_connect)
+        return record_command(
+            RecordOptions(
+                args.source,
+                args.out,
+                args.duration,
+                args.seed,
+                args.compression,
+                args.config,
+                zenoh,
+            )
+        )
+    return _eval_command(args)
+
+
+def _eval_command(args: argparse.Namespace) -> int:
+    from tracklens.app.eval import commands
+
+    if args.command in ("eval", "eval-images", "bench") and args.out is not None:
+        check_output_folder(args.out, "--out")
+    try:
+        if args.command == "eval":
+            return commands.eval_command(args.suite, args.out)
+        if args.command == "eval-images":
+            return commands.eval_images_command(args.dir, args.out)
+        if args.command == "eval-video":
+            return commands.eval_video_command(
+                args.video, args.labels, args.camera_config, args.config, args.out
+            )
+        if args.command == "train":
+            return commands.train_command(args.data, args.out, args.folds, args.epochs)
+        return commands.bench_command(args.frames, args.scenario, args.out)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+
+
+def run_options(args: argparse.Namespace) -> RunOptions:
+    """`run`'s arguments as RunOptions (as given: `run_command` checks them)."""
+    team = None
+    if args.team:
+        members = tuple(m for m in (args.team_members or "").split(",") if m)
+        team = TeamOptions(
+            args.robot,
+            args.team_out,
+            members,
+            None if args.team_key is None else Path(args.team_key),
+        )
+    return RunOptions(
+        pipeline=args.pipeline,
+        source=args.source,
+        camera_config=args.camera_config,
+        camera_info=args.camera_info,
+        config=args.config,
+        frames=args.frames,
+        realtime=args.realtime,
+        clock_tolerance_ms=args.clock_tolerance_ms,
+        robot=args.robot,
+        team=team,
+        team_out=args.team_out,
+        sim=SimOptions(args.scenario, args.seed, args.ball_hue, args.ball_saturation, args.light),
+        outputs=OutputOptions(
+            save=args.save,
+            stdout=args.stdout,
+            connect=tuple(args.connect or ()),
+            serve=args.serve,
+            spawn=args.spawn,
+            bind=args.bind,
+            headless=args.headless,
+            video=args.video,
+            rerun=not args.no_rerun,
+            tracks_out=args.tracks_out,
+        ),
+        zenoh=ZenohOptions(args.zenoh_config, args.zenoh_connect),
+    )
 
 
 def _exit_if_stuck(code: int) -> None:
@@ -309,71 +412,84 @@ def list_scenarios() -> int:
     return 0
 
 
-def check_viewing(args: argparse.Namespace) -> None:
+def check_viewing(out: OutputOptions) -> None:
     """--serve, --spawn, --connect and --bind: a UserError where they cannot work together."""
     import ipaddress
 
-    if args.no_rerun:
-        asked = [f"--{k}" for k in ("serve", "spawn", "connect") if getattr(args, k)]
+    if not out.rerun:
+        asked = [
+            f"--{k}"
+            for k, on in (("serve", out.serve), ("spawn", out.spawn), ("connect", out.connect))
+            if on
+        ]
         if asked:
             raise UserError(f"{' and '.join(asked)} show the Rerun log, which --no-rerun turns off")
-    if args.bind is not None:
+    if out.bind is not None:
         try:
-            ipaddress.ip_address(args.bind)
+            ipaddress.ip_address(out.bind)
         except ValueError:
             raise UserError(
-                f"--bind {args.bind!r} is not an IP address (127.0.0.1, ::1, or this host's own)"
+                f"--bind {out.bind!r} is not an IP address (127.0.0.1, ::1, or this host's own)"
             ) from None
 
 
-def run_command(args: argparse.Namespace) -> int:
-    if args.frames is not None and args.frames <= 0:
-        raise UserError(f"--frames must be positive, got {args.frames}")
-    check_viewing(args)
-    tolerance = args.clock_tolerance_ms
+def check_run_outputs(options: RunOptions) -> None:
+    """The files the run writes can be written (before anything starts)."""
+    out = options.outputs
+    if out.rerun and out.save is not None and out.save != STDOUT:
+        check_output_file(out.save, "--save")
+    for option, path in (("--tracks-out", out.tracks_out), ("--team-out", options.team_out)):
+        if path is not None:
+            check_output_file(path, option)
+
+
+def run_command(options: RunOptions) -> int:
+    """`tracklens run`: the options checked, the run prepared, executed and reported."""
+    if options.frames is not None and options.frames <= 0:
+        raise UserError(f"--frames must be positive, got {options.frames}")
+    check_viewing(options.outputs)
+    tolerance = options.clock_tolerance_ms
     if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
         raise UserError(f"--clock-tolerance-ms must be a finite number >= 0, got {tolerance}")
-    if not 0 <= args.ball_hue <= 179:
-        raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {args.ball_hue}")
-    from tracklens.app.options import STDOUT, check_options
-
-    warnings = check_options(args)
-    if args.save == STDOUT:
-        args.stdout = True
-    if args.stdout:
+    if not 0 <= options.sim.ball_hue <= 179:
+        raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {options.sim.ball_hue}")
+    warnings = check_options(options)
+    out = options.outputs
+    if out.stdout or out.save == STDOUT:
         if sys.stdout.isatty():
             raise UserError(
                 "--stdout writes a binary recording: pipe it, as in"
                 " `tracklens run --stdout | rerun -`, or use --save FILE.rrd"
             )
-        args.save = None
+        options = dataclasses.replace(
+            options, outputs=dataclasses.replace(out, stdout=True, save=None)
+        )
         with contextlib.redirect_stdout(sys.stderr):  # rerun owns file descriptor 1
-            return _run(args, warnings)
-    return _run(args, warnings)
+            return _run(options, warnings)
+    check_run_outputs(options)
+    return _run(options, warnings)
 
 
-def _run(args: argparse.Namespace, warnings: list[str]) -> int:
+def _run(options: RunOptions, warnings: list[str]) -> int:
     from tracklens.app.outputs import viewers
     from tracklens.app.outputs.viewing import linger
     from tracklens.app.runs.ball_session import prepare_ball_run
+    from tracklens.app.runs.both import prepare_both_run
     from tracklens.app.runs.follow_session import prepare_follow_run
+    from tracklens.app.runs.team_session import prepare_team_run
 
     summary: SummaryLike
     try:
-        if args.team:
-            from tracklens.app.runs.team_session import prepare_team_run
-
-            summary = _execute(prepare_team_run(args), warnings)
-        elif args.pipeline == "follow":
-            summary = _execute(prepare_follow_run(args), warnings)
-        elif args.pipeline == "both":
-            from tracklens.app.runs.both import prepare_both_run
-
-            summary = _execute(prepare_both_run(args), warnings)
+        if options.team is not None:
+            summary = _execute(prepare_team_run(options), warnings)
+        elif options.pipeline == "follow":
+            summary = _execute(prepare_follow_run(options), warnings)
+        elif options.pipeline == "both":
+            summary = _execute(prepare_both_run(options), warnings)
         else:
-            summary = _execute(prepare_ball_run(args), warnings)
+            summary = _execute(prepare_ball_run(options), warnings)
         if not summary.interrupted:
-            linger(args.serve or args.spawn)
+            linger(options.outputs.viewers)
     finally:
         viewers.stop_all()
     return 130 if summary.interrupted == "SIGINT" else 0
@@ -381,9 +497,8 @@ def _run(args: argparse.Namespace, warnings: list[str]) -> int:
 
 def _execute(session: Session[S], warnings: list[str]) -> S:
     """Run a prepared session to its end and print its report."""
-    from tracklens.app.options import print_warnings
-
-    print_warnings(warnings)
+    for text in warnings:
+        print(f"tracklens: warning: {text}", file=sys.stderr)
     print(f"tracklens: running {session.spec} (Ctrl-C stops it)", flush=True)
     summary = asyncio.run(session.execute())
     session.report(summary)

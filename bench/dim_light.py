@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import BallSimulator, render_still
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball

@@ -25,8 +25,7 @@ from itertools import pairwise
 
 import cv2
 import numpy as np
-from tracklens.app.sources.readings import odometry_reading
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, make_tracker

@@ -29,8 +29,8 @@ import numpy as np
 from tracklens.app.config import load_pipeline_config, load_world
 from tracklens.app.runs.ball import BallRun
 from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.app.sources.live import LiveInbox
-from tracklens.app.sources.spec import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallSimulator
 from tracklens.drivers.video import VideoFileSource

@@ -36,8 +36,8 @@ from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
 from tracklens.app.outputs.tracks_csv import TracksWriter
 from tracklens.app.runs.ball import BallRun
 from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.app.sources.live import LinkEvent, LiveInbox
-from tracklens.app.sources.spec import pinhole_from_sim
 from tracklens.app.sources.time_sanity import TimeSanity
 from tracklens.app.sources.zenoh import decoded
 from tracklens.blueprints import ball as ball_blueprint

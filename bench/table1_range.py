@@ -15,8 +15,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from tracklens.app.sources.readings import odometry_reading
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig

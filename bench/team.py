@@ -15,7 +15,7 @@ import numpy as np
 from tracklens.app.commands.sim_team import _merged, field_truth, team_simulators
 from tracklens.app.config import WorldConfig, load_pipeline_config
 from tracklens.app.runs.team import TeamBallRun, TeamHeard
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import BallTruth
 from tracklens.drivers.sim.team import TEAM_SCENARIOS
 from tracklens.drivers.team_message import TeamBallMessage, decode_estimate, encode_estimate

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from tracklens.blueprints.recorder import Recorder
 
 CLEAR = rr.Clear(recursive=False)
 # The run's own lines (the sink, the viewers, the health summary, the robot); each pipeline's
@@ -45,7 +46,7 @@ def encode_jpeg(image_bgr: np.ndarray, quality: int = 80) -> bytes:
     return buf.tobytes()
 
 
-def log_segmentation(rec: rr.RecordingStream, path: str, classes: np.ndarray | None) -> None:
+def log_segmentation(rec: Recorder, path: str, classes: np.ndarray | None) -> None:
     """A class image logged as the patch around its non-zero pixels, placed by a translation.
 
     A full 640x480 class image costs 300 KB a frame in the viewer's memory; the patch around
@@ -64,7 +65,7 @@ def log_segmentation(rec: rr.RecordingStream, path: str, classes: np.ndarray | N
     )
 
 
-def scalar_or_clear(rec: rr.RecordingStream, path: str, value: float | None) -> None:
+def scalar_or_clear(rec: Recorder, path: str, value: float | None) -> None:
     """A plot's point at this time, or a Clear where there is none (no stale line)."""
     if value is None or not math.isfinite(value):
         rec.log(path, CLEAR)

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 from typing import Any, Protocol
 
-import rerun as rr
+from tracklens.blueprints.recorder import Recorder
 from tracklens.blueprints.video import FrameLogger
 
 
 class FrameItem(Protocol):
     """One frame's results, as a blueprint logs them."""
 
-    def log_to(self, rec: rr.RecordingStream, frames: FrameLogger) -> None: ...
+    def log_to(self, rec: Recorder, frames: FrameLogger) -> None: ...
 
 
 class ItemLog:

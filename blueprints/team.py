@@ -23,6 +23,7 @@ from tracklens.blueprints.archetypes import default_blueprint, scalar_or_clear, 
 from tracklens.blueprints.ball.layout import ball_view
 from tracklens.blueprints.ball.paths import SCENE_FUSED
 from tracklens.blueprints.common import covariance_ellipse
+from tracklens.blueprints.recorder import Recorder
 from tracklens.blueprints.scene import covariance_ellipsoid
 
 ROOT = "ball/team"
@@ -58,7 +59,7 @@ class TeamView:
     team_error_m: float | None = None
     members: int = 0  # estimates fused
 
-    def log_to(self, rec: rr.RecordingStream, frames: object) -> None:
+    def log_to(self, rec: Recorder, frames: object) -> None:
         """As a sink item (blueprints.items.FrameItem): the team's views have no image."""
         log_team(rec, self)
 
@@ -114,7 +115,7 @@ def blueprint() -> rrb.Blueprint:
     return default_blueprint(rrb.Tabs(team, ball_view()))
 
 
-def log_static(rec: rr.RecordingStream) -> None:
+def log_static(rec: Recorder) -> None:
     hx, hy = FIELD_HALF
     outline = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy], [-hx, -hy]])
     halfway = np.array([[0.0, -hy], [0.0, hy]])
@@ -132,7 +133,7 @@ def log_static(rec: rr.RecordingStream) -> None:
     rec.log(MEMBERS, rr.SeriesLines(names="estimates fused", colors=(200, 200, 200)), static=True)
 
 
-def log_team(rec: rr.RecordingStream, view: TeamView) -> None:
+def log_team(rec: Recorder, view: TeamView) -> None:
     """One frame of the team view; whatever the frame lacks is cleared."""
     for name, pose in view.poses.items():
         width = 3.0 if name == view.robot else 1.5
@@ -180,7 +181,7 @@ def in_robot_frame(
     return mean, cov
 
 
-def _log_fused_3d(rec: rr.RecordingStream, view: TeamView) -> None:
+def _log_fused_3d(rec: Recorder, view: TeamView) -> None:
     pose = view.poses.get(view.robot)
     if view.fused is None or pose is None:
         rec.log(SCENE_FUSED, rr.Clear(recursive=False))
@@ -200,7 +201,7 @@ def _log_fused_3d(rec: rr.RecordingStream, view: TeamView) -> None:
 
 
 def _log_estimate(
-    rec: rr.RecordingStream, path: str, x: np.ndarray, P: np.ndarray, rgb: tuple, radius: float
+    rec: Recorder, path: str, x: np.ndarray, P: np.ndarray, rgb: tuple, radius: float
 ) -> None:
     ellipse = covariance_ellipse(x[:2], P[:2, :2], N_SIGMA)
     rec.log(path, rr.Points2D(screen(x[None, :2]), colors=rgb, radii=ui_radius(radius)))

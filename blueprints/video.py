@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 from tracklens.blueprints.archetypes import CLEAR, encode_jpeg
+from tracklens.blueprints.recorder import Recorder
 
 VIDEO_MODES = ("jpeg", "h264", "raw")
 DEFAULT_FPS = 30
@@ -93,6 +94,6 @@ class FrameLogger:
         sample = b"".join(p for p, _ in packets)
         return rr.VideoStream.from_fields(sample=sample, is_keyframe=any(k for _, k in packets))
 
-    def log(self, rec: rr.RecordingStream, path: str, image_bgr: np.ndarray | None) -> None:
+    def log(self, rec: Recorder, path: str, image_bgr: np.ndarray | None) -> None:
         """The frame on `path`, or a Clear when there is none."""
         rec.log(path, CLEAR if image_bgr is None else self.archetype(path, image_bgr))

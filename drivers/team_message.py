@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import os
 import struct
 from dataclasses import dataclass
 
@@ -133,7 +134,7 @@ def verify_estimate(signed: bytes, key: bytes, robot: str) -> bytes:
     return payload
 
 
-def read_team_key(path: str) -> bytes:
+def read_team_key(path: str | os.PathLike[str]) -> bytes:
     """The team key in file `path` (its bytes, surrounding whitespace stripped); ValueError
     naming the file when it is missing or too short to be a key."""
     try:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from tracklens.app.runs.ball import BallRun
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.messages import VelocityCommand
 from tracklens.drivers.sim import BallSimulator
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig

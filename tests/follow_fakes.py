@@ -15,12 +15,16 @@ from tracklens.drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
+from tracklens.pipelines.follow.drive import DriveInputs, DriveLimits, Driver
+from tracklens.pipelines.follow.laser import LaserConfig, LaserReading
+from tracklens.pipelines.follow.pipeline import PanTiltReading
 from tracklens.pipelines.follow.result import (
     CameraView,
     FollowState,
     FollowStepResult,
     LaserSectors,
 )
+from tracklens.pipelines.follow.steering import SteeringConfig
 
 PERIOD_NS = 50_000_000  # 20 Hz frames
 W, H = 32, 24  # image size
@@ -98,20 +102,26 @@ class FakeWorld:
 
 
 class FakeFollower:
-    """Sees the target in a bright image; waits, follows at 0.5 m/s, loses it."""
+    """Sees the target in a bright image and drives at 0.5 m/s while it does; when it may move
+    and why it stops are the real follower's decisions (pipelines.follow.drive), on the
+    fake's sightings and its inputs' ages."""
 
     def __init__(self) -> None:
         self.frame = 0
-        self.seen_once = False
-        self.pan_readings: list[PanTiltState] = []
+        self.pan_readings: list[PanTiltReading] = []
         self.laser_readings = 0
         self.calls: list[dict[str, bool]] = []
+        self._laser_ns: int | None = None
+        self._image_ns: int | None = None
+        limits = DriveLimits(True, 0.2, 0.2, 0.5)
+        self.driver = Driver(limits, SteeringConfig(), LaserConfig())
 
-    def on_pan_tilt(self, reading: PanTiltState) -> None:
+    def on_pan_tilt(self, reading: PanTiltReading) -> None:
         self.pan_readings.append(reading)
 
-    def on_laser(self, reading: LaserScan) -> None:
+    def on_laser(self, reading: LaserReading) -> None:
         self.laser_readings += 1
+        self._laser_ns = reading.stamp_ns
 
     def on_frames(self, stamp_ns: int, images: dict[str, np.ndarray | None]) -> FollowStepResult:
         self.calls.append({k: v is not None for k, v in images.items()})
@@ -124,20 +134,24 @@ class FakeFollower:
                 CameraView(cid, det, region, (16.0, 12.0) if det else None, W * H if det else 0,
                            0, 0.0, 0.0, 0.0, 0.0)
             )  # fmt: skip
+        if any(img is not None for img in images.values()):
+            self._image_ns = stamp_ns
         seen = any(v.detected for v in views)
-        if seen:
-            self.seen_once = True
-            state, lin, ang = FollowState.FOLLOWING, 0.5, 0.1
-        elif self.seen_once:
-            state, lin, ang = FollowState.LOST, 0.0, 0.0
+        laser_age = None if self._laser_ns is None else (stamp_ns - self._laser_ns) * 1e-9
+        camera_age = math.inf if self._image_ns is None else (stamp_ns - self._image_ns) * 1e-9
+        sectors = LaserSectors(3.0, 3.0, 3.0, 1.0, 1.0)
+        drive = self.driver.step(DriveInputs(seen, 0.0, 2.0, sectors, laser_age, camera_age))
+        if drive.stop is None:
+            lin, ang = 0.5, 0.1
+        elif drive.state is FollowState.WAITING:
+            lin, ang = 0.05, 0.0  # a careless pipeline that creeps while waiting: not published
         else:
-            # A careless pipeline that creeps while waiting: the app must not let it.
-            state, lin, ang = FollowState.WAITING, 0.05, 0.0
+            lin, ang = 0.0, 0.0
         result = FollowStepResult(
-            frame=self.frame, stamp_ns=stamp_ns, state=state, seed=None, cameras=tuple(views),
-            motion_mask=None, steering_angle=0.0 if seen else None,
-            distance_m=2.0 if seen else None, sectors=LaserSectors(3.0, 3.0, 3.0, 1.0, 1.0),
-            rule=None, linear=lin, angular=ang,
+            frame=self.frame, stamp_ns=stamp_ns, state=drive.state, seed=None,
+            cameras=tuple(views), motion_mask=None, steering_angle=0.0 if seen else None,
+            distance_m=2.0 if seen else None, sectors=sectors, rule=None, linear=lin,
+            angular=ang, events=drive.events, stop=drive.stop, decisions=drive.decisions,
         )  # fmt: skip
         self.frame += 1
         return result

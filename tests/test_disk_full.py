@@ -16,7 +16,7 @@ import pytest
 from tracklens.app import health as h
 from tracklens.app.health import Health
 from tracklens.app.outputs.tracks_csv import COLUMNS, TracksWriter
-from tracklens.app.runs.ball_session import disk_reporter
+from tracklens.app.runs.session import disk_reporter
 from tracklens.drivers.recording import RecordingError, read_recording
 
 from tests.ball_runs import Port, ball_run

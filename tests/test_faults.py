@@ -12,7 +12,8 @@ from tracklens.app.cli import main
 from tracklens.app.health import Health
 from tracklens.app.runs.follow import FollowRun
 from tracklens.app.sources.checks import InputChecks, checked_sync
-from tracklens.app.sources.zenoh import decoded, recorded_messages
+from tracklens.app.sources.mcap import recorded_messages
+from tracklens.app.sources.zenoh import decoded
 from tracklens.drivers.recording import McapRecorder
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import TYPESTORE

@@ -276,7 +276,7 @@ def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[st
     cameras see a flat grey image (the target is gone for the follower, not for the truth)."""
     from tracklens.app.runs.follow import FollowRun
     from tracklens.app.runs.follow_session import follow_defaults
-    from tracklens.app.sources.spec import follow_cameras_from_sim, follow_readers
+    from tracklens.app.sources.conversions import follow_cameras_from_sim
     from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 
     indoor = pytest.importorskip("tracklens.drivers.sim.indoor")
@@ -284,11 +284,9 @@ def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[st
     sim = indoor.FollowSimulator(scenario, seed=0)
     config = FollowConfig(**follow_defaults(sim.info))
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
-    pt, las, odo = follow_readers()
     tracks = _Rows()
     run = FollowRun(
-        pipeline, sim, to_pan_tilt=pt, to_laser=las, to_odometry=odo, truth_type=FollowTruth,
-        tracks=tracks, laser_x_m=sim.laser.x_m,
+        pipeline, sim, truth_type=FollowTruth, tracks=tracks, laser_x_m=sim.laser.x_m
     )  # fmt: skip
     frame = 0
     for message in sim.stream():
@@ -350,20 +348,23 @@ def test_region_growing_matches_the_truth_mask(scenario):
 @pytest.mark.slow
 def test_unknown_colour_learns_the_movers_colour():
     _indoor()
-    from tracklens.app.sources.spec import follow_cameras_from_sim, follow_readers
+    from tracklens.app.sources.conversions import (
+        follow_cameras_from_sim,
+        laser_reading,
+        pan_tilt_reading,
+    )
     from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
     from tracklens.pipelines.follow.hsi import hue_distance_deg
     from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 
     sim = FollowSimulator("unknown_colour", seed=0)
     pipeline = FollowPipeline(FollowConfig(), follow_cameras_from_sim(sim.cameras))
-    to_pan_tilt, to_laser, _ = follow_readers()
     frames: dict[str, np.ndarray] = {}
     for m in sim.stream(4.0):
         if isinstance(m, PanTiltState):
-            pipeline.on_pan_tilt(to_pan_tilt(m))
+            pipeline.on_pan_tilt(pan_tilt_reading(m))
         elif isinstance(m, LaserScan):
-            pipeline.on_laser(to_laser(m))
+            pipeline.on_laser(laser_reading(m))
         elif isinstance(m, CameraFrame):
             frames[m.camera_id] = m.image
             if len(frames) == 2:

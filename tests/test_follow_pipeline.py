@@ -15,7 +15,7 @@ from tracklens.pipelines.follow.pipeline import (
     OdometryReading,
     PanTiltReading,
 )
-from tracklens.pipelines.follow.result import FollowState
+from tracklens.pipelines.follow.result import FollowEvent, FollowState, StopKind
 from tracklens.pipelines.follow.steering import SteeringConfig
 
 from tests.colours import hsi_to_bgr
@@ -72,9 +72,13 @@ def test_waits_then_follows_a_known_colour():
     p = FollowPipeline(KNOWN, CAMS)
     r = step(p, 0, None)
     assert r.state is FollowState.WAITING and (r.linear, r.angular) == (0.0, 0.0)
+    assert r.stop is not None and r.stop.kind is StopKind.WAITING
+    assert r.decisions == (FollowEvent.STOPPED,)  # told once ...
     assert r.seed.hue_deg == 325 and r.steering_angle is None and r.motion_mask is None
+    assert step(p, 16 * MS, None).decisions == ()  # ... not every step it waits
     r = step(p, 33 * MS, (2.0, 0.0))
-    assert r.state is FollowState.FOLLOWING
+    assert r.state is FollowState.FOLLOWING and r.stop is None
+    assert r.decisions == (FollowEvent.ACQUIRED,)
     assert "target acquired" in r.events
     assert all(v.detected and v.pixels == 40 * 60 for v in r.cameras)
     assert r.distance_m == pytest.approx(2.0, rel=0.02)
@@ -106,31 +110,51 @@ def test_holds_the_following_distance():
     assert step(p, 33 * MS, (1.0, 0.0)).linear == pytest.approx(V / 2, abs=0.03)
 
 
+def test_a_lost_target_stops_once_and_its_return_is_told():
+    p = FollowPipeline(KNOWN, CAMS)
+    step(p, 0, (2.0, 0.0))
+    r = step(p, 33 * MS, None)
+    assert r.state is FollowState.LOST and r.stop is not None and r.stop.kind is StopKind.LOST
+    assert r.decisions == (FollowEvent.LOST, FollowEvent.STOPPED)
+    assert "stop: target lost" in r.events
+    assert step(p, 66 * MS, None).decisions == ()
+    r = step(p, 100 * MS, (2.0, 0.0))
+    assert r.decisions == (FollowEvent.REACQUIRED,) and r.stop is None
+
+
 def test_stops_without_laser_and_on_a_stale_one():
     p = FollowPipeline(KNOWN, CAMS)
     feed_pantilt(p, 0, (0.0, 0.0))
     images = {c.camera_id: frame_of(c, 0.0, (2.0, 0.0)) for c in CAMS}
     r = p.on_frames(0, images)
     assert r.state is FollowState.STOPPED and r.linear == 0.0
-    assert "stop: no laser scan" in r.events
+    assert r.stop is not None and r.stop.kind is StopKind.NO_LASER and not r.stop.stale_input
+    assert r.decisions == (FollowEvent.ACQUIRED, FollowEvent.STOPPED)
+    assert "stop: stale input: no laser scan yet" in r.events
     p.on_laser(clear_scan(0))
-    assert p.on_frames(100 * MS, images).state is FollowState.FOLLOWING
-    r = p.on_frames(700 * MS, images)
-    assert r.state is FollowState.STOPPED and any(
-        e.startswith("stop: laser stale") for e in r.events
-    )
+    r = p.on_frames(100 * MS, images)
+    assert r.state is FollowState.FOLLOWING and r.stop is None and r.decisions == ()
+    r = p.on_frames(300 * MS, images)
+    assert r.stop is not None and r.stop.kind is StopKind.STALE_LASER and r.stop.stale_input
+    assert r.stop.overdue_s == pytest.approx(0.1)
+    assert "stop: stale input: laser scan 300 ms old (limit 200 ms)" in r.events
+    r = p.on_frames(400 * MS, images)  # still stale: stopped, not told again
+    assert r.state is FollowState.STOPPED and r.linear == 0.0 and r.decisions == ()
 
 
 def test_front_obstacle_rule_4_half_speed():
     p = FollowPipeline(KNOWN, CAMS)
     r = step(p, 0, (2.0, 0.0), laser=clear_scan(0, {0: 0.3, 5: 0.32}))
     assert r.state is FollowState.AVOIDING and r.rule == 4
-    assert "rule 4 fired" in r.events
+    assert "rule 4 fired: obstacle in front: turning right" in r.events
+    assert r.decisions == (FollowEvent.ACQUIRED, FollowEvent.RULE_FIRED)
     assert r.linear == pytest.approx(V / 2, abs=0.01) and r.angular < 0  # half speed
     r = step(p, 33 * MS, (2.0, 0.0), laser=clear_scan(0, {0: 0.3}))
-    assert r.rule == 4 and "rule 4 fired" not in r.events
+    assert r.rule == 4 and r.decisions == ()
     r = step(p, 66 * MS, (2.0, 0.0))
     assert r.state is FollowState.FOLLOWING and r.rule is None
+    assert r.decisions == (FollowEvent.RULE_ENDED,)
+    assert "rule 4 ended: back on the target's route" in r.events
 
 
 def test_one_camera_loses_the_target_then_both():

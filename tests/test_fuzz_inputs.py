@@ -22,8 +22,8 @@ from tracklens.app.config import (
 )
 from tracklens.app.health import TIME_REBASED, Health
 from tracklens.app.sources.checks import InputChecks, check_stream
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.app.sources.live import LinkEvent
-from tracklens.app.sources.spec import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry
 from tracklens.drivers.recording import McapRecorder, RecordingError, read_recording
 from tracklens.drivers.ros2.topics import RawMessage

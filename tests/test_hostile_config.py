@@ -24,7 +24,7 @@ from tracklens.app.config import (
     load_ros_config,
     load_world,
 )
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig

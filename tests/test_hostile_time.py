@@ -14,6 +14,8 @@ from tracklens.app import health as h
 from tracklens.app.health import TIME_REPEATED, Health
 from tracklens.app.sources.checks import InputChecks, checked_sync
 from tracklens.app.sources.live import LinkEvent, Tick
+from tracklens.app.sources.registry import SOURCES
+from tracklens.app.sources.spec import SourceKind
 from tracklens.app.sources.time_sanity import Rebased, Refused, TimeSanity, for_source
 from tracklens.drivers.messages import CameraFrame, Odometry
 
@@ -59,10 +61,11 @@ def test_a_live_stamp_from_the_future_is_refused_and_the_real_ones_go_on():
 
 
 def test_a_recorded_source_keeps_its_own_clock():
-    sanity = for_source("mcap")
+    sanity = for_source(SOURCES[SourceKind.MCAP].live)
     assert not sanity.live
     assert sanity.judge("Odometry", YEAR_2037_NS) is None  # a recording's stamps are its own
-    assert for_source("zenoh").live and for_source("devices", 100).future_tolerance_ns == 10**8
+    assert for_source(SOURCES[SourceKind.ZENOH].live).live
+    assert SOURCES[SourceKind.DEVICES].live and for_source(True, 100).future_tolerance_ns == 10**8
 
 
 def test_a_stream_whose_clock_jumps_back_is_refused_then_rebased_with_an_event():

@@ -13,8 +13,7 @@ import pytest
 import rerun as rr
 from scipy.linalg import expm
 from tracklens.app.config import ConfigError, load_pipeline_config, load_world
-from tracklens.app.sources.readings import odometry_reading
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.blueprints import ball
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth

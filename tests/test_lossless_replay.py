@@ -7,7 +7,6 @@ a different count each run). Two replays of one input give the same entities at 
 
 from __future__ import annotations
 
-import argparse
 import subprocess
 import sys
 from collections import Counter
@@ -15,8 +14,8 @@ from pathlib import Path
 
 import cv2
 import pytest
-from tracklens.app.runs.ball_session import is_live
-from tracklens.app.sources.spec import SourceSpec
+from tracklens.app.options import RunOptions
+from tracklens.app.sources.registry import is_live, parse_source
 from tracklens.blueprints import ball
 from tracklens.blueprints.archetypes import RUN_EVENTS
 from tracklens.drivers.sim import BallSimulator
@@ -128,5 +127,5 @@ def test_an_mcap_replay_keeps_every_frame(tmp_path: Path) -> None:
     ],
 )
 def test_only_live_sources_drop(source: str, realtime: bool, live: bool) -> None:
-    spec = SourceSpec.parse(source, "exp1")
-    assert is_live(argparse.Namespace(realtime=realtime), spec) is live
+    spec = parse_source(source, "exp1")
+    assert is_live(RunOptions(realtime=realtime), spec) is live

@@ -9,7 +9,7 @@ from dataclasses import replace
 import cv2
 import numpy as np
 import pytest
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball.acd import HueInterval
 from tracklens.pipelines.ball.odm import (

@@ -12,8 +12,8 @@ import pytest
 from tracklens.app.runs.ball import BallRun
 from tracklens.app.runs.colour_search import OffLoopSearch
 from tracklens.app.sources.checks import InputChecks, checked
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.app.sources.live import LiveInbox
-from tracklens.app.sources.spec import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, VelocityCommand
 from tracklens.drivers.sim import BallSimulator
 from tracklens.pipelines.ball.acd import AcdResult

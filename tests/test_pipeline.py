@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tracklens.app.sources.readings import odometry_reading
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth, render_still
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA, render_still
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball

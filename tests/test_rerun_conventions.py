@@ -3,15 +3,14 @@
 
 from __future__ import annotations
 
-import argparse
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from tracklens.app.cli import DEFAULT_VIEWER_URL, build_parser
+from tracklens.app.cli import build_parser, run_options
 from tracklens.app.errors import UserError
-from tracklens.app.options import check_options
+from tracklens.app.options import DEFAULT_VIEWER_URL, RunOptions, check_options
 from tracklens.blueprints import ball
 
 from tests.rrd import Recording
@@ -42,14 +41,14 @@ def test_the_recording_goes_to_standard_output(tmp_path: Path, how: list[str]) -
     assert len(Recording(tmp_path / "piped.rrd", blueprint=True).chunks) > 0  # the layout too
 
 
-def parse(*argv: str) -> argparse.Namespace:
-    return build_parser().parse_args(["run", *argv])
+def parse(*argv: str) -> RunOptions:
+    return run_options(build_parser().parse_args(["run", *argv]))
 
 
 def test_connect_with_no_url_is_the_local_viewer() -> None:
-    assert parse("--connect").connect == [DEFAULT_VIEWER_URL]
+    assert parse("--connect").outputs.connect == (DEFAULT_VIEWER_URL,)
     url = "rerun+http://127.0.0.1:9999/proxy"
-    assert parse("--connect", "--connect", url).connect == [DEFAULT_VIEWER_URL, url]
+    assert parse("--connect", "--connect", url).outputs.connect == (DEFAULT_VIEWER_URL, url)
 
 
 @pytest.mark.parametrize(

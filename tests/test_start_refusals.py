@@ -8,7 +8,7 @@ from dataclasses import replace
 import pytest
 from tracklens.app.health import Health
 from tracklens.app.runs.ball import BallRun
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball import pipeline as pipeline_module

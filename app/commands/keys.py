@@ -8,7 +8,6 @@ signatures. The CA's key stays where it is made; only `ca.pem` goes to every par
 
 from __future__ import annotations
 
-import argparse
 import ipaddress
 import os
 import re
@@ -81,14 +80,14 @@ def make_certificate(folder: Path, name: str, also: list[str]) -> tuple[Path, Pa
     return cert, key
 
 
-def keys_command(args: argparse.Namespace) -> int:
-    folder: Path = args.dir
+def keys_command(folder: Path, names: list[str], also: list[str]) -> int:
+    """`tracklens keys`: a CA in `folder`, and a certificate for each of `names` (and `also`)."""
     if folder.exists() and not folder.is_dir():
         raise UserError(f"keys: {folder} is not a folder")
     folder.mkdir(parents=True, exist_ok=True)
     make_ca(folder)
     print(f"tracklens keys: CA {folder / 'ca.pem'} (keep {folder / 'ca-key.pem'} here)")
-    for name in args.names:
-        cert, key = make_certificate(folder, name, args.also or [])
+    for name in names:
+        cert, key = make_certificate(folder, name, also)
         print(f"tracklens keys: {name}: {cert}, {key}")
     return 0

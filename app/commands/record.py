@@ -14,8 +14,14 @@ import contextlib
 from collections.abc import Iterable
 from typing import Any
 
+from tracklens.app.commands.sim_robot import robot_topics, simulator_for
+from tracklens.app.errors import UserError
+from tracklens.app.options import RecordOptions
 from tracklens.app.outputs.progress import Progress
 from tracklens.app.signals import stop_on_signals
+from tracklens.app.sources.registry import parse_source
+from tracklens.app.sources.spec import SourceKind
+from tracklens.app.sources.zenoh import link_name, open_link
 from tracklens.drivers.messages import SENSOR_MESSAGES
 from tracklens.drivers.recording import McapRecorder
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
@@ -73,3 +79,52 @@ async def record_stream(
             if i % 8 == 0:
                 await asyncio.sleep(0)  # let a signal through
     return stop.name
+
+
+def record_command(options: RecordOptions) -> int:
+    """`tracklens record`: a robot's or the simulator's streams into an MCAP file."""
+
+    try:
+        spec = parse_source(options.source, "")
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    if spec.kind not in (SourceKind.ZENOH, SourceKind.SIM) or (
+        spec.kind == SourceKind.SIM and not spec.target
+    ):
+        raise UserError(f"record --source takes zenoh or sim:SCENARIO, not {options.source}")
+    ros, codec = robot_topics(options.config)
+    sim = link = None
+    try:
+        if spec.kind == SourceKind.SIM:
+            sim = simulator_for(spec.target, options.seed)
+        else:
+            link = open_link(options.zenoh, ros, link_name("recorder"))
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    try:
+        recorder = McapRecorder(options.out, compression=options.compression)
+    except OSError as e:
+        raise UserError(f"{options.out}: cannot write: {e.strerror}") from None
+    progress = Progress(f"recording {spec} to {options.out}")
+    try:
+        if sim is not None:
+            work = record_stream(sim.stream(options.duration_s), codec, recorder, progress)
+        else:
+            assert link is not None  # not the simulator: the link was opened above
+            work = record_zenoh(link, codec, recorder, progress, options.duration_s)
+        interrupted = asyncio.run(work)
+    finally:
+        recorder.close()
+        if link is not None:
+            link.close()
+    progress.done()
+    counts = ", ".join(f"{t} {n}" for t, n in sorted(recorder.counts().items())) or "nothing"
+    print(f"tracklens: wrote {options.out}: {counts}")
+    if recorder.error is not None:
+        print(
+            f"tracklens: disk error on {options.out}: {recorder.error}; {recorder.lost} messages"
+            " not recorded; the file holds what came before (a truncated MCAP, replayable)"
+        )
+    if interrupted:
+        print(f"tracklens: stopped by {interrupted}; {options.out} closed cleanly")
+    return 130 if interrupted == "SIGINT" else 0

@@ -11,18 +11,25 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import sys
 import time
 from collections import Counter
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+from tracklens.app.config import ConfigError, RosConfig, load_ros_config
+from tracklens.app.errors import UserError
+from tracklens.app.options import SimRobotOptions
 from tracklens.app.outputs.progress import Progress
 from tracklens.app.signals import stop_on_signals
 from tracklens.app.sources.live import stream_of
+from tracklens.app.sources.zenoh import link_name, open_link
 from tracklens.drivers.messages import SENSOR_MESSAGES, PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
-from tracklens.drivers.zenoh_link import ZenohLink
+from tracklens.drivers.sim import DEFAULT_SCENARIO
+from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink
 
 BASE_TIMEOUT_S = 0.5  # the base's own watchdog: no velocity command for this long, it stops
 # The simulator this far behind real time (an overloaded machine, or two cameras to render): the
@@ -149,3 +156,47 @@ async def serve(
                 progress.count(stream_of(message))
     summary.interrupted = stopped.name
     return summary
+
+
+def robot_topics(config: Path | None) -> tuple[RosConfig, Ros2Codec]:
+    """`[ros]` of `--config` and its codec; a mistake in the file is a UserError."""
+    try:
+        ros = load_ros_config(config)
+    except ConfigError as e:
+        raise UserError(str(e)) from None
+    return ros, Ros2Codec(ros.topics)
+
+
+def sim_robot_command(options: SimRobotOptions) -> int:
+    """`tracklens sim-robot`: the simulator on zenoh as a router, until its scenario ends."""
+
+    s = options.sim
+    scenario = s.scenario or DEFAULT_SCENARIO
+    try:
+        sim = simulator_for(
+            scenario, s.seed, ball_hue=s.ball_hue, ball_saturation=s.ball_saturation, light=s.light
+        )
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    ros, codec = robot_topics(options.config)
+    listen = [] if options.zenoh.config else [options.listen or DEFAULT_ENDPOINT]
+    link = open_link(options.zenoh, ros, link_name("sim-robot"), mode="router", listen=listen)
+    where = ", ".join(listen) or f"the endpoints of {options.zenoh.config}"
+    print(f"tracklens sim-robot: {scenario} on {where} ({ros.key_style} keys)", file=sys.stderr)
+    progress = Progress("sim-robot")
+    try:
+        summary = asyncio.run(
+            serve(sim, link, codec, duration_s=options.duration_s, progress=progress)
+        )
+    finally:
+        link.close()
+    progress.done()
+    received = ", ".join(f"{k} {n}" for k, n in sorted(summary.received.items())) or "none"
+    print(
+        f"tracklens sim-robot: commands received: {received}; {summary.turning} moving,"
+        f" {summary.bad_commands} bad, {summary.base_timeouts} base timeouts;"
+        f" real time slipped {summary.slips} times, by {summary.slipped_s:.1f} s in all"
+    )
+    for event in summary.events:
+        print(f"tracklens sim-robot: {event}")
+    return 130 if summary.interrupted == "SIGINT" else 0

@@ -25,6 +25,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+from tracklens.app.options import SimTeamOptions
 from tracklens.app.outputs.progress import Progress
 from tracklens.app.signals import stop_on_signals
 from tracklens.app.sources.live import stream_of
@@ -155,18 +156,18 @@ def _wait_for_trackers(router: ZenohLink, n: int, timeout_s: float = 60.0) -> No
     print(f"tracklens sim-team: {len(alive)} trackers here; streaming", file=sys.stderr)
 
 
-def sim_team_command(args: Any) -> int:
+def sim_team_command(options: SimTeamOptions) -> int:
     """`tracklens sim-team`: a router on `--listen`, a peer session per robot connected to it."""
     from tracklens.app.config import ConfigError, load_ros_config
     from tracklens.app.errors import UserError
     from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLinkError, session_config
 
     try:
-        sims = team_simulators(args.scenario, args.robots, args.seed, args.fps)
-        ros = load_ros_config(args.config)
+        sims = team_simulators(options.scenario, options.robots, options.seed, options.fps)
+        ros = load_ros_config(options.config)
     except (ValueError, ConfigError) as e:
         raise UserError(str(e)) from None
-    endpoint = args.listen or DEFAULT_ENDPOINT
+    endpoint = options.listen or DEFAULT_ENDPOINT
     codec = Ros2Codec(ros.topics)
     links: dict[str, ZenohLink] = {}
     try:
@@ -183,16 +184,18 @@ def sim_team_command(args: Any) -> int:
         raise UserError(str(e)) from None
     names = ", ".join(sims)
     print(
-        f"tracklens sim-team: {args.scenario} with {names} on {endpoint} at {args.fps:g} fps"
+        f"tracklens sim-team: {options.scenario} with {names} on {endpoint} at {options.fps:g} fps"
         f" ({ros.key_style} keys, namespaces {names})",
         file=sys.stderr,
     )
     truth = TruthPublisher(router.session)
-    if args.wait_trackers:
-        _wait_for_trackers(router, args.wait_trackers)
+    if options.wait_trackers:
+        _wait_for_trackers(router, options.wait_trackers)
     progress = Progress("sim-team")
     try:
-        work = serve_team(sims, links, truth, codec, duration_s=args.duration, progress=progress)
+        work = serve_team(
+            sims, links, truth, codec, duration_s=options.duration_s, progress=progress
+        )
         summary = asyncio.run(work)
     finally:
         truth.close()

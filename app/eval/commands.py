@@ -2,29 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
 from tracklens.app.errors import UserError
-
-
-def run_command(args: argparse.Namespace) -> int:
-    try:
-        if args.command == "eval":
-            return eval_command(args.suite, args.out)
-        if args.command == "eval-images":
-            return eval_images_command(args.dir, args.out)
-        if args.command == "eval-video":
-            return eval_video_command(
-                args.video, args.labels, args.camera_config, args.config, args.out
-            )
-        if args.command == "train":
-            return train_command(args.data, args.out, args.folds, args.epochs)
-        return bench_command(args.frames, args.scenario, args.out)
-    except ValueError as e:
-        raise UserError(str(e)) from None
 
 
 def eval_command(suite: str, out: Path) -> int:

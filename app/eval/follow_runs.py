@@ -9,7 +9,7 @@ import numpy as np
 from tracklens.app.outputs.follow_csv import TruthRow
 from tracklens.app.runs.follow import FollowRun
 from tracklens.app.runs.follow_session import follow_defaults
-from tracklens.app.sources.spec import follow_cameras_from_sim, follow_readers
+from tracklens.app.sources.conversions import follow_cameras_from_sim
 from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
 from tracklens.pipelines.follow.result import FollowState, FollowStepResult
 
@@ -45,14 +45,10 @@ def run_follow(scenario: str, *, seed: int = 0, duration_s: float | None = None)
     sim = FollowSimulator(scenario, seed=seed)
     config = FollowConfig(**follow_defaults(sim.info))
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
-    to_pan_tilt, to_laser, to_odometry = follow_readers()
     steps = _Steps()
     run = FollowRun(
         pipeline,
         sim,
-        to_pan_tilt=to_pan_tilt,
-        to_laser=to_laser,
-        to_odometry=to_odometry,
         truth_type=FollowTruth,
         tracks=steps,  # type: ignore[arg-type]
         laser_x_m=sim.laser.x_m,

@@ -13,7 +13,7 @@ from tracklens.app.eval import metrics
 from tracklens.app.eval.ball_runs import BallRunRecord, run_ball
 from tracklens.app.eval.follow_runs import FollowRunRecord, run_follow
 from tracklens.app.eval.suites import COLOURS, Suite
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, render_still
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
 

@@ -25,8 +25,7 @@ from typing import TypeVar
 import cv2
 import numpy as np
 import rerun as rr
-from tracklens.app.sources.readings import odometry_reading
-from tracklens.app.sources.spec import pinhole_from_sim
+from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth

@@ -1,5 +1,7 @@
 """Files a run writes as it goes (the CSVs), kept readable when the disk fills up.
 
+`GuardedCsv` is each CSV writer's file: its header, then one row per frame.
+
 Each write goes to the file at once (no buffer to lose); on a disk error (ENOSPC, EFBIG, EIO)
 the file is cut back to the end of its last whole write, so what is there parses, and closed;
 the error is handed to `on_error` once, and every later write is dropped and counted. The run
@@ -9,8 +11,9 @@ goes on.
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 
@@ -52,3 +55,27 @@ class GuardedFile:
     def close(self) -> None:
         with contextlib.suppress(OSError):
             self._file.close()
+
+
+class GuardedCsv:
+    """A CSV on a GuardedFile: the header first, then one row a call; rows lost to a disk
+    error are counted (`rows_lost`), and the run goes on."""
+
+    def __init__(
+        self, path: Path, columns: Sequence[str], on_error: Callable[[OSError], None] | None = None
+    ) -> None:
+        self.path = Path(path)
+        self._file = GuardedFile(self.path, on_error)
+        self._csv = csv.writer(self._file)
+        self._csv.writerow(columns)
+
+    def writerow(self, cells: Sequence[str]) -> None:
+        self._csv.writerow(cells)
+
+    @property
+    def rows_lost(self) -> int:
+        """Rows not written for a disk error (see GuardedFile)."""
+        return self._file.lost
+
+    def close(self) -> None:
+        self._file.close()

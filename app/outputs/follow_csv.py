@@ -4,13 +4,12 @@ published (after the app's safety stops), and the simulator's truth when there i
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from tracklens.app.outputs.disk_guard import GuardedFile
+from tracklens.app.outputs.disk_guard import GuardedCsv
 from tracklens.pipelines.follow.result import CameraView, FollowStepResult
 
 CAMERA_IDS = ("left", "right")
@@ -107,20 +106,11 @@ def row(
     return cells
 
 
-class FollowTracksWriter:
+class FollowTracksWriter(GuardedCsv):
+    """One row per follower step (`--tracks-out`)."""
+
     def __init__(self, path: Path, on_error: Callable[[OSError], None] | None = None) -> None:
-        self.path = path
-        self._file = GuardedFile(path, on_error)
-        self._csv = csv.writer(self._file)
-        self._csv.writerow(COLUMNS)
+        super().__init__(path, COLUMNS, on_error)
 
     def write(self, result: FollowStepResult, stop_reason: str, truth: TruthRow | None) -> None:
-        self._csv.writerow(row(result, stop_reason, truth))
-
-    @property
-    def rows_lost(self) -> int:
-        """Rows not written for a disk error (see GuardedFile)."""
-        return self._file.lost
-
-    def close(self) -> None:
-        self._file.close()
+        self.writerow(row(result, stop_reason, truth))

@@ -7,7 +7,6 @@ that stays: a probe file made to prove a folder writable is removed at once.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import os
 import tempfile
@@ -57,17 +56,3 @@ def _probe(folder: Path, where: str) -> None:
     os.close(fd)
     with contextlib.suppress(OSError):
         os.unlink(probe)
-
-
-def check_outputs(args: argparse.Namespace) -> None:
-    """The output paths of a command's arguments (run, record, eval, eval-images, bench)."""
-    if args.command == "run":
-        if not args.no_rerun and args.save is not None:
-            check_output_file(args.save, "--save")
-        for option, path in (("--tracks-out", args.tracks_out), ("--team-out", args.team_out)):
-            if path is not None:
-                check_output_file(path, option)
-    elif args.command == "record":
-        check_output_file(args.out, "--out")
-    elif args.command in ("eval", "eval-images", "bench") and args.out is not None:
-        check_output_folder(args.out, "--out")

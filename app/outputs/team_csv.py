@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-import csv
+from collections.abc import Callable
 from pathlib import Path
+
+from tracklens.app.outputs.disk_guard import GuardedCsv
 
 COLUMNS = [
     "frame",
@@ -34,15 +36,11 @@ def _cell(value: object) -> str:
     return str(value)
 
 
-class TeamTracksWriter:
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self._file = path.open("w", newline="")
-        self._writer = csv.DictWriter(self._file, COLUMNS)
-        self._writer.writeheader()
+class TeamTracksWriter(GuardedCsv):
+    """One row per frame of team tracking (`--team-out`)."""
+
+    def __init__(self, path: Path, on_error: Callable[[OSError], None] | None = None) -> None:
+        super().__init__(path, COLUMNS, on_error)
 
     def write(self, row: dict[str, object]) -> None:
-        self._writer.writerow({k: _cell(row.get(k)) for k in COLUMNS})
-
-    def close(self) -> None:
-        self._file.close()
+        self.writerow([_cell(row.get(k)) for k in COLUMNS])

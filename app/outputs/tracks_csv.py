@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Callable
 from pathlib import Path
 
-from tracklens.app.outputs.disk_guard import GuardedFile
+from tracklens.app.outputs.disk_guard import GuardedCsv
 from tracklens.pipelines.ball.result import BallFrameResult
 
 COLUMNS = (
@@ -51,20 +50,11 @@ def row(result: BallFrameResult, truth: tuple[float, float, float] | None = None
     ]
 
 
-class TracksWriter:
+class TracksWriter(GuardedCsv):
+    """One row per ball frame (`--tracks-out`)."""
+
     def __init__(self, path: Path, on_error: Callable[[OSError], None] | None = None) -> None:
-        self.path = path
-        self._file = GuardedFile(path, on_error)
-        self._csv = csv.writer(self._file)
-        self._csv.writerow(COLUMNS)
+        super().__init__(path, COLUMNS, on_error)
 
     def write(self, result: BallFrameResult, truth: tuple[float, float, float] | None) -> None:
-        self._csv.writerow(row(result, truth))
-
-    @property
-    def rows_lost(self) -> int:
-        """Rows not written for a disk error (see GuardedFile)."""
-        return self._file.lost
-
-    def close(self) -> None:
-        self._file.close()
+        self.writerow(row(result, truth))

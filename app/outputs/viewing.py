@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import signal
 import sys
@@ -10,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from tracklens.app.errors import UserError
+from tracklens.app.options import OutputOptions
 from tracklens.app.outputs import viewers
 
 CONFIG_TEXT_LIMIT = 16_384  # characters of a config file kept in the recording's properties
@@ -40,12 +40,12 @@ def warn_if_exposed(bind: str) -> None:
         )
 
 
-def start_viewers(args: argparse.Namespace) -> list[viewers.ViewerProcess]:
+def start_viewers(out: OutputOptions) -> list[viewers.ViewerProcess]:
     """The --serve and --spawn children (printing where to look), none without those flags."""
-    wanted = [k for k in ("serve", "spawn") if getattr(args, k, False)]
+    wanted = [k for k, asked in (("serve", out.serve), ("spawn", out.spawn)) if asked]
     if not wanted:
         return []
-    bind = args.bind or viewers.LOOPBACK
+    bind = out.bind or viewers.LOOPBACK
     warn_if_exposed(bind)
     started = []
     try:

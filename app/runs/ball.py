@@ -17,18 +17,16 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
-from typing import Any, Protocol, TypeVar
 
 import numpy as np
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.outputs.rerun_sink import FrameSink
 from tracklens.app.outputs.tracks_csv import TracksWriter
 from tracklens.app.runs.colour_search import OffLoopSearch
-from tracklens.app.signals import stop_on_signals
+from tracklens.app.runs.loop import SourceError
+from tracklens.app.sources.conversions import odometry_reading
 from tracklens.app.sources.live import LinkEvent
-from tracklens.app.sources.readings import odometry_reading
 from tracklens.blueprints.ball import EVENTS, BallFrame, BallTruthView
 from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallTruth
@@ -36,12 +34,8 @@ from tracklens.pipelines.ball.pipeline import BallPipeline, SearchedColour
 from tracklens.pipelines.ball.result import BallFrameResult
 
 
-class SourceError(Exception):
-    """The source's data does not fit the configuration (for example the frame size)."""
-
-
 @dataclass
-class RunSummary:
+class BallSummary:
     frames: int = 0
     skipped_frames: int = 0
     states: Counter = field(default_factory=Counter)
@@ -59,6 +53,31 @@ class RunSummary:
 
     def ms_per_frame(self) -> float:
         return 1e3 * self.pipeline_s / max(self.frames, 1)
+
+    def report_lines(self, source: object) -> list[str]:
+        """The report's own lines for this run (before what every run reports)."""
+        states = ", ".join(f"{n} {s}" for s, n in self.states.most_common())
+        ranges = ", ".join(f"{n} {s}" for s, n in self.ranges.most_common())
+        lines = [
+            f"{self.frames} frames from {source} in {self.wall_s:.1f} s "
+            f"(pipeline {self.ms_per_frame():.2f} ms/frame); {self.detections} detections; "
+            f"{states or 'no frames'}; colour {self.hue or 'not found'}"
+            + (f"; ranged from {ranges}" if ranges else "")
+        ]
+        if self.search_s:
+            ms = sorted(1e3 * s for s in self.search_s)
+            lines.append(
+                f"{len(ms)} colour searches off the control loop"
+                f" (median {ms[len(ms) // 2]:.0f} ms, longest {ms[-1]:.0f} ms)"
+            )
+        if self.skipped_frames:
+            lines.append(f"{self.skipped_frames} frames skipped (wrong size)")
+        if self.commands:
+            lines.append(
+                f"{self.commands} velocity commands sent ({self.turning} turning,"
+                f" {self.stops} stops)"
+            )
+        return lines
 
 
 @dataclass
@@ -88,7 +107,7 @@ class BallRun:
         self.max_frames = max_frames
         self.commands = commands  # anything with command_velocity(VelocityCommand), or None
         self.stale_ns = stale_ns
-        self.summary = RunSummary()
+        self.summary = BallSummary()
         self.health = health or Health()
         self._stale: str | None = None  # the input that is stale now (the robot is stopped)
         self._resume: str | None = None  # the input whose stop has not been followed by a turn
@@ -268,56 +287,3 @@ class BallRun:
 
 def _ms(ns: int) -> str:
     return f"{ns / 1e6:.0f} ms"
-
-
-class SummaryLike(Protocol):
-    """What run() records on any run's summary."""
-
-    wall_s: float
-    interrupted: str | None
-
-
-S = TypeVar("S", bound=SummaryLike)
-S_co = TypeVar("S_co", bound=SummaryLike, covariant=True)
-
-
-class Run(Protocol[S_co]):
-    """What run() drives: a BallRun (or a team's), a FollowRun, or both's BothRuns."""
-
-    @property
-    def summary(self) -> S_co: ...
-
-    @property
-    def done(self) -> bool: ...
-
-    def handle(self, message: Any) -> None: ...
-
-    def finish(self) -> None: ...
-
-
-class Session(Protocol[S]):
-    """A prepared run, as the CLI drives it: the ball's, the follower's, a team's or both's
-    (app.runs). `report` takes the summary `execute` returned."""
-
-    @property
-    def spec(self) -> object: ...
-
-    async def execute(self) -> S: ...
-
-    def report(self, summary: S) -> None: ...
-
-
-async def run(run: Run[S], messages: AsyncIterator[Any]) -> S:
-    """Drive the run until the source ends, --frames is reached, or SIGINT/SIGTERM arrives."""
-    start = time.perf_counter()
-    with stop_on_signals() as stop:
-        try:
-            async for message in messages:
-                if stop.is_set() or (run.done and isinstance(message, CameraFrame)):
-                    break
-                run.handle(message)
-            run.finish()
-        finally:
-            run.summary.wall_s = time.perf_counter() - start
-            run.summary.interrupted = stop.name
-    return run.summary

@@ -9,25 +9,32 @@ one sink. On a robot only the follower commands the base: two pipelines must not
 
 from __future__ import annotations
 
-import argparse
 import asyncio
+import dataclasses
 import time
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from tracklens.app.errors import UserError
+from tracklens.app.options import RunOptions
+from tracklens.app.outputs.recording import open_run_sink
 from tracklens.app.outputs.rerun_sink import RerunSink
-from tracklens.app.runs.ball import BallRun, RunSummary, run
+from tracklens.app.outputs.viewing import report_drops
+from tracklens.app.runs.ball import BallSummary
+from tracklens.app.runs.ball_session import BallSession, prepare_ball_run
+from tracklens.app.runs.follow import FollowSummary
+from tracklens.app.runs.follow_session import FollowSession, prepare_follow_run
+from tracklens.app.runs.loop import Run, run
+from tracklens.app.runs.session import count_sink_losses
+from tracklens.app.sources.registry import is_live, parse_source
+from tracklens.blueprints import ball as ball_blueprint
+from tracklens.blueprints import follow as follow_blueprint
 from tracklens.blueprints.archetypes import tabbed_blueprint
-from tracklens.blueprints.items import ItemLog
-from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import CameraFrame
-
-if TYPE_CHECKING:
-    from tracklens.app.runs.ball_session import BallSession
-    from tracklens.app.runs.follow import FollowRun, FollowSummary
-    from tracklens.app.runs.follow_session import FollowSession
+from tracklens.drivers.sim import DEFAULT_SCENARIO, SCENARIOS
+from tracklens.drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FOLLOW_SCENARIOS
 
 BALL, FOLLOW = "ball", "follow"
 
@@ -42,7 +49,7 @@ class Routed:
 
 @dataclass
 class BothSummary:
-    ball: RunSummary
+    ball: BallSummary
     follow: FollowSummary
     wall_s: float = 0.0
     interrupted: str | None = None
@@ -51,8 +58,8 @@ class BothSummary:
 class BothRuns:
     """The two runs behind the one-run interface of `app.runs.ball.run`."""
 
-    def __init__(self, ball_run: BallRun, follow_run: FollowRun) -> None:
-        self.runs: dict[str, BallRun | FollowRun] = {BALL: ball_run, FOLLOW: follow_run}
+    def __init__(self, ball_run: Run[BallSummary], follow_run: Run[FollowSummary]) -> None:
+        self.runs: dict[str, Run[Any]] = {BALL: ball_run, FOLLOW: follow_run}
         self.summary = BothSummary(ball_run.summary, follow_run.summary)
 
     @property
@@ -99,31 +106,24 @@ def tracks_path(path: Path | None, pipeline: str) -> Path | None:
     return None if path is None else path.with_name(f"{path.stem}-{pipeline}{path.suffix}")
 
 
-def _one(args: argparse.Namespace, pipeline: str, scenario: str | None) -> argparse.Namespace:
-    """The arguments of one pipeline's own run, its Rerun outputs off (the shared ones are
-    here); its CSV named after it."""
-    return argparse.Namespace(
-        **{
-            **vars(args),
-            "pipeline": pipeline,
-            "scenario": scenario,
-            "no_rerun": True,
-            "tracks_out": tracks_path(args.tracks_out, pipeline),
-            "serve": False,
-            "spawn": False,
-            "connect": None,
-        }
+def _one(options: RunOptions, pipeline: str, scenario: str | None) -> RunOptions:
+    """The options of one pipeline's own run: its own scenario, its Rerun outputs off (the
+    shared ones are here), its CSV named after it."""
+    outputs = dataclasses.replace(
+        options.outputs,
+        rerun=False,
+        serve=False,
+        spawn=False,
+        connect=(),
+        tracks_out=tracks_path(options.outputs.tracks_out, pipeline),
     )
+    sim = dataclasses.replace(options.sim, scenario=scenario)
+    return dataclasses.replace(options, pipeline=pipeline, sim=sim, outputs=outputs)
 
 
-def _scenarios(args: argparse.Namespace) -> tuple[str | None, str | None]:
-    from tracklens.drivers.sim import SCENARIOS
-    from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS
-
-    name = args.scenario
+def _scenarios(options: RunOptions) -> tuple[str | None, str | None]:
+    name = options.sim.scenario
     if name is not None and name not in SCENARIOS and name not in FOLLOW_SCENARIOS:
-        from tracklens.app.errors import UserError
-
         known = ", ".join([*SCENARIOS, *FOLLOW_SCENARIOS])
         raise UserError(f"unknown scenario '{name}' (known: {known})")
     return (name if name in SCENARIOS else None), (name if name in FOLLOW_SCENARIOS else None)
@@ -131,10 +131,10 @@ def _scenarios(args: argparse.Namespace) -> tuple[str | None, str | None]:
 
 @dataclass
 class BothSession:
-    ball: BallSession  # its outputs off
-    follow: FollowSession  # its outputs off
+    ball: BallSession  # logs into the shared recording
+    follow: FollowSession  # logs into the shared recording
     runs: BothRuns
-    sink: RerunSink | None
+    sink: RerunSink | None  # the shared one
     save: Path | None
 
     @property
@@ -142,25 +142,21 @@ class BothSession:
         return f"{self.ball.spec} and {self.follow.spec}"
 
     async def execute(self) -> BothSummary:
-        from tracklens.app.runs.ball_session import close_outputs, count_sink_losses, finish_outputs
-
         streams = {BALL: self.ball.messages, FOLLOW: self.follow.messages}
         start = time.perf_counter()
         try:
             summary = await run(self.runs, merged(streams, self.runs))
         finally:
-            finish_outputs(self.ball, self.runs.runs[BALL].summary.frames)
-            finish_outputs(self.follow, self.runs.runs[FOLLOW].summary.frames)
+            self.ball.outputs.finish(self.runs.runs[BALL].summary.frames)
+            self.follow.outputs.finish(self.runs.runs[FOLLOW].summary.frames)
             if self.sink is not None:  # the shared sink's losses, in the ball's report
-                count_sink_losses(self.ball.checks.health, self.sink)
-            close_outputs(None, self.sink)
+                count_sink_losses(self.ball.outputs.health, self.sink)
+                self.sink.close()
         for part in (summary.ball, summary.follow):
             part.wall_s, part.interrupted = time.perf_counter() - start, summary.interrupted
         return summary
 
     def report(self, summary: BothSummary) -> None:
-        from tracklens.app.outputs.viewing import report_drops
-
         self.ball.report(summary.ball)
         self.follow.report(summary.follow)
         report_drops(self.sink)
@@ -168,33 +164,22 @@ class BothSession:
             print(f"tracklens: wrote {self.save}; open it with: rerun {self.save}")
 
 
-def prepare_both_run(args: argparse.Namespace) -> BothSession:
-    from tracklens.app.runs.ball_session import (
-        is_live,
-        open_run_recording,
-        prepare_ball_run,
-    )
-    from tracklens.app.runs.follow_session import prepare_follow_run
-    from tracklens.blueprints import ball as ball_blueprint
-    from tracklens.blueprints import follow as follow_blueprint
-
-    ball_scenario, follow_scenario = _scenarios(args)
-    ball = prepare_ball_run(_one(args, BALL, ball_scenario))
-    follow = prepare_follow_run(_one(args, FOLLOW, follow_scenario))
-    ball.ball_run.commands = None  # the follower steers; the ball pipeline only watches
-    runs = BothRuns(ball.ball_run, follow.follow_run)
+def prepare_both_run(options: RunOptions) -> BothSession:
+    ball_scenario, follow_scenario = _scenarios(options)
+    ball_options = _one(options, BALL, ball_scenario)
+    follow_options = _one(options, FOLLOW, follow_scenario)
+    try:
+        ball_spec = parse_source(options.source, ball_scenario or DEFAULT_SCENARIO)
+        follow_spec = parse_source(options.source, follow_scenario or DEFAULT_FOLLOW_SCENARIO)
+    except ValueError as e:
+        raise UserError(str(e)) from None
     blueprint = tabbed_blueprint(ball_blueprint.ball_view(), follow_blueprint.follow_view())
-    recording = open_run_recording(args, ball.spec, blueprint, {"follow_source": str(follow.spec)})
-    sink = None
-    if recording is not None:
-        frames = FrameLogger(args.video)
-        follow_run = follow.follow_run
-        pipeline = ball.ball_run.pipeline
-        ball_blueprint.log_static(recording, pipeline.camera, frames, pipeline.config.ball_radius_m)
-        follow_blueprint.log_static(recording, follow.sectors, frames, follow_run.layouts)
-        live = is_live(args, ball.spec) or is_live(args, follow.spec)
-        sink = RerunSink(recording, ItemLog(frames), lossless=not live)  # each item logs itself
-        ball.ball_run.sink = sink
-        follow_run.sink = sink
-    save = None if args.no_rerun else args.save
-    return BothSession(ball, follow, runs, sink, save)
+    live = is_live(options, ball_spec) or is_live(options, follow_spec)
+    properties = {"follow_source": str(follow_spec)}
+    shared = open_run_sink(options, ball_spec, blueprint, properties, live=live)
+    # the follower steers; the ball pipeline only watches (two pipelines must not both steer)
+    ball = prepare_ball_run(ball_options, shared=shared, steers=False)
+    follow = prepare_follow_run(follow_options, shared=shared)
+    runs = BothRuns(ball.run, follow.run)
+    save = None if shared is None else options.outputs.save
+    return BothSession(ball, follow, runs, None if shared is None else shared.sink, save)

@@ -5,14 +5,14 @@ the pipeline; the pair of camera frames with the same stamp (None for a camera t
 one `on_frames` step; its pan/tilt commands and velocity go out at once through `commands`
 (the simulator itself in a closed loop: they take effect from its next step).
 
-Safety (DESIGN.md, Runtime), enforced here whatever the pipeline says:
-- the robot does not move until a target is detected, and stops when it is lost (the pipeline's
-  state; a non-zero command in WAITING or LOST is overridden);
-- the commands are computed from the newest data only: a laser scan older than `stale_ns` at a
-  step (or none yet), or no frame pair for `stale_ns` (checked on every message), is a stale
-  input and publishes a stop that says why;
-- a stop is a published zero VelocityCommand, logged as an event (once per reason, not every
-  step it stays stopped).
+Safety (DESIGN.md, Runtime): the pipeline decides when the robot may move and why it stops
+(pipelines.follow.drive: waiting for a target, lost, a stale laser scan or camera frames), as
+typed decisions in its result; here they are published and logged, and
+- a step whose result is a stop publishes a zero VelocityCommand with its reason, whatever
+  command came with it; a stale input's stop is counted in the health once, and its recovery
+  told when the robot moves again;
+- between steps, no frame pair for `stale_ns` while moving is a stale stop too (the pipeline
+  is not called without frames: this watchdog is the loop's).
 
 The step's outputs (Rerun, CSV) go out when the simulator's truth for that frame arrives, or at
 the next step; Rerun logging is handed to the sink's thread and never waits.
@@ -24,7 +24,6 @@ import dataclasses
 import math
 import time
 from collections import Counter
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -32,6 +31,7 @@ import numpy as np
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.outputs.follow_csv import FollowTracksWriter, TruthRow
 from tracklens.app.outputs.rerun_sink import FrameSink
+from tracklens.app.sources.conversions import laser_reading, odometry_reading, pan_tilt_reading
 from tracklens.app.sources.live import LinkEvent
 from tracklens.blueprints.follow import (
     DEFAULT_SECTORS,
@@ -50,14 +50,10 @@ from tracklens.drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
-from tracklens.pipelines.follow.result import FollowState, FollowStepResult
+from tracklens.pipelines.follow.result import FollowStepResult, Stop, StopKind
 
-RULE_TEXT = {
-    1: "obstacle on the right: turning left",
-    2: "obstacle on the left: turning right",
-    3: "obstacles on both sides",
-    4: "obstacle in front: turning right",
-}
+# the health's name for each stale input the pipeline stops for
+STALE_STREAMS = {StopKind.STALE_LASER: "LaserScan", StopKind.STALE_CAMERAS: "camera frames"}
 
 
 class CommandPort(Protocol):
@@ -97,6 +93,21 @@ class FollowSummary:
     def ms_per_frame(self) -> float:
         return 1e3 * self.pipeline_s / max(self.frames, 1)
 
+    def report_lines(self, source: object) -> list[str]:
+        """The report's own lines for this run (before what every run reports)."""
+        states = ", ".join(f"{n} {s}" for s, n in self.states.most_common())
+        clearance = (
+            f"; min clearance {self.min_clearance_m:.2f} m, {self.collisions} collisions"
+            if math.isfinite(self.min_clearance_m)
+            else ""
+        )
+        return [
+            f"{self.frames} frames from {source} in {self.wall_s:.1f} s "
+            f"(pipeline {self.ms_per_frame():.2f} ms/frame); target seen in "
+            f"{self.detections}; {states or 'no frames'}; {self.stops} stops"
+            f" ({self.stale_stops} for stale inputs){clearance}"
+        ]
+
 
 @dataclass
 class _Out:
@@ -116,10 +127,6 @@ def laser_points(scan: LaserScan, x_m: float = 0.0) -> np.ndarray:
     return np.column_stack([x_m + r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok])])
 
 
-def _identity(message: Any) -> Any:
-    return message
-
-
 class FollowRun:
     """Dispatches messages to the follower, publishes its commands, emits each step."""
 
@@ -129,9 +136,6 @@ class FollowRun:
         commands: CommandPort,
         *,
         camera_ids: tuple[str, ...] = ("left", "right"),
-        to_pan_tilt: Callable[[PanTiltState], Any] = _identity,
-        to_laser: Callable[[LaserScan], Any] = _identity,
-        to_odometry: Callable[[Odometry], Any] = _identity,
         truth_type: type | None = None,
         sink: FrameSink | None = None,
         tracks: FollowTracksWriter | None = None,
@@ -145,9 +149,6 @@ class FollowRun:
         self.pipeline = pipeline
         self.commands = commands
         self.camera_ids = camera_ids
-        self.to_pan_tilt = to_pan_tilt
-        self.to_laser = to_laser
-        self.to_odometry = to_odometry
         self.truth_type = truth_type
         self.sink = sink
         self.tracks = tracks
@@ -167,9 +168,6 @@ class FollowRun:
         self._camera_ok: dict[str, bool] = dict.fromkeys(camera_ids, True)
         self._moving = False
         self._stop_reason: str | None = None
-        self._state: FollowState | None = None
-        self._rule: int | None = None
-        self._pipeline_stop: str | None = None
         self._out: _Out | None = None
         self._pending_events: list[str] = []
 
@@ -198,11 +196,11 @@ class FollowRun:
             self._on_pan_tilt(message)
         elif isinstance(message, LaserScan):
             self._laser = message
-            self.pipeline.on_laser(self.to_laser(message))
+            self.pipeline.on_laser(laser_reading(message))
         elif isinstance(message, Odometry):
             on_odometry = getattr(self.pipeline, "on_odometry", None)
             if on_odometry is not None:  # tells the follower whether the robot is still
-                on_odometry(self.to_odometry(message))
+                on_odometry(odometry_reading(message))
         self._watchdog()
 
     def finish(self) -> None:
@@ -222,7 +220,7 @@ class FollowRun:
             self._app_event(f"camera {message.camera_id} failed: following with the other camera")
         elif not was_ok and message.ok:
             self._app_event(f"camera {message.camera_id} is back")
-        self.pipeline.on_pan_tilt(self.to_pan_tilt(message))
+        self.pipeline.on_pan_tilt(pan_tilt_reading(message))
 
     def _on_frame(self, message: CameraFrame) -> None:
         if self._frames and (
@@ -255,13 +253,15 @@ class FollowRun:
         result = self.pipeline.on_frames(stamp, images)
         self.summary.pipeline_s += time.perf_counter() - t0
         self._last_step_ns = stamp
-
-        result, stop_reason = self._safety(result, stamp)
+        if result.stop is not None and (result.linear != 0.0 or result.angular != 0.0):
+            # a stop is a stop, whatever command came with it (DESIGN.md, Runtime)
+            result = dataclasses.replace(result, linear=0.0, angular=0.0)
         for view in result.cameras:
             self.commands.command_pan_tilt(
                 PanTiltCommand(stamp, view.camera_id, view.pan_command, view.tilt_command)
             )
         moving = result.linear != 0.0 or result.angular != 0.0
+        stop_reason = ""
         if moving:
             reason = result.state.value if result.rule is None else f"rule {result.rule}"
             self._publish(VelocityCommand(stamp, result.linear, 0.0, result.angular, reason))
@@ -270,60 +270,35 @@ class FollowRun:
                 self._app_event(self.health.recovered(self._stale))
                 self._stale = None
         else:
+            stop_reason = (
+                result.stop.reason
+                if result.stop is not None
+                else f"zero command while {result.state}"
+            )
             self._publish(VelocityCommand.stop(stamp, stop_reason))
             if stop_reason != self._stop_reason:
                 self.summary.stops += 1
-                if not any(e.startswith("stop") for e in result.events):
-                    self._app_event(f"stop: {stop_reason}")  # the pipeline did not say it
                 self._stop_reason = stop_reason
+            if result.stop is not None and result.stop.stale_input:
+                self._stale_stop(result.stop)
         self._moving = moving
-
-        self._transition_events(result)
         self._count(result, moving)
+        self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
         events = (*self._pending_events,)
         self._pending_events = []
         laser = (
             None if self._laser is None else LaserView(laser_points(self._laser, self.laser_x_m))
         )
-        self._out = _Out(result, images, laser, "" if moving else stop_reason, events)
+        self._out = _Out(result, images, laser, stop_reason, events)
 
-    def _safety(self, result: FollowStepResult, stamp: int) -> tuple[FollowStepResult, str]:
-        """The published result (a stop overrides the pipeline's command) and why it stops."""
-        state = result.state
-        if state == FollowState.WAITING:
-            reason = "waiting for a target (the robot stays still until one is seen)"
-        elif state == FollowState.LOST:
-            reason = "target lost"
-        elif state == FollowState.STOPPED:
-            said = [e.removeprefix("stop: ") for e in result.events if e.startswith("stop: ")]
-            if said:
-                self._pipeline_stop = said[-1]
-            reason = self._pipeline_stop or "the pipeline stopped"
-        else:
-            reason = ""
-        if reason:
-            if result.linear != 0.0 or result.angular != 0.0:
-                result = dataclasses.replace(result, linear=0.0, angular=0.0)
-            return result, reason
-        stale = self._stale_laser(stamp)
-        if stale:
-            self.summary.stale_stops += 1
-            result = dataclasses.replace(result, state=FollowState.STOPPED, linear=0.0, angular=0.0)
-            return result, stale
-        return result, f"zero command while {state}"
-
-    def _stale_laser(self, stamp: int) -> str:
-        if self._laser is None:
-            return "stale input: no laser scan yet"
-        age = stamp - self._laser.stamp_ns
-        if age > self.stale_ns:
-            if self._stale != "LaserScan":
-                self.health.stale_stop("LaserScan", age - self.stale_ns)
-                self._stale = "LaserScan"
-            return (
-                f"stale input: laser scan {age / 1e6:.0f} ms old (limit {self.stale_ns / 1e6:.0f})"
-            )
-        return ""
+    def _stale_stop(self, stop: Stop) -> None:
+        """A stale input's stop, counted in the health once until the robot moves again."""
+        stream = STALE_STREAMS[stop.kind]
+        if self._stale == stream:
+            return
+        self.health.stale_stop(stream, int(stop.overdue_s * 1e9))
+        self.summary.stale_stops += 1
+        self._stale = stream
 
     def _watchdog(self) -> None:
         """Between steps: no frame pair for longer than the limit while moving is a stale stop."""
@@ -350,31 +325,6 @@ class FollowRun:
     def _app_event(self, text: str) -> None:
         self.summary.events.append(f"frame {self.summary.frames}: {text}")
         self._pending_events.append(text)
-
-    def _transition_events(self, result: FollowStepResult) -> None:
-        """Events the pipeline did not state itself: acquired, colour learned, rule, lost."""
-        said = " ".join(result.events).lower()
-        seen = any(v.detected for v in result.cameras)
-        prev = self._state
-        if (
-            seen
-            and prev in (None, FollowState.WAITING, FollowState.LOST)
-            and "acquired" not in said
-        ):
-            self._app_event("target acquired")
-        if result.rule is not None and result.rule != self._rule and "rule" not in said:
-            self._app_event(f"rule {result.rule} fired: {RULE_TEXT.get(result.rule, '')}")
-        if result.rule is None and self._rule is not None and "rule" not in said:
-            self._app_event(f"rule {self._rule} ended: back on the target's route")
-        self._rule = result.rule
-        if (
-            result.state == FollowState.LOST
-            and prev not in (FollowState.LOST, None)
-            and "lost" not in said
-        ):
-            self._app_event("target lost")
-        self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
-        self._state = result.state
 
     def _count(self, result: FollowStepResult, moving: bool) -> None:
         s = self.summary

@@ -1,75 +1,37 @@
-"""One `tracklens run --pipeline follow`: the indoor simulator or a robot, the follower of
-paper 2, and its outputs, wired from the CLI's arguments (the ball's: app.runs.ball_session)."""
+"""`tracklens run --pipeline follow` (paper 2): the indoor simulator or a robot, the follower,
+and its outputs, wired from the run's options."""
 
 from __future__ import annotations
 
-import argparse
-import math
-import sys
-from collections.abc import AsyncIterator
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from tracklens.app.config import ConfigError, load_follow_config
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
+from tracklens.app.options import RunOptions
 from tracklens.app.outputs.follow_csv import FollowTracksWriter
-from tracklens.app.outputs.rerun_sink import RerunSink
-from tracklens.app.runs.ball import run
-from tracklens.app.runs.ball_session import (
-    disk_reporter,
-    finish_outputs,
-    image_limits,
-    is_live,
-    open_run_recording,
-    report_outputs,
-    ros_streams,
-)
+from tracklens.app.outputs.recording import RunRecording, open_run_sink
 from tracklens.app.runs.follow import FollowRun, FollowSummary
-from tracklens.app.sources.checks import InputChecks, checked
-from tracklens.app.sources.spec import SourceKind, SourceSpec, replay
-from tracklens.app.sources.time_sanity import for_source
-from tracklens.blueprints.follow import DEFAULT_SECTORS, SectorLayout
-from tracklens.blueprints.items import ItemLog
-from tracklens.blueprints.video import FrameLogger
+from tracklens.app.runs.session import RunSession, disk_reporter, run_outputs
+from tracklens.app.sources.checks import checked
+from tracklens.app.sources.conversions import follow_cameras_from_sim, follow_layouts_from_sim
+from tracklens.app.sources.registry import (
+    entry_for,
+    input_checks,
+    is_live,
+    open_source,
+    parse_source,
+)
+from tracklens.app.sources.request import SourceRequest, image_limits
+from tracklens.app.sources.spec import SourceKind
+from tracklens.blueprints import follow as follow_blueprint
+from tracklens.blueprints.follow import SectorLayout
+from tracklens.pipelines.follow.pipeline import FollowPipeline
 
 KNOWN_HUE_HALF_WIDTH_DEG = 15.0  # the paper's example: a T-shirt's hue 310-340, intensity 125-145
 KNOWN_INTENSITY_HALF_WIDTH = 15.0
 
-
-@dataclass
-class FollowSession:
-    spec: SourceSpec
-    messages: AsyncIterator
-    follow_run: FollowRun
-    sink: RerunSink | None
-    tracks: FollowTracksWriter | None
-    save: Path | None
-    live: Any = None
-    checks: InputChecks = field(default_factory=lambda: InputChecks(Health()))
-    sectors: SectorLayout = DEFAULT_SECTORS  # the laser as the views draw it
-
-    async def execute(self) -> FollowSummary:
-        try:
-            return await run(self.follow_run, self.messages)
-        finally:
-            finish_outputs(self, self.follow_run.summary.frames)
-
-    def report(self, summary: FollowSummary) -> None:
-        states = ", ".join(f"{n} {s}" for s, n in summary.states.most_common())
-        clearance = (
-            f"; min clearance {summary.min_clearance_m:.2f} m, {summary.collisions} collisions"
-            if math.isfinite(summary.min_clearance_m)
-            else ""
-        )
-        print(
-            f"tracklens: {summary.frames} frames from {self.spec} in {summary.wall_s:.1f} s "
-            f"(pipeline {summary.ms_per_frame():.2f} ms/frame); target seen in "
-            f"{summary.detections}; {states or 'no frames'}; {summary.stops} stops"
-            f" ({summary.stale_stops} for stale inputs){clearance}"
-        )
-        report_outputs(summary, self.live, self.sink, self.tracks, self.save, self.checks.health)
+FollowSession = RunSession[FollowSummary]
 
 
 def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]:
@@ -80,29 +42,17 @@ def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]
 
 
 def follow_defaults(info: Any) -> dict[str, Any]:
-    """The FollowConfig values a run takes from the app and the scenario (its ScenarioInfo):
-    the stale limits, and the target's colour where the scenario makes it known."""
-    from tracklens.app.health import STALE_NS
-
-    timeout_s = STALE_NS / 1e9
-    defaults: dict[str, Any] = {"laser_timeout_s": timeout_s, "camera_timeout_s": timeout_s}
-    if info.known_colour:
-        hue, intensity = known_colour_ranges(info.target.hue_deg, info.target.intensity)
-        defaults |= {"known_hue_deg": hue, "known_intensity": intensity}
-    return defaults
+    """The FollowConfig values a run takes from its scenario (its ScenarioInfo): the target's
+    colour, where the scenario makes it known."""
+    if not info.known_colour:
+        return {}
+    hue, intensity = known_colour_ranges(info.target.hue_deg, info.target.intensity)
+    return {"known_hue_deg": hue, "known_intensity": intensity}
 
 
-def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
-    from tracklens.app.outputs.follow_csv import FollowTracksWriter
-    from tracklens.app.runs.follow import FollowRun
-    from tracklens.app.sources.spec import (
-        follow_cameras_from_sim,
-        follow_layouts_from_sim,
-        follow_readers,
-    )
-    from tracklens.blueprints import follow as follow_blueprint
-    from tracklens.pipelines.follow.pipeline import FollowPipeline
-
+def prepare_follow_run(options: RunOptions, *, shared: RunRecording | None = None) -> FollowSession:
+    """The follower on its source (the simulator in a closed loop, a robot or a recording);
+    `shared`: it logs into that recording instead of its own."""
     try:
         from tracklens.drivers.sim.indoor import (
             DEFAULT_FOLLOW_SCENARIO,
@@ -112,90 +62,71 @@ def prepare_follow_run(args: argparse.Namespace) -> FollowSession:
         )
     except ImportError as e:
         raise UserError(f"the indoor simulator is not available: {e}") from None
+    scenario = options.sim.scenario or DEFAULT_FOLLOW_SCENARIO
     try:
-        spec = SourceSpec.parse(args.source, args.scenario or DEFAULT_FOLLOW_SCENARIO)
+        spec = parse_source(options.source, scenario)
     except ValueError as e:
         raise UserError(str(e)) from None
-    if spec.kind in (SourceKind.VIDEO, SourceKind.DEVICES):
-        raise UserError("--pipeline follow needs two pan/tilt cameras: sim, zenoh or mcap:PATH")
-    scenario = (
-        spec.target if spec.kind == SourceKind.SIM else args.scenario or DEFAULT_FOLLOW_SCENARIO
-    )
+    entry_for(spec, "follow")
+    if spec.kind == SourceKind.SIM:
+        scenario = spec.target
     if scenario not in FOLLOW_SCENARIOS:
         known = ", ".join(FOLLOW_SCENARIOS)
         raise UserError(f"unknown follow scenario '{scenario}' (known: {known})")
-    if args.camera_config is not None:
+    if options.camera_config is not None:
         raise UserError("--camera-config is for the ball pipeline")
     # a robot's pan/tilt cameras and laser are the simulator's (the geometry of paper 2's robot);
     # the scenario names the target's colour when it is known
-    sim = FollowSimulator(scenario, seed=args.seed)
+    sim = FollowSimulator(scenario, seed=options.sim.seed)
     info = sim.info
-    defaults = follow_defaults(info)
     health = Health()
     try:
-        config = load_follow_config(args.config, defaults)
-        messages = live = None
-        commands: Any = sim
-        if spec.kind != SourceKind.SIM:
-            limits = image_limits({c.camera_id: (c.width, c.height) for c in sim.cameras})
-            messages, live, commands = ros_streams(args, spec, health, limits, "follow")
+        config = load_follow_config(options.config, follow_defaults(info))
     except ConfigError as e:
         raise UserError(str(e)) from None
+    limits = image_limits({c.camera_id: (c.width, c.height) for c in sim.cameras})
+    request = SourceRequest(spec, options, health, limits, "follow", sim, closed_loop=True)
+    source = open_source(request)
     pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
     layouts = follow_layouts_from_sim(sim.cameras)
-
     laser = config.laser
     sectors = SectorLayout(
         laser.front_deg, laser.left_deg, laser.right_deg, laser.safety_m, height_m=sim.laser.z_m
     )
-    sink = None
-    save = None if args.no_rerun else args.save
-    recording = open_run_recording(
-        args,
-        spec,
-        follow_blueprint.blueprint(),
-        {
+    own = None
+    if shared is None:
+        properties = {
             "known_colour": str(info.known_colour),
             "target_hue_deg": f"{info.target.hue_deg:.0f}",
             "target_intensity": f"{info.target.intensity:.0f}",
-        },
-    )
-    if recording is not None:
-        frames = FrameLogger(args.video)
-        follow_blueprint.log_static(recording, sectors, frames, layouts)
-        sink = RerunSink(recording, ItemLog(frames), lossless=not is_live(args, spec))
+        }
+        blueprint = follow_blueprint.blueprint()
+        own = open_run_sink(options, spec, blueprint, properties, live=is_live(options, spec))
+    rec = shared or own
+    if rec is not None:
+        follow_blueprint.log_static(rec.recording, sectors, rec.frames, layouts)
+    sink = None if rec is None else rec.sink
+    tracks_out = options.outputs.tracks_out
     tracks = None
-    if args.tracks_out:
-        tracks = FollowTracksWriter(args.tracks_out, disk_reporter(health, args.tracks_out))
-    to_pan_tilt, to_laser, to_odometry = follow_readers()
+    if tracks_out is not None:
+        tracks = FollowTracksWriter(tracks_out, disk_reporter(health, tracks_out))
     follow_run = FollowRun(
         pipeline,
-        commands if commands is not None else _NoCommands(),
-        to_pan_tilt=to_pan_tilt,
-        to_laser=to_laser,
-        to_odometry=to_odometry,
+        source.commands if source.commands is not None else _NoCommands(),
         truth_type=FollowTruth,
         sink=sink,
         tracks=tracks,
-        max_frames=args.frames,
+        max_frames=options.frames,
         layouts=layouts,
         sectors=sectors,
         laser_x_m=sim.laser.x_m,
+        stale_ns=int(config.camera_timeout_s * 1e9),
         health=health,
     )
-    if messages is None:
-        messages = replay(sim.stream(), realtime=args.realtime)
-    checks = InputChecks(
-        health,
-        frame_sizes={c.camera_id: (c.width, c.height) for c in layouts},
-        time=for_source(spec.kind, getattr(args, "clock_tolerance_ms", None)),
-    )
-    if save is not None and save.suffix != ".rrd":
-        print(f"tracklens: warning: {save} does not end in .rrd", file=sys.stderr)
-    session = FollowSession(
-        spec, checked(messages, checks), follow_run, sink, tracks, save, live, checks, sectors
-    )
-    return session
+    sizes = {c.camera_id: (c.width, c.height) for c in layouts}
+    checks = input_checks(spec, options, health, frame_sizes=sizes)
+    outputs = run_outputs(options, checks, own, tracks, source.live)
+    return RunSession(spec, checked(source.messages, checks), follow_run, outputs)
 
 
 class _NoCommands:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from tracklens.app.outputs.team_csv import TeamTracksWriter
 from tracklens.app.runs.ball import BallRun
-from tracklens.app.sources.readings import odometry_reading
+from tracklens.app.sources.conversions import odometry_reading
 from tracklens.blueprints import team as team_blueprint
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.team_link import TeamLink

@@ -3,17 +3,19 @@ run's inbox, the team's Rerun layout, and the team's report."""
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import time
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import Any
 
 from tracklens.app.errors import UserError
+from tracklens.app.options import RunOptions, ZenohOptions
 from tracklens.app.outputs.team_csv import TeamTracksWriter
-from tracklens.app.runs.ball import RunSummary
+from tracklens.app.runs.ball import BallSummary
 from tracklens.app.runs.ball_session import BallSession, prepare_ball_run
 from tracklens.app.runs.team import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
+from tracklens.app.sources.request import OpenedSource
 from tracklens.app.sources.spec import SourceKind
 from tracklens.blueprints import team as team_blueprint
 from tracklens.drivers.team_link import TeamLink, check_robot_name
@@ -45,9 +47,11 @@ class TeamMode:
     def log_static(self, recording: Any) -> None:
         team_blueprint.log_static(recording)
 
-    def messages(self, live: Any, messages: AsyncIterator) -> AsyncIterator:
-        self.link = TeamLink(live.link.session, self.robot, self.key)
-        return _team_messages(live, messages, self.link)
+    def messages(self, source: OpenedSource) -> AsyncIterator[Any]:
+        if source.robot is None:  # prepare_team_run takes zenoh only
+            raise UserError("--team needs --source zenoh (the team talks on zenoh)")
+        self.link = TeamLink(source.robot.link.session, self.robot, self.key)
+        return _team_messages(source.robot, source.messages, self.link)
 
     def make_run(self, *args: Any, **kwargs: Any) -> TeamBallRun:
         fusion = TeamFusion(TeamFusionConfig(members=self.members))
@@ -98,13 +102,17 @@ class TeamSession:
     def spec(self) -> Any:
         return self.ball.spec
 
-    async def execute(self) -> RunSummary:
+    async def execute(self) -> BallSummary:
         try:
             return await self.ball.execute()
         finally:
             self.mode.close()
+            team_tracks = self.mode.team_tracks
+            if team_tracks is not None:
+                lost = team_tracks.rows_lost
+                self.ball.outputs.health.loss(str(team_tracks.path), "CSV rows lost", lost)
 
-    def report(self, summary: RunSummary) -> None:
+    def report(self, summary: BallSummary) -> None:
         self.ball.report(summary)
         run = self.mode.run
         if run is None:
@@ -132,34 +140,39 @@ class TeamSession:
             print(f"tracklens: wrote {self.mode.team_tracks.path}")
 
 
-def prepare_team_run(args: argparse.Namespace) -> TeamSession:
-    if args.source != SourceKind.ZENOH:
-        raise UserError(f"--team needs --source zenoh (the team talks on zenoh), not {args.source}")
-    if args.robot is None:
+def prepare_team_run(options: RunOptions) -> TeamSession:
+    """One robot's ball run in a team: its estimates shared and its team-mates' fused."""
+    team = options.team
+    assert team is not None  # the CLI gives team options to --team runs only
+    if options.source != SourceKind.ZENOH:
+        raise UserError(
+            f"--team needs --source zenoh (the team talks on zenoh), not {options.source}"
+        )
+    if team.robot is None:
         raise UserError("--team needs --robot ID: the robot's name in the team and its namespace")
-    if args.pipeline != "ball":
+    if options.pipeline != "ball":
         raise UserError("--team is for the ball pipeline")
     try:
-        check_robot_name(args.robot)
+        check_robot_name(team.robot)
     except ValueError as e:
         raise UserError(str(e)) from None
-    if args.zenoh_connect is None and args.zenoh_config is None:
-        args.zenoh_connect = DEFAULT_ENDPOINT  # a client of the field's router (sim-team's)
-    members = tuple(m for m in (getattr(args, "team_members", None) or "").split(",") if m)
     try:
-        for member in members:
+        for member in team.members:
             check_robot_name(member)
     except ValueError as e:
         raise UserError(f"--team-members: {e}") from None
+    if options.zenoh.connect is None and options.zenoh.config is None:
+        # a client of the field's router (sim-team's)
+        options = dataclasses.replace(options, zenoh=ZenohOptions(connect=DEFAULT_ENDPOINT))
     key = None
-    if getattr(args, "team_key", None) is not None:
+    if team.key_file is not None:
         try:
-            key = read_team_key(args.team_key)
+            key = read_team_key(team.key_file)
         except ValueError as e:
             raise UserError(f"--team-key: {e}") from None
-    mode = TeamMode(args.robot, args.team_out, members, key)
+    mode = TeamMode(team.robot, team.out, team.members, key)
     try:
-        return TeamSession(prepare_ball_run(args, team=mode), mode)
+        return TeamSession(prepare_ball_run(options, team=mode), mode)
     except BaseException:
         mode.close()
         raise

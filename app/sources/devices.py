@@ -14,19 +14,31 @@ import time
 from collections.abc import AsyncIterator, Callable
 from typing import Any
 
+from tracklens.app import health as h
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
 from tracklens.app.sources.live import LiveInbox
+from tracklens.app.sources.request import OpenedSource, SourceRequest
+from tracklens.app.sources.spec import SourceKind, SourceSpec
 from tracklens.drivers.camera import (
     CameraDevice,
     CameraEndedError,
     CameraOpenError,
     CameraReadError,
 )
-from tracklens.drivers.devices import DeviceSpec
+from tracklens.drivers.devices import DeviceSpec, parse_device_spec
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.serial.base import BaseLink, BaseProtocolError
 from tracklens.drivers.serial.scip import ScipError, UrgLaser
+
+DEVICE_WORDS = ("camera", "laser", "base")
+
+
+def parse_devices(text: str, scenario: str) -> SourceSpec | None:
+    """Local devices, checked part by part when opened (drivers.devices)."""
+    kind, _, target = text.partition(":")
+    return SourceSpec(SourceKind.DEVICES, text, text) if kind in DEVICE_WORDS and target else None
+
 
 FAULT_BACKOFF_S = 0.05
 FILE_FPS = 30.0  # a video file read as a camera, when the spec names no fps
@@ -57,6 +69,7 @@ class DeviceSource:
         self._closers: list[Callable[[], None]] = []
         self._running = threading.Event()
         self._threads: list[threading.Thread] = []
+        self.heard: set[str] = set()  # the devices a message came from
         self.base: BaseLink | None = None
         try:
             if spec.camera is not None:
@@ -101,6 +114,7 @@ class DeviceSource:
         while self._running.is_set():
             try:
                 inbox.push(read())
+                self.heard.add(name)
             except CameraEndedError as e:  # a file's end is the run's end, as a recording's is
                 inbox.event(str(e))
                 inbox.close()
@@ -112,6 +126,15 @@ class DeviceSource:
                 if text is not None:
                     inbox.event(text, "WARN")
                 time.sleep(FAULT_BACKOFF_S)  # a device that fails at once is not spun on
+
+    def never_heard(self) -> list[str]:
+        """The devices not one message came from."""
+        return [name for name, _ in self._readers if name not in self.heard]
+
+    def count_unheard(self) -> None:
+        """Each device never heard, as a fault in the summary."""
+        for name in self.never_heard():
+            self.health.fault(name, h.NEVER_HEARD)
 
     def close(self) -> None:
         """Stop the readers (each read times out within its device's timeout), then close."""
@@ -147,3 +170,14 @@ class BaseCommands:
 
     def command_pan_tilt(self, command: PanTiltCommand) -> None:
         pass
+
+
+def open_devices(request: SourceRequest) -> OpenedSource:
+    """The devices the spec names (camera:0+laser:/dev/ttyACM0+base:/dev/ttyUSB0), each read on
+    its own thread; the base, when there is one, takes the run's velocity commands."""
+    try:
+        devices = DeviceSource(parse_device_spec(request.spec.target), health=request.health)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    commands = BaseCommands(devices.base) if devices.base is not None else None
+    return OpenedSource(devices.messages(), live=devices, commands=commands)

@@ -124,13 +124,10 @@ class TimeSanity:
             self._newest = (stamp_ns, self._monotonic_ns())
 
 
-LIVE_SOURCES = ("zenoh", "devices")
-
-
-def for_source(kind: str, future_tolerance_ms: float | None = None) -> TimeSanity:
-    """The time checks of a source kind: live ones judge stamps by the local clock too."""
+def for_source(live: bool, future_tolerance_ms: float | None = None) -> TimeSanity:
+    """The time checks of a source: a live one's stamps are judged by the local clock too."""
     tolerance = FUTURE_TOLERANCE_NS if future_tolerance_ms is None else future_tolerance_ms * 1e6
-    return TimeSanity(live=kind in LIVE_SOURCES, future_tolerance_ns=int(tolerance))
+    return TimeSanity(live=live, future_tolerance_ns=int(tolerance))
 
 
 def _span(ns: int) -> str:

@@ -1,46 +1,53 @@
-"""ROS 2 streams for a run: live over zenoh, or replayed from a recording (MCAP, a bag folder).
+"""`--source zenoh`: a robot's ROS 2 topics, live over zenoh, and its command topics.
 
-Both feed the same decoder (`Ros2Codec`) with the bytes as they were received, so a recording
-replays exactly as the robot was heard. A sample that does not decode is an event naming the
-topic and the fault, never the end of the run.
+A recording (app.sources.mcap) feeds the same decoding (`decoded`, `Ros2Codec`) with the bytes
+as they were received, so it replays exactly as the robot was heard. A sample that does not
+decode is an event naming the topic and the fault, never the end of the run.
 """
 
 from __future__ import annotations
 
-import argparse
 import asyncio
+import dataclasses
 import os
 import sys
 from collections.abc import AsyncIterator, Iterable, Iterator
-from pathlib import Path
 from typing import Any
 
 from tracklens.app import health as h
-from tracklens.app.config import RosConfig
+from tracklens.app.config import ConfigError, RosConfig, load_ros_config
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
+from tracklens.app.options import RunOptions, ZenohOptions
 from tracklens.app.sources.decode_worker import DecodeWorker
 from tracklens.app.sources.live import LinkEvent, LiveInbox
+from tracklens.app.sources.request import OpenedSource, SourceRequest
 from tracklens.app.sources.ros_graph import graph_report, needed_topics
+from tracklens.app.sources.spec import SourceKind, SourceSpec
 from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_heard
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
 
+
+def parse_zenoh(text: str, scenario: str) -> SourceSpec | None:
+    return SourceSpec(SourceKind.ZENOH, "") if text == SourceKind.ZENOH else None
+
+
 GRAPH_TIMEOUT_S = 1.0  # how long a run waits for the robot's graph tokens before it starts
 
 
-def open_link(args: argparse.Namespace, ros: RosConfig, name: str, **listen) -> ZenohLink:
+def open_link(zenoh: ZenohOptions, ros: RosConfig, name: str, **listen: Any) -> ZenohLink:
     """A zenoh session from `--zenoh-config` / `--zenoh-connect`, loopback by default."""
-    connect = [args.zenoh_connect] if getattr(args, "zenoh_connect", None) else []
-    if not connect and args.zenoh_config is None and not listen:
+    connect = [zenoh.connect] if zenoh.connect else []
+    if not connect and zenoh.config is None and not listen:
         connect = [DEFAULT_ENDPOINT]
     try:
         keys = ros.keys()
     except ValueError as e:
         raise UserError(str(e)) from None
     try:
-        config = session_config(connect=connect, config_file=args.zenoh_config, **listen)
+        config = session_config(connect=connect, config_file=zenoh.config, **listen)
         return ZenohLink.open(config, keys, name)
     except ZenohLinkError as e:
         raise UserError(str(e)) from None
@@ -163,16 +170,6 @@ class ZenohCommands:
             self.link.publish(raw)
 
 
-def check_recording(path: Path) -> dict:
-    """The recording's summary, or a UserError naming what is wrong with the file."""
-    from tracklens.drivers.recording import RecordingError, recording_summary
-
-    try:
-        return recording_summary(path)
-    except RecordingError as e:
-        raise UserError(str(e)) from None
-
-
 def link_name(role: str) -> str:
     return f"{role}-{os.getpid()}"
 
@@ -196,21 +193,31 @@ def decoded(raws: Iterable[RawMessage], codec: Ros2Codec, health: Health) -> Ite
         yield from decoded
 
 
-def recorded_messages(path: Path, codec: Ros2Codec, health: Health | None = None) -> Iterator[Any]:
-    """A recording's messages, decoded in log-time order (see `decoded`); a cut file ends the
-    replay with an event saying where."""
-    from tracklens.drivers.recording import RecordingError, read_recording
+def robot_codec(request: SourceRequest) -> Ros2Codec:
+    """The robot's topics (`[ros]` of `--config`, under `--robot`'s namespace), decoded within
+    the request's image limits."""
+    ros = robot_ros(request.options)
+    return Ros2Codec(ros.topics, image_limits=request.image_limits)
 
-    health = health or Health()
-    last = [0]
 
-    def stamped(raws: Iterable[RawMessage]) -> Iterator[RawMessage]:
-        for raw in raws:
-            last[0] = raw.stamp_ns
-            yield raw
-
+def robot_ros(options: RunOptions) -> RosConfig:
+    """`[ros]` of `--config`, its topics under `--robot`'s namespace when one is given."""
     try:
-        yield from decoded(stamped(read_recording(path)), codec, health)
-    except RecordingError as e:
-        health.fault(str(path), h.RECORDING_CUT, str(e))
-        yield LinkEvent(last[0], str(e), "ERROR")
+        ros = load_ros_config(options.config)
+    except ConfigError as e:
+        raise UserError(str(e)) from None
+    if options.robot:  # one robot of a team: its topics under its namespace
+        ros = dataclasses.replace(ros, namespace=options.robot)
+    return ros
+
+
+def open_zenoh(request: SourceRequest) -> OpenedSource:
+    """The robot: its topics live, and its command topics for the run's commands. A team's
+    robot is a client of the field's router."""
+    ros = robot_ros(request.options)
+    codec = Ros2Codec(ros.topics, image_limits=request.image_limits)
+    client = {"mode": "client"} if request.options.team is not None else {}
+    link = open_link(request.options.zenoh, ros, link_name("tracker"), **client)
+    needed = needed_topics(ros.topics, request.pipeline)
+    live = ZenohSource(link, codec, request.health, ros=ros, needed=needed)
+    return OpenedSource(live.messages(), live=live, commands=ZenohCommands(link, codec), robot=live)

@@ -49,6 +49,7 @@ from tracklens.blueprints.common import (
     hue_rgb,
     topdown,
 )
+from tracklens.blueprints.recorder import Recorder
 from tracklens.blueprints.video import FrameLogger
 from tracklens.pipelines.ball.acd import Candidate
 from tracklens.pipelines.ball.result import IMM_MODELS, BallFrameResult, TrackState
@@ -102,7 +103,7 @@ def candidate_label(c: Candidate) -> str:
 
 
 def _log_camera(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     result: BallFrameResult,
     image_bgr: np.ndarray,
     truth: BallTruthView | None,
@@ -188,7 +189,7 @@ def range_label(result: BallFrameResult) -> str:
     return f", range from {result.range_source}, z {result.ball_height_m:.2f} m"
 
 
-def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
+def _log_acd(rec: Recorder, result: BallFrameResult) -> None:
     """The hue sweep, on frames where ACD ran. Between runs the last sweep stays on screen: its
     winner is the colour still in use (the camera overlays of its candidates do not stay)."""
     acd = result.acd
@@ -229,7 +230,7 @@ def _log_acd(rec: rr.RecordingStream, result: BallFrameResult) -> None:
 
 
 def _log_topdown_and_plots(
-    rec: rr.RecordingStream, result: BallFrameResult, truth: BallTruthView | None
+    rec: Recorder, result: BallFrameResult, truth: BallTruthView | None
 ) -> None:
     z = result.measurement
     if z is None:
@@ -316,7 +317,7 @@ def event_level(text: str) -> rr.TextLogLevel:
 
 
 def log_frame(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     result: BallFrameResult,
     image_bgr: np.ndarray,
     truth: BallTruthView | None = None,
@@ -347,5 +348,5 @@ class BallFrame:
     image: np.ndarray  # BGR, not to be changed once handed over
     truth: BallTruthView | None = None  # the simulator's, when it has one
 
-    def log_to(self, rec: rr.RecordingStream, frames: FrameLogger) -> None:
+    def log_to(self, rec: Recorder, frames: FrameLogger) -> None:
         log_frame(rec, self.result, self.image, self.truth, frames=frames)

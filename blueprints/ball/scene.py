@@ -37,6 +37,7 @@ from tracklens.blueprints.ball.style import (
     TRACK_RGB,
     TRUTH_RGB,
 )
+from tracklens.blueprints.recorder import Recorder
 from tracklens.blueprints.scene import (
     Intrinsics,
     camera_transform,
@@ -54,9 +55,7 @@ if TYPE_CHECKING:
 ROBOT_HEIGHT_M = 0.5
 
 
-def log_scene_static(
-    rec: rr.RecordingStream, camera: PinholeCamera | None, ball_radius_m: float
-) -> None:
+def log_scene_static(rec: Recorder, camera: PinholeCamera | None, ball_radius_m: float) -> None:
     """The frame's axes, the robot, the ball plane's height and the styles; with `camera`, its
     pose (mount height, pitch), pinhole and ground footprint. All static."""
     rec.log(ROOT, rr.ViewCoordinates.FLU, static=True)
@@ -99,9 +98,7 @@ def log_scene_static(
     )
 
 
-def log_scene_frame(
-    rec: rr.RecordingStream, result: BallFrameResult, truth: BallTruthView | None
-) -> None:
+def log_scene_frame(rec: Recorder, result: BallFrameResult, truth: BallTruthView | None) -> None:
     """One frame's measurement (at its measured height), track, 2-sigma ellipsoid and truth."""
     z = result.measurement
     if z is None:

@@ -64,6 +64,7 @@ from tracklens.blueprints.common import (
     hue_rgb,
     topdown,
 )
+from tracklens.blueprints.recorder import Recorder
 from tracklens.blueprints.video import FrameLogger
 from tracklens.pipelines.ball.acd import HUE_MAX
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
@@ -188,7 +189,7 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
     ]
 
 
-def _log_acd_axis(rec: rr.RecordingStream) -> None:
+def _log_acd_axis(rec: Recorder) -> None:
     """Static axes of the ACD sweep chart: baseline, hue ticks with a colour strip, score lines."""
     strips = [np.array([[0.0, 0.0], [HUE_MAX, 0.0]])]
     labels = ["hue (OpenCV, 0..180)"]
@@ -222,7 +223,7 @@ def _log_acd_axis(rec: rr.RecordingStream) -> None:
 
 
 def log_static(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     camera: PinholeCamera | None = None,
     frames: FrameLogger | None = None,
     ball_radius_m: float = BALL_RADIUS_M,

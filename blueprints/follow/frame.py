@@ -56,6 +56,7 @@ from tracklens.blueprints.follow.views import (
     LaserView,
     SectorLayout,
 )
+from tracklens.blueprints.recorder import Recorder
 from tracklens.blueprints.video import FrameLogger
 from tracklens.pipelines.follow.result import CameraView, FollowStepResult
 
@@ -88,7 +89,7 @@ def _cells_for(width: int, height: int) -> dict[int, tuple[float, float, float, 
     return _GRID_CACHE[key]
 
 
-def _log_grid(rec: rr.RecordingStream, view: CameraView, width: int, height: int) -> None:
+def _log_grid(rec: Recorder, view: CameraView, width: int, height: int) -> None:
     cells = _cells_for(width, height)
     ids = sorted(cells)
     mins = np.array([cells[i][:2] for i in ids], np.float32)
@@ -128,7 +129,7 @@ def _log_grid(rec: rr.RecordingStream, view: CameraView, width: int, height: int
 
 
 def _log_camera(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     view: CameraView,
     image_bgr: np.ndarray | None,
     motion: np.ndarray | None,
@@ -152,7 +153,7 @@ def _log_camera(
 
 
 def _log_topdown(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     result: FollowStepResult,
     laser: LaserView | None,
     truth: FollowTruthView | None,
@@ -228,7 +229,7 @@ def _log_topdown(
 
 
 def _log_plots(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     result: FollowStepResult,
     truth: FollowTruthView | None,
     layout: SectorLayout,
@@ -259,7 +260,7 @@ def event_level(text: str) -> rr.TextLogLevel:
 
 
 def log_frame(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     result: FollowStepResult,
     images: dict[str, np.ndarray | None],
     laser: LaserView | None = None,
@@ -312,7 +313,7 @@ class FollowFrame:
     cameras: tuple[CameraLayout, ...]  # the run's camera layouts (static for the run)
     sectors: SectorLayout  # how the run's config splits the laser (static for the run)
 
-    def log_to(self, rec: rr.RecordingStream, frames: FrameLogger) -> None:
+    def log_to(self, rec: Recorder, frames: FrameLogger) -> None:
         log_frame(
             rec,
             self.result,

@@ -40,6 +40,7 @@ from tracklens.blueprints.follow.style import (
     sector_wedge,
 )
 from tracklens.blueprints.follow.views import CameraLayout, LaserView, SectorLayout
+from tracklens.blueprints.recorder import Recorder
 from tracklens.blueprints.scene import (
     camera_transform,
     on_plane,
@@ -57,7 +58,7 @@ TARGET_RADIUS_M = 0.15  # a person's body, drawn on the ground
 
 
 def log_scene_static(
-    rec: rr.RecordingStream, cameras: tuple[CameraLayout, ...], sectors: SectorLayout
+    rec: Recorder, cameras: tuple[CameraLayout, ...], sectors: SectorLayout
 ) -> None:
     """The frame's axes, the robot, the scan plane's height, the styles and each camera's
     pinhole, all static (the cameras' poses change: they are logged per step)."""
@@ -93,7 +94,7 @@ def camera_pose(camera: CameraLayout, pan: float, tilt: float) -> rr.Transform3D
 
 
 def log_scene_frame(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     result: FollowStepResult,
     laser: LaserView | None,
     truth: FollowTruthView | None,
@@ -125,7 +126,7 @@ def log_scene_frame(
         )
 
 
-def _log_sectors(rec: rr.RecordingStream, result: FollowStepResult, layout: SectorLayout) -> None:
+def _log_sectors(rec: Recorder, result: FollowStepResult, layout: SectorLayout) -> None:
     s = result.sectors
     if s is None:
         rec.log(SCENE_SECTORS, CLEAR)

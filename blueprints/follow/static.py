@@ -50,6 +50,7 @@ from tracklens.blueprints.follow.style import (
     TRUTH_RGB,
 )
 from tracklens.blueprints.follow.views import DEFAULT_SECTORS, CameraLayout, SectorLayout
+from tracklens.blueprints.recorder import Recorder
 from tracklens.blueprints.video import FrameLogger
 
 
@@ -95,7 +96,7 @@ def _styles() -> list[tuple[str, rr.AsComponents]]:
 
 
 def log_static(
-    rec: rr.RecordingStream,
+    rec: Recorder,
     sectors: SectorLayout = DEFAULT_SECTORS,
     frames: FrameLogger | None = None,
     cameras: tuple[CameraLayout, ...] = (),

@@ -29,10 +29,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from tracklens.pipelines.follow.drive import Drive, DriveInputs, DriveLimits, Driver
 from tracklens.pipelines.follow.hsi import HsiImage, to_hsi
 from tracklens.pipelines.follow.laser import (
-    STRAIGHT,
-    Avoider,
     LaserConfig,
     LaserReading,
     SectorSplitter,
@@ -66,7 +65,7 @@ from tracklens.pipelines.follow.result import (
     FollowStepResult,
     LaserSectors,
 )
-from tracklens.pipelines.follow.steering import SteeringConfig, steer
+from tracklens.pipelines.follow.steering import SteeringConfig
 from tracklens.pipelines.follow.triangulation import TargetFix, centroid_azimuth, triangulate
 from tracklens.pipelines.odometry import OdometryReading
 from tracklens.pipelines.ranges import ranged
@@ -116,8 +115,9 @@ class FollowConfig:
     # the paper: "the velocity of the robot reduces to half"
     avoid_speed_factor: float = ranged(0.5, ge=0, le=1)
     require_laser: bool = True  # no laser scan (or a stale one): the robot does not move
-    laser_timeout_s: float = ranged(0.5, gt=0)
-    camera_timeout_s: float = ranged(0.5, gt=0)
+    # the stale limits (DESIGN.md: no command from data older than 200 ms)
+    laser_timeout_s: float = ranged(0.2, gt=0)
+    camera_timeout_s: float = ranged(0.2, gt=0)
     still_linear: float = 0.02  # m/s: odometry below this (and ...) the robot is still
     still_angular: float = 0.02  # rad/s
     relearn_frames: int = 15  # learned colour: try the last region's box this many frames
@@ -156,7 +156,13 @@ class FollowPipeline:
             self.model = ColourModel.from_ranges(config.known_hue_deg, config.known_intensity)
         self.state = FollowState.WAITING
         self._splitter = SectorSplitter(config.laser)
-        self._avoider = Avoider(config.laser)
+        limits = DriveLimits(
+            config.require_laser,
+            config.laser_timeout_s,
+            config.camera_timeout_s,
+            config.avoid_speed_factor,
+        )
+        self._driver = Driver(limits, config.steering, config.laser)
         self._laser_stamp: int | None = None
         self.sectors: LaserSectors | None = None
         self._odometry: OdometryReading | None = None
@@ -166,8 +172,7 @@ class FollowPipeline:
         self._ray: tuple[tuple[float, float], float] | None = None  # one camera's (origin, az)
         self._ray_ns: int | None = None
         self._laser_target: tuple[float, float] | None = None  # the target as the laser sees it
-        self._frames_since_seen: int | None = None
-        self._stop_reason: str | None = None
+        self._frames_since_seen: int | None = None  # None: never seen
         self._frame = -1
 
     # --- inputs -----------------------------------------------------------------------------
@@ -219,23 +224,32 @@ class FollowPipeline:
                 cam.centroid = None
 
         views, phi, fix = self._point_cameras(stamp_ns, regions, events)
-        linear, angular, rule = self._drive(stamp_ns, regions, phi, fix, events)
-        self._last_command = (linear, angular)
+        seen = any(r is not None for r in regions)
+        drive = self._drive(stamp_ns, seen, phi, fix)
+        events.extend(drive.events)
+        if seen:
+            self._frames_since_seen = 0
+        elif self._frames_since_seen is not None:
+            self._frames_since_seen += 1
+        self.state = drive.state
+        self._last_command = (drive.linear, drive.angular)
         return FollowStepResult(
             frame=self._frame,
             stamp_ns=stamp_ns,
-            state=self.state,
+            state=drive.state,
             seed=None if self.model is None else self.model.seed,
             cameras=tuple(views),
             motion_mask=motion_mask,
             steering_angle=phi,
             distance_m=None if fix is None else fix.distance_m,
             sectors=self.sectors,
-            rule=rule,
-            linear=linear,
-            angular=angular,
+            rule=drive.rule,
+            linear=drive.linear,
+            angular=drive.angular,
             events=tuple(events),
             target_xy=None if fix is None else (fix.x, fix.y),
+            stop=drive.stop,
+            decisions=drive.decisions,
         )
 
     # --- colour -----------------------------------------------------------------------------
@@ -475,85 +489,20 @@ class FollowPipeline:
 
     # --- the base ---------------------------------------------------------------------------
 
-    def _stale(self, stamp_ns: int) -> str | None:
-        cfg = self.config
-        if cfg.require_laser:
-            if self._laser_stamp is None:
-                return "no laser scan"
-            age = (stamp_ns - self._laser_stamp) * 1e-9
-            if age > cfg.laser_timeout_s:
-                return f"laser stale ({age:.2f} s)"
-        ages = [
-            math.inf if c.last_image_ns is None else (stamp_ns - c.last_image_ns) * 1e-9
-            for c in self._cams
-        ]
-        if min(ages) > cfg.camera_timeout_s:
-            return (
-                "no camera frame" if min(ages) == math.inf else f"cameras stale ({min(ages):.2f} s)"
-            )
-        return None
-
-    def _drive(
-        self,
-        stamp_ns: int,
-        regions: list[Region | None],
-        phi: float | None,
-        fix: TargetFix | None,
-        events: list[str],
-    ) -> tuple[float, float, int | None]:
-        cfg = self.config
-        seen = any(r is not None for r in regions)
-        acquired_before = self._frames_since_seen is not None
-        if seen:
-            self._frames_since_seen = 0
-        elif self._frames_since_seen is not None:  # acquired before, not seen now
-            self._frames_since_seen += 1
-
-        if not acquired_before and not seen:
-            self.state = FollowState.WAITING
-            return 0.0, 0.0, None
-        if seen and self.state in (FollowState.WAITING, FollowState.LOST):
-            events.append("target acquired" if not acquired_before else "target reacquired")
-
-        reason = self._stale(stamp_ns)
-        if reason is not None:
-            if (
-                self.state is not FollowState.STOPPED
-                or reason.split(" (")[0] != ((self._stop_reason or "").split(" (")[0])
-            ):
-                events.append(f"stop: {reason}")
-            self._stop_reason = reason
-            self.state = FollowState.STOPPED
-            self._avoider.reset()
-            return 0.0, 0.0, None
-        self._stop_reason = None
-
-        if not seen:
-            if self.state is not FollowState.LOST:
-                events.append("target lost")
-                events.append("stop: target lost")
-            self.state = FollowState.LOST
-            self._avoider.reset()
-            return 0.0, 0.0, None
-
+    def _drive(self, stamp_ns: int, seen: bool, phi: float | None, fix: TargetFix | None) -> Drive:
+        """The base's command and the step's decisions (pipelines.follow.drive)."""
         distance = fix.distance_m if fix is not None else self._recent_distance(stamp_ns)
         if distance is None and self._laser_target is not None:
             # One camera: no triangulation, but the laser's range along its ray.
             distance = math.hypot(*self._laser_target)
-        linear, angular = steer(phi if phi is not None else 0.0, distance, cfg.steering)
-        rule = None
-        if self.sectors is not None and linear > 0.0:
-            avoid = self._avoider.step(self.sectors, linear)
-            if avoid.rule is not None:
-                rule = avoid.rule
-                if avoid.fired:
-                    events.append(f"rule {avoid.rule} fired")
-                linear *= cfg.avoid_speed_factor
-                angular = 0.0 if avoid.turn == STRAIGHT else avoid.turn * cfg.laser.turn_rate
-        else:
-            self._avoider.reset()
-        self.state = FollowState.AVOIDING if rule is not None else FollowState.FOLLOWING
-        return linear, angular, rule
+        laser_age = None if self._laser_stamp is None else (stamp_ns - self._laser_stamp) * 1e-9
+        camera_age = min(
+            math.inf if c.last_image_ns is None else (stamp_ns - c.last_image_ns) * 1e-9
+            for c in self._cams
+        )
+        return self._driver.step(
+            DriveInputs(seen, phi, distance, self.sectors, laser_age, camera_age)
+        )
 
     def _target_for_laser(self, reading: LaserReading) -> tuple[float, float] | None:
         """Where the target stands, so that the laser does not take it for an obstacle: the

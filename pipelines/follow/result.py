@@ -20,6 +20,41 @@ class FollowState(StrEnum):
     STOPPED = "stopped"  # stopped for a reason other than the target (stale input, fault)
 
 
+class FollowEvent(StrEnum):
+    """What the follower decided at a step (each is told in the step's `events` too)."""
+
+    ACQUIRED = "target acquired"  # first seen: the robot may move
+    REACQUIRED = "target reacquired"
+    LOST = "target lost"  # neither camera sees it: stop
+    STOPPED = "stopped"  # a new reason to stop (the step's `stop` says which)
+    RULE_FIRED = "rule fired"  # an avoidance rule began
+    RULE_ENDED = "rule ended"  # back on the target's route
+
+
+class StopKind(StrEnum):
+    """Why the robot is stopped; a stop is told once per kind, not every step it lasts."""
+
+    WAITING = "waiting for a target"  # not yet seen: it stays still (paper section 4)
+    LOST = "target lost"
+    NO_LASER = "no laser scan yet"
+    STALE_LASER = "stale laser scan"
+    STALE_CAMERAS = "stale camera frames"
+
+
+@dataclass(frozen=True)
+class Stop:
+    """The step's command is a stop: why, in words the stop command and its event carry."""
+
+    kind: StopKind
+    reason: str
+    overdue_s: float = 0.0  # a stale input: how far past its limit
+
+    @property
+    def stale_input(self) -> bool:
+        """An input the robot steers by came too late (a stale stop, counted in the health)."""
+        return self.kind in (StopKind.STALE_LASER, StopKind.STALE_CAMERAS)
+
+
 @dataclass(frozen=True)
 class Seed:
     """The region growing's seed colour on the H-I plane."""
@@ -76,3 +111,5 @@ class FollowStepResult:
     # Added by the follower (defaults keep older constructors valid): the triangulated target
     # position (x forward, y left, m, robot frame), None when the two rays did not meet.
     target_xy: tuple[float, float] | None = None
+    stop: Stop | None = None  # the robot is stopped (linear and angular are 0), and why
+    decisions: tuple[FollowEvent, ...] = field(default=())
