@@ -33,6 +33,7 @@ from tracklens.app.options import (
     check_options,
 )
 from tracklens.app.outputs.paths import check_output_file, check_output_folder
+from tracklens.app.runs.registry import PIPELINES, prepare_run
 from tracklens.app.sources.spec import SOURCE_USAGE
 
 if TYPE_CHECKING:
@@ -50,10 +51,10 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run a pipeline on a source and log it to Rerun")
     run.add_argument(
         "--pipeline",
-        choices=["ball", "follow", "both"],
+        choices=list(PIPELINES),
         default="ball",
-        help="which paper's tracker: ball (paper 1), follow (paper 2, closed loop in the sim), or"
-        " both at once (one recording, a tab each)",
+        help="which paper's tracker: "
+        + ", ".join(f"{name} ({entry.help})" for name, entry in PIPELINES.items()),
     )
     run.add_argument("--scenario", default=None, help="simulator scenario (see `scenarios`)")
     run.add_argument("--source", default="sim", help="; ".join(SOURCE_USAGE.values()))
@@ -473,21 +474,10 @@ def run_command(options: RunOptions) -> int:
 def _run(options: RunOptions, warnings: list[str]) -> int:
     from tracklens.app.outputs import viewers
     from tracklens.app.outputs.viewing import linger
-    from tracklens.app.runs.ball_session import prepare_ball_run
-    from tracklens.app.runs.both import prepare_both_run
-    from tracklens.app.runs.follow_session import prepare_follow_run
-    from tracklens.app.runs.team_session import prepare_team_run
 
     summary: SummaryLike
     try:
-        if options.team is not None:
-            summary = _execute(prepare_team_run(options), warnings)
-        elif options.pipeline == "follow":
-            summary = _execute(prepare_follow_run(options), warnings)
-        elif options.pipeline == "both":
-            summary = _execute(prepare_both_run(options), warnings)
-        else:
-            summary = _execute(prepare_ball_run(options), warnings)
+        summary = _execute(prepare_run(options), warnings)
         if not summary.interrupted:
             linger(options.outputs.viewers)
     finally:

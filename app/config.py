@@ -16,7 +16,7 @@ import types
 import typing
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, overload
 
 from tracklens.app.compat import tomllib
 from tracklens.drivers.ros2.graph import DISTROS
@@ -35,6 +35,7 @@ if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
 T = TypeVar("T", bound="DataclassInstance")
+V = TypeVar("V")
 
 
 class ConfigError(Exception):
@@ -80,7 +81,7 @@ class RosConfig:
         return KeyStyle(self.key_style, self.namespace, self.domain(environ)[0], distro)
 
 
-def read_toml(path: Path) -> dict[str, Any]:
+def read_toml(path: Path) -> dict[str, object]:
     try:
         with path.open("rb") as f:
             return tomllib.load(f)
@@ -149,7 +150,7 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
     return config
 
 
-def load_follow_config(path: Path | None, defaults: dict[str, Any]) -> FollowConfig:
+def load_follow_config(path: Path | None, defaults: Mapping[str, object]) -> FollowConfig:
     """Parse `--config` for the follower: a [follow] table (known_hue_deg = [lo, hi] and
     known_intensity = [lo, hi] for a known colour) with sub-tables [follow.grow],
     [follow.motion], [follow.pantilt], [follow.laser], [follow.steering]. `defaults` (the
@@ -160,7 +161,8 @@ def load_follow_config(path: Path | None, defaults: dict[str, Any]) -> FollowCon
     table = _table(data, "follow", path)
     try:
         config = _build(FollowConfig, table, path, "follow") if path is not None else FollowConfig()
-        return dataclasses.replace(config, **{k: v for k, v in defaults.items() if k not in table})
+        unset: dict[str, Any] = {k: v for k, v in defaults.items() if k not in table}
+        return dataclasses.replace(config, **unset)
     except ValueError as e:
         raise ConfigError(f"{path}: [follow]: {e}") from None
 
@@ -191,7 +193,9 @@ PIPELINE_TABLES = {"ball", "follow", "ros"}
 ODM_MODES = ("default", "literal")  # pipelines.ball.odm.detect's
 
 
-def _table(data: dict[str, Any], key: str, path: Path | None, *, required: bool = False) -> dict:
+def _table(
+    data: dict[str, object], key: str, path: Path | None, *, required: bool = False
+) -> dict[str, object]:
     if key not in data:
         if required:
             raise ConfigError(f"{path}: missing table [{key}]")
@@ -202,7 +206,7 @@ def _table(data: dict[str, Any], key: str, path: Path | None, *, required: bool 
     return value
 
 
-def _reject_unknown(data: dict[str, Any], known: set[str], path: Path, prefix: str) -> None:
+def _reject_unknown(data: dict[str, object], known: set[str], path: Path, prefix: str) -> None:
     for key in data:
         if key not in known:
             raise ConfigError(
@@ -210,12 +214,12 @@ def _reject_unknown(data: dict[str, Any], known: set[str], path: Path, prefix: s
             )
 
 
-def _build(cls: type[T], table: dict[str, Any], path: Path, prefix: str) -> T:
+def _build(cls: type[T], table: dict[str, object], path: Path, prefix: str) -> T:
     """Fill dataclass cls from a TOML table: unknown, missing and mistyped keys are errors."""
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     _reject_unknown(table, set(fields), path, f"{prefix}.")
-    kwargs: dict[str, Any] = {}
+    kwargs: dict[str, object] = {}
     for name, f in fields.items():
         if name in table:
             kwargs[name] = _coerce(table[name], hints[name], path, f"{prefix}.{name}")
@@ -232,7 +236,7 @@ def _field(cls: type, name: str) -> dataclasses.Field:
     return next(f for f in dataclasses.fields(cls) if f.name == name)
 
 
-def _check_range(value: Any, f: dataclasses.Field, path: Path, key: str) -> None:
+def _check_range(value: object, f: dataclasses.Field, path: Path, key: str) -> None:
     """Every number in `value` (a number, or a list of them) finite and in field f's range."""
     allowed: Range = range_of(f)
     numbers = value if isinstance(value, tuple) else (value,)
@@ -243,7 +247,15 @@ def _check_range(value: Any, f: dataclasses.Field, path: Path, key: str) -> None
             raise ConfigError(f"{path}: {key} = {value!r} is out of range ({allowed})")
 
 
-def _coerce(value: Any, hint: Any, path: Path, key: str) -> Any:
+@overload
+def _coerce(value: object, hint: type[V], path: Path, key: str) -> V: ...
+
+
+@overload
+def _coerce(value: object, hint: object, path: Path, key: str) -> object: ...
+
+
+def _coerce(value: object, hint: object, path: Path, key: str) -> object:
     """Check value against a field type (int, float, str, bool, tuple[...], Literal-free unions)."""
     origin = typing.get_origin(hint)
     if origin in (typing.Union, types.UnionType):

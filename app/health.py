@@ -13,7 +13,10 @@ from __future__ import annotations
 
 import threading
 from collections import Counter
-from typing import Any
+from typing import TYPE_CHECKING, TextIO
+
+if TYPE_CHECKING:
+    from tracklens.app.outputs.rerun_sink import FrameSink
 
 # The stale watchdog's one limit: an input the robot steers by (odometry or the ball camera for the
 # ball run; a camera frame pair or the laser for the follower) older than this stops the robot.
@@ -151,7 +154,7 @@ class Health:
         ]
         return out
 
-    def log_to(self, sink: Any, frame: int, stamp_ns: int) -> None:
+    def log_to(self, sink: FrameSink, frame: int, stamp_ns: int) -> None:
         """The summary as one event in the run's Rerun sink."""
         lines = self.lines()
         text = "health: " + ("; ".join(lines) if lines else "no faults")
@@ -160,7 +163,7 @@ class Health:
         text += "".join(f"; {what}: {note}" for what, note in notes)
         sink.event(frame, stamp_ns, text, "WARN" if lines else "INFO")
 
-    def print_to(self, out: Any, prefix: str = "tracklens: ") -> None:
+    def print_to(self, out: TextIO, prefix: str = "tracklens: ") -> None:
         lines = self.lines()
         n = len(lines)
         told = "no faults" if not n else f"{n} {'entry' if n == 1 else 'entries'} to check"

@@ -1,4 +1,5 @@
-"""Fixtures every test module may use: the team's shared real data, skipped where absent."""
+"""Fixtures every test module may use: the team's shared real data, skipped where absent; the
+simulator's still renderer, skipped without the simulator."""
 
 from __future__ import annotations
 
@@ -24,3 +25,12 @@ def shared_data() -> Callable[[str], Path]:
         return path
 
     return need
+
+
+@pytest.fixture(scope="module")
+def render():
+    """The simulator's ``render_still`` (drivers.sim), or the test is skipped without it."""
+    sim = pytest.importorskip(
+        "tracklens.drivers.sim", reason="the simulator (drivers.sim) is not there"
+    )
+    return sim.render_still

@@ -1,4 +1,5 @@
-"""Loopback helpers: a free zenoh endpoint, waiting for a condition, the CLI as a child process."""
+"""Loopback helpers: a free port or zenoh endpoint, waiting for a condition, the CLI as a child
+process read line by line, an attacker's zenoh client, and killing what is left."""
 
 from __future__ import annotations
 
@@ -10,10 +11,14 @@ import time
 from pathlib import Path
 
 
-def free_endpoint() -> str:
+def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
+        return s.getsockname()[1]
+
+
+def free_endpoint() -> str:
+    return f"tcp/127.0.0.1:{free_port()}"
 
 
 def wait_for(condition, timeout_s: float = 5.0) -> bool:
@@ -53,3 +58,27 @@ def wait_for_line(
         if text in line:
             return line
     raise AssertionError(f"no '{text}' within {timeout_s} s: {''.join(seen)}")
+
+
+def connect_attacker(endpoint: str):
+    """An attacker's zenoh client on the robot's router, once the router listens."""
+    from tracklens.drivers.ros2.keys import KeyStyle
+    from tracklens.drivers.zenoh_link import ZenohLink, ZenohLinkError, session_config
+
+    deadline = time.monotonic() + 30
+    while True:
+        try:
+            config = session_config(mode="client", connect=[endpoint])
+            return ZenohLink.open(config, KeyStyle("bridge"), "attacker")
+        except ZenohLinkError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+
+
+def kill_and_reap(*processes: subprocess.Popen) -> None:
+    """Kill each child still running, then wait for every one."""
+    for process in processes:
+        if process.poll() is None:
+            process.kill()
+        process.wait()

@@ -1,5 +1,6 @@
 """Still frames the simulator's field does not give: a ball anywhere in space (held in the air,
-in front of a level camera) rendered by the simulator's own ray tracer on a plain wall."""
+in front of a level camera) rendered by the simulator's own ray tracer on a plain wall; and the
+ball pipeline's config for them (WALL_CONFIG)."""
 
 from __future__ import annotations
 
@@ -11,9 +12,16 @@ from tracklens.drivers.sim.ball import BallView, render_ball
 from tracklens.drivers.sim.camera import CameraPose
 from tracklens.drivers.sim.lighting import LIGHT_DIR
 from tracklens.drivers.sim.simulator import ball_bgr
+from tracklens.pipelines.ball.acd import AcdConfig
+from tracklens.pipelines.ball.pipeline import BallPipelineConfig
 
 LEVEL_CAMERA = replace(DEFAULT_CAMERA, mount_height_m=1.2, pitch_deg=0.0)  # hand-held, level
 WALL_BGR = (215, 215, 215)  # a white wall: no saturation, nothing of the ball's hue
+# In front of a wall there is no ground to learn a colour from, and the ground plane's size
+# prior of the default ACD would rate a lifted ball too big: it is off here.
+WALL_CONFIG = BallPipelineConfig(
+    background=("white",), acd=AcdConfig(mode="rules", background=("white",), radius_floor=1.0)
+)
 
 
 def ball_on_wall(

@@ -243,14 +243,6 @@ def test_consensus_over_frames() -> None:
 BALL_HUES = (0, 8, 16, 24, 32, 96, 104, 112, 120, 132, 144, 156, 168, 176)
 
 
-@pytest.fixture(scope="module")
-def render():
-    sim = pytest.importorskip(
-        "tracklens.drivers.sim", reason="the simulator (drivers.sim) is not there"
-    )
-    return sim.render_still
-
-
 @pytest.mark.parametrize("light", [1.0, 0.5], ids=["normal", "dim"])
 @pytest.mark.parametrize("distance_m", [1.0, 3.0, 6.0])
 @pytest.mark.parametrize("hue", BALL_HUES)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -11,6 +9,7 @@ from tracklens.blueprints import ball, follow
 from tracklens.blueprints.archetypes import RUN_EVENTS, events_view
 
 from tests.blueprint_tree import TABS, containers
+from tests.cli_tools import run_tracklens
 from tests.rrd import Recording
 
 EVENTS = (ball.EVENTS, follow.EVENTS, RUN_EVENTS)
@@ -18,23 +17,11 @@ EVENTS = (ball.EVENTS, follow.EVENTS, RUN_EVENTS)
 
 @pytest.mark.slow
 def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -> None:
-    command = [
-        sys.executable,
-        "-m",
-        "tracklens.app.cli",
-        "run",
-        "--pipeline",
-        "both",
-        "--frames",
-        "30",
-    ]
-    run = subprocess.run(
-        [*command, "--scenario", "obstacles", "--save", "both.rrd", "--tracks-out", "t.csv"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    run = run_tracklens(
+        "run", "--pipeline", "both", "--frames", "30",
+        "--scenario", "obstacles", "--save", "both.rrd", "--tracks-out", "t.csv",
+        cwd=tmp_path, timeout=300,
+    )  # fmt: skip
     assert run.returncode == 0, run.stderr
     assert "30 frames from sim:exp1" in run.stdout  # the ball's default scenario
     assert "30 frames from sim:obstacles" in run.stdout  # --scenario named the follower's
@@ -73,20 +60,5 @@ def test_each_tabs_events_view_shows_its_pipeline_and_the_run_not_the_other() ->
 
 @pytest.mark.slow
 def test_an_unknown_scenario_for_both_is_a_clear_error(tmp_path: Path) -> None:
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tracklens.app.cli",
-            "run",
-            "--pipeline",
-            "both",
-            "--scenario",
-            "nope",
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    run = run_tracklens("run", "--pipeline", "both", "--scenario", "nope", cwd=tmp_path, timeout=60)
     assert run.returncode == 2 and "unknown scenario 'nope'" in run.stderr

@@ -42,7 +42,8 @@ from tracklens.pipelines.ball.acd import HueInterval
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
-from tests.test_zenoh import free_endpoint
+from tests.cli_tools import run_tracklens
+from tests.net import free_endpoint
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
@@ -280,8 +281,6 @@ def test_a_replay_uses_the_recording_s_camera_and_the_summary_says_so(tmp_path):
     from tracklens.drivers.ros2.topics import RawMessage
     from tracklens.drivers.sim import BallSimulator
 
-    from tests.test_record_replay import tracklens
-
     codec = Ros2Codec()
     with McapRecorder(tmp_path / "r.mcap") as recorder:
         recorder.write(
@@ -293,14 +292,15 @@ def test_a_replay_uses_the_recording_s_camera_and_the_summary_says_so(tmp_path):
                 continue  # the ground truth has no topic
             for raw in codec.encode(message):
                 recorder.write(raw)
-    run = tracklens("run", "--source", "mcap:r.mcap", "--no-rerun", cwd=tmp_path)
+    run = run_tracklens("run", "--source", "mcap:r.mcap", "--no-rerun", cwd=tmp_path, timeout=120)
     assert run.returncode == 0, run.stderr
     assert (
         "camera: K and D (equidistant) from camera_info on /camera/camera_info (the recording);"
         " height 0.800 m and pitch 40.0 deg from /tf_static (the recording)"
     ) in run.stdout, run.stdout
     (tmp_path / "bad.yaml").write_text(YAML_TEXT.replace("image_width: 640", "image_width: wide"))
-    bad = tracklens(
-        "run", "--source", "mcap:r.mcap", "--no-rerun", "--camera-info", "bad.yaml", cwd=tmp_path
-    )
+    bad = run_tracklens(
+        "run", "--source", "mcap:r.mcap", "--no-rerun", "--camera-info", "bad.yaml",
+        cwd=tmp_path, timeout=120,
+    )  # fmt: skip
     assert bad.returncode == 2 and "bad.yaml: image_width must be an integer" in bad.stderr

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import subprocess
-import sys
 from pathlib import Path
 
 import cv2
@@ -12,15 +11,7 @@ import numpy as np
 import pytest
 from tracklens.app.outputs.tracks_csv import COLUMNS
 
-
-def tracklens(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+from tests.cli_tools import run_tracklens
 
 
 def assert_user_error(result: subprocess.CompletedProcess, *words: str) -> None:
@@ -42,7 +33,7 @@ def write_video(path: Path, size: tuple[int, int], frames: int = 5) -> Path:
 
 @pytest.mark.slow
 def test_scenarios_lists_the_papers_experiments(tmp_path: Path) -> None:
-    result = tracklens("scenarios", cwd=tmp_path)
+    result = run_tracklens("scenarios", cwd=tmp_path)
     assert result.returncode == 0
     names = {line.split()[0] for line in result.stdout.splitlines()}
     assert {"exp1", "exp2", "exp3", "range"} <= names
@@ -50,7 +41,7 @@ def test_scenarios_lists_the_papers_experiments(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_run_writes_tracks_csv_and_rrd(tmp_path: Path) -> None:
-    result = tracklens(
+    result = run_tracklens(
         "run", "--frames", "40", "--tracks-out", "t.csv", "--save", "r.rrd", cwd=tmp_path
     )
     assert result.returncode == 0, result.stderr
@@ -73,26 +64,26 @@ def test_run_writes_tracks_csv_and_rrd(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_missing_video_file(tmp_path: Path) -> None:
-    assert_user_error(tracklens("run", "--source", "video:nope.mp4", cwd=tmp_path), "nope.mp4")
+    assert_user_error(run_tracklens("run", "--source", "video:nope.mp4", cwd=tmp_path), "nope.mp4")
 
 
 @pytest.mark.slow
 def test_unreadable_video_file(tmp_path: Path) -> None:
     (tmp_path / "junk.mp4").write_bytes(b"this is not a video" * 100)
-    assert_user_error(tracklens("run", "--source", "video:junk.mp4", cwd=tmp_path), "junk.mp4")
+    assert_user_error(run_tracklens("run", "--source", "video:junk.mp4", cwd=tmp_path), "junk.mp4")
 
 
 @pytest.mark.slow
 def test_video_of_the_wrong_size(tmp_path: Path) -> None:
     write_video(tmp_path / "small.avi", (320, 240))
-    result = tracklens("run", "--source", "video:small.avi", "--no-rerun", cwd=tmp_path)
+    result = run_tracklens("run", "--source", "video:small.avi", "--no-rerun", cwd=tmp_path)
     assert_user_error(result, "small.avi", "camera.width", "camera.height")
 
 
 @pytest.mark.slow
 def test_video_runs_with_a_matching_camera_config(tmp_path: Path) -> None:
     write_video(tmp_path / "v.avi", (640, 480), frames=8)
-    result = tracklens(
+    result = run_tracklens(
         "run", "--source", "video:v.avi", "--tracks-out", "t.csv", "--no-rerun", cwd=tmp_path
     )
     assert result.returncode == 0, result.stderr
@@ -102,7 +93,7 @@ def test_video_runs_with_a_matching_camera_config(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_bad_camera_config_key(tmp_path: Path) -> None:
     (tmp_path / "cam.toml").write_text("[camera]\nwidth = 640\n")
-    result = tracklens("run", "--camera-config", "cam.toml", "--no-rerun", cwd=tmp_path)
+    result = run_tracklens("run", "--camera-config", "cam.toml", "--no-rerun", cwd=tmp_path)
     assert_user_error(result, "cam.toml", "camera.height")
 
 
@@ -110,14 +101,14 @@ def test_bad_camera_config_key(tmp_path: Path) -> None:
 def test_unknown_background_colour(tmp_path: Path) -> None:
     text = Path(__file__).resolve().parents[1].joinpath("app", "default_camera.toml").read_text()
     (tmp_path / "cam.toml").write_text(text.replace('"white"]', '"mauve"]'))
-    result = tracklens("run", "--camera-config", "cam.toml", "--no-rerun", cwd=tmp_path)
+    result = run_tracklens("run", "--camera-config", "cam.toml", "--no-rerun", cwd=tmp_path)
     assert_user_error(result, "cam.toml", "background.colors", "mauve")
 
 
 @pytest.mark.slow
 def test_bad_pipeline_config(tmp_path: Path) -> None:
     (tmp_path / "p.toml").write_text("[ball.tracker]\naccel = 1.0\n")
-    result = tracklens("run", "--config", "p.toml", "--no-rerun", cwd=tmp_path)
+    result = run_tracklens("run", "--config", "p.toml", "--no-rerun", cwd=tmp_path)
     assert_user_error(result, "p.toml", "ball.tracker.accel")
 
 
@@ -132,4 +123,4 @@ def test_bad_pipeline_config(tmp_path: Path) -> None:
     ],
 )
 def test_bad_arguments(tmp_path: Path, args, words) -> None:
-    assert_user_error(tracklens("run", "--no-rerun", *args, cwd=tmp_path), *words)
+    assert_user_error(run_tracklens("run", "--no-rerun", *args, cwd=tmp_path), *words)

@@ -3,8 +3,6 @@ laser and a serial base, each a fake peer on a pty; the base receives the run's 
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import cv2
@@ -12,6 +10,7 @@ import pytest
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import BallSimulator
 
+from tests.cli_tools import run_tracklens
 from tests.serial_peers import FakeBase, FakeUrg, PtyPeer
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
@@ -46,14 +45,10 @@ def test_camera_laser_and_base_drive_a_run_and_the_base_gets_its_commands(tmp_pa
     base = GarbledBase(rate_hz=50.0)
     with PtyPeer(FakeUrg()) as laser, PtyPeer(base) as base_port:
         source = f"camera:{video}+laser:{laser.path}+base:{base_port.path}"
-        command = [sys.executable, "-m", "tracklens.app.cli", "run", "--source", source]
-        run = subprocess.run(
-            [*command, "--no-rerun"],  # the video file's end is the run's
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+        run = run_tracklens(
+            "run", "--source", source, "--no-rerun",  # the video file's end is the run's
+            cwd=tmp_path, timeout=120,
+        )  # fmt: skip
     assert run.returncode == 0, run.stderr
     frames = int(run.stdout.split(f" frames from {source}")[0].rsplit(" ", 1)[-1])
     assert frames >= 40, run.stdout  # of its 60 (a loaded machine drops some: the newest wins)
@@ -67,20 +62,8 @@ def test_camera_laser_and_base_drive_a_run_and_the_base_gets_its_commands(tmp_pa
 
 @pytest.mark.slow
 def test_a_missing_device_is_a_clear_error(tmp_path: Path) -> None:
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tracklens.app.cli",
-            "run",
-            "--source",
-            "laser:/dev/ttyNOPE",
-            "--no-rerun",
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=60,
+    run = run_tracklens(
+        "run", "--source", "laser:/dev/ttyNOPE", "--no-rerun", cwd=tmp_path, timeout=60
     )
     assert run.returncode == 2
     assert "/dev/ttyNOPE" in run.stderr and "Traceback" not in run.stderr

@@ -20,6 +20,7 @@ from tracklens.app.runs.session import disk_reporter
 from tracklens.drivers.recording import RecordingError, read_recording
 
 from tests.ball_runs import Port, ball_run
+from tests.cli_tools import run_tracklens
 from tests.rrd import Recording
 
 pytestmark = pytest.mark.slow  # runs against a full disk
@@ -55,11 +56,10 @@ def limited(limit_bytes: int):
 def tracklens(
     *args: str, cwd: Path, limit_bytes: int, env: dict[str, str] | None = None
 ) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", *args],
+    """The CLI under a file-size limit of `limit_bytes`; `env` is added to the environment."""
+    return run_tracklens(
+        *args,
         cwd=cwd,
-        capture_output=True,
-        text=True,
         timeout=120,
         preexec_fn=limited(limit_bytes),
         env=None if env is None else {**os.environ, **env},

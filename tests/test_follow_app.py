@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import csv
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +15,7 @@ from tracklens.app.runs.follow import FollowRun
 from tracklens.drivers.messages import CameraFrame, LaserScan, PanTiltState
 from tracklens.pipelines.follow.result import FollowState
 
+from tests.cli_tools import run_tracklens
 from tests.follow_fakes import PERIOD_NS, FakeFollower, FakeTruth, FakeWorld
 
 # ---------------------------------------------------------------------------------------------
@@ -154,13 +153,11 @@ def cli_run(tmp_path_factory) -> Path:
     _indoor()
     out = tmp_path_factory.mktemp("follow")
     (out / "follow.toml").write_text(LASER_CONFIG)
-    result = subprocess.run(
-        [
-            sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow",
-            "--scenario", "known_colour", "--frames", "150", "--config", "follow.toml",
-            "--tracks-out", "f.csv", "--save", "f.rrd",
-        ],
-        cwd=out, capture_output=True, text=True, timeout=600,
+    result = run_tracklens(
+        "run", "--pipeline", "follow",
+        "--scenario", "known_colour", "--frames", "150", "--config", "follow.toml",
+        "--tracks-out", "f.csv", "--save", "f.rrd",
+        cwd=out, timeout=600,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert "rerun f.rrd" in result.stdout
@@ -223,10 +220,7 @@ def test_cli_rrd_has_images_regions_grid_laser_and_command(cli_run):
 @pytest.mark.slow
 def test_scenarios_lists_the_follow_scenarios_with_their_pipeline(tmp_path):
     _indoor()
-    result = subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", "scenarios"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+    result = run_tracklens("scenarios", cwd=tmp_path, timeout=120)
     assert result.returncode == 0
     lines = {line.split()[0]: line for line in result.stdout.splitlines()}
     assert "--pipeline ball" in lines["exp1"]
@@ -237,11 +231,9 @@ def test_scenarios_lists_the_follow_scenarios_with_their_pipeline(tmp_path):
 @pytest.mark.slow
 def test_an_unknown_follow_scenario_is_a_user_error(tmp_path):
     _indoor()
-    result = subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow",
-         "--scenario", "exp1"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+    result = run_tracklens(
+        "run", "--pipeline", "follow", "--scenario", "exp1", cwd=tmp_path, timeout=120
+    )
     assert result.returncode == 2
     assert result.stderr.startswith("tracklens: error:") and "known_colour" in result.stderr
 
@@ -437,13 +429,11 @@ def test_the_same_seed_gives_the_same_csv(tmp_path):
     _indoor()
     outs = []
     for name in ("a", "b"):
-        result = subprocess.run(
-            [
-                sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow",
-                "--scenario", "known_colour", "--frames", "40", "--no-rerun",
-                "--tracks-out", f"{name}.csv",
-            ],
-            cwd=tmp_path, capture_output=True, text=True, timeout=600,
+        result = run_tracklens(
+            "run", "--pipeline", "follow",
+            "--scenario", "known_colour", "--frames", "40", "--no-rerun",
+            "--tracks-out", f"{name}.csv",
+            cwd=tmp_path, timeout=600,
         )  # fmt: skip
         assert result.returncode == 0, result.stderr
         outs.append((tmp_path / f"{name}.csv").read_text())

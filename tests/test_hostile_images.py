@@ -23,8 +23,7 @@ from tracklens.drivers.ros2.image_limits import HARD_MAX_PIXELS, ImageLimits
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import COMPRESSED_IMAGE, IMAGE, TYPESTORE
 
-from tests.net import free_endpoint, tracklens, wait_for_line
-from tests.test_hostile_time import _connect
+from tests.net import connect_attacker, free_endpoint, kill_and_reap, tracklens, wait_for_line
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
@@ -128,7 +127,7 @@ def test_over_loopback_a_bomb_is_refused_and_counted_and_the_run_reaches_its_fra
     )  # fmt: skip
     attacker = None
     try:
-        attacker = _connect(endpoint)
+        attacker = connect_attacker(endpoint)
         wait_for_line(tracker, "running zenoh", stream="stdout")
         time.sleep(1.0)  # it subscribes as its loop starts
         for side in (20000, 60000):
@@ -146,10 +145,7 @@ def test_over_loopback_a_bomb_is_refused_and_counted_and_the_run_reaches_its_fra
     finally:
         if attacker is not None:
             attacker.close()
-        for process in (robot, tracker):
-            if process.poll() is None:
-                process.kill()
-            process.wait()
+        kill_and_reap(robot, tracker)
     assert tracker.returncode == 0, err
     assert "90 frames from zenoh" in out, out
     # each bomb is refused, or replaced unread by the robot's next frame (newest wins, counted)

@@ -19,7 +19,9 @@ from tracklens.app.sources.spec import SourceKind
 from tracklens.app.sources.time_sanity import Rebased, Refused, TimeSanity, for_source
 from tracklens.drivers.messages import CameraFrame, Odometry
 
-from tests.net import free_endpoint, tracklens, wait_for_line
+from tests.ball_runs import TimedPort, ball_run
+from tests.messages import odometry
+from tests.net import connect_attacker, free_endpoint, kill_and_reap, tracklens, wait_for_line
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
@@ -32,10 +34,6 @@ class FakeClock:
 
     def __call__(self) -> int:
         return self.ns
-
-
-def odometry(stamp_ns: int) -> Odometry:
-    return Odometry(stamp_ns, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def test_a_live_stamp_from_the_future_is_refused_and_the_real_ones_go_on():
@@ -115,11 +113,8 @@ def test_a_live_tick_carries_the_admitted_clock_not_a_refused_stamp():
 
 def test_a_live_run_with_odometry_from_the_future_stops_when_odometry_freezes():
     """The 2038 odometry is refused; when real odometry then stops, frames see it stale."""
-    from tests.test_live import ball_run
-    from tests.test_live_faults import TimedPort
-
     port = TimedPort()
-    run, sim = ball_run(port)  # type: ignore[arg-type]
+    run, sim = ball_run(port)
     messages = [m for m in sim.stream(duration_s=5.0) if type(m).__name__ != "BallTruth"]
     offset = time.time_ns() - messages[-1].stamp_ns  # as if the run ended now
     checks = InputChecks(run.health, time=TimeSanity(live=True))
@@ -144,22 +139,6 @@ def test_a_live_run_with_odometry_from_the_future_stops_when_odometry_freezes():
     assert run.health.longest_stop_ns < 200_000_000
 
 
-def _connect(endpoint: str):
-    """An attacker's zenoh client on the robot's router, once the router listens."""
-    from tracklens.drivers.ros2.keys import KeyStyle
-    from tracklens.drivers.zenoh_link import ZenohLink, ZenohLinkError, session_config
-
-    deadline = time.monotonic() + 30
-    while True:
-        try:
-            config = session_config(mode="client", connect=[endpoint])
-            return ZenohLink.open(config, KeyStyle("bridge"), "attacker")
-        except ZenohLinkError:
-            if time.monotonic() > deadline:
-                raise
-            time.sleep(0.2)
-
-
 def _fields(message):
     return {name: getattr(message, name) for name in message.__dataclass_fields__}
 
@@ -175,7 +154,7 @@ def test_over_loopback_stamps_from_2037_are_refused_and_the_run_reaches_its_fram
     )  # fmt: skip
     attacker = None
     try:
-        attacker = _connect(endpoint)
+        attacker = connect_attacker(endpoint)
         wait_for_line(tracker, "running zenoh", stream="stdout")
         time.sleep(1.0)  # it subscribes as its loop starts
         codec = Ros2Codec()
@@ -187,10 +166,7 @@ def test_over_loopback_stamps_from_2037_are_refused_and_the_run_reaches_its_fram
     finally:
         if attacker is not None:
             attacker.close()
-        for process in (robot, tracker):
-            if process.poll() is None:
-                process.kill()
-            process.wait()
+        kill_and_reap(robot, tracker)
     assert tracker.returncode == 0, err
     assert "120 frames from zenoh" in out, out
     assert "1 x stamp ahead of the local clock on Odometry" in out, out

@@ -11,16 +11,9 @@ from tracklens.app.sources.live import LinkEvent, LiveInbox, Tick
 from tracklens.drivers.messages import CameraFrame, Odometry
 
 from tests.ball_runs import Port, ball_run
+from tests.messages import frame, odometry
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
-
-
-def frame(stamp: int, camera: str = "ball") -> CameraFrame:
-    return CameraFrame(stamp, camera, np.zeros((2, 2, 3), np.uint8))
-
-
-def odometry(stamp: int) -> Odometry:
-    return Odometry(stamp, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 async def collect(inbox: LiveInbox, n: int) -> list:

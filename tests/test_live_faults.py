@@ -13,10 +13,10 @@ import pytest
 from tracklens.app.health import Health
 from tracklens.app.sources.checks import InputChecks, checked
 from tracklens.app.sources.live import LiveInbox
-from tracklens.drivers.messages import CameraFrame, VelocityCommand
+from tracklens.drivers.messages import CameraFrame
 
 from bench.faults import Fault, FaultInjector
-from tests.ball_runs import ball_run
+from tests.ball_runs import TimedPort, ball_run
 from tests.net import free_endpoint, tracklens, wait_for_line
 
 pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # processes over zenoh, killed and restarted
@@ -64,17 +64,9 @@ def test_images_faster_than_the_pipeline_the_newest_wins_latency_bounded_drops_c
     ]
 
 
-class TimedPort:
-    def __init__(self) -> None:
-        self.sent: list[tuple[float, VelocityCommand]] = []
-
-    def command_velocity(self, command: VelocityCommand) -> None:
-        self.sent.append((time.monotonic(), command))
-
-
 def test_a_live_camera_gap_of_2_s_stops_the_robot_within_200_ms_and_it_resumes():
     port = TimedPort()
-    run, sim = ball_run(port)  # type: ignore[arg-type]
+    run, sim = ball_run(port)
     messages = [m for m in sim.stream(duration_s=6.5) if type(m).__name__ != "BallTruth"]
     start = messages[0].stamp_ns
     messages = [m for m in messages if m.stamp_ns - start >= 1.5e9]  # the ball moves from ~2 s

@@ -7,8 +7,6 @@ a different count each run). Two replays of one input give the same entities at 
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from collections import Counter
 from pathlib import Path
 
@@ -21,20 +19,11 @@ from tracklens.blueprints.archetypes import RUN_EVENTS
 from tracklens.drivers.sim import BallSimulator
 from tracklens.drivers.sim.simulator import CameraFrame
 
+from tests.cli_tools import run_tracklens
 from tests.rrd import Recording
 
 VIDEO_FRAMES = 600
 MCAP_FRAMES = 300
-
-
-def tracklens(*args: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
 
 
 def rows_per_entity(rec: Recording) -> dict[str, Counter]:
@@ -70,7 +59,7 @@ def video_replays(tmp_path_factory) -> tuple[Recording, Recording, str]:
     recs = []
     stdout = ""
     for name in ("a", "b"):
-        run = tracklens("run", "--source", "video:v.avi", "--save", f"{name}.rrd", cwd=out)
+        run = run_tracklens("run", "--source", "video:v.avi", "--save", f"{name}.rrd", cwd=out)
         assert run.returncode == 0, run.stderr
         stdout += run.stdout
         recs.append(Recording(out / f"{name}.rrd"))
@@ -99,11 +88,11 @@ def test_two_replays_of_one_video_have_the_same_entities_and_frames(video_replay
 
 
 def test_an_mcap_replay_keeps_every_frame(tmp_path: Path) -> None:
-    rec = tracklens(
+    rec = run_tracklens(
         "record", "--source", "sim:exp1", "--duration", "10", "--out", "r.mcap", cwd=tmp_path
     )
     assert rec.returncode == 0, rec.stderr
-    run = tracklens("run", "--source", "mcap:r.mcap", "--save", "r.rrd", cwd=tmp_path)
+    run = run_tracklens("run", "--source", "mcap:r.mcap", "--save", "r.rrd", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     frames = int(run.stdout.split(" frames from mcap:")[0].split()[-1])
     assert frames >= MCAP_FRAMES - 1, run.stdout

@@ -24,14 +24,6 @@ BALL_HUE = 20
 INTERVAL = HueInterval(BALL_HUE - 9, BALL_HUE + 9)
 
 
-@pytest.fixture(scope="module")
-def render():
-    sim = pytest.importorskip(
-        "tracklens.drivers.sim", reason="the simulator (drivers.sim) is not there"
-    )
-    return sim.render_still
-
-
 def _err(det, truth) -> float:
     return float(np.hypot(det.u - truth.u, det.v - truth.v))
 

@@ -14,11 +14,13 @@ from tracklens.app.runs.colour_search import OffLoopSearch
 from tracklens.app.sources.checks import InputChecks, checked
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.app.sources.live import LiveInbox
-from tracklens.drivers.messages import CameraFrame, VelocityCommand
+from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import BallSimulator
 from tracklens.pipelines.ball.acd import AcdResult
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, SearchedColour
 from tracklens.pipelines.ball.result import TrackState
+
+from tests.ball_runs import TimedPort
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
@@ -71,14 +73,6 @@ def test_off_loop_search_needs_a_pipeline_that_searches_elsewhere():
         OffLoopSearch(inline)
 
 
-class TimedPort:
-    def __init__(self) -> None:
-        self.sent: list[tuple[int, VelocityCommand]] = []  # (wall clock ns, command)
-
-    def command_velocity(self, command: VelocityCommand) -> None:
-        self.sent.append((time.time_ns(), command))
-
-
 SLOW_SEARCH_S = 0.5
 
 
@@ -91,7 +85,7 @@ def test_while_a_slow_search_runs_every_frame_is_commanded_at_once_and_then_a_tr
         return search(image)
 
     pipeline.colour_search = slow_search  # type: ignore[method-assign]
-    port = TimedPort()
+    port = TimedPort(clock=time.time_ns)  # (wall clock ns, command)
     run = BallRun(pipeline, "sim:exp1", commands=port)
 
     async def main() -> None:

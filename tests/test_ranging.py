@@ -25,16 +25,11 @@ from tracklens.pipelines.ball.ranging import (
 )
 from tracklens.pipelines.ball.result import TrackState
 
-from tests.scenes import LEVEL_CAMERA, ball_on_wall
+from tests.scenes import LEVEL_CAMERA, WALL_CONFIG, ball_on_wall
 
 R = 0.11
 PITCHED = pinhole_from_sim(DEFAULT_CAMERA)
 LEVEL = pinhole_from_sim(LEVEL_CAMERA)
-# In front of a wall there is no ground to learn a colour from, and the ground plane's size
-# prior of the default ACD would rate a lifted ball too big: it is off here.
-WALL_CONFIG = BallPipelineConfig(
-    background=("white",), acd=AcdConfig(mode="rules", background=("white",), radius_floor=1.0)
-)
 FRAME_NS = 33_333_333
 
 

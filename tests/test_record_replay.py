@@ -12,25 +12,17 @@ import pytest
 from mcap.reader import make_reader
 from tracklens.drivers.recording import read_recording
 
-from tests.net import free_endpoint
+from tests.cli_tools import run_tracklens
+from tests.net import free_endpoint, tracklens
 
 pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # recording a live robot process
 
 
-def tracklens(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
-
-
 def test_a_recorded_scenario_replays_identically_twice(tmp_path: Path) -> None:
-    rec = tracklens(
-        "record", "--source", "sim:exp1", "--duration", "3", "--out", "r.mcap", cwd=tmp_path
-    )
+    rec = run_tracklens(
+        "record", "--source", "sim:exp1", "--duration", "3", "--out", "r.mcap",
+        cwd=tmp_path, timeout=120,
+    )  # fmt: skip
     assert rec.returncode == 0, rec.stderr
     assert "wrote r.mcap" in rec.stdout
     topics = {raw.topic for raw in read_recording(tmp_path / "r.mcap")}
@@ -40,7 +32,7 @@ def test_a_recorded_scenario_replays_identically_twice(tmp_path: Path) -> None:
     assert chunks and {c.compression for c in chunks} == {"zstd"}
     outs = []
     for name in ("a", "b"):
-        run = tracklens(
+        run = run_tracklens(
             "run",
             "--source",
             "mcap:r.mcap",
@@ -48,6 +40,7 @@ def test_a_recorded_scenario_replays_identically_twice(tmp_path: Path) -> None:
             "--tracks-out",
             f"{name}.csv",
             cwd=tmp_path,
+            timeout=120,
         )
         assert run.returncode == 0, run.stderr
         assert "90 frames from mcap:r.mcap" in run.stdout, run.stdout
@@ -57,10 +50,14 @@ def test_a_recorded_scenario_replays_identically_twice(tmp_path: Path) -> None:
 
 
 def test_a_missing_or_foreign_recording_is_a_clear_error(tmp_path: Path) -> None:
-    missing = tracklens("run", "--source", "mcap:nope.mcap", "--no-rerun", cwd=tmp_path)
+    missing = run_tracklens(
+        "run", "--source", "mcap:nope.mcap", "--no-rerun", cwd=tmp_path, timeout=120
+    )
     assert missing.returncode == 2 and "nope.mcap" in missing.stderr
     (tmp_path / "junk.mcap").write_bytes(b"not an mcap file at all")
-    junk = tracklens("run", "--source", "mcap:junk.mcap", "--no-rerun", cwd=tmp_path)
+    junk = run_tracklens(
+        "run", "--source", "mcap:junk.mcap", "--no-rerun", cwd=tmp_path, timeout=120
+    )
     assert junk.returncode == 2 and "junk.mcap" in junk.stderr, junk.stderr
     assert "Traceback" not in missing.stderr + junk.stderr
 
@@ -83,13 +80,8 @@ def test_recording_a_live_robot_until_sigterm_leaves_a_valid_file(tmp_path: Path
         stderr=subprocess.DEVNULL,
     )
     try:
-        command = [sys.executable, "-m", "tracklens.app.cli", "record", "--zenoh-connect", endpoint]
-        recorder = subprocess.Popen(
-            [*command, "--out", "live.mcap"],
-            cwd=tmp_path,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
+        recorder = tracklens(
+            "record", "--zenoh-connect", endpoint, "--out", "live.mcap", cwd=tmp_path
         )
         assert "listening" in recorder.stderr.readline()  # its signal handlers are in place
         time.sleep(3.0)

@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -13,23 +11,15 @@ from tracklens.app.errors import UserError
 from tracklens.app.options import DEFAULT_VIEWER_URL, RunOptions, check_options
 from tracklens.blueprints import ball
 
+from tests.cli_tools import run_tracklens
 from tests.rrd import Recording
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
 
-def tracklens(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        timeout=300,
-    )
-
-
 @pytest.mark.parametrize("how", [["--stdout"], ["--save", "-"]])
 def test_the_recording_goes_to_standard_output(tmp_path: Path, how: list[str]) -> None:
-    done = tracklens("run", "--frames", "5", *how, cwd=tmp_path)
+    done = run_tracklens("run", "--frames", "5", *how, cwd=tmp_path, text=False)
     assert done.returncode == 0, done.stderr.decode()
     assert done.stdout[:4] == b"RRF2"  # nothing but the recording on stdout
     report = done.stderr.decode()
@@ -89,7 +79,9 @@ def test_options_that_apply_say_nothing() -> None:
 
 
 def test_the_run_prints_each_warning_on_one_line(tmp_path: Path) -> None:
-    done = tracklens("run", "--frames", "2", "--no-rerun", "--bind", "0.0.0.0", cwd=tmp_path)
+    done = run_tracklens(
+        "run", "--frames", "2", "--no-rerun", "--bind", "0.0.0.0", cwd=tmp_path, text=False
+    )
     assert done.returncode == 0, done.stderr.decode()
     lines = done.stderr.decode().splitlines()
     assert lines == [

@@ -27,7 +27,7 @@ from tracklens.drivers.ros2.topics import Ros2Codec, TopicNames
 from tracklens.drivers.ros2.types import TWIST
 from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
-from tests.test_zenoh import free_endpoint, wait_for
+from tests.net import free_endpoint, wait_for
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 from tracklens.blueprints import ball
 from tracklens.blueprints.archetypes import RUN_EVENTS
 
+from tests.cli_tools import run_tracklens
 from tests.rrd import Recording
 
 pytestmark = pytest.mark.slow  # `tracklens run` as a child process, read back from its .rrd
@@ -19,21 +17,8 @@ FRAMES = 60
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory) -> Recording:
     out = tmp_path_factory.mktemp("run")
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tracklens.app.cli",
-            "run",
-            "--frames",
-            str(FRAMES),
-            "--save",
-            "run.rrd",
-        ],
-        cwd=out,
-        capture_output=True,
-        text=True,
-        timeout=300,
+    result = run_tracklens(
+        "run", "--frames", str(FRAMES), "--save", "run.rrd", cwd=out, timeout=300
     )
     assert result.returncode == 0, result.stderr
     return Recording(out / "run.rrd")

@@ -12,18 +12,14 @@ from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball import pipeline as pipeline_module
-from tracklens.pipelines.ball.acd import AcdConfig
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import RefusalReason, TrackState
 
-from tests.scenes import LEVEL_CAMERA, ball_on_wall
+from tests.scenes import LEVEL_CAMERA, WALL_CONFIG, ball_on_wall
 
 R = 0.11
 PITCHED = pinhole_from_sim(DEFAULT_CAMERA)
 LEVEL = pinhole_from_sim(LEVEL_CAMERA)
-CONFIG = BallPipelineConfig(
-    background=("white",), acd=AcdConfig(mode="rules", background=("white",), radius_floor=1.0)
-)
 FRAME_NS = 33_333_333
 
 SMALL = (DEFAULT_CAMERA, (2.0, 0.0, 0.04), 0.04)  # a 4 cm ball on the ground, 11 cm expected
@@ -45,7 +41,7 @@ def _refusal_events(results) -> list[str]:
 
 
 def test_a_ball_smaller_than_the_geometry_allows_is_refused_once_per_streak() -> None:
-    results = _run(BallPipeline(CONFIG, PITCHED), _frames(SMALL, 6))
+    results = _run(BallPipeline(WALL_CONFIG, PITCHED), _frames(SMALL, 6))
     assert all(r.state is TrackState.SEARCHING for r in results)
     refusals = [r.refusal for r in results]
     assert all(f is not None and f.reason is RefusalReason.SIZE for f in refusals)
@@ -58,7 +54,7 @@ def test_a_ball_smaller_than_the_geometry_allows_is_refused_once_per_streak() ->
 
 
 def test_a_new_reason_is_a_new_streak() -> None:
-    pipeline = BallPipeline(CONFIG, PITCHED)
+    pipeline = BallPipeline(WALL_CONFIG, PITCHED)
     results = _run(pipeline, _frames(SMALL, 3))
     results += _run(pipeline, _frames(CLIPPED, 3), first=3)
     results += _run(pipeline, _frames(SMALL, 2), first=6)
@@ -72,15 +68,15 @@ def test_a_new_reason_is_a_new_streak() -> None:
 
 def test_no_ground_point_and_no_usable_radius() -> None:
     """A level camera, a far ball above the horizon: too few pixels to range by its size."""
-    results = _run(BallPipeline(CONFIG, LEVEL), _frames(FAR_ABOVE, 3))
+    results = _run(BallPipeline(WALL_CONFIG, LEVEL), _frames(FAR_ABOVE, 3))
     refusal = results[-1].refusal
     assert refusal is not None and refusal.reason is RefusalReason.NO_RANGE
     assert refusal.expected_px is None and refusal.range_m is None
-    assert results[-1].odm.detection.radius_px < CONFIG.radius_range_min_px
+    assert results[-1].odm.detection.radius_px < WALL_CONFIG.radius_range_min_px
 
 
 def test_a_track_start_resets_the_streak() -> None:
-    pipeline = BallPipeline(CONFIG, PITCHED)
+    pipeline = BallPipeline(WALL_CONFIG, PITCHED)
     _run(pipeline, _frames(SMALL, 2))
     whole = _run(pipeline, _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 2), first=2)
     assert whole[0].refusal is None and whole[0].state is TrackState.TRACKING
@@ -99,7 +95,7 @@ def test_a_scored_detection_needs_the_confidence(monkeypatch, confidence, starts
 
     monkeypatch.setattr(pipeline_module, "detect_ball", scored)
     frames = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 2)
-    results = _run(BallPipeline(CONFIG, PITCHED), frames)
+    results = _run(BallPipeline(WALL_CONFIG, PITCHED), frames)
     assert (results[-1].state is TrackState.TRACKING) is starts
     if not starts:
         refusal = results[-1].refusal
@@ -109,7 +105,7 @@ def test_a_scored_detection_needs_the_confidence(monkeypatch, confidence, starts
 
 def test_the_health_summary_counts_refusals_by_reason() -> None:
     health = Health()
-    run = BallRun(BallPipeline(CONFIG, PITCHED), "test", health=health)
+    run = BallRun(BallPipeline(WALL_CONFIG, PITCHED), "test", health=health)
     frames = _frames(SMALL, 4) + _frames(CLIPPED, 2) + _frames(SMALL, 3)
     for k, image in enumerate(frames):
         run.handle(CameraFrame(k * FRAME_NS, "ball", image))

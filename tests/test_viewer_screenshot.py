@@ -8,8 +8,6 @@ next to the recording (see the test's tmp directory) for a person to look at.
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import time
 
 import cv2
@@ -18,6 +16,7 @@ import pytest
 import rerun.blueprint as rrb
 from tracklens.blueprints import ball
 
+from tests.cli_tools import run_tracklens
 from tests.viewer_tools import headless_viewer
 
 pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # a headless viewer
@@ -28,13 +27,7 @@ FRAME = 40
 @pytest.fixture(scope="module")
 def viewer_on_frame(tmp_path_factory):
     out = tmp_path_factory.mktemp("screenshot")
-    done = subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", "run", "--frames", "60", "--save", "run.rrd"],
-        cwd=out,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    done = run_tracklens("run", "--frames", "60", "--save", "run.rrd", cwd=out, timeout=300)
     assert done.returncode == 0, done.stderr
     with headless_viewer(out / "viewer.log") as client:
         client.open(str(out / "run.rrd"))

@@ -18,8 +18,9 @@ import pytest
 from tracklens.blueprints import ball
 from tracklens.blueprints.archetypes import RUN_EVENTS
 
+from tests.net import free_port, tracklens
 from tests.rrd import Recording
-from tests.viewer_tools import disable_analytics, free_port, rerun_binary, stop
+from tests.viewer_tools import disable_analytics, rerun_binary, stop
 
 pytestmark = [pytest.mark.slow, pytest.mark.realtime]  # a 20 s run against a stalled viewer
 
@@ -81,17 +82,11 @@ def stalled_run(tmp_path_factory):
     late_port = free_port()
     late_url = f"rerun+http://127.0.0.1:{late_port}/proxy"
     stalled_url = f"rerun+http://127.0.0.1:{stalled.port}/proxy"
-    cmd = [
-        sys.executable,
-        "-m",
-        "tracklens.app.cli",
-        "run",
-        "--source",
-        f"sim:{SCENARIO}",
-        "--realtime",
-    ]
-    cmd += ["--save", "run.rrd", "--connect", late_url, "--connect", stalled_url]
-    proc = subprocess.Popen(cmd, cwd=out, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = tracklens(
+        "run", "--source", f"sim:{SCENARIO}", "--realtime",
+        "--save", "run.rrd", "--connect", late_url, "--connect", stalled_url,
+        cwd=out,
+    )  # fmt: skip
     samples: list[tuple[float, float]] = []
     server = None
     t0 = time.monotonic()

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -18,6 +16,7 @@ from tracklens.blueprints.follow import follow_view
 from tracklens.blueprints.video import FrameLogger
 
 from tests.blueprint_tree import TABS, containers
+from tests.cli_tools import run_tracklens
 from tests.rrd import Recording
 
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
@@ -84,22 +83,8 @@ def test_a_config_file_is_carried_with_its_hash(tmp_path):
 @pytest.mark.slow
 def test_every_recording_carries_its_properties_and_name(tmp_path):
     (tmp_path / "tuning.toml").write_text("# tuning\n")
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tracklens.app.cli",
-            "run",
-            "--frames",
-            "3",
-            "--save",
-            "p.rrd",
-            *CONFIG,
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
+    done = run_tracklens(
+        "run", "--frames", "3", "--save", "p.rrd", *CONFIG, cwd=tmp_path, timeout=120
     )
     assert done.returncode == 0, done.stderr
     rec = Recording(tmp_path / "p.rrd")
@@ -121,14 +106,7 @@ def test_every_recording_carries_its_properties_and_name(tmp_path):
 @pytest.mark.slow
 def test_spawn_without_a_display_is_a_clear_error(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    done = subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", "run", "--frames", "2", "--spawn"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env=env,
-    )
+    done = run_tracklens("run", "--frames", "2", "--spawn", cwd=tmp_path, timeout=120, env=env)
     assert done.returncode == 2
     assert "--spawn needs a display" in done.stderr
 
@@ -142,21 +120,8 @@ def test_binding_beyond_loopback_warns(capsys):
 
 @pytest.mark.slow
 def test_a_connect_url_rerun_does_not_take_is_a_clear_error(tmp_path):
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "tracklens.app.cli",
-            "run",
-            "--save",
-            "x.rrd",
-            "--connect",
-            "localhost:9876",
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
+    done = run_tracklens(
+        "run", "--save", "x.rrd", "--connect", "localhost:9876", cwd=tmp_path, timeout=120
     )
     assert done.returncode == 2
     assert done.stderr.startswith("tracklens: error: viewer URL localhost:9876")
@@ -168,13 +133,7 @@ def test_a_connect_url_rerun_does_not_take_is_a_clear_error(tmp_path):
 def test_the_h264_stream_in_a_recording_decodes_to_the_camera_frames(tmp_path):
     import av
 
-    done = subprocess.run(
-        [sys.executable, "-m", "tracklens.app.cli", "run", "--frames", "40", "--video", "h264"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = run_tracklens("run", "--frames", "40", "--video", "h264", cwd=tmp_path, timeout=120)
     assert done.returncode == 0, done.stderr
     rec = Recording(tmp_path / "tracklens.rrd")
     assert rec.frames_with("ball/camera/image", "VideoStream:sample") == list(range(40))

@@ -4,8 +4,6 @@ simulator as a robot in one process closing the loop with a tracker in another."
 from __future__ import annotations
 
 import csv
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -15,6 +13,7 @@ from tracklens.drivers.ros2.keys import KeyStyle
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
+from tests.cli_tools import run_tracklens
 from tests.net import free_endpoint, tracklens, wait_for
 
 pytestmark = [
@@ -66,15 +65,12 @@ def test_sim_robot_and_tracker_close_the_loop_across_processes(tmp_path: Path) -
     )
     try:
         time.sleep(1.0)
-        command = [sys.executable, "-m", "tracklens.app.cli", "run", "--source", "zenoh"]
-        command += ["--zenoh-connect", endpoint, "--frames", "100", "--no-rerun"]
-        run = subprocess.run(
-            [*command, "--tracks-out", "t.csv"],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
+        run = run_tracklens(
+            "run", "--source", "zenoh",
+            "--zenoh-connect", endpoint, "--frames", "100", "--no-rerun",
+            "--tracks-out", "t.csv",
+            cwd=tmp_path, timeout=60,
+        )  # fmt: skip
         robot_out, robot_err = robot.communicate(timeout=30)
     finally:
         robot.kill()
@@ -102,15 +98,12 @@ def test_the_follower_drives_the_sim_robot_and_its_cameras_across_processes(
     )  # fmt: skip
     try:
         time.sleep(1.0)
-        command = [sys.executable, "-m", "tracklens.app.cli", "run", "--pipeline", "follow"]
-        command += ["--scenario", "known_colour", "--source", "zenoh", "--zenoh-connect", endpoint]
-        run = subprocess.run(
-            [*command, "--frames", "60", "--no-rerun"],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
+        run = run_tracklens(
+            "run", "--pipeline", "follow",
+            "--scenario", "known_colour", "--source", "zenoh", "--zenoh-connect", endpoint,
+            "--frames", "60", "--no-rerun",
+            cwd=tmp_path, timeout=60,
+        )  # fmt: skip
         robot_out, _ = robot.communicate(timeout=30)
     finally:
         robot.kill()

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import socket
 import time
 from pathlib import Path
 
@@ -14,17 +13,13 @@ import pytest
 import zenoh
 from tracklens.app.commands.keys import make_ca, make_certificate
 
+from tests.net import free_port
+
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 pytestmark = [
     pytest.mark.skipif(shutil.which("openssl") is None, reason="no openssl command"),
     pytest.mark.realtime,
 ]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,5 @@
-"""Helpers for tests that run rerun processes: free loopback ports, the `rerun` binary, stopping
-a child, and a headless native viewer (Mesa's lavapipe Vulkan driver) driven by ViewerClient."""
+"""Helpers for tests that run rerun processes: the `rerun` binary, stopping a child, and a
+headless native viewer (Mesa's lavapipe Vulkan driver) driven by ViewerClient."""
 
 from __future__ import annotations
 
@@ -16,13 +16,9 @@ from pathlib import Path
 import pytest
 from tracklens.app.outputs import viewers
 
+from tests.net import free_port
+
 LAVAPIPE_ICD = Path("/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def rerun_binary() -> str:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 from collections.abc import Iterable
-from typing import Any
 
 from tracklens.app.commands.sim_robot import robot_topics, simulator_for
 from tracklens.app.errors import UserError
@@ -65,7 +64,7 @@ async def record_zenoh(
 
 
 async def record_stream(
-    messages: Iterable[Any], codec: Ros2Codec, recorder: McapRecorder, progress: Progress
+    messages: Iterable[object], codec: Ros2Codec, recorder: McapRecorder, progress: Progress
 ) -> str | None:
     """Encode a finite stream (the simulator's) as a robot would publish it; sensors only."""
     with stop_on_signals() as stop:

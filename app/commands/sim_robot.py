@@ -16,7 +16,7 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, TypedDict
 
 from tracklens.app.config import ConfigError, RosConfig, load_ros_config
 from tracklens.app.errors import UserError
@@ -27,9 +27,17 @@ from tracklens.app.sources.live import stream_of
 from tracklens.app.sources.zenoh import link_name, open_link
 from tracklens.drivers.messages import SENSOR_MESSAGES, PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.codec import DecodeError
-from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.ros2.topics import Decoded, RawMessage, Ros2Codec
 from tracklens.drivers.sim import DEFAULT_SCENARIO
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink
+
+if TYPE_CHECKING:
+    from typing import Unpack
+
+    from tracklens.drivers.sim import BallSimulator
+    from tracklens.drivers.sim.indoor import FollowSimulator
+
+    RobotSimulator = BallSimulator | FollowSimulator
 
 BASE_TIMEOUT_S = 0.5  # the base's own watchdog: no velocity command for this long, it stops
 # The simulator this far behind real time (an overloaded machine, or two cameras to render): the
@@ -50,7 +58,15 @@ class RobotSummary:
     events: list[str] = field(default_factory=list)
 
 
-def simulator_for(scenario: str, seed: int, **ball: Any) -> Any:
+class BallLook(TypedDict, total=False):
+    """The ball simulator's ball and light (BallSimulator's keywords; the indoor one takes none)."""
+
+    ball_hue: int
+    ball_saturation: int
+    light: float
+
+
+def simulator_for(scenario: str, seed: int, **ball: Unpack[BallLook]) -> RobotSimulator:
     """The ball or the indoor simulator, by the scenario's name."""
     from tracklens.drivers.sim import SCENARIOS, BallSimulator
     from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
@@ -66,13 +82,13 @@ def simulator_for(scenario: str, seed: int, **ball: Any) -> Any:
 class _Commands:
     """What the robot has been told, applied in the loop's thread."""
 
-    def __init__(self, sim: Any, summary: RobotSummary) -> None:
+    def __init__(self, sim: RobotSimulator, summary: RobotSummary) -> None:
         self.sim = sim
         self.summary = summary
         self.last_velocity_s: float | None = None
         self.moving = False
 
-    def apply(self, message: Any) -> None:
+    def apply(self, message: Decoded) -> None:
         if isinstance(message, VelocityCommand):
             self.summary.received["cmd_vel"] += 1
             self.moving = bool(message.linear_x or message.linear_y or message.angular_z)
@@ -94,7 +110,7 @@ class _Commands:
 
 
 async def serve(
-    sim: Any,
+    sim: RobotSimulator,
     link: ZenohLink,
     codec: Ros2Codec,
     *,

@@ -23,13 +23,12 @@ import time
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any
 
 from tracklens.app.options import SimTeamOptions
 from tracklens.app.outputs.progress import Progress
 from tracklens.app.signals import stop_on_signals
 from tracklens.app.sources.live import stream_of
-from tracklens.drivers.messages import SENSOR_MESSAGES
+from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, Odometry
 from tracklens.drivers.ros2.topics import Ros2Codec
 from tracklens.drivers.sim import DEFAULT_CAMERA, BallSimulator, BallTruth
 from tracklens.drivers.sim.team import build_team, robot_names
@@ -38,6 +37,8 @@ from tracklens.drivers.team_message import SimBallTruth
 from tracklens.drivers.zenoh_link import ZenohLink
 
 DEFAULT_TEAM_FPS = 10.0
+
+SimMessage = CameraFrame | Odometry | BallTruth  # what BallSimulator.stream yields
 
 
 @dataclass
@@ -52,7 +53,9 @@ class TeamSimSummary:
         return self.sim_s / self.wall_s if self.wall_s > 0 else 0.0
 
 
-def team_simulators(scenario: str, n_robots: int, seed: int, fps: float) -> dict[str, Any]:
+def team_simulators(
+    scenario: str, n_robots: int, seed: int, fps: float
+) -> dict[str, BallSimulator]:
     """The team's simulators by robot name (seeds seed, seed + 1, ...), cameras at `fps`."""
     if not 0 < fps <= DEFAULT_CAMERA.fps:
         raise ValueError(f"--fps must be in (0, {DEFAULT_CAMERA.fps:g}], got {fps:g}")
@@ -78,19 +81,23 @@ def field_truth(truth: BallTruth) -> SimBallTruth:
     )
 
 
-def _tagged(name: str, sim: Any, duration_s: float | None) -> Iterator[tuple[str, Any]]:
+def _tagged(
+    name: str, sim: BallSimulator, duration_s: float | None
+) -> Iterator[tuple[str, SimMessage]]:
     for message in sim.stream(duration_s):
         yield name, message
 
 
-def _merged(sims: dict[str, Any], duration_s: float | None) -> Iterator[tuple[str, Any]]:
+def _merged(
+    sims: dict[str, BallSimulator], duration_s: float | None
+) -> Iterator[tuple[str, SimMessage]]:
     """Every robot's messages, in stamp order (robot order at equal stamps)."""
     tagged = [_tagged(name, sim, duration_s) for name, sim in sims.items()]
     return heapq.merge(*tagged, key=lambda item: item[1].stamp_ns)
 
 
 async def serve_team(
-    sims: dict[str, Any],
+    sims: dict[str, BallSimulator],
     links: dict[str, ZenohLink],
     truth: TruthPublisher,
     codec: Ros2Codec,

@@ -6,17 +6,18 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+
+from tracklens.app.eval.suites import Suite
 
 
-def table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+def table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
     """A Markdown table."""
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     lines += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
 
 
-def _cell(value: Any) -> str:
+def _cell(value: object) -> str:
     if value is None:
         return "-"
     if isinstance(value, bool):
@@ -26,7 +27,7 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
-def json_ready(value: Any) -> Any:
+def json_ready(value: object) -> object:
     """NaN and infinities become null (JSON has none); tuples become lists."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
@@ -152,7 +153,7 @@ def follow_markdown(section: dict) -> str:
     )
 
 
-def write_markdown(path: Path, results: dict, suite: Any, command: str) -> Path:
+def write_markdown(path: Path, results: dict, suite: Suite, command: str) -> Path:
     parts = [
         f"# tracklens evaluation, suite `{suite.name}`",
         f"Regenerate: `{command}`",

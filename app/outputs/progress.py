@@ -6,7 +6,9 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Iterable, Iterator
-from typing import Any, TextIO
+from typing import TextIO, TypeVar
+
+T = TypeVar("T")
 
 
 class Progress:
@@ -62,7 +64,7 @@ class Progress:
         self.out.flush()
 
 
-def counted(messages: Iterable[Any], progress: Progress) -> Iterator[Any]:
+def counted(messages: Iterable[T], progress: Progress) -> Iterator[T]:
     """The same messages, each counted by its stream as it passes; the final line at the end."""
     from tracklens.app.sources.live import stream_of
 

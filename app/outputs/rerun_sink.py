@@ -19,13 +19,14 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Generic, Protocol, TypeVar
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 from tracklens.app.outputs.viewer_link import Introduction, Recording, ViewerLink, check_url
 from tracklens.blueprints.archetypes import RUN_EVENTS
+from tracklens.blueprints.items import FrameItem
 
 log = logging.getLogger(__name__)
 
@@ -33,6 +34,9 @@ FRAME_TIMELINE = "frame"
 SENSOR_TIMELINE = "sensor_time"
 EVENTS_ENTITY = RUN_EVENTS
 PROPERTIES_NAME = "tracklens"
+
+N = TypeVar("N", int, float)
+ItemT = TypeVar("ItemT")  # what the sink's log function takes: a FrameItem, in a run
 
 
 # The file's stream batches its rows for up to 1 s or 2 MiB (rerun's default: 0.2 s). An .rrd's
@@ -58,7 +62,7 @@ def file_batching() -> rr.ChunkBatcherConfig:
     return config
 
 
-def _env_number(name: str, default: float, kind: type) -> Any:
+def _env_number(name: str, default: float, kind: type[N]) -> N:
     text = os.environ.get(name)
     if text is None:
         return kind(default)
@@ -144,7 +148,7 @@ class FrameSink(Protocol):
     """Where a run hands its frames' items (blueprints.items.FrameItem) and its events: a
     RerunSink (shared by both runs of `--pipeline both`), or a test's recorder."""
 
-    def submit(self, frame: int, stamp_ns: int, item: Any) -> None: ...
+    def submit(self, frame: int, stamp_ns: int, item: FrameItem) -> None: ...
 
     def event(
         self, frame: int, stamp_ns: int, text: str, level: str = ..., entity: str = ...
@@ -152,16 +156,22 @@ class FrameSink(Protocol):
 
 
 @dataclass(frozen=True)
-class _Item:
+class _Frame(Generic[ItemT]):
     frame: int
     stamp_ns: int
-    payload: Any
-    is_event: bool
+    payload: ItemT
+
+
+@dataclass(frozen=True)
+class _Event:
+    frame: int
+    stamp_ns: int
+    text: str
     level: str = "INFO"
-    entity: str = EVENTS_ENTITY  # an event's TextLog
+    entity: str = EVENTS_ENTITY  # the TextLog
 
 
-class RerunSink:
+class RerunSink(Generic[ItemT]):
     """Bounded queue to one logging thread; counts what it drops.
 
     Live (`lossless=False`): submit() never blocks and a full queue drops its oldest frame item.
@@ -179,7 +189,7 @@ class RerunSink:
     def __init__(
         self,
         rec: Recording | rr.RecordingStream,
-        log_fn: Callable[[Recording | rr.RecordingStream, Any], None],
+        log_fn: Callable[[Recording | rr.RecordingStream, ItemT], None],
         maxsize: int = 64,
         *,
         lossless: bool = False,
@@ -192,7 +202,7 @@ class RerunSink:
         self._stall_s = stall_s
         self._log_fn = log_fn
         self._maxsize = maxsize
-        self._queue: deque[_Item] = deque()
+        self._queue: deque[_Frame[ItemT] | _Event] = deque()
         self._cond = threading.Condition()
         self._closing = False
         self._closed = False
@@ -208,21 +218,18 @@ class RerunSink:
 
     # --- control path -------------------------------------------------------------------
 
-    def submit(self, frame: int, stamp_ns: int, item: Any) -> None:
+    def submit(self, frame: int, stamp_ns: int, item: ItemT) -> None:
         """Queue one frame's item for `log_fn`; when full, waits (lossless) or drops the oldest
         frame item (live)."""
-        self._put(_Item(int(frame), int(stamp_ns), item, is_event=False))
+        self._put(_Frame(int(frame), int(stamp_ns), item))
 
     def event(
         self, frame: int, stamp_ns: int, text: str, level: str = "INFO", entity: str = EVENTS_ENTITY
     ) -> None:
         """Queue a line for the TextLog at `entity` (the run's `events`) at that frame and time."""
-        item = _Item(
-            int(frame), int(stamp_ns), str(text), is_event=True, level=level, entity=entity
-        )
-        self._put(item)
+        self._put(_Event(int(frame), int(stamp_ns), str(text), level=level, entity=entity))
 
-    def _put(self, item: _Item) -> None:
+    def _put(self, item: _Frame[ItemT] | _Event) -> None:
         with self._cond:
             if self._closing:
                 self._dropped += 1
@@ -247,7 +254,7 @@ class RerunSink:
         # Caller holds the lock. Prefer dropping the oldest frame item; events are rarer and
         # carry what the operator needs ("ball lost").
         for i, queued in enumerate(self._queue):
-            if not queued.is_event:
+            if not isinstance(queued, _Event):
                 del self._queue[i]
                 self._dropped += 1
                 return
@@ -302,14 +309,14 @@ class RerunSink:
 
     # --- logging thread ------------------------------------------------------------------
 
-    def _set_time(self, item: _Item) -> None:
+    def _set_time(self, item: _Frame[ItemT] | _Event) -> None:
         self._rec.set_time(FRAME_TIMELINE, sequence=item.frame)
         self._rec.set_time(SENSOR_TIMELINE, timestamp=np.datetime64(item.stamp_ns, "ns"))
 
-    def _log_one(self, item: _Item) -> None:
+    def _log_one(self, item: _Frame[ItemT] | _Event) -> None:
         self._set_time(item)
-        if item.is_event:
-            self._rec.log(item.entity, rr.TextLog(item.payload, level=item.level))
+        if isinstance(item, _Event):
+            self._rec.log(item.entity, rr.TextLog(item.text, level=item.level))
         else:
             self._log_fn(self._rec, item.payload)
         if isinstance(self._rec, Recording):
@@ -396,7 +403,7 @@ class RerunSink:
             log.warning("rerun sink thread still busy after %.1f s; closing anyway", timeout_s)
         self.complete = close_recording(self._rec, max(deadline - time.monotonic(), 1.0))
 
-    def __enter__(self) -> RerunSink:
+    def __enter__(self) -> RerunSink[ItemT]:
         return self
 
     def __exit__(self, *exc: object) -> None:

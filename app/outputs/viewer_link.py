@@ -36,8 +36,8 @@ class Call:
     """One recorded `RecordingStream` method call."""
 
     method: str
-    args: tuple
-    kwargs: dict = field(default_factory=dict)
+    args: tuple[object, ...]
+    kwargs: dict[str, object] = field(default_factory=dict)
 
     def apply(self, rec: rr.RecordingStream) -> None:
         getattr(rec, self.method)(*self.args, **self.kwargs)

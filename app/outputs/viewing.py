@@ -6,11 +6,15 @@ import hashlib
 import signal
 import sys
 from pathlib import Path
-from typing import Any
+from types import FrameType
+from typing import TYPE_CHECKING
 
 from tracklens.app.errors import UserError
 from tracklens.app.options import OutputOptions
 from tracklens.app.outputs import viewers
+
+if TYPE_CHECKING:
+    from tracklens.app.outputs.rerun_sink import RerunSink
 
 CONFIG_TEXT_LIMIT = 16_384  # characters of a config file kept in the recording's properties
 
@@ -63,7 +67,7 @@ def start_viewers(out: OutputOptions) -> list[viewers.ViewerProcess]:
     return started
 
 
-def report_drops(sink: Any) -> None:
+def report_drops(sink: RerunSink | None) -> None:
     """The end-of-run lines about log items the outputs dropped."""
     if sink is None:
         return
@@ -84,7 +88,7 @@ def linger(started: bool) -> None:
         return
     print("tracklens: the run is over; the viewer stays up until you press Ctrl-C", flush=True)
 
-    def stop(signum: int, frame: Any) -> None:
+    def stop(signum: int, frame: FrameType | None) -> None:
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGTERM, stop)

@@ -13,8 +13,8 @@ Health says it is worth telling) or by nothing.
 from __future__ import annotations
 
 import math
-from collections.abc import AsyncIterator, Iterable, Iterator, Mapping
-from typing import Any
+from collections.abc import AsyncIterable, AsyncIterator, Iterable, Iterator, Mapping
+from typing import TypeVar
 
 import numpy as np
 from tracklens.app import health as h
@@ -25,12 +25,15 @@ from tracklens.drivers.messages import (
     SENSOR_MESSAGES,
     CameraFrame,
     LaserScan,
+    Message,
     Odometry,
     PanTiltState,
 )
 
+T = TypeVar("T")
 
-def check_stream(message: Any) -> str:
+
+def check_stream(message: object) -> str:
     """The stream a message is checked on: a camera, a pan/tilt unit, or the message's type."""
     if isinstance(message, PanTiltState):
         return f"pan_tilt/{message.camera_id}"
@@ -54,7 +57,7 @@ class InputChecks:
         self.newest_ns = 0  # the newest good stamp (where the run's summary goes on the timeline)
         self._scan_length: dict[str, int] = {}
 
-    def problem(self, message: Any) -> tuple[str, str] | None:
+    def problem(self, message: Message) -> tuple[str, str] | None:
         """(fault kind, detail) of a bad message, or None; a good one sets its stream's state."""
         stream = check_stream(message)
         content = self._content_problem(message)
@@ -76,7 +79,7 @@ class InputChecks:
             self._scan_length.setdefault(stream, len(message.ranges))
         return None
 
-    def _content_problem(self, message: Any) -> tuple[str, str] | None:
+    def _content_problem(self, message: Message) -> tuple[str, str] | None:
         if isinstance(message, Odometry):
             values = (message.x, message.y, message.theta, message.vx, message.vy, message.omega)
             if not all(math.isfinite(v) for v in values):
@@ -112,7 +115,7 @@ class InputChecks:
             return h.WRONG_SIZE, f"{width}x{height}, the camera gives {expected[0]}x{expected[1]}"
         return None
 
-    def admit(self, message: Any) -> Any | None:
+    def admit(self, message: T) -> T | Tick | LinkEvent | None:
         """The message if it is good; else the event telling its fault, or None. A live
         run's tick is re-stamped with the clock of the admitted stamps."""
         if isinstance(message, Tick) and self.time.live:
@@ -127,7 +130,7 @@ class InputChecks:
         text = self.health.fault(check_stream(message), kind, detail)
         return None if text is None else LinkEvent(self._trusted_ns(message), text, "WARN")
 
-    def _trusted_ns(self, refused: Any) -> int:
+    def _trusted_ns(self, refused: Message) -> int:
         """When a refused message's event happened: by the admitted stamps, never its own
         (a stamp from 2038 must not move the run's clock)."""
         now = self.time.now_ns() if self.time.live else None
@@ -136,7 +139,7 @@ class InputChecks:
         return self.newest_ns or refused.stamp_ns
 
 
-def checked_sync(messages: Iterable[Any], checks: InputChecks) -> Iterator[Any]:
+def checked_sync(messages: Iterable[T], checks: InputChecks) -> Iterator[T | Tick | LinkEvent]:
     """`messages` with the bad ones replaced by their events (for tests and benchmarks)."""
     for message in messages:
         admitted = checks.admit(message)
@@ -145,7 +148,9 @@ def checked_sync(messages: Iterable[Any], checks: InputChecks) -> Iterator[Any]:
             yield admitted
 
 
-async def checked(messages: AsyncIterator[Any], checks: InputChecks) -> AsyncIterator[Any]:
+async def checked(
+    messages: AsyncIterable[T], checks: InputChecks
+) -> AsyncIterator[T | Tick | LinkEvent]:
     """A run's source with the bad messages replaced by their events."""
     async for message in messages:
         admitted = checks.admit(message)

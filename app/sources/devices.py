@@ -12,7 +12,7 @@ import asyncio
 import threading
 import time
 from collections.abc import AsyncIterator, Callable
-from typing import Any
+from typing import TypeVar
 
 from tracklens.app import health as h
 from tracklens.app.errors import UserError
@@ -27,11 +27,13 @@ from tracklens.drivers.camera import (
     CameraReadError,
 )
 from tracklens.drivers.devices import DeviceSpec, parse_device_spec
-from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
+from tracklens.drivers.messages import Message, PanTiltCommand, VelocityCommand
 from tracklens.drivers.serial.base import BaseLink, BaseProtocolError
 from tracklens.drivers.serial.scip import ScipError, UrgLaser
 
 DEVICE_WORDS = ("camera", "laser", "base")
+
+M = TypeVar("M", bound=Message)
 
 
 def parse_devices(text: str, scenario: str) -> SourceSpec | None:
@@ -65,7 +67,7 @@ class DeviceSource:
         self.spec = spec
         self.health = health or Health()
         self.inbox: LiveInbox | None = None
-        self._readers: list[tuple[str, Callable[[], Any]]] = []
+        self._readers: list[tuple[str, Callable[[], Message]]] = []
         self._closers: list[Callable[[], None]] = []
         self._running = threading.Event()
         self._threads: list[threading.Thread] = []
@@ -94,11 +96,11 @@ class DeviceSource:
             self.close()
             raise UserError(str(e)) from None
 
-    def _add(self, name: str, read: Callable[[], Any], close: Callable[[], None]) -> None:
+    def _add(self, name: str, read: Callable[[], Message], close: Callable[[], None]) -> None:
         self._readers.append((name, read))
         self._closers.append(close)
 
-    async def messages(self) -> AsyncIterator[Any]:
+    async def messages(self) -> AsyncIterator[object]:
         inbox = self.inbox = LiveInbox(asyncio.get_running_loop())
         self._running.set()
         for name, read in self._readers:
@@ -110,7 +112,7 @@ class DeviceSource:
         async for message in inbox:
             yield message
 
-    def _read_loop(self, name: str, read: Callable[[], Any], inbox: LiveInbox) -> None:
+    def _read_loop(self, name: str, read: Callable[[], Message], inbox: LiveInbox) -> None:
         while self._running.is_set():
             try:
                 inbox.push(read())
@@ -147,11 +149,11 @@ class DeviceSource:
         self._closers.clear()
 
 
-def _paced(read: Callable[[], Any], fps: float) -> Callable[[], Any]:
+def _paced(read: Callable[[], M], fps: float) -> Callable[[], M]:
     period_s = 1.0 / fps
     due = [time.monotonic()]
 
-    def paced() -> Any:
+    def paced() -> M:
         due[0] = max(due[0] + period_s, time.monotonic() - period_s)
         time.sleep(max(due[0] - time.monotonic(), 0.0))
         return read()

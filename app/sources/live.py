@@ -18,7 +18,6 @@ import time
 from collections import Counter, deque
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
-from typing import Any
 
 from tracklens.app.sources.time_sanity import FUTURE_TOLERANCE_NS
 from tracklens.drivers.messages import CameraFrame
@@ -43,7 +42,7 @@ class LinkEvent:
     level: str = "INFO"
 
 
-def stream_of(message: Any) -> str:
+def stream_of(message: object) -> str:
     """The stream a message belongs to, for queues and counts: `frame/<camera>` or its type."""
     if isinstance(message, CameraFrame):
         return f"frame/{message.camera_id}"
@@ -64,7 +63,7 @@ class LiveInbox:
         self._queue_length = queue_length
         self._tick_s = tick_s
         self._frames: dict[str, CameraFrame] = {}
-        self._queues: dict[str, deque] = {}
+        self._queues: dict[str, deque[object]] = {}
         self._ready = asyncio.Event()
         self._closed = False
         self._clock_offset_ns: int | None = None  # sensor stamp minus monotonic at arrival
@@ -73,7 +72,7 @@ class LiveInbox:
 
     # --- any thread ---------------------------------------------------------------------------
 
-    def push(self, message: Any) -> None:
+    def push(self, message: object) -> None:
         self._loop.call_soon_threadsafe(self._accept, message, time.monotonic_ns())
 
     def event(self, text: str, level: str = "INFO") -> None:
@@ -90,7 +89,7 @@ class LiveInbox:
             return time.time_ns()
         return time.monotonic_ns() + self._clock_offset_ns
 
-    def _accept(self, message: Any, arrived_ns: int) -> None:
+    def _accept(self, message: object, arrived_ns: int) -> None:
         stream = stream_of(message)
         if not isinstance(message, LinkEvent):
             self.received[stream] += 1
@@ -116,8 +115,8 @@ class LiveInbox:
         self._closed = True
         self._ready.set()
 
-    def _take(self) -> list[Any]:
-        waiting = list(self._frames.values())
+    def _take(self) -> list[object]:
+        waiting: list[object] = list(self._frames.values())
         self._frames.clear()
         for queue in self._queues.values():
             waiting.extend(queue)
@@ -125,7 +124,7 @@ class LiveInbox:
         waiting.sort(key=lambda m: getattr(m, "stamp_ns", 0))
         return waiting
 
-    async def __aiter__(self) -> AsyncIterator[Any]:
+    async def __aiter__(self) -> AsyncIterator[object]:
         while True:
             try:
                 await asyncio.wait_for(self._ready.wait(), self._tick_s)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any
 
 from tracklens.app import health as h
 from tracklens.app.errors import UserError
@@ -15,7 +14,7 @@ from tracklens.app.sources.live import LinkEvent
 from tracklens.app.sources.request import OpenedSource, SourceRequest
 from tracklens.app.sources.spec import SourceKind, SourceSpec, replay
 from tracklens.app.sources.zenoh import decoded, robot_codec
-from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.ros2.topics import Decoded, RawMessage, Ros2Codec
 
 
 def parse_mcap(text: str, scenario: str) -> SourceSpec | None:
@@ -33,7 +32,9 @@ def check_recording(path: Path) -> dict:
         raise UserError(str(e)) from None
 
 
-def recorded_messages(path: Path, codec: Ros2Codec, health: Health | None = None) -> Iterator[Any]:
+def recorded_messages(
+    path: Path, codec: Ros2Codec, health: Health | None = None
+) -> Iterator[Decoded | LinkEvent]:
     """A recording's messages, decoded in log-time order (see `decoded`); a cut file ends the
     replay with an event saying where."""
     from tracklens.drivers.recording import RecordingError, read_recording

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from tracklens.app.health import Health
 from tracklens.app.options import RunOptions
 from tracklens.app.sources.live import LiveInbox
-from tracklens.app.sources.spec import SourceSpec
+from tracklens.app.sources.spec import SourceSpec, Stamped
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.image_limits import ImageLimits
 
@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 class Simulated(Protocol):
     """A run's own simulator: its messages, in stamp order."""
 
-    def stream(self) -> Any: ...
+    def stream(self) -> Iterable[Stamped]: ...
 
 
 class CommandPort(Protocol):
@@ -67,7 +67,7 @@ class SourceRequest:
 class OpenedSource:
     """A source, open: its messages, and what the run reports and commands through."""
 
-    messages: AsyncIterator[Any]
+    messages: AsyncIterator[object]
     live: LiveSource | None = None  # a robot or devices (None: a finite replay)
     commands: Any = None  # a CommandPort, a PanTiltPort, or None: nowhere to send commands
     recording: Path | None = None  # a recording whose topics may describe the camera

@@ -12,7 +12,7 @@ import threading
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from tracklens.app.config import WorldConfig
 from tracklens.app.errors import UserError
@@ -31,6 +31,9 @@ from tracklens.drivers.ros2.camera_info import (
 from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, TopicNames
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
+
+if TYPE_CHECKING:
+    from tracklens.app.sources.zenoh import ZenohSource
 
 LIVE_TIMEOUT_S = 2.0  # how long a live run waits for camera_info (and /tf_static) at its start
 QUIET_WAIT_S = 0.25  # a wait longer than this is said on stderr
@@ -129,7 +132,9 @@ def recorded_geometry(raws: Iterable[RawMessage], topics: TopicNames, where: str
     return geometry
 
 
-def live_geometry(live: Any, topics: TopicNames, timeout_s: float = LIVE_TIMEOUT_S) -> Geometry:
+def live_geometry(
+    live: ZenohSource, topics: TopicNames, timeout_s: float = LIVE_TIMEOUT_S
+) -> Geometry:
     """camera_info and /tf_static (transient local: a late joiner gets it) from a live robot,
     waiting up to ``timeout_s`` for them."""
     geometry, lock, got = Geometry(), threading.Lock(), threading.Event()
@@ -169,7 +174,7 @@ def with_robot_camera(
     *,
     yaml_path: Path | None,
     recording: Iterable[RawMessage] | None,
-    live: Any,
+    live: ZenohSource | None,
     topics: TopicNames,
     health: Health,
 ) -> WorldConfig:

@@ -11,8 +11,8 @@ import asyncio
 import dataclasses
 import os
 import sys
-from collections.abc import AsyncIterator, Iterable, Iterator
-from typing import Any
+from collections.abc import AsyncIterator, Iterable, Iterator, Sequence
+from typing import TYPE_CHECKING, TypedDict
 
 from tracklens.app import health as h
 from tracklens.app.config import ConfigError, RosConfig, load_ros_config
@@ -26,8 +26,11 @@ from tracklens.app.sources.ros_graph import graph_report, needed_topics
 from tracklens.app.sources.spec import SourceKind, SourceSpec
 from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_heard
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
-from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
+from tracklens.drivers.ros2.topics import Decoded, RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
+
+if TYPE_CHECKING:
+    from typing import Unpack
 
 
 def parse_zenoh(text: str, scenario: str) -> SourceSpec | None:
@@ -37,7 +40,16 @@ def parse_zenoh(text: str, scenario: str) -> SourceSpec | None:
 GRAPH_TIMEOUT_S = 1.0  # how long a run waits for the robot's graph tokens before it starts
 
 
-def open_link(zenoh: ZenohOptions, ros: RosConfig, name: str, **listen: Any) -> ZenohLink:
+class Listen(TypedDict, total=False):
+    """How a session listens (drivers.zenoh_link.session_config's `mode` and `listen`)."""
+
+    mode: str
+    listen: Sequence[str]
+
+
+def open_link(
+    zenoh: ZenohOptions, ros: RosConfig, name: str, **listen: Unpack[Listen]
+) -> ZenohLink:
     """A zenoh session from `--zenoh-config` / `--zenoh-connect`, loopback by default."""
     connect = [zenoh.connect] if zenoh.connect else []
     if not connect and zenoh.config is None and not listen:
@@ -104,7 +116,7 @@ class ZenohSource:
         self.start()
         return list(self._graph_events or [])
 
-    async def messages(self) -> AsyncIterator[Any]:
+    async def messages(self) -> AsyncIterator[object]:
         inbox = self.inbox = LiveInbox(asyncio.get_running_loop())
         for level, text in await asyncio.to_thread(self.read_graph):
             inbox.event(text, level)
@@ -174,7 +186,9 @@ def link_name(role: str) -> str:
     return f"{role}-{os.getpid()}"
 
 
-def decoded(raws: Iterable[RawMessage], codec: Ros2Codec, health: Health) -> Iterator[Any]:
+def decoded(
+    raws: Iterable[RawMessage], codec: Ros2Codec, health: Health
+) -> Iterator[Decoded | LinkEvent]:
     """The messages in `raws`; samples that do not decode, and topics the codec does not know,
     are counted and told (an event when worth telling), never the end of the stream."""
     for raw in raws:

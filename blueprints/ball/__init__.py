@@ -20,7 +20,9 @@ Entity tree (all under `ball/`, plus `events/ball`):
 - `ball/plots`: `distance/{measurement,track,truth}` (m), `bearing/{measurement,track,truth}`
   (degrees, left positive), `innovation` (m; two series, x and y), `nis/{nis,bounds95}` (the
   chi-square(2) 2.5% and 97.5% quantiles, two series), `model_probability/{cv,manoeuvre}` (the
-  IMM's P(model) under `[ball.tracker] model = "imm"`; cleared under the CV tracker).
+  IMM's P(model) under `[ball.tracker] model = "imm"`; cleared under the CV tracker),
+  `turn_command` (rad/s, left positive: the turn towards the ball, `BallFrameResult.turn_rate`,
+  which a run on a robot sends unless its inputs are stale).
 - `events/ball`: TextLog, this pipeline's events (the run's own lines are on `events`).
 
 - `ball/3d` (the 3-D view, robot frame in metres, z up; `ball` carries the view coordinates):
