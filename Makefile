@@ -53,11 +53,13 @@ test-pythons:
 	    -n auto --dist loadfile || exit 1; \
 	done
 
-# the quick loop while working: lint, types and the tests not marked slow (under a minute)
+# the quick loop while working: lint, types and the tests not marked slow (under a minute), the
+# ones held to the wall clock alone after the rest
 test-fast: $(STAMP) typecheck
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not slow and not realtime"
+	$(BIN)/python -m pytest -q -m "not slow and realtime"
 
 # The learned ball scorer from ../shared/data (CPU, about 10 minutes on 2 cores): writes
 # pipelines/ball/acd/ballness.onnx and .json. CI never trains.

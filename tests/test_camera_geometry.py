@@ -186,6 +186,7 @@ def fisheye_renderer() -> DistortedRenderer:
     return DistortedRenderer(SIM, BALL_RADIUS_M, FISHEYE)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["bag-absolute", "bag-relative", "yaml"])
 def test_fisheye_camera_info_gives_ranges_within_5_percent(tmp_path, fisheye_renderer, where):
     health = Health()
@@ -227,6 +228,7 @@ def test_the_apparent_radius_follows_the_lens(fisheye_renderer):
     assert plain.expected_radius_px(det.u, det.v, BALL_RADIUS_M) > 1.4 * det.radius_px
 
 
+@pytest.mark.slow
 def test_a_live_robot_s_camera_info_and_latched_tf_static(fisheye_renderer):
     endpoint = free_endpoint()
     style = KeyStyle("rmw_zenoh", domain_id=0)
@@ -276,6 +278,7 @@ def test_a_live_robot_s_camera_info_and_latched_tf_static(fisheye_renderer):
     assert "from /tf_static (the robot)" in health.notes["camera"]
 
 
+@pytest.mark.slow
 def test_a_replay_uses_the_recording_s_camera_and_the_summary_says_so(tmp_path):
     from tracklens.drivers.recording import McapRecorder
     from tracklens.drivers.ros2.topics import RawMessage

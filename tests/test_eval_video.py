@@ -63,6 +63,7 @@ def test_a_missing_video_is_a_user_error(tmp_path, capsys) -> None:
     assert "no such video" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_ball2_scored_by_one_command(tmp_path, capsys) -> None:
     """The real video (skipped without ../shared/data). The shipped network was trained on
     ball2's frames too: this is the figure the stop hook reads, not a held-out one (the

@@ -116,6 +116,7 @@ def _raise_anything(_raw):
     raise RuntimeError("boom")
 
 
+@pytest.mark.slow
 def test_over_loopback_a_bomb_is_refused_and_counted_and_the_run_reaches_its_frames(
     tmp_path: Path,
 ):

@@ -111,6 +111,7 @@ def test_a_live_tick_carries_the_admitted_clock_not_a_refused_stamp():
     assert checks.admit(Tick(YEAR_2037_NS)) == Tick(wall.ns + 250_000_000)
 
 
+@pytest.mark.slow
 def test_a_live_run_with_odometry_from_the_future_stops_when_odometry_freezes():
     """The 2038 odometry is refused; when real odometry then stops, frames see it stale."""
     port = TimedPort()
@@ -143,6 +144,7 @@ def _fields(message):
     return {name: getattr(message, name) for name in message.__dataclass_fields__}
 
 
+@pytest.mark.slow
 def test_over_loopback_stamps_from_2037_are_refused_and_the_run_reaches_its_frames(tmp_path: Path):
     from tracklens.drivers.ros2.topics import Ros2Codec
 

@@ -66,6 +66,7 @@ def video_replays(tmp_path_factory) -> tuple[Recording, Recording, str]:
     return recs[0], recs[1], stdout
 
 
+@pytest.mark.slow
 def test_a_video_replay_keeps_every_frame(video_replays) -> None:
     a, b, stdout = video_replays
     for rec in (a, b):
@@ -78,6 +79,7 @@ def test_a_video_replay_keeps_every_frame(video_replays) -> None:
     assert any(t.startswith("rerun sink closed: ") and " 0 dropped" in t for t in texts)
 
 
+@pytest.mark.slow
 def test_two_replays_of_one_video_have_the_same_entities_and_frames(video_replays) -> None:
     a, b, _ = video_replays
     rows_a, rows_b = rows_per_entity(a), rows_per_entity(b)
@@ -87,6 +89,7 @@ def test_two_replays_of_one_video_have_the_same_entities_and_frames(video_replay
         assert frames == rows_b[entity], entity
 
 
+@pytest.mark.slow
 def test_an_mcap_replay_keeps_every_frame(tmp_path: Path) -> None:
     rec = run_tracklens(
         "record", "--source", "sim:exp1", "--duration", "10", "--out", "r.mcap", cwd=tmp_path

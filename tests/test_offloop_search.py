@@ -36,6 +36,7 @@ def pipeline_and_frames(seconds: float = 4.0, **config) -> tuple[BallPipeline, l
     return pipeline, messages
 
 
+@pytest.mark.slow
 def test_a_pipeline_searching_elsewhere_never_searches_in_on_frame_and_adopts_what_it_is_given():
     pipeline, messages = pipeline_and_frames(acd_period_frames=10)
     frames = [m for m in messages if isinstance(m, CameraFrame)]
@@ -76,6 +77,7 @@ def test_off_loop_search_needs_a_pipeline_that_searches_elsewhere():
 SLOW_SEARCH_S = 0.5
 
 
+@pytest.mark.slow
 def test_while_a_slow_search_runs_every_frame_is_commanded_at_once_and_then_a_track_starts():
     pipeline, messages = pipeline_and_frames(seconds=3.0)
     search = pipeline.colour_search

@@ -17,6 +17,7 @@ from tests.rrd import Recording
 pytestmark = pytest.mark.realtime  # against the wall clock: run alone (make test)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", [["--stdout"], ["--save", "-"]])
 def test_the_recording_goes_to_standard_output(tmp_path: Path, how: list[str]) -> None:
     done = run_tracklens("run", "--frames", "5", *how, cwd=tmp_path, text=False)
@@ -78,6 +79,7 @@ def test_options_that_apply_say_nothing() -> None:
     assert check_options(parse("--pipeline", "both", "--light", "0.5")) == []
 
 
+@pytest.mark.slow
 def test_the_run_prints_each_warning_on_one_line(tmp_path: Path) -> None:
     done = run_tracklens(
         "run", "--frames", "2", "--no-rerun", "--bind", "0.0.0.0", cwd=tmp_path, text=False

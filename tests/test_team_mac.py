@@ -69,6 +69,7 @@ def test_a_team_key_file_too_short_or_missing_is_an_error_naming_it(tmp_path: Pa
     assert read_team_key(str(good)) == KEY
 
 
+@pytest.mark.slow
 @pytest.mark.realtime
 def test_over_loopback_only_the_teams_signed_new_estimates_are_heard() -> None:
     endpoint = free_endpoint()

@@ -71,6 +71,7 @@ def wait_for(condition, timeout_s: float = 5.0) -> bool:
     return condition()
 
 
+@pytest.mark.slow
 def test_mutual_tls_and_user_password_carry_the_robot_link(tls: Path):
     port = free_port()
     with zenoh.open(config("zenoh-router-locked-down.json5", tls, port)) as router:
@@ -86,6 +87,7 @@ def test_mutual_tls_and_user_password_carry_the_robot_link(tls: Path):
             )
 
 
+@pytest.mark.slow
 def test_no_certificate_or_a_wrong_password_does_not_connect(tls: Path):
     port = free_port()
     with zenoh.open(config("zenoh-router-locked-down.json5", tls, port)):
@@ -100,6 +102,7 @@ def test_no_certificate_or_a_wrong_password_does_not_connect(tls: Path):
             zenoh.open(outsider)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("acl", [True, False])
 def test_a_team_mate_with_valid_credentials_may_not_say_cmd_vel(tls: Path, acl: bool):
     """With the router's access control off (the control case) the rogue's command arrives."""
