@@ -123,7 +123,7 @@ class BallRun:
     def done(self) -> bool:
         return self.max_frames is not None and self.summary.frames >= self.max_frames
 
-    def handle(self, message: CameraFrame | Odometry | BallTruth | LinkEvent) -> None:
+    def handle(self, message: object) -> None:
         if isinstance(message, LinkEvent):
             self._event(message.stamp_ns, message.text, message.level)
         elif isinstance(message, Odometry):

@@ -20,7 +20,6 @@ from tracklens.app.health import Health
 from tracklens.app.options import RunOptions
 from tracklens.app.outputs.recording import RunRecording, open_run_sink
 from tracklens.app.outputs.tracks_csv import TracksWriter
-from tracklens.app.outputs.viewer_link import Recording
 from tracklens.app.runs.ball import BallRun, BallSummary
 from tracklens.app.runs.session import RunSession, disk_reporter, run_outputs
 from tracklens.app.sources.checks import checked
@@ -37,6 +36,7 @@ from tracklens.app.sources.robot_camera import with_robot_camera
 from tracklens.app.sources.spec import SourceSpec
 from tracklens.app.sources.zenoh import robot_ros
 from tracklens.blueprints import ball as ball_blueprint
+from tracklens.blueprints.recorder import Recorder
 from tracklens.drivers.recording import read_recording
 from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, DEFAULT_SCENARIO, BallSimulator
 from tracklens.drivers.video import VideoOpenError
@@ -53,9 +53,9 @@ class TeamHooks(Protocol):
 
     def blueprint(self) -> rrb.Blueprint: ...
 
-    def log_static(self, recording: Recording) -> None: ...
+    def log_static(self, recording: Recorder) -> None: ...
 
-    def messages(self, source: OpenedSource) -> AsyncIterator[Any]: ...
+    def messages(self, source: OpenedSource) -> AsyncIterator[object]: ...
 
     def make_run(self, *args: Any, **kwargs: Any) -> BallRun: ...
 

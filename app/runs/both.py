@@ -44,7 +44,7 @@ class Routed:
     """A message for one of the two runs."""
 
     to: str
-    message: Any
+    message: object
 
 
 @dataclass
@@ -56,7 +56,7 @@ class BothSummary:
 
 
 class BothRuns:
-    """The two runs behind the one-run interface of `app.runs.ball.run`."""
+    """The two runs behind the one-run interface of `app.runs.loop.run`."""
 
     def __init__(self, ball_run: Run[BallSummary], follow_run: Run[FollowSummary]) -> None:
         self.runs: dict[str, Run[Any]] = {BALL: ball_run, FOLLOW: follow_run}
@@ -66,10 +66,12 @@ class BothRuns:
     def done(self) -> bool:
         return all(r.done for r in self.runs.values())
 
-    def handle(self, routed: Routed) -> None:
-        target = self.runs[routed.to]
-        if not (target.done and isinstance(routed.message, CameraFrame)):
-            target.handle(routed.message)
+    def handle(self, message: object) -> None:
+        if not isinstance(message, Routed):  # only `merged` feeds this run
+            raise TypeError(f"both runs take Routed messages, not {type(message).__name__}")
+        target = self.runs[message.to]
+        if not (target.done and isinstance(message.message, CameraFrame)):
+            target.handle(message.message)
 
     def finish(self) -> None:
         for r in self.runs.values():

@@ -50,6 +50,8 @@ from tracklens.drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
+from tracklens.pipelines.follow.laser import LaserReading
+from tracklens.pipelines.follow.pipeline import PanTiltReading
 from tracklens.pipelines.follow.result import FollowStepResult, Stop, StopKind
 
 # the health's name for each stale input the pipeline stops for
@@ -65,9 +67,9 @@ class CommandPort(Protocol):
 
 
 class FollowPipelineLike(Protocol):
-    def on_pan_tilt(self, reading: Any) -> None: ...
+    def on_pan_tilt(self, reading: PanTiltReading) -> None: ...
 
-    def on_laser(self, reading: Any) -> object: ...  # its sectors are not used here
+    def on_laser(self, reading: LaserReading) -> object: ...  # its sectors are not used here
 
     def on_frames(
         self, stamp_ns: int, images: dict[str, np.ndarray | None]
@@ -177,7 +179,7 @@ class FollowRun:
 
     # --- messages ----------------------------------------------------------------------------
 
-    def handle(self, message: Any) -> None:
+    def handle(self, message: object) -> None:
         if isinstance(message, LinkEvent):
             self._app_event(message.text)
             return

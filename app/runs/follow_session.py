@@ -3,7 +3,7 @@ and its outputs, wired from the run's options."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tracklens.app.config import ConfigError, load_follow_config
 from tracklens.app.errors import UserError
@@ -26,7 +26,11 @@ from tracklens.app.sources.request import SourceRequest, image_limits
 from tracklens.app.sources.spec import SourceKind
 from tracklens.blueprints import follow as follow_blueprint
 from tracklens.blueprints.follow import SectorLayout
+from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.pipelines.follow.pipeline import FollowPipeline
+
+if TYPE_CHECKING:
+    from tracklens.drivers.sim.indoor.info import FollowScenarioInfo
 
 KNOWN_HUE_HALF_WIDTH_DEG = 15.0  # the paper's example: a T-shirt's hue 310-340, intensity 125-145
 KNOWN_INTENSITY_HALF_WIDTH = 15.0
@@ -41,7 +45,7 @@ def known_colour_ranges(hue_deg: float, intensity: float) -> tuple[tuple, tuple]
     return hue, (max(intensity - i, 0.0), min(intensity + i, 255.0))
 
 
-def follow_defaults(info: Any) -> dict[str, Any]:
+def follow_defaults(info: FollowScenarioInfo) -> dict[str, Any]:
     """The FollowConfig values a run takes from its scenario (its ScenarioInfo): the target's
     colour, where the scenario makes it known."""
     if not info.known_colour:
@@ -132,8 +136,8 @@ def prepare_follow_run(options: RunOptions, *, shared: RunRecording | None = Non
 class _NoCommands:
     """A recording is not a robot: its replay computes the commands and sends them nowhere."""
 
-    def command_velocity(self, command: Any) -> None:
+    def command_velocity(self, command: VelocityCommand) -> None:
         pass
 
-    def command_pan_tilt(self, command: Any) -> None:
+    def command_pan_tilt(self, command: PanTiltCommand) -> None:
         pass

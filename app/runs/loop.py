@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import AsyncIterator
-from typing import Any, Protocol, TypeVar
+from typing import Protocol, TypeVar
 
 from tracklens.app.signals import stop_on_signals
 from tracklens.drivers.messages import CameraFrame
@@ -36,7 +36,7 @@ class Run(Protocol[S_co]):
     @property
     def done(self) -> bool: ...
 
-    def handle(self, message: Any) -> None: ...
+    def handle(self, message: object) -> None: ...
 
     def finish(self) -> None: ...
 
@@ -53,7 +53,7 @@ class Session(Protocol[S]):
     def report(self, summary: S) -> None: ...
 
 
-async def run(run: Run[S], messages: AsyncIterator[Any]) -> S:
+async def run(run: Run[S], messages: AsyncIterator[object]) -> S:
     """Drive the run until the source ends, --frames is reached, or SIGINT/SIGTERM arrives."""
     start = time.perf_counter()
     with stop_on_signals() as stop:

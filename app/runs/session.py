@@ -12,7 +12,7 @@ import sys
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Generic, Protocol, TypeVar
+from typing import Generic, Protocol, TypeVar
 
 from tracklens.app import health as h
 from tracklens.app.errors import UserError
@@ -180,7 +180,7 @@ class RunSession(Generic[R]):
     """One pipeline's run, wired: its source's messages, its loop, its outputs."""
 
     spec: object  # the source, as the report names it
-    messages: AsyncIterator[Any]
+    messages: AsyncIterator[object]
     run: Run[R]
     outputs: RunOutputs
 

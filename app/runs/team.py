@@ -120,7 +120,7 @@ class TeamBallRun(BallRun):
         self._record: _Record | None = None
         self._sequence = 0
 
-    def handle(self, message: Any) -> None:
+    def handle(self, message: object) -> None:
         if isinstance(message, TeamHeard):
             self._heard(message)
         elif isinstance(message, TeamGarbled):

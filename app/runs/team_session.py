@@ -7,8 +7,10 @@ import dataclasses
 import time
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
+import rerun.blueprint as rrb
 from tracklens.app.errors import UserError
 from tracklens.app.options import RunOptions, ZenohOptions
 from tracklens.app.outputs.team_csv import TeamTracksWriter
@@ -17,7 +19,9 @@ from tracklens.app.runs.ball_session import BallSession, prepare_ball_run
 from tracklens.app.runs.team import TeamBallRun, TeamGarbled, TeamHeard, TeamMember
 from tracklens.app.sources.request import OpenedSource
 from tracklens.app.sources.spec import SourceKind
+from tracklens.app.sources.zenoh import ZenohSource
 from tracklens.blueprints import team as team_blueprint
+from tracklens.blueprints.recorder import Recorder
 from tracklens.drivers.team_link import TeamLink, check_robot_name
 from tracklens.drivers.team_message import TeamBallMessage, TeamMessageError, read_team_key
 from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT
@@ -30,7 +34,7 @@ class TeamMode:
     def __init__(
         self,
         robot: str,
-        team_out: Any,
+        team_out: Path | None,
         members: tuple[str, ...] = (),
         key: bytes | None = None,
     ) -> None:
@@ -41,13 +45,13 @@ class TeamMode:
         self.link: TeamLink | None = None
         self.run: TeamBallRun | None = None
 
-    def blueprint(self) -> Any:
+    def blueprint(self) -> rrb.Blueprint:
         return team_blueprint.blueprint()
 
-    def log_static(self, recording: Any) -> None:
+    def log_static(self, recording: Recorder) -> None:
         team_blueprint.log_static(recording)
 
-    def messages(self, source: OpenedSource) -> AsyncIterator[Any]:
+    def messages(self, source: OpenedSource) -> AsyncIterator[object]:
         if source.robot is None:  # prepare_team_run takes zenoh only
             raise UserError("--team needs --source zenoh (the team talks on zenoh)")
         self.link = TeamLink(source.robot.link.session, self.robot, self.key)
@@ -72,10 +76,13 @@ class TeamMode:
             self.team_tracks.close()
 
 
-async def _team_messages(live: Any, messages: AsyncIterator, link: TeamLink) -> AsyncIterator:
+async def _team_messages(
+    live: ZenohSource, messages: AsyncIterator[object], link: TeamLink
+) -> AsyncIterator[object]:
     """The run's messages, with the team's joined into the same inbox once it exists."""
     first = await anext(messages)  # the live source's inbox is made as its stream begins
     inbox = live.inbox
+    assert inbox is not None  # made as the source's stream began
 
     def on_estimate(robot: str, message: TeamBallMessage | TeamMessageError) -> None:
         if isinstance(message, TeamMessageError):
@@ -99,7 +106,7 @@ class TeamSession:
     mode: TeamMode
 
     @property
-    def spec(self) -> Any:
+    def spec(self) -> object:
         return self.ball.spec
 
     async def execute(self) -> BallSummary:
