@@ -1,11 +1,12 @@
-"""Headless screenshots of each blueprint (ball, follow, both) into docs/images/.
+"""Headless screenshots of each blueprint (ball, follow, both, team) into docs/images/.
 
     .venv/bin/python -m bench.screenshots [--out docs/images] [--only ball,follow]
 
 Each is a short `tracklens run` saved to a temporary .rrd, opened in the native viewer running
 headless on Mesa's lavapipe (software Vulkan, as tests/test_viewer_screenshot.py does), paused
-at one frame; the whole window is saved as PNG. Analytics are disabled first; the viewer listens
-on 127.0.0.1 only.
+at one frame; the whole window is saved as PNG. The team's is robot1's run of three, with
+`tracklens sim-team` on a loopback port. Analytics are disabled first; the viewer listens on
+127.0.0.1 only.
 """
 
 from __future__ import annotations
@@ -17,18 +18,22 @@ import tempfile
 import time
 from pathlib import Path
 
+from tests.net import free_endpoint, tracklens, wait_for_line
 from tests.viewer_tools import headless_viewer
+
+TEAM_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "tuning" / "team.toml"
+TEAM_FRAME = 60
 
 # name -> (the run's arguments, the frame shown)
 SHOTS: dict[str, tuple[list[str], int]] = {
     "ball": (["--pipeline", "ball", "--frames", "60"], 40),
     "follow": (["--pipeline", "follow", "--frames", "120"], 100),
     "both": (["--pipeline", "both", "--frames", "120"], 100),
+    "team": ([], TEAM_FRAME),  # three processes: see record_team
 }
 
 
-def shoot(name: str, run_args: list[str], frame: int, out: Path, work: Path) -> Path:
-    rrd = work / f"{name}.rrd"
+def record(name: str, run_args: list[str], rrd: Path) -> None:
     done = subprocess.run(
         [sys.executable, "-m", "tracklens.app.cli", "run", *run_args, "--save", str(rrd)],
         capture_output=True,
@@ -37,6 +42,39 @@ def shoot(name: str, run_args: list[str], frame: int, out: Path, work: Path) -> 
     )
     if done.returncode != 0:
         raise SystemExit(f"{name}: the run failed: {done.stderr[-800:]}")
+
+
+def record_team(rrd: Path, work: Path) -> None:
+    """robot1's recording of a three-robot team on `tracklens sim-team` (its default scenario,
+    the occlusion of robot3 included), the other two trackers logging nothing."""
+    endpoint = free_endpoint()
+    sim = tracklens(
+        "sim-team", "--robots", "3", "--listen", endpoint, "--wait-trackers", "3", cwd=work
+    )
+    trackers = []
+    try:
+        for robot in ("robot1", "robot2", "robot3"):
+            outputs = ["--save", str(rrd)] if robot == "robot1" else ["--no-rerun"]
+            argv = ["run", "--source", "zenoh", "--zenoh-connect", endpoint, "--robot", robot]
+            argv += ["--team", "--config", str(TEAM_CONFIG), *outputs]
+            trackers.append(tracklens(*argv, cwd=work))
+        wait_for_line(sim, "streaming", 60)
+        if sim.wait(timeout=120) != 0:
+            raise SystemExit(f"team: sim-team failed: {sim.stderr.read()[-800:]}")
+        for tracker in trackers:
+            tracker.send_signal(2)  # SIGINT: each closes its outputs
+            tracker.communicate(timeout=60)
+    finally:
+        for process in (sim, *trackers):
+            process.kill()
+
+
+def shoot(name: str, run_args: list[str], frame: int, out: Path, work: Path) -> Path:
+    rrd = work / f"{name}.rrd"
+    if name == "team":
+        record_team(rrd, work)
+    else:
+        record(name, run_args, rrd)
     png = out / f"{name}.png"
     with headless_viewer(work / f"{name}-viewer.log") as client:
         client.open(str(rrd))
