@@ -49,6 +49,24 @@ def test_hits_false_detections_and_tracked_frames(tmp_path) -> None:
     assert "1/3 labelled frames" in s.summary()
 
 
+def test_a_fragment_near_the_centre_is_a_hit_but_not_the_ball_s_size(tmp_path) -> None:
+    labels = {0: Circle(100, 100, 20), 1: Circle(100, 100, 20), 2: Circle(100, 100, 20)}
+    tracks = tmp_path / "t.csv"
+    with tracks.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", "detected", "u", "v", "radius_px", "state"])
+        w.writerows(
+            [
+                (0, "1", "104", "98", "21.0", "tracking"),  # the ball
+                (1, "1", "106", "92", "3.0", "coasting"),  # its lit cap: a hit, not its size
+                (2, "1", "100", "100", "45.0", "tracking"),  # the hand around it: too large
+            ]
+        )
+    s = score_tracks(labels, tracks)
+    assert (s.hits, s.sized) == (3, 1)
+    assert "1 of them the ball's size" in s.summary()
+
+
 def test_labels_with_a_bad_row_name_the_line(tmp_path) -> None:
     bad = tmp_path / "l.csv"
     bad.write_text("frame,u,v,radius_px,visible\n0,1,2,3,1\nx,1,2,3,1\n")

@@ -5,7 +5,9 @@ The video goes through `tracklens run` itself (``--source video:``, ``--no-rerun
 ``frame,u,v,radius_px,visible`` rows (`ballness_data.read_video_labels`). A labelled frame with
 the ball visible is a hit when the run's detection lies within one labelled radius of its
 centre; a detection on a frame whose label says the ball is not visible is false; a frame with
-the ball is tracked when the run's state there is tracking or coasting.
+the ball is tracked when the run's state there is tracking or coasting. A hit is also counted as
+sized when its radius is within a factor 2 of the label's: a fragment of the ball (its lit cap,
+a strip between seams) lies within one radius of the centre too, but does not range the ball.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ class VideoScore:
     hidden: int  # labelled frames without the ball
     false: int  # ... with a detection
     unlabelled: int  # run frames with no label row
+    sized: int = 0  # hits whose radius is within a factor 2 of the label's
 
     @property
     def hit_rate(self) -> float:
@@ -45,7 +48,8 @@ class VideoScore:
     def summary(self) -> str:
         return (
             f"ball found within one radius on {self.hits}/{self.visible} labelled frames "
-            f"({self.hit_rate:.1%}); a track running on {self.tracked}/{self.visible} "
+            f"({self.hit_rate:.1%}; {self.sized} of them the ball's size, its radius within a"
+            f" factor 2); a track running on {self.tracked}/{self.visible} "
             f"({self.tracked_rate:.1%}); detections on {self.false}/{self.hidden} frames "
             f"without the ball ({self.false_rate:.1%})"
         )
@@ -61,7 +65,7 @@ class VideoScore:
 
 def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoScore:
     """Score a `--tracks-out` CSV against video labels."""
-    visible = hits = tracked = hidden = false = unlabelled = 0
+    visible = hits = tracked = hidden = false = unlabelled = sized = 0
     with tracks_csv.open(newline="") as f:
         for row in csv.DictReader(f):
             frame = int(row["frame"])
@@ -79,7 +83,9 @@ def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoSco
             if detected:
                 d = math.hypot(float(row["u"]) - ball.u, float(row["v"]) - ball.v)
                 hits += int(d <= ball.r)
-    return VideoScore(visible, hits, tracked, hidden, false, unlabelled)
+                radius = row.get("radius_px") or ""
+                sized += int(d <= ball.r and radius != "" and 0.5 <= float(radius) / ball.r <= 2.0)
+    return VideoScore(visible, hits, tracked, hidden, false, unlabelled, sized)
 
 
 def eval_video(

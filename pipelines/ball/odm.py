@@ -73,6 +73,10 @@ class OdmConfig:
     # frame
     # default mode: Gaussian weight on the distance to predicted_px
     distance_sigma_px: float = ranged(48.0, gt=0)
+    # default mode, beyond the paper: with a track's expected radius, a log-normal weight on the
+    # blob's radius against it (the sigma of ln(r / r_expected); 0.7: a factor 2 is one sigma).
+    # Without it a fragment of the ball near the prediction beats the whole ball a little off it.
+    size_sigma: float = ranged(0.7, gt=0)
     # default mode: the blob's connected pixels of its hue and S with V down to this join it (the
     # ball's shaded side; dark_v_min >= v_min: the lit part alone)
     dark_v_min: int = ranged(20, ge=0, le=255)
@@ -132,8 +136,10 @@ def detect_ball(
     *,
     background: tuple[str, ...] = ("green", "white"),
     predicted_px: tuple[float, float] | None = None,
+    predicted_radius_px: float | None = None,
 ) -> OdmResult:
-    """Threshold on `interval`, denoise, and measure the ball (literal: the moment centroid)."""
+    """Threshold on `interval`, denoise, and measure the ball (literal: the moment centroid).
+    `predicted_px` and `predicted_radius_px`: where a track expects the ball, and how large."""
     if config.mode not in ("default", "literal"):
         raise ValueError(f"unknown ODM mode {config.mode!r} (default or literal)")
     h, w = image_bgr.shape[:2]
@@ -145,11 +151,21 @@ def detect_ball(
             x1, y1 = min(w, int(u) + r + 1), min(h, int(v) + r + 1)
             if x0 < x1 and y0 < y1:
                 window = (x0, y0, x1, y1)
-                result = _detect(image_bgr, interval, config, background, predicted_px, window)
+                result = _detect(
+                    image_bgr,
+                    interval,
+                    config,
+                    background,
+                    predicted_px,
+                    predicted_radius_px,
+                    window,
+                )
                 det = result.detection
                 if not config.roi_fallback or (det is not None and not _cut(det, window, w, h)):
                     return result
-    return _detect(image_bgr, interval, config, background, predicted_px, (0, 0, w, h))
+    return _detect(
+        image_bgr, interval, config, background, predicted_px, predicted_radius_px, (0, 0, w, h)
+    )
 
 
 def _cut(det: Detection, window: tuple[int, int, int, int], w: int, h: int) -> bool:
@@ -171,6 +187,7 @@ def _detect(
     config: OdmConfig,
     background: tuple[str, ...],
     predicted_px: tuple[float, float] | None,
+    predicted_radius_px: float | None,
     roi: tuple[int, int, int, int],
 ) -> OdmResult:
     h, w = image_bgr.shape[:2]
@@ -192,7 +209,7 @@ def _detect(
         detection = _all_pixels(mask, config, x0, y0)
     else:
         pred = None if predicted_px is None else (predicted_px[0] - x0, predicted_px[1] - y0)
-        best = _best_blob(mask, config, pred)
+        best = _best_blob(mask, config, pred, predicted_radius_px)
         detection = (
             None
             if best is None
@@ -225,9 +242,13 @@ def _all_pixels(mask: np.ndarray, config: OdmConfig, x0: int, y0: int) -> Detect
 
 
 def _best_blob(
-    mask: np.ndarray, config: OdmConfig, pred: tuple[float, float] | None
+    mask: np.ndarray,
+    config: OdmConfig,
+    pred: tuple[float, float] | None,
+    pred_radius: float | None = None,
 ) -> np.ndarray | None:
-    """The outer contour of the blob that best fits a ball (and the prediction, when given)."""
+    """The outer contour of the blob that best fits a ball (and the prediction, when given:
+    its place, and its size)."""
     contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     if hierarchy is None:
         return None
@@ -241,13 +262,15 @@ def _best_blob(
     for k, c in enumerate(contours):
         if hier[k][3] >= 0:
             continue
-        pix, fill, solidity, (x, y), _ = blob_roundness(c, holes.get(k, ()))
+        pix, fill, solidity, (x, y), radius = blob_roundness(c, holes.get(k, ()))
         if pix < config.min_area_px:
             continue
         fit = (pix * fill * solidity + a0 * q0) / (pix + a0)
         if pred is not None:
             d2 = (x - pred[0]) ** 2 + (y - pred[1]) ** 2
             fit *= math.exp(-0.5 * d2 / config.distance_sigma_px**2)
+        if pred_radius is not None and pred_radius > 0.0 and radius > 0.0:
+            fit *= math.exp(-0.5 * (math.log(radius / pred_radius) / config.size_sigma) ** 2)
         if fit > best_fit:
             best, best_fit = c, fit
     return best

@@ -140,6 +140,7 @@ class BallPipeline:
             self.config.odm,
             background=self.config.background,
             predicted_px=predicted,
+            predicted_radius_px=None if predicted is None else self._predicted_radius_px(),
         )
         odm = self._scored(image, odm)
         det = odm.detection
@@ -338,6 +339,20 @@ class BallPipeline:
         """Whether a blob's enclosing circle crosses the image border (part of it is unseen)."""
         w, h = self.camera.width, self.camera.height
         return u - radius < 0.5 or v - radius < 0.5 or u + radius > w - 1.5 or v + radius > h - 1.5
+
+    def _predicted_radius_px(self) -> float | None:
+        """The apparent radius of the ball where the track predicts it: f tan(asin(R / d)),
+        d the camera's distance to the predicted centre (beyond the paper: ODM weighs blobs by
+        it, pipelines.ball.odm)."""
+        p = self.tracker.predicted_position()
+        if p is None:
+            return None
+        centre = np.array([p[0], p[1], self._height])
+        d = float(np.linalg.norm(centre - self.camera.position))
+        radius = self.config.ball_radius_m
+        if d <= radius:
+            return None
+        return self.camera.focal_px * radius / math.sqrt(d * d - radius * radius)
 
     def _predicted_pixel(self) -> tuple[float, float] | None:
         p = self.tracker.predicted_position()
