@@ -465,6 +465,7 @@ def run_command(options: RunOptions) -> int:
         options = dataclasses.replace(
             options, outputs=dataclasses.replace(out, stdout=True, save=None)
         )
+        check_run_outputs(options)
         with contextlib.redirect_stdout(sys.stderr):  # rerun owns file descriptor 1
             return _run(options, warnings)
     check_run_outputs(options)

@@ -62,3 +62,14 @@ def test_each_tabs_events_view_shows_its_pipeline_and_the_run_not_the_other() ->
 def test_an_unknown_scenario_for_both_is_a_clear_error(tmp_path: Path) -> None:
     run = run_tracklens("run", "--pipeline", "both", "--scenario", "nope", cwd=tmp_path, timeout=60)
     assert run.returncode == 2 and "unknown scenario 'nope'" in run.stderr
+
+
+@pytest.mark.slow
+def test_a_camera_config_with_both_is_the_ball_s_camera(tmp_path: Path) -> None:
+    config = Path(__file__).resolve().parents[1] / "configs" / "ball2.toml"
+    run = run_tracklens(
+        "run", "--pipeline", "both", "--frames", "5", "--no-rerun",
+        "--camera-config", str(config), cwd=tmp_path, timeout=120,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert "5 frames from sim:exp1" in run.stdout and "5 frames from sim:known_colour" in run.stdout

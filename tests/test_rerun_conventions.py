@@ -89,3 +89,15 @@ def test_the_run_prints_each_warning_on_one_line(tmp_path: Path) -> None:
     assert lines == [
         "tracklens: warning: --bind 0.0.0.0 is for --serve or --spawn; ignored without them"
     ]
+
+
+@pytest.mark.slow
+def test_with_stdout_a_csv_that_cannot_be_written_is_an_error_before_the_run(
+    tmp_path: Path,
+) -> None:
+    missing = tmp_path / "no-such-folder" / "t.csv"
+    argv = ["run", "--frames", "2", "--stdout", "--tracks-out", str(missing)]
+    done = run_tracklens(*argv, cwd=tmp_path, text=False)
+    assert done.returncode == 2
+    assert b"--tracks-out" in done.stderr and b"does not exist" in done.stderr
+    assert done.stdout == b""  # nothing started: no recording was written

@@ -36,8 +36,6 @@ from tracklens.drivers.team_link import TruthPublisher
 from tracklens.drivers.team_message import SimBallTruth
 from tracklens.drivers.zenoh_link import ZenohLink
 
-DEFAULT_TEAM_FPS = 10.0
-
 SimMessage = CameraFrame | Odometry | BallTruth  # what BallSimulator.stream yields
 
 

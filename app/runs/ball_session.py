@@ -21,7 +21,7 @@ from tracklens.app.options import RunOptions
 from tracklens.app.outputs.recording import RunRecording, open_run_sink
 from tracklens.app.outputs.tracks_csv import TracksWriter
 from tracklens.app.runs.ball import BallRun, BallSummary
-from tracklens.app.runs.session import RunSession, disk_reporter, run_outputs
+from tracklens.app.runs.session import RunSession, close_opened, disk_reporter, run_outputs
 from tracklens.app.sources.checks import checked
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.app.sources.registry import (
@@ -80,35 +80,44 @@ def prepare_ball_run(
         limits = image_limits({"ball": (world.camera.width, world.camera.height)})
         request = SourceRequest(spec, options, health, limits, "ball", simulator=sim)
         source = open_source(request)
-        world = _robot_world(options, world, source, entry.describes_camera, health)
-        limits.update(image_limits({"ball": (world.camera.width, world.camera.height)}))
     except (ConfigError, VideoOpenError, ValueError) as e:
         raise UserError(str(e)) from None
-    pipeline = BallPipeline(config, world.camera, search_elsewhere=is_live(options, spec))
-    own = None
-    if shared is None:
-        blueprint = ball_blueprint.blueprint() if team is None else team.blueprint()
-        properties = {"ball_hue": str(options.sim.ball_hue) if sim else ""}
-        own = open_run_sink(options, spec, blueprint, properties, live=is_live(options, spec))
-    rec = shared or own
-    if rec is not None:
-        ball_blueprint.log_static(rec.recording, world.camera, rec.frames, config.ball_radius_m)
-        if team is not None:
-            team.log_static(rec.recording)
-    sink = None if rec is None else rec.sink
-    tracks_out = options.outputs.tracks_out
-    tracks = (
-        None if tracks_out is None else TracksWriter(tracks_out, disk_reporter(health, tracks_out))
-    )
-    messages = source.messages if team is None else team.messages(source)  # the team link first
-    make_run = BallRun if team is None else team.make_run
-    commands = source.commands if steers else None
-    ball_run = make_run(
-        pipeline, str(spec), sink, tracks, options.frames, commands=commands, health=health
-    )
-    checks = input_checks(spec, options, health)
-    outputs = run_outputs(options, checks, own, tracks, source.live)
-    return RunSession(spec, checked(messages, checks), ball_run, outputs)
+    own: RunRecording | None = None
+    try:  # the source is open: whatever fails now closes it (and the recording) again
+        try:
+            world = _robot_world(options, world, source, entry.describes_camera, health)
+        except (ConfigError, ValueError) as e:
+            raise UserError(str(e)) from None
+        limits.update(image_limits({"ball": (world.camera.width, world.camera.height)}))
+        pipeline = BallPipeline(config, world.camera, search_elsewhere=is_live(options, spec))
+        if shared is None:
+            blueprint = ball_blueprint.blueprint() if team is None else team.blueprint()
+            properties = {"ball_hue": str(options.sim.ball_hue) if sim else ""}
+            own = open_run_sink(options, spec, blueprint, properties, live=is_live(options, spec))
+        rec = shared or own
+        if rec is not None:
+            ball_blueprint.log_static(rec.recording, world.camera, rec.frames, config.ball_radius_m)
+            if team is not None:
+                team.log_static(rec.recording)
+        sink = None if rec is None else rec.sink
+        tracks_out = options.outputs.tracks_out
+        tracks = (
+            None
+            if tracks_out is None
+            else TracksWriter(tracks_out, disk_reporter(health, tracks_out))
+        )
+        messages = source.messages if team is None else team.messages(source)  # the team link first
+        make_run = BallRun if team is None else team.make_run
+        commands = source.commands if steers else None
+        ball_run = make_run(
+            pipeline, str(spec), sink, tracks, options.frames, commands=commands, health=health
+        )
+        checks = input_checks(spec, options, health)
+        outputs = run_outputs(options, checks, own, tracks, source.live)
+        return RunSession(spec, checked(messages, checks), ball_run, outputs)
+    except BaseException:
+        close_opened(source, own)
+        raise
 
 
 def _simulator(options: RunOptions, spec: SourceSpec) -> BallSimulator | None:

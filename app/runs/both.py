@@ -110,7 +110,7 @@ def tracks_path(path: Path | None, pipeline: str) -> Path | None:
 
 def _one(options: RunOptions, pipeline: str, scenario: str | None) -> RunOptions:
     """The options of one pipeline's own run: its own scenario, its Rerun outputs off (the
-    shared ones are here), its CSV named after it."""
+    shared ones are here), its CSV named after it; --camera-config is the ball's camera."""
     outputs = dataclasses.replace(
         options.outputs,
         rerun=False,
@@ -120,7 +120,10 @@ def _one(options: RunOptions, pipeline: str, scenario: str | None) -> RunOptions
         tracks_out=tracks_path(options.outputs.tracks_out, pipeline),
     )
     sim = dataclasses.replace(options.sim, scenario=scenario)
-    return dataclasses.replace(options, pipeline=pipeline, sim=sim, outputs=outputs)
+    camera_config = options.camera_config if pipeline == BALL else None
+    return dataclasses.replace(
+        options, pipeline=pipeline, sim=sim, outputs=outputs, camera_config=camera_config
+    )
 
 
 def _scenarios(options: RunOptions) -> tuple[str | None, str | None]:
@@ -179,9 +182,18 @@ def prepare_both_run(options: RunOptions) -> BothSession:
     live = is_live(options, ball_spec) or is_live(options, follow_spec)
     properties = {"follow_source": str(follow_spec)}
     shared = open_run_sink(options, ball_spec, blueprint, properties, live=live)
-    # the follower steers; the ball pipeline only watches (two pipelines must not both steer)
-    ball = prepare_ball_run(ball_options, shared=shared, steers=False)
-    follow = prepare_follow_run(follow_options, shared=shared)
+    try:  # the shared recording is open: a run that cannot be prepared closes it again
+        # the follower steers; the ball pipeline only watches (two pipelines must not both steer)
+        ball = prepare_ball_run(ball_options, shared=shared, steers=False)
+        try:
+            follow = prepare_follow_run(follow_options, shared=shared)
+        except BaseException:
+            ball.outputs.close()
+            raise
+    except BaseException:
+        if shared is not None:
+            shared.sink.close()
+        raise
     runs = BothRuns(ball.run, follow.run)
     save = None if shared is None else options.outputs.save
     return BothSession(ball, follow, runs, None if shared is None else shared.sink, save)

@@ -7,7 +7,8 @@ one `on_frames` step; its pan/tilt commands and velocity go out at once through 
 
 Safety (DESIGN.md, Runtime): the pipeline decides when the robot may move and why it stops
 (pipelines.follow.drive: waiting for a target, lost, a stale laser scan or camera frames), as
-typed decisions in its result; here they are published and logged, and
+typed decisions in its result (`stop`, `decisions`, with their text in `events`); here the stop
+is published and the events logged, and
 - a step whose result is a stop publishes a zero VelocityCommand with its reason, whatever
   command came with it; a stale input's stop is counted in the health once, and its recovery
   told when the robot moves again;

@@ -12,7 +12,7 @@ from tracklens.app.options import RunOptions
 from tracklens.app.outputs.follow_csv import FollowTracksWriter
 from tracklens.app.outputs.recording import RunRecording, open_run_sink
 from tracklens.app.runs.follow import FollowRun, FollowSummary
-from tracklens.app.runs.session import RunSession, disk_reporter, run_outputs
+from tracklens.app.runs.session import RunSession, close_opened, disk_reporter, run_outputs
 from tracklens.app.sources.checks import checked
 from tracklens.app.sources.conversions import follow_cameras_from_sim, follow_layouts_from_sim
 from tracklens.app.sources.registry import (
@@ -91,46 +91,50 @@ def prepare_follow_run(options: RunOptions, *, shared: RunRecording | None = Non
     limits = image_limits({c.camera_id: (c.width, c.height) for c in sim.cameras})
     request = SourceRequest(spec, options, health, limits, "follow", sim, closed_loop=True)
     source = open_source(request)
-    pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
-    layouts = follow_layouts_from_sim(sim.cameras)
-    laser = config.laser
-    sectors = SectorLayout(
-        laser.front_deg, laser.left_deg, laser.right_deg, laser.safety_m, height_m=sim.laser.z_m
-    )
-    own = None
-    if shared is None:
-        properties = {
-            "known_colour": str(info.known_colour),
-            "target_hue_deg": f"{info.target.hue_deg:.0f}",
-            "target_intensity": f"{info.target.intensity:.0f}",
-        }
-        blueprint = follow_blueprint.blueprint()
-        own = open_run_sink(options, spec, blueprint, properties, live=is_live(options, spec))
-    rec = shared or own
-    if rec is not None:
-        follow_blueprint.log_static(rec.recording, sectors, rec.frames, layouts)
-    sink = None if rec is None else rec.sink
-    tracks_out = options.outputs.tracks_out
-    tracks = None
-    if tracks_out is not None:
-        tracks = FollowTracksWriter(tracks_out, disk_reporter(health, tracks_out))
-    follow_run = FollowRun(
-        pipeline,
-        source.commands if source.commands is not None else _NoCommands(),
-        truth_type=FollowTruth,
-        sink=sink,
-        tracks=tracks,
-        max_frames=options.frames,
-        layouts=layouts,
-        sectors=sectors,
-        laser_x_m=sim.laser.x_m,
-        stale_ns=int(config.camera_timeout_s * 1e9),
-        health=health,
-    )
-    sizes = {c.camera_id: (c.width, c.height) for c in layouts}
-    checks = input_checks(spec, options, health, frame_sizes=sizes)
-    outputs = run_outputs(options, checks, own, tracks, source.live)
-    return RunSession(spec, checked(source.messages, checks), follow_run, outputs)
+    own: RunRecording | None = None
+    try:  # the source is open: whatever fails now closes it (and the recording) again
+        pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
+        layouts = follow_layouts_from_sim(sim.cameras)
+        laser = config.laser
+        sectors = SectorLayout(
+            laser.front_deg, laser.left_deg, laser.right_deg, laser.safety_m, height_m=sim.laser.z_m
+        )
+        if shared is None:
+            properties = {
+                "known_colour": str(info.known_colour),
+                "target_hue_deg": f"{info.target.hue_deg:.0f}",
+                "target_intensity": f"{info.target.intensity:.0f}",
+            }
+            blueprint = follow_blueprint.blueprint()
+            own = open_run_sink(options, spec, blueprint, properties, live=is_live(options, spec))
+        rec = shared or own
+        if rec is not None:
+            follow_blueprint.log_static(rec.recording, sectors, rec.frames, layouts)
+        sink = None if rec is None else rec.sink
+        tracks_out = options.outputs.tracks_out
+        tracks = None
+        if tracks_out is not None:
+            tracks = FollowTracksWriter(tracks_out, disk_reporter(health, tracks_out))
+        follow_run = FollowRun(
+            pipeline,
+            source.commands if source.commands is not None else _NoCommands(),
+            truth_type=FollowTruth,
+            sink=sink,
+            tracks=tracks,
+            max_frames=options.frames,
+            layouts=layouts,
+            sectors=sectors,
+            laser_x_m=sim.laser.x_m,
+            stale_ns=int(config.camera_timeout_s * 1e9),
+            health=health,
+        )
+        sizes = {c.camera_id: (c.width, c.height) for c in layouts}
+        checks = input_checks(spec, options, health, frame_sizes=sizes)
+        outputs = run_outputs(options, checks, own, tracks, source.live)
+        return RunSession(spec, checked(source.messages, checks), follow_run, outputs)
+    except BaseException:
+        close_opened(source, own)
+        raise
 
 
 class _NoCommands:

@@ -23,7 +23,7 @@ from tracklens.app.outputs.rerun_sink import RerunSink
 from tracklens.app.outputs.viewing import report_drops
 from tracklens.app.runs.loop import Run, SourceError, run
 from tracklens.app.sources.checks import InputChecks
-from tracklens.app.sources.request import LiveSource
+from tracklens.app.sources.request import LiveSource, OpenedSource
 
 SINK_DRAIN_S = 10.0  # how long the end of a run waits for the logging thread to catch up
 
@@ -142,6 +142,14 @@ def run_outputs(
     sink = None if own is None else own.sink
     save = None if own is None else options.outputs.save
     return RunOutputs(checks, sink, tracks, save, live)
+
+
+def close_opened(source: OpenedSource, own: RunRecording | None) -> None:
+    """What a run had opened when its wiring failed: its source and its own recording."""
+    if source.live is not None:
+        source.live.close()
+    if own is not None:
+        own.sink.close()
 
 
 def count_sink_losses(health: Health, sink: RerunSink) -> None:

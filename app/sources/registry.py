@@ -1,8 +1,8 @@
 """The source kinds `--source` names, each opened by its own module: the one table to extend.
 
-A new kind is a member of `SourceKind` with its parse rule (app.sources.spec), a module with
-its `open_*` function, and a line in `SOURCES` below saying what it is: live or not, which
-pipelines it can feed, whether its topics describe the camera.
+A new kind is a member of `SourceKind` with its usage line (app.sources.spec), a module with
+its `parse_*` and `open_*` functions, and a line in `SOURCES` below saying what it is: live or
+not, which pipelines it can feed, whether its topics describe the camera.
 """
 
 from __future__ import annotations

@@ -125,7 +125,8 @@ class Driver:
         )
 
     def _stale(self, i: DriveInputs) -> Stop | None:
-        """A stale input's stop: no laser scan (or an old one), no camera frame for too long."""
+        """A stale input's stop: no laser scan (or an old one), no camera frame for too long.
+        A robot without a laser (`require_laser = false`) is not stopped for its scans."""
         lim = self.limits
         if lim.require_laser:
             if i.laser_age_s is None:
