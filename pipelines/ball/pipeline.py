@@ -142,7 +142,7 @@ class BallPipeline:
             predicted_px=predicted,
             predicted_radius_px=None if predicted is None else self._predicted_radius_px(),
         )
-        odm = self._scored(image, odm)
+        odm = self._vouched(self._scored(image, odm), searched)
         det = odm.detection
         self._last_detection_area = None if det is None else det.area_px
         position = None if det is None else self._locate(det)
@@ -243,6 +243,21 @@ class BallPipeline:
             return odm
         p, _, _ = blob_confidence(self.scorer, image, det.contour)
         return replace(odm, detection=replace(det, confidence=p))
+
+    def _vouched(self, odm: OdmResult, searched: SearchedColour | None) -> OdmResult:
+        """The detection's P(ball) raised to the search's where the search chose this very blob
+        on this very frame (beyond the paper: the sweep's hue windows can frame the ball better
+        than the one interval ODM thresholds on, and its confidence is for the same pixels)."""
+        det = odm.detection
+        if det is None or det.confidence is None or searched is None:
+            return odm
+        chosen = searched.acd.chosen
+        if searched.frame != self._frame or chosen is None or chosen.confidence is None:
+            return odm
+        if math.hypot(det.u - chosen.centre[0], det.v - chosen.centre[1]) > chosen.radius:
+            return odm
+        confidence = max(det.confidence, chosen.confidence)
+        return replace(odm, detection=replace(det, confidence=confidence))
 
     def _start_threshold(self) -> float:
         """The confidence a start needs: the scorer's calibrated threshold, where there is one."""
