@@ -115,3 +115,30 @@ def test_the_health_summary_counts_refusals_by_reason() -> None:
         "7 x track start refused: size against the geometry (in 2 streaks)",
     ]
     assert sum("track start refused" in e for e in run.summary.events) == 3
+
+
+def test_a_detection_on_the_blob_its_search_chose_takes_the_search_s_confidence(
+    monkeypatch,
+) -> None:
+    """ODM's one hue interval may score the ball under the threshold where the search's window
+    scored it over: on the frame of the search, a detection on the chosen blob may start."""
+    detect = pipeline_module.detect_ball
+
+    def low(*args, **kwargs):
+        result = detect(*args, **kwargs)
+        return replace(result, detection=replace(result.detection, confidence=0.2))
+
+    monkeypatch.setattr(pipeline_module, "detect_ball", low)
+    (image,) = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 1)
+    for vouch, starts in ((0.9, True), (0.3, False)):
+        pipeline = BallPipeline(WALL_CONFIG, PITCHED, search_elsewhere=True)
+        acd = pipeline.colour_search(image)
+        assert acd.chosen is not None
+        acd = replace(acd, chosen=replace(acd.chosen, confidence=vouch))
+        result = pipeline.on_frame(0, image, pipeline_module.SearchedColour(0, acd))
+        assert (result.state is TrackState.TRACKING) is starts
+        if starts:
+            assert result.odm is not None and result.odm.detection is not None
+            assert result.odm.detection.confidence == 0.9
+        else:  # under the threshold either way: refused with the better of the two
+            assert result.refusal is not None and result.refusal.confidence == 0.3
