@@ -133,14 +133,14 @@ class BallPipeline:
         if self.hue is None:
             return self._result(stamp_ns, acd, None, None, None, events, None)
 
-        predicted = self._predicted_pixel()
+        predicted_px, predicted_radius_px = self._predicted_image()
         odm = detect_ball(
             image,
             self.hue,
             self.config.odm,
             background=self.config.background,
-            predicted_px=predicted,
-            predicted_radius_px=None if predicted is None else self._predicted_radius_px(),
+            predicted_px=predicted_px,
+            predicted_radius_px=predicted_radius_px,
         )
         odm = self._vouched(self._scored(image, odm), searched)
         det = odm.detection
@@ -280,7 +280,7 @@ class BallPipeline:
             return False
         if not self.tracker.active:
             return True
-        predicted = self._predicted_pixel()
+        predicted, _ = self._predicted_image()
         if predicted is None:
             return False
         if float(np.hypot(*np.subtract(chosen.centre, predicted))) > 2.0 * chosen.radius + 5.0:
@@ -355,26 +355,22 @@ class BallPipeline:
         w, h = self.camera.width, self.camera.height
         return u - radius < 0.5 or v - radius < 0.5 or u + radius > w - 1.5 or v + radius > h - 1.5
 
-    def _predicted_radius_px(self) -> float | None:
-        """The apparent radius of the ball where the track predicts it: f tan(asin(R / d)),
-        d the camera's distance to the predicted centre (beyond the paper: ODM weighs blobs by
-        it, pipelines.ball.odm)."""
+    def _predicted_image(self) -> tuple[tuple[float, float] | None, float | None]:
+        """Where the track predicts the ball in the image, and how large: its pixel, and its
+        apparent radius f tan(asin(R / d)), d the camera's distance to the predicted centre
+        (beyond the paper: ODM weighs blobs by both, pipelines.ball.odm). (None, None) without
+        a track or with the ball behind the camera."""
         p = self.tracker.predicted_position()
         if p is None:
-            return None
+            return None, None
         centre = np.array([p[0], p[1], self._height])
+        uv = self.camera.project(centre)
+        if uv is None:
+            return None, None
         d = float(np.linalg.norm(centre - self.camera.position))
         radius = self.config.ball_radius_m
-        if d <= radius:
-            return None
-        return self.camera.focal_px * radius / math.sqrt(d * d - radius * radius)
-
-    def _predicted_pixel(self) -> tuple[float, float] | None:
-        p = self.tracker.predicted_position()
-        if p is None:
-            return None
-        uv = self.camera.project(np.array([p[0], p[1], self._height]))
-        return None if uv is None else (float(uv[0]), float(uv[1]))
+        size = None if d <= radius else self.camera.focal_px * radius / math.sqrt(d * d - radius**2)
+        return (float(uv[0]), float(uv[1])), size
 
     def _locate(self, det: Detection) -> BallPosition | None:
         """The ball centre from the ground plane and the apparent radius (pipelines.ball.ranging),
