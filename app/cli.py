@@ -465,10 +465,10 @@ def run_command(options: RunOptions) -> int:
         options = dataclasses.replace(
             options, outputs=dataclasses.replace(out, stdout=True, save=None)
         )
-        check_run_outputs(options)
+    check_run_outputs(options)
+    if options.outputs.stdout:
         with contextlib.redirect_stdout(sys.stderr):  # rerun owns file descriptor 1
             return _run(options, warnings)
-    check_run_outputs(options)
     return _run(options, warnings)
 
 

@@ -89,11 +89,12 @@ def prepare_ball_run(
         except (ConfigError, ValueError) as e:
             raise UserError(str(e)) from None
         limits.update(image_limits({"ball": (world.camera.width, world.camera.height)}))
-        pipeline = BallPipeline(config, world.camera, search_elsewhere=is_live(options, spec))
+        live = is_live(options, spec)  # newest frame wins: the search runs off the loop too
+        pipeline = BallPipeline(config, world.camera, search_elsewhere=live)
         if shared is None:
             blueprint = ball_blueprint.blueprint() if team is None else team.blueprint()
             properties = {"ball_hue": str(options.sim.ball_hue) if sim else ""}
-            own = open_run_sink(options, spec, blueprint, properties, live=is_live(options, spec))
+            own = open_run_sink(options, spec, blueprint, properties, live=live)
         rec = shared or own
         if rec is not None:
             ball_blueprint.log_static(rec.recording, world.camera, rec.frames, config.ball_radius_m)

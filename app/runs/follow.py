@@ -53,7 +53,7 @@ from tracklens.drivers.messages import (
 )
 from tracklens.pipelines.follow.laser import LaserReading
 from tracklens.pipelines.follow.pipeline import PanTiltReading
-from tracklens.pipelines.follow.result import FollowStepResult, Stop, StopKind
+from tracklens.pipelines.follow.result import FollowStepResult, StopKind
 
 # the health's name for each stale input the pipeline stops for
 STALE_STREAMS = {StopKind.STALE_LASER: "LaserScan", StopKind.STALE_CAMERAS: "camera frames"}
@@ -283,7 +283,8 @@ class FollowRun:
                 self.summary.stops += 1
                 self._stop_reason = stop_reason
             if result.stop is not None and result.stop.stale_input:
-                self._stale_stop(result.stop)
+                overdue_ns = int(result.stop.overdue_s * 1e9)
+                self._stale_stop(STALE_STREAMS[result.stop.kind], overdue_ns)
         self._moving = moving
         self._count(result, moving)
         self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
@@ -294,12 +295,12 @@ class FollowRun:
         )
         self._out = _Out(result, images, laser, stop_reason, events)
 
-    def _stale_stop(self, stop: Stop) -> None:
-        """A stale input's stop, counted in the health once until the robot moves again."""
-        stream = STALE_STREAMS[stop.kind]
+    def _stale_stop(self, stream: str, overdue_ns: int) -> None:
+        """A stop for `stream` going stale, counted in the health once until the robot moves
+        again (its recovery is told then)."""
         if self._stale == stream:
             return
-        self.health.stale_stop(stream, int(stop.overdue_s * 1e9))
+        self.health.stale_stop(stream, overdue_ns)
         self.summary.stale_stops += 1
         self._stale = stream
 
@@ -317,9 +318,7 @@ class FollowRun:
             self._moving = False
             self._stop_reason = reason
             self.summary.stops += 1
-            self.summary.stale_stops += 1
-            self.health.stale_stop("camera frames", age - self.stale_ns)
-            self._stale = "camera frames"
+            self._stale_stop("camera frames", age - self.stale_ns)
             self._app_event(f"stop: {reason}")  # logged with the next step, or at the end
 
     def _publish(self, command: VelocityCommand) -> None:
