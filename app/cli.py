@@ -21,6 +21,7 @@ from tracklens.app.errors import UserError
 from tracklens.app.options import (
     DEFAULT_RRD,
     DEFAULT_VIEWER_URL,
+    LIVE_PART_S,
     STDOUT,
     OutputOptions,
     RecordOptions,
@@ -74,6 +75,14 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         default=DEFAULT_RRD,
         help=f"write a .rrd (default {DEFAULT_RRD}); `-` is standard output, as --stdout",
+    )
+    run.add_argument(
+        "--part-s",
+        type=float,
+        metavar="SECONDS",
+        default=LIVE_PART_S,
+        help="a live run's .rrd goes on in a new part file every SECONDS (default"
+        f" {LIVE_PART_S:g}), so that its memory stays flat; 0: one file",
     )
     run.add_argument(
         "--stdout",
@@ -366,6 +375,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
         sim=SimOptions(args.scenario, args.seed, args.ball_hue, args.ball_saturation, args.light),
         outputs=OutputOptions(
             save=args.save,
+            part_s=args.part_s,
             stdout=args.stdout,
             connect=tuple(args.connect or ()),
             serve=args.serve,

@@ -14,6 +14,7 @@ from tracklens.app.errors import UserError
 DEFAULT_RRD = Path("tracklens.rrd")
 DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"  # where `rerun` listens by default
 STDOUT = Path("-")  # `--save -`
+LIVE_PART_S = 60.0  # a live run's file part (app/outputs/file_parts.py): about 18 MB of index
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,8 @@ class OutputOptions:
 
     save: Path | None = DEFAULT_RRD  # the .rrd file (None: none)
     stdout: bool = False  # the recording on standard output
+    part_s: float = LIVE_PART_S  # a live run's file is closed and goes on in a new part this
+    # often (0: one file; app/outputs/file_parts.py)
     connect: tuple[str, ...] = ()  # viewer URLs to stream to
     serve: bool = False  # a web viewer child process
     spawn: bool = False  # a native viewer child process
@@ -140,6 +143,8 @@ def check_options(options: RunOptions) -> list[str]:
         raise UserError("--stdout and --no-rerun: --stdout writes the recording; drop one")
     if out.stdout and out.save not in (DEFAULT_RRD, STDOUT):
         raise UserError(f"--stdout and --save {out.save}: one recording output; pick one")
+    if not out.part_s >= 0:  # NaN too
+        raise UserError(f"--part-s {out.part_s:g}: a part's length in seconds, 0 for one file")
     warnings = []
     sim_ball = kind == "sim" and options.pipeline in ("ball", "both")
     for name in ("ball_hue", "ball_saturation", "light"):

@@ -1,15 +1,17 @@
 """RSS of a live-style ball run logging to Rerun, over 10,000 frames (it prints figures; not a
 test).
 
-    python -m bench.live_rss [--frames 10000] [--every 1000] [--fps 30] [--no-rerun]
+    python -m bench.live_rss [--frames 10000] [--every 1000] [--fps 30] [--part-s 60]
+        [--no-rerun]
 
 The simulator (exp1, lap after lap, stamps running on) feeds a LiveInbox from its own thread, as
 a robot's zenoh callbacks do, one frame at a time as the loop takes them (so no frame is dropped
 at the source), at most `--fps` frames a second: a live camera's pace (30: 10,000 frames take
 5.6 minutes); `--fps 0` runs as fast as the machine. The loop runs the input checks and the
-ball run; its Rerun sink is a live one (newest-wins) writing a .rrd to a temporary folder (the
-file is deleted at the end). Prints the process's RSS every `--every` frames and its growth from
-frame 1,000 to the last (the target: flat within 10 %).
+ball run; its Rerun sink is a live one (newest-wins) writing a .rrd to a temporary folder, in
+parts of `--part-s` seconds as a live run's (0: one file; the files are deleted at the end).
+Prints the process's RSS every `--every` frames and its growth from frame 1,000 to the last (the
+target: flat within 10 %).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import time
 from pathlib import Path
 
 from tracklens.app.health import Health
+from tracklens.app.options import LIVE_PART_S
 from tracklens.app.outputs.rerun_sink import RerunSink, open_recording
 from tracklens.app.runs.ball import BallRun
 from tracklens.app.sources.checks import InputChecks, checked
@@ -67,7 +70,7 @@ class Robot(threading.Thread):
 
 
 async def measure(
-    frames: int, every: int, seed: int, fps: float, folder: Path, rerun: bool
+    frames: int, every: int, seed: int, fps: float, folder: Path, rerun: bool, part_s: float
 ) -> list:
     sim = BallSimulator("exp1", seed=seed)
     pipeline = BallPipeline(  # as a live run builds it: the colour search off the loop
@@ -84,6 +87,7 @@ async def measure(
             blueprint=ball_blueprint.blueprint(),
             properties={},
             recording_name="live rss",
+            part_s=part_s or None,
         )
         log_frames = FrameLogger()
         ball_blueprint.log_static(rec, pipeline.camera, log_frames, sim.ball_radius_m)
@@ -111,6 +115,7 @@ async def measure(
             dropped = sink.dropped
             sink.close()
             print(f"live_rss: sink: {sink.logged} items logged, {dropped} dropped (newest-wins)")
+            print(f"live_rss: {len(sink.recording.files)} file parts")
     return samples
 
 
@@ -120,11 +125,22 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=1_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--fps", type=float, default=30.0, help="the camera's rate (0: unpaced)")
+    parser.add_argument(
+        "--part-s", type=float, default=LIVE_PART_S, help="file part length, s (0: one file)"
+    )
     parser.add_argument("--no-rerun", action="store_true", help="log nothing (the baseline)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="tracklens-rss-") as tmp:
         samples = asyncio.run(
-            measure(args.frames, args.every, args.seed, args.fps, Path(tmp), not args.no_rerun)
+            measure(
+                args.frames,
+                args.every,
+                args.seed,
+                args.fps,
+                Path(tmp),
+                not args.no_rerun,
+                args.part_s,
+            )
         )
     first = next((s for s in samples if s[0] >= 1_000), None)
     if first is None or samples[-1][0] == first[0]:

@@ -7,7 +7,8 @@ import threading
 import time
 
 import rerun as rr
-from tracklens.app.outputs.viewer_link import Introduction, ViewerLink
+from tracklens.app.outputs.calls import Introduction, StaticCalls
+from tracklens.app.outputs.viewer_link import ViewerLink
 
 URL = "rerun+http://127.0.0.1:9/proxy"  # never connected: the link below stubs rerun's calls
 INTRO = Introduction("tracklens-test", "rec", None, "test", {}, "tracklens")
@@ -18,7 +19,7 @@ class StuckLink(ViewerLink):
 
     def __init__(self, **kwargs) -> None:
         self.release = threading.Event()
-        super().__init__(URL, INTRO, **kwargs)
+        super().__init__(URL, INTRO, StaticCalls(), **kwargs)
 
     def _connect(self, rec: rr.RecordingStream) -> bool:
         self.release.wait(10.0)

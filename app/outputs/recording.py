@@ -39,8 +39,10 @@ def open_run_sink(
     live: bool,
 ) -> RunRecording | None:
     """The run's recording and its sink (None with --no-rerun): a live run's sink drops its
-    oldest items when it falls behind, any other waits for it (nothing is lost)."""
-    recording = open_run_recording(options, spec, blueprint, properties)
+    oldest items when it falls behind, any other waits for it (nothing is lost); a live run's
+    file goes on in a new part every ``--part-s`` seconds."""
+    part_s = options.outputs.part_s if live and options.outputs.part_s > 0 else None
+    recording = open_run_recording(options, spec, blueprint, properties, part_s)
     if recording is None:
         return None
     frames = FrameLogger(options.outputs.video)
@@ -48,9 +50,14 @@ def open_run_sink(
 
 
 def open_run_recording(
-    options: RunOptions, spec: SourceSpec, blueprint: rrb.Blueprint, properties: dict[str, str]
+    options: RunOptions,
+    spec: SourceSpec,
+    blueprint: rrb.Blueprint,
+    properties: dict[str, str],
+    part_s: float | None,
 ) -> Recording | None:
-    """The run's recording (None with --no-rerun), `properties` added to every run's own."""
+    """The run's recording (None with --no-rerun), `properties` added to every run's own; its
+    file in parts of `part_s` seconds (None: one file)."""
     out = options.outputs
     if not out.rerun:
         return None
@@ -76,6 +83,7 @@ def open_run_recording(
                 **properties,
             },
             recording_name=f"tracklens {options.pipeline} on {spec}",
+            part_s=part_s,
         )
     except ValueError as e:  # a --connect URL rerun does not take
         raise UserError(str(e)) from None

@@ -24,7 +24,9 @@ from typing import Generic, Protocol, TypeVar
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from tracklens.app.outputs.viewer_link import Introduction, Recording, ViewerLink, check_url
+from tracklens.app.outputs.calls import Introduction, StaticCalls
+from tracklens.app.outputs.file_parts import FileParts
+from tracklens.app.outputs.viewer_link import Recording, ViewerLink, check_url
 from tracklens.blueprints.archetypes import RUN_EVENTS
 from tracklens.blueprints.items import FrameItem
 
@@ -84,13 +86,15 @@ def open_recording(
     properties: dict[str, str],
     recording_name: str,
     stdout: bool = False,
+    part_s: float | None = None,
 ) -> Recording:
     """A new recording that writes a `.rrd` file (or standard output) and/or streams to gRPC
     viewers or servers.
 
     `stdout`: the recording goes to file descriptor 1 (for `| rerun -`), instead of `save`.
     `save`: a file sink (overwritten; its footer is written when the sink is closed, see
-    `RerunSink.close` / `close_recording`). `connect`: one or more `rerun+http://HOST:PORT/proxy`
+    `RerunSink.close` / `close_recording`), in parts of `part_s` seconds (`file_parts`; None:
+    one file). `connect`: one or more `rerun+http://HOST:PORT/proxy`
     URLs, each a `ViewerLink` with its own thread and bounded queue (a viewer that is not there,
     stalls or comes back never slows the file or the caller); ValueError for a URL rerun does not
     take. With no output at all the recording is disabled (every log call is a cheap no-op).
@@ -111,18 +115,21 @@ def open_recording(
         batcher_config=file_batching() if save is not None and not stdout else None,
     )
     values = {k: str(v) for k, v in properties.items()}
-    if stdout:
-        rec.stdout(default_blueprint=blueprint)
-    elif save is not None:
-        rec.set_sinks(rr.FileSink(Path(save)), default_blueprint=blueprint)
-    if stdout or save is not None:
-        rec.send_recording_name(recording_name)
-        if values:
-            rec.send_property(PROPERTIES_NAME, rr.AnyValues(drop_untyped_nones=True, **values))
     intro = Introduction(
         application_id, recording_id, blueprint, recording_name, values, PROPERTIES_NAME
     )
-    return Recording(rec, [ViewerLink(url, intro) for url in urls])
+    statics = StaticCalls()
+    parts = None
+    if stdout:
+        rec.stdout(default_blueprint=blueprint)
+        rec.send_recording_name(recording_name)
+        if values:
+            rec.send_property(PROPERTIES_NAME, rr.AnyValues(drop_untyped_nones=True, **values))
+    elif save is not None:
+        parts = FileParts(Path(save), intro, statics, part_s)
+        parts.open(rec)
+    links = [ViewerLink(url, intro, statics) for url in urls]
+    return Recording(rec, links, statics, parts)
 
 
 def close_recording(rec: Recording | rr.RecordingStream, timeout_s: float = 10.0) -> bool:

@@ -22,37 +22,14 @@ import logging
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import rerun as rr
-import rerun.blueprint as rrb
+from tracklens.app.outputs.calls import Call, Introduction, StaticCalls, introduce
+from tracklens.app.outputs.file_parts import FileParts
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class Call:
-    """One recorded `RecordingStream` method call."""
-
-    method: str
-    args: tuple[object, ...]
-    kwargs: dict[str, object] = field(default_factory=dict)
-
-    def apply(self, rec: rr.RecordingStream) -> None:
-        getattr(rec, self.method)(*self.args, **self.kwargs)
-
-
-@dataclass(frozen=True)
-class Introduction:
-    """What a viewer is sent on every (re)connection, before the static data."""
-
-    application_id: str
-    recording_id: str
-    blueprint: rrb.Blueprint | None
-    recording_name: str
-    properties: dict[str, str]
-    properties_name: str
 
 
 _stuck: list[str] = []  # links whose thread did not end on close (see `any_stuck`)
@@ -85,6 +62,7 @@ class ViewerLink:
         self,
         url: str,
         intro: Introduction,
+        statics: StaticCalls,
         *,
         maxsize: int = 8,
         flush_timeout_s: float = 1.0,
@@ -100,7 +78,7 @@ class ViewerLink:
         self._flush_timeout_s = flush_timeout_s
         self._retry_s = retry_s
         self._silent_s = silent_s
-        self._statics: dict[tuple, Call] = {}
+        self._statics = statics  # the recording's, shared by its links and file parts
         self._queue: deque[list[Call]] = deque()
         self._cond = threading.Condition()
         self._closing = False
@@ -115,14 +93,6 @@ class ViewerLink:
         self._thread.start()
 
     # --- logging thread side ---------------------------------------------------------------
-
-    def add_static(self, call: Call) -> None:
-        """Kept for every (re)connection; a later static call on the same entity with the same
-        archetypes replaces the earlier one (so the set stays as small as the static data)."""
-        key = (str(call.args[0]), *(type(a).__name__ for a in call.args[1:]))
-        with self._cond:
-            self._statics.pop(key, None)
-            self._statics[key] = call
 
     def submit(self, calls: list[Call]) -> None:
         with self._cond:
@@ -191,17 +161,7 @@ class ViewerLink:
 
     def _connect(self, rec: rr.RecordingStream) -> bool:
         """A fresh gRPC sink (the old one's buffer is dropped), the introduction, the statics."""
-        intro = self._intro
-        rec.set_sinks(rr.GrpcSink(self.url), default_blueprint=intro.blueprint)
-        rec.send_recording_name(intro.recording_name)
-        if intro.properties:
-            rec.send_property(
-                intro.properties_name, rr.AnyValues(drop_untyped_nones=True, **intro.properties)
-            )
-        with self._cond:
-            statics = list(self._statics.values())
-        for call in statics:
-            call.apply(rec)
+        introduce(rec, rr.GrpcSink(self.url), self._intro, self._statics)
         return self._flush(rec)
 
     def _flush(self, rec: rr.RecordingStream) -> bool:
@@ -298,9 +258,17 @@ class Recording:
     disabled (its calls are cheap no-ops) and only the links get data.
     """
 
-    def __init__(self, stream: rr.RecordingStream, links: list[ViewerLink]) -> None:
+    def __init__(
+        self,
+        stream: rr.RecordingStream,
+        links: list[ViewerLink],
+        statics: StaticCalls,
+        parts: FileParts | None = None,
+    ) -> None:
         self.stream = stream
         self.links = links
+        self.parts = parts  # the file's, when there is one
+        self._statics = statics
         self._calls: list[Call] = []
 
     def is_enabled(self) -> bool:
@@ -322,23 +290,28 @@ class Recording:
         self._record(Call("send_columns", args, kwargs))
 
     def _record(self, call: Call, static: bool = False) -> None:
-        if not self.links:
-            return
         if static:
-            for link in self.links:
-                link.add_static(call)
-            return
-        self._calls.append(call)
+            self._statics.add(call)  # for a viewer that (re)connects and the file's next part
+        elif self.links:
+            self._calls.append(call)
 
     def end_item(self) -> list[tuple[str, str]]:
-        """Hand this item's calls to every link; returns the links' pause/resume lines."""
+        """Hand this item's calls to every link, and start the file's next part when it is due;
+        returns the lines for the events (links paused or resumed, a new part)."""
         calls, self._calls = self._calls, []
         changes: list[tuple[str, str]] = []
         for link in self.links:
             if calls:
                 link.submit(calls)
             changes += link.state_changes()
+        if self.parts is not None and self.parts.due():
+            changes.append(("INFO", self.parts.roll(self.stream)))
         return changes
+
+    @property
+    def files(self) -> list[Path]:
+        """The file's parts written so far (none without a file)."""
+        return [] if self.parts is None else list(self.parts.paths)
 
     @property
     def viewer_dropped(self) -> int:

@@ -82,6 +82,13 @@ def report_drops(sink: RerunSink | None) -> None:
         )
 
 
+def report_written(sink: RerunSink | None) -> None:
+    """The end-of-run line naming the .rrd file (or its parts) and how to open it."""
+    parts = getattr(None if sink is None else sink.recording, "parts", None)
+    if parts is not None:
+        print(f"tracklens: {parts.written()}")
+
+
 def linger(started: bool) -> None:
     """After a run with --serve/--spawn at a terminal: keep the viewers up until Ctrl-C."""
     if not started or not sys.stdin.isatty():

@@ -21,7 +21,7 @@ from tracklens.app.errors import UserError
 from tracklens.app.options import RunOptions
 from tracklens.app.outputs.recording import open_run_sink
 from tracklens.app.outputs.rerun_sink import RerunSink
-from tracklens.app.outputs.viewing import report_drops
+from tracklens.app.outputs.viewing import report_drops, report_written
 from tracklens.app.runs.ball import BallSummary
 from tracklens.app.runs.ball_session import BallSession, prepare_ball_run
 from tracklens.app.runs.follow import FollowSummary
@@ -140,7 +140,6 @@ class BothSession:
     follow: FollowSession  # logs into the shared recording
     runs: BothRuns
     sink: RerunSink | None  # the shared one
-    save: Path | None
 
     @property
     def spec(self) -> str:
@@ -165,8 +164,7 @@ class BothSession:
         self.ball.report(summary.ball)
         self.follow.report(summary.follow)
         report_drops(self.sink)
-        if self.save is not None:
-            print(f"tracklens: wrote {self.save}; open it with: rerun {self.save}")
+        report_written(self.sink)
 
 
 def prepare_both_run(options: RunOptions) -> BothSession:
@@ -195,5 +193,4 @@ def prepare_both_run(options: RunOptions) -> BothSession:
             shared.sink.close()
         raise
     runs = BothRuns(ball.run, follow.run)
-    save = None if shared is None else options.outputs.save
-    return BothSession(ball, follow, runs, None if shared is None else shared.sink, save)
+    return BothSession(ball, follow, runs, None if shared is None else shared.sink)

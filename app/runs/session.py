@@ -20,7 +20,7 @@ from tracklens.app.health import Health
 from tracklens.app.options import RunOptions
 from tracklens.app.outputs.recording import RunRecording
 from tracklens.app.outputs.rerun_sink import RerunSink
-from tracklens.app.outputs.viewing import report_drops
+from tracklens.app.outputs.viewing import report_drops, report_written
 from tracklens.app.runs.loop import Run, SourceError, run
 from tracklens.app.sources.checks import InputChecks
 from tracklens.app.sources.request import LiveSource, OpenedSource
@@ -114,8 +114,7 @@ class RunOutputs:
             print(f"tracklens: stopped by {interrupted}; outputs closed cleanly")
         if self.tracks is not None:
             print(f"tracklens: wrote {self.tracks.path}")
-        if self.save is not None:
-            print(f"tracklens: wrote {self.save}; open it with: rerun {self.save}")
+        report_written(self.sink)
 
     def _report_live(self) -> None:
         live = self.live

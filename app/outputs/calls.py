@@ -1,0 +1,76 @@
+"""Recorded `RecordingStream` calls, and what a fresh output is sent before them.
+
+A viewer that (re)connects (`viewer_link`) and the next part of a live run's file (`file_parts`)
+each start from nothing: they are sent the `Introduction` (default blueprint, recording name,
+properties) and every static call so far (styling, annotation context, the camera), then the
+temporal data from there on.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+
+import rerun as rr
+import rerun.blueprint as rrb
+
+
+@dataclass(frozen=True)
+class Call:
+    """One recorded `RecordingStream` method call."""
+
+    method: str
+    args: tuple[object, ...]
+    kwargs: dict[str, object] = field(default_factory=dict)
+
+    def apply(self, rec: rr.RecordingStream) -> None:
+        getattr(rec, self.method)(*self.args, **self.kwargs)
+
+
+@dataclass(frozen=True)
+class Introduction:
+    """What a new output is sent first, before the static data."""
+
+    application_id: str
+    recording_id: str
+    blueprint: rrb.Blueprint | None
+    recording_name: str
+    properties: dict[str, str]
+    properties_name: str
+
+
+class StaticCalls:
+    """The static calls so far. A later one on the same entity with the same archetypes replaces
+    the earlier, so the set stays as small as the static data. Thread-safe."""
+
+    def __init__(self) -> None:
+        self._calls: dict[tuple[str, ...], Call] = {}
+        self._lock = threading.Lock()
+
+    def add(self, call: Call) -> None:
+        key = (str(call.args[0]), *(type(a).__name__ for a in call.args[1:]))
+        with self._lock:
+            self._calls.pop(key, None)
+            self._calls[key] = call
+
+    def calls(self) -> list[Call]:
+        with self._lock:
+            return list(self._calls.values())
+
+
+def introduce(
+    rec: rr.RecordingStream,
+    sink: rr.FileSink | rr.GrpcSink,
+    intro: Introduction,
+    statics: StaticCalls,
+) -> None:
+    """Swap `rec`'s sink for `sink` (the old one is flushed and closed), then send the
+    introduction and the static calls."""
+    rec.set_sinks(sink, default_blueprint=intro.blueprint)
+    rec.send_recording_name(intro.recording_name)
+    if intro.properties:
+        rec.send_property(
+            intro.properties_name, rr.AnyValues(drop_untyped_nones=True, **intro.properties)
+        )
+    for call in statics.calls():
+        call.apply(rec)
