@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test test-pythons test-fast lint typecheck format bench train clean
+.PHONY: install run test test-pythons test-fast lint typecheck format bench train clean browser
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -24,9 +24,22 @@ $(MYPY_ROOT)/tracklens: $(STAMP)
 run: $(STAMP)
 	$(BIN)/tracklens run --save tracklens.rrd
 
+# tests/test_web_viewer.py opens the served web viewer in Debian's Chromium. Where it is missing
+# and this runs as root with apt (CI), it is installed; anywhere else that one test skips, saying so.
+CHROMIUM := /usr/bin/chromium
+
+browser:
+	@if [ ! -x $(CHROMIUM) ] && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "browser: installing Debian's chromium for tests/test_web_viewer.py"; \
+	  apt-get install -y -q --no-install-recommends chromium >/dev/null 2>&1 \
+	    || { apt-get update -q >/dev/null 2>&1 \
+	         && apt-get install -y -q --no-install-recommends chromium >/dev/null 2>&1; } \
+	    || echo "browser: could not install chromium: tests/test_web_viewer.py will skip"; \
+	fi
+
 # The tests held to the wall clock (marked realtime: deadlines, live pacing, processes that meet)
 # run alone, after the rest have run on every core (a test file stays on one worker).
-test: $(STAMP) typecheck
+test: $(STAMP) typecheck browser
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not realtime"

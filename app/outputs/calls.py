@@ -41,21 +41,25 @@ class Introduction:
 
 class StaticCalls:
     """The static calls so far. A later one on the same entity with the same archetypes replaces
-    the earlier, so the set stays as small as the static data. Thread-safe."""
+    the earlier, so the set stays as small as the static data. `version` counts the calls added,
+    so an output can tell that it has not been sent the newest. Thread-safe."""
 
     def __init__(self) -> None:
         self._calls: dict[tuple[str, ...], Call] = {}
         self._lock = threading.Lock()
+        self.version = 0
 
     def add(self, call: Call) -> None:
         key = (str(call.args[0]), *(type(a).__name__ for a in call.args[1:]))
         with self._lock:
             self._calls.pop(key, None)
             self._calls[key] = call
+            self.version += 1
 
-    def calls(self) -> list[Call]:
+    def calls(self) -> tuple[int, list[Call]]:
+        """(version, the calls of that version)."""
         with self._lock:
-            return list(self._calls.values())
+            return self.version, list(self._calls.values())
 
 
 def introduce(
@@ -63,14 +67,21 @@ def introduce(
     sink: rr.FileSink | rr.GrpcSink,
     intro: Introduction,
     statics: StaticCalls,
-) -> None:
+) -> int:
     """Swap `rec`'s sink for `sink` (the old one is flushed and closed), then send the
-    introduction and the static calls."""
+    introduction and the static calls; returns the statics' version sent."""
     rec.set_sinks(sink, default_blueprint=intro.blueprint)
     rec.send_recording_name(intro.recording_name)
     if intro.properties:
         rec.send_property(
             intro.properties_name, rr.AnyValues(drop_untyped_nones=True, **intro.properties)
         )
-    for call in statics.calls():
+    return send_statics(rec, statics)
+
+
+def send_statics(rec: rr.RecordingStream, statics: StaticCalls) -> int:
+    """Every static call so far, to `rec`; returns their version."""
+    version, calls = statics.calls()
+    for call in calls:
         call.apply(rec)
+    return version

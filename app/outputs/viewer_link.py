@@ -12,8 +12,12 @@ one item and the static data; the queue holds at most `maxsize` items.
 
 `Recording` stands in for a `RecordingStream` in the logging thread: every call goes to the
 file's stream at once and is recorded; `end_item` hands one item's calls to each link. Static
-calls are kept and sent again (with the blueprint, name and properties) whenever a link
-(re)connects, so a viewer that comes back shows the styling, annotation context and layout.
+calls are kept (`calls.StaticCalls`) and sent again (with the blueprint, name and properties)
+whenever a link (re)connects, so a viewer that comes back shows the styling, annotation context
+and layout; a static call made after the link connected (the camera's pinhole, logged once the
+run is wired) is sent before the link's next item. Before that, a link that connected quickly
+never sent the pinhole, and the web viewer's 3-D view said "2D visualizers require a pinhole
+ancestor" (seen in headless Chromium).
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import rerun as rr
-from tracklens.app.outputs.calls import Call, Introduction, StaticCalls, introduce
+from tracklens.app.outputs.calls import Call, Introduction, StaticCalls, introduce, send_statics
 from tracklens.app.outputs.file_parts import FileParts
 
 log = logging.getLogger(__name__)
@@ -79,6 +83,7 @@ class ViewerLink:
         self._retry_s = retry_s
         self._silent_s = silent_s
         self._statics = statics  # the recording's, shared by its links and file parts
+        self._statics_sent = -1  # the version of the statics this link's stream was sent
         self._queue: deque[list[Call]] = deque()
         self._cond = threading.Condition()
         self._closing = False
@@ -161,7 +166,7 @@ class ViewerLink:
 
     def _connect(self, rec: rr.RecordingStream) -> bool:
         """A fresh gRPC sink (the old one's buffer is dropped), the introduction, the statics."""
-        introduce(rec, rr.GrpcSink(self.url), self._intro, self._statics)
+        self._statics_sent = introduce(rec, rr.GrpcSink(self.url), self._intro, self._statics)
         return self._flush(rec)
 
     def _flush(self, rec: rr.RecordingStream) -> bool:
@@ -198,6 +203,8 @@ class ViewerLink:
                 calls = self._next()
                 if calls is None:
                     break
+                if self._statics.version != self._statics_sent:  # logged since it connected
+                    self._statics_sent = send_statics(rec, self._statics)
                 for call in calls:
                     call.apply(rec)
                 if self._flush(rec):
