@@ -5,6 +5,7 @@ and the local clock), so a frozen stream still stops the robot within 200 ms."""
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 
@@ -144,6 +145,9 @@ def _fields(message):
     return {name: getattr(message, name) for name in message.__dataclass_fields__}
 
 
+FRAMES_FROM_2037 = 3
+
+
 @pytest.mark.slow
 def test_over_loopback_stamps_from_2037_are_refused_and_the_run_reaches_its_frames(tmp_path: Path):
     from tracklens.drivers.ros2.topics import Ros2Codec
@@ -161,9 +165,14 @@ def test_over_loopback_stamps_from_2037_are_refused_and_the_run_reaches_its_fram
         time.sleep(1.0)  # it subscribes as its loop starts
         codec = Ros2Codec()
         image = np.zeros((480, 640, 3), np.uint8)
-        for message in (odometry(YEAR_2037_NS), CameraFrame(YEAR_2037_NS, "ball", image)):
-            for raw in codec.encode(message):
+        for raw in codec.encode(odometry(YEAR_2037_NS)):
+            attacker.publish(raw)
+        # A camera frame can be replaced unread by the robot's next (newest frame wins, before
+        # decoding), so three are sent, 100 ms apart: at least one is checked and refused.
+        for _ in range(FRAMES_FROM_2037):
+            for raw in codec.encode(CameraFrame(YEAR_2037_NS, "ball", image)):
                 attacker.publish(raw)
+            time.sleep(0.1)
         out, err = tracker.communicate(timeout=90)
     finally:
         if attacker is not None:
@@ -172,5 +181,6 @@ def test_over_loopback_stamps_from_2037_are_refused_and_the_run_reaches_its_fram
     assert tracker.returncode == 0, err
     assert "120 frames from zenoh" in out, out
     assert "1 x stamp ahead of the local clock on Odometry" in out, out
-    assert "1 x stamp ahead of the local clock on frame/ball" in out, out
+    refused = re.search(r"(\d+) x stamp ahead of the local clock on frame/ball", out)
+    assert refused and 1 <= int(refused.group(1)) <= FRAMES_FROM_2037, out
     assert "time went backwards" not in out, out
