@@ -196,3 +196,42 @@ def test_a_blob_cut_by_the_window_is_measured_on_the_whole_frame(render) -> None
     )
     assert cut.detection.area_px < 0.5 * res.detection.area_px
     assert res.detection.area_px == pytest.approx(math.pi * t.radius_px**2, rel=0.1)
+
+
+def _pale_ball(band: bool = False) -> tuple[np.ndarray, tuple[float, float], float]:
+    """A grey-green frame with a pale ball (r 27 px, hue 44, S 45) whose cap (r 8) is saturated
+    (hue 40, S 200), as ball2.mp4's washed-out ball; `band`: the pale colour is a wide strip
+    through the cap instead of a disc (a wall of that colour, not a ball)."""
+    hsv = np.zeros((240, 320, 3), np.uint8)
+    hsv[:] = (100, 10, 120)
+    centre, radius = (160, 120), 27
+    if band:
+        cv2.rectangle(hsv, (40, 88), (280, 112), (44, 45, 200), -1)
+    else:
+        cv2.circle(hsv, centre, radius, (44, 45, 200), -1)
+    cv2.circle(hsv, (160, 100), 8, (40, 200, 230), -1)
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR), (160.0, 120.0), float(radius)
+
+
+def test_a_fragment_of_a_pale_ball_grows_into_the_ball() -> None:
+    image, centre, radius = _pale_ball()
+    interval = HueInterval(33, 42)  # the cap's hues only, as a search on the cap chooses
+    # the track expects the fragment it was fed: the growth does not wait for its size
+    grown = detect_ball(
+        image, interval, OdmConfig(), predicted_px=(160, 100), predicted_radius_px=8
+    )
+    assert grown.detection.radius_px == pytest.approx(radius, abs=2.0)
+    assert math.dist((grown.detection.u, grown.detection.v), centre) < 2.0
+    cap = detect_ball(
+        image, interval, OdmConfig(fragment=0.0), predicted_px=(160, 100), predicted_radius_px=8
+    )
+    assert cap.detection.radius_px < 10.0  # without the growth: the cap
+
+
+def test_a_fragment_does_not_grow_into_what_is_no_ball() -> None:
+    image, _, _ = _pale_ball(band=True)
+    det = detect_ball(
+        image, HueInterval(33, 42), OdmConfig(), predicted_px=(160, 100), predicted_radius_px=8
+    ).detection
+    assert det.radius_px < 10.0  # the strip is not round: the cap stays the detection
+    assert math.dist((det.u, det.v), (160, 100)) < 1.5

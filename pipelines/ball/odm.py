@@ -17,7 +17,10 @@ made by one threshold (no copy when the whole frame was processed).
   centre (bench/dim_light.py). The blob grows into the connected pixels of its hue and S down to
   `dark_v_min` (the dark part), and the centre and radius are a least-squares circle fitted to
   that blob's outermost contour points (`OdmConfig.centre`; bench/dim_light.py and
-  bench/ball2_track.py compare the choices).
+  bench/ball2_track.py compare the choices). A tracked ball's blob may be a fragment (the
+  saturated cap of a pale ball, out of the interval's S or hues elsewhere): it grows into the
+  connected pixels of nearby hues and lower S, and the grown blob is taken when it is round and
+  at least twice the fragment's radius (`_whole_ball`).
 """
 
 from __future__ import annotations
@@ -80,6 +83,14 @@ class OdmConfig:
     # default mode: the blob's connected pixels of its hue and S with V down to this join it (the
     # ball's shaded side; dark_v_min >= v_min: the lit part alone)
     dark_v_min: int = ranged(20, ge=0, le=255)
+    # default mode, beyond the paper: a tracked ball's blob may be a fragment of it (a pale
+    # ball's cap, a strip between seams: on ball2.mp4 131 of the hits were, r 5-10 px of 27).
+    # It grows into its connected pixels `pale_hues` either side of its interval with S down to
+    # `pale_s_min` (`_whole_ball`); taken when that is round and at least 1/`fragment` times
+    # its radius (0: never grown).
+    fragment: float = ranged(0.5, ge=0, le=1)
+    pale_hues: int = ranged(5, ge=0, le=45)
+    pale_s_min: int = ranged(30, ge=0, le=255)
     # default mode: the centre and radius from "fit" (a least-squares circle on the outer
     # contour, `fit_outer_circle`), "enclosing" (the minimum enclosing circle) or "moments" (the
     # moment centroid, the enclosing circle's radius)
@@ -215,6 +226,8 @@ def _detect(
             if best is None
             else _measure_blob(best, mask, hsv, interval, config, background, x0, y0)
         )
+        if detection is not None and predicted_radius_px:
+            detection = _whole_ball(detection, hsv, interval, config, predicted_radius_px, x0, y0)
     mask01 = cv2.threshold(mask, 0, 1, cv2.THRESH_BINARY)[1]  # (np.minimum cost 0.2 ms here)
     if (x0, y0, x1, y1) == (0, 0, w, h):
         return OdmResult(mask=mask01, detection=detection)
@@ -313,6 +326,65 @@ def _measure_blob(
         area_px=mo["m00"],
         contour=(outline + np.array([x0 + wx0, y0 + wy0], np.int32)).astype(np.int32),
         radius_sigma_px=_radius_sigma(outline, cx, cy, r, config),
+    )
+
+
+def _whole_ball(
+    det: Detection,
+    hsv: np.ndarray,
+    interval: HueInterval,
+    config: OdmConfig,
+    pred_radius: float,
+    x0: int,
+    y0: int,
+) -> Detection:
+    """The tracked ball's blob grown into the ball it may be a fragment of: its connected pixels
+    `pale_hues` wider in hue, S down to `pale_s_min` and V down to `dark_v_min`, within the
+    reach of its centre. The grown blob is taken only when its circle is at least 1/`fragment`
+    times the blob's (it was a fragment), within the reach, and the blob is round (fill x
+    solidity 0.6: a leak into something else is not)."""
+    if config.fragment <= 0.0:
+        return det
+    h, w = hsv.shape[:2]
+    # The track's expected radius follows the fragments it was fed, so the fragment's own size
+    # bounds the growth too: a cap's centre lies within about a radius of the ball's top.
+    reach = math.ceil(max(1.5 * pred_radius, 4.0 * det.radius_px))
+    px, py = round(det.u - x0), round(det.v - y0)
+    wx0, wy0 = max(0, px - reach), max(0, py - reach)
+    wx1, wy1 = min(w, px + reach + 1), min(h, py + reach + 1)
+    if wx0 >= wx1 or wy0 >= wy1:
+        return det
+    wider = HueInterval(
+        (interval.lo - config.pale_hues) % HUE_MAX, (interval.hi + config.pale_hues) % HUE_MAX
+    )
+    pale = replace(config, s_min=config.pale_s_min, v_min=config.dark_v_min)
+    grown = hue_mask(hsv[wy0:wy1, wx0:wx1], wider, pale)
+    disc = np.zeros_like(grown)
+    cv2.circle(disc, (px - wx0, py - wy0), reach, 255, -1)
+    cv2.bitwise_and(grown, disc, dst=grown)
+    seed = np.zeros_like(grown)
+    cv2.drawContours(seed, [det.contour - np.array([x0 + wx0, y0 + wy0], np.int32)], -1, 255, -1)
+    _, labels = cv2.connectedComponents(cv2.bitwise_or(grown, seed), connectivity=8)
+    touching = np.unique(labels[seed > 0])
+    blob = np.where(np.isin(labels, touching[touching > 0]), 255, 0).astype(np.uint8)
+    outlines, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not outlines:
+        return det
+    outline = max(outlines, key=len)
+    pix, fill, solidity, _, _ = blob_roundness(outline)
+    if len(outline) < _CIRCLE_FIT_MIN_POINTS or fill * solidity < 0.6:
+        return det  # it leaked into something that is no ball
+    points = outline.reshape(-1, 2)
+    cx, cy, r = fit_outer_circle(points, config.fit_trim_px)
+    if r + 0.5 < det.radius_px / config.fragment or r + 0.5 > reach:
+        return det  # no fragment of anything larger, or more than the reach
+    return Detection(
+        u=x0 + wx0 + cx,
+        v=y0 + wy0 + cy,
+        radius_px=r + 0.5,
+        area_px=pix,
+        contour=(points + np.array([x0 + wx0, y0 + wy0], np.int32)).astype(np.int32),
+        radius_sigma_px=_radius_sigma(points, cx, cy, r, config),
     )
 
 
