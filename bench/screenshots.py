@@ -1,12 +1,14 @@
-"""Headless screenshots of each blueprint (ball, follow, both, team) into docs/images/.
+"""Headless screenshots of each blueprint (ball, follow, both, team, and the 3-D views) into
+docs/images/.
 
     .venv/bin/python -m bench.screenshots [--out docs/images] [--only ball,follow]
 
 Each is a short `tracklens run` saved to a temporary .rrd, opened in the native viewer running
 headless on Mesa's lavapipe (software Vulkan, as tests/test_viewer_screenshot.py does), paused
 at one frame; the whole window is saved as PNG. The team's is robot1's run of three, with
-`tracklens sim-team` on a loopback port. Analytics are disabled first; the viewer listens on
-127.0.0.1 only.
+`tracklens sim-team` on a loopback port. The 3-D shots are the ball's and the follower's runs
+with their 3-D view maximised (the viewer's own blueprint edited through its client).
+Analytics are disabled first; the viewer listens on 127.0.0.1 only.
 """
 
 from __future__ import annotations
@@ -30,7 +32,26 @@ SHOTS: dict[str, tuple[list[str], int]] = {
     "follow": (["--pipeline", "follow", "--frames", "120"], 100),
     "both": (["--pipeline", "both", "--frames", "120"], 100),
     "team": ([], TEAM_FRAME),  # three processes: see record_team
+    "ball-3d": (["--pipeline", "ball", "--frames", "60"], 40),  # `maximise_3d`
+    "follow-3d": (["--pipeline", "follow", "--frames", "120"], 100),
 }
+
+
+def maximise_3d(client) -> None:
+    """Maximise the active recording's first 3-D view in the viewer."""
+    current = client.get_blueprint()
+    views = [
+        key.removeprefix("/view/")
+        for key, value in current.blueprint.items()
+        if value.get("ViewBlueprint", {}).get("class_identifier") == "3D"
+    ]
+    if not views:
+        raise SystemExit("screenshots: the recording's blueprint has no 3-D view")
+    layout = dict(current.blueprint)
+    viewport = dict(layout["/viewport"]["ViewportBlueprint"])
+    viewport["maximized"] = views[0]
+    layout["/viewport"] = {"ViewportBlueprint": viewport}
+    client.set_blueprint(layout, store_id=current.store_id)
 
 
 def record(name: str, run_args: list[str], rrd: Path) -> None:
@@ -80,6 +101,8 @@ def shoot(name: str, run_args: list[str], frame: int, out: Path, work: Path) -> 
         client.open(str(rrd))
         time.sleep(3.0)
         client.set_time("frame", sequence=frame, play_state="paused")
+        if name.endswith("-3d"):
+            maximise_3d(client)
         time.sleep(6.0)  # decoded, drawn, the start-up notifications faded
         png.write_bytes(client.take_screenshot())
     return png
