@@ -42,7 +42,7 @@ PALETTE = [(80, 160, 255), (255, 170, 60), (200, 110, 255), (255, 90, 120), (90,
 FUSED_RGB = (255, 255, 255)
 TRUTH_RGB = (60, 220, 90)
 N_SIGMA = 2.0
-CLEAR_ALL = rr.Clear(recursive=True)  # a point and its covariance polygon
+CLEAR = rr.Clear(recursive=False)  # rerun deprecates recursive clears: each entity its own
 
 
 @dataclass(frozen=True)
@@ -152,14 +152,14 @@ def log_team(rec: Recorder, view: TeamView) -> None:
             x, P = view.estimates[name]
             _log_estimate(rec, path, x, P, colour_of(name), 4.0)
         else:
-            rec.log(path, CLEAR_ALL)
+            _clear_estimate(rec, path)
     if view.fused is None:
-        rec.log(FUSED, CLEAR_ALL)
+        _clear_estimate(rec, FUSED)
     else:
         _log_estimate(rec, FUSED, *view.fused, FUSED_RGB, 5.0)
     _log_fused_3d(rec, view)
     if view.truth is None:
-        rec.log(TRUTH, CLEAR_ALL)
+        rec.log(TRUTH, CLEAR)
     else:
         rec.log(
             TRUTH, rr.Points2D(screen(np.array([view.truth])), colors=TRUTH_RGB, radii=ui_radius(5))
@@ -184,7 +184,7 @@ def in_robot_frame(
 def _log_fused_3d(rec: Recorder, view: TeamView) -> None:
     pose = view.poses.get(view.robot)
     if view.fused is None or pose is None:
-        rec.log(SCENE_FUSED, rr.Clear(recursive=False))
+        rec.log(SCENE_FUSED, CLEAR)
         return
     mean, cov = in_robot_frame(pose, *view.fused)
     rec.log(
@@ -198,6 +198,12 @@ def _log_fused_3d(rec: Recorder, view: TeamView) -> None:
             show_labels=False,
         ),
     )
+
+
+def _clear_estimate(rec: Recorder, path: str) -> None:
+    """An estimate's point and its covariance polygon (`_log_estimate`) cleared."""
+    rec.log(path, CLEAR)
+    rec.log(f"{path}/covariance", CLEAR)
 
 
 def _log_estimate(
