@@ -65,6 +65,17 @@ def test_an_unknown_scenario_for_both_is_a_clear_error(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+def test_a_source_that_does_not_open_leaves_no_recording(tmp_path: Path) -> None:
+    (tmp_path / "bad.mcap").write_text("junk")
+    run = run_tracklens(
+        "run", "--pipeline", "both", "--source", "mcap:bad.mcap", "--save", "both.rrd",
+        cwd=tmp_path, timeout=60,
+    )  # fmt: skip
+    assert run.returncode == 2 and "bad.mcap: not a recording" in run.stderr
+    assert not (tmp_path / "both.rrd").exists()
+
+
+@pytest.mark.slow
 def test_a_camera_config_with_both_is_the_ball_s_camera(tmp_path: Path) -> None:
     config = Path(__file__).resolve().parents[1] / "configs" / "ball2.toml"
     run = run_tracklens(

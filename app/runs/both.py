@@ -189,8 +189,10 @@ def prepare_both_run(options: RunOptions) -> BothSession:
             ball.outputs.close()
             raise
     except BaseException:
-        if shared is not None:
+        if shared is not None:  # no frame was run: no empty recording is left behind
             shared.sink.close()
+            for path in shared.recording.files:
+                path.unlink(missing_ok=True)
         raise
     runs = BothRuns(ball.run, follow.run)
     return BothSession(ball, follow, runs, None if shared is None else shared.sink)

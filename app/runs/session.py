@@ -85,7 +85,8 @@ class RunOutputs:
             health.log_to(self.sink, max(frames - 1, 0), self.checks.newest_ns)
         self.close()
         if self.sink is not None and self.sink.complete is False:
-            where = self.save or "the Rerun outputs"
+            parts = getattr(self.sink.recording, "files", [])  # a live run's: the last is open
+            where = parts[-1] if parts else self.save or "the Rerun outputs"
             health.fault(
                 str(where),
                 h.DISK_ERROR,
