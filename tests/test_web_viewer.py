@@ -43,7 +43,11 @@ def test_the_served_viewer_shows_the_camera_view_of_a_live_run(tmp_path: Path) -
         assert received is not None and received >= 5, f"frames in the viewer: {received}"
         # the camera's pinhole reached the viewer, so its 3-D view has no error
         assert b"require a pinhole" not in state
-        image = screenshot(page)
+        # the frames are decoded in the browser after they arrive: the image shows a moment later
+        green, shown_by = 0.0, time.monotonic() + 60.0
+        while green <= 0.25 and time.monotonic() < shown_by:
+            image = screenshot(page)
+            green = field_green(image, CAMERA_BOX)
+            time.sleep(2.0)
         cv2.imwrite(str(tmp_path / "viewer.png"), image)
-        green = field_green(image, CAMERA_BOX)
         assert green > 0.25, f"the camera view shows {green:.0%} pitch (see {tmp_path}/viewer.png)"
