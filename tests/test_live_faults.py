@@ -117,7 +117,7 @@ def test_the_zenoh_robot_killed_and_restarted_the_tracker_goes_on_and_resumes(tm
         time.sleep(1.0)
         robot = tracklens(*robot_args, cwd=tmp_path)
         wait_for_line(robot, " on tcp/")
-        time.sleep(5.0)
+        time.sleep(8.0)  # the link comes back within a few s (zenoh retries; slower when loaded)
         tracker.send_signal(signal.SIGINT)
         out, err = tracker.communicate(timeout=30)
     finally:
