@@ -114,7 +114,7 @@ def prepare_ball_run(
             pipeline, str(spec), sink, tracks, options.frames, commands=commands, health=health
         )
         checks = input_checks(spec, options, health)
-        outputs = run_outputs(options, checks, own, tracks, source.live)
+        outputs = run_outputs(checks, own, tracks, source.live)
         return RunSession(spec, checked(messages, checks), ball_run, outputs)
     except BaseException:
         close_opened(source, own)

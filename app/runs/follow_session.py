@@ -130,7 +130,7 @@ def prepare_follow_run(options: RunOptions, *, shared: RunRecording | None = Non
         )
         sizes = {c.camera_id: (c.width, c.height) for c in layouts}
         checks = input_checks(spec, options, health, frame_sizes=sizes)
-        outputs = run_outputs(options, checks, own, tracks, source.live)
+        outputs = run_outputs(checks, own, tracks, source.live)
         return RunSession(spec, checked(source.messages, checks), follow_run, outputs)
     except BaseException:
         close_opened(source, own)

@@ -17,7 +17,6 @@ from typing import Generic, Protocol, TypeVar
 from tracklens.app import health as h
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
-from tracklens.app.options import RunOptions
 from tracklens.app.outputs.recording import RunRecording
 from tracklens.app.outputs.rerun_sink import RerunSink
 from tracklens.app.outputs.viewing import report_drops, report_written
@@ -60,7 +59,6 @@ class RunOutputs:
     checks: InputChecks
     sink: RerunSink | None = None
     tracks: CsvOutput | None = None
-    save: Path | None = None  # the .rrd file, when there is one
     live: LiveSource | None = None
 
     @property
@@ -86,7 +84,7 @@ class RunOutputs:
         self.close()
         if self.sink is not None and self.sink.complete is False:
             parts = getattr(self.sink.recording, "files", [])  # a live run's: the last is open
-            where = parts[-1] if parts else self.save or "the Rerun outputs"
+            where = parts[-1] if parts else "the Rerun outputs"
             health.fault(
                 str(where),
                 h.DISK_ERROR,
@@ -131,7 +129,6 @@ class RunOutputs:
 
 
 def run_outputs(
-    options: RunOptions,
     checks: InputChecks,
     own: RunRecording | None,
     tracks: CsvOutput | None,
@@ -139,9 +136,7 @@ def run_outputs(
 ) -> RunOutputs:
     """The outputs a run closes: its own recording's sink (not a shared one), its CSV, its
     live source."""
-    sink = None if own is None else own.sink
-    save = None if own is None else options.outputs.save
-    return RunOutputs(checks, sink, tracks, save, live)
+    return RunOutputs(checks, None if own is None else own.sink, tracks, live)
 
 
 def close_opened(source: OpenedSource, own: RunRecording | None) -> None:
