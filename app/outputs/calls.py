@@ -71,6 +71,12 @@ def introduce(
     """Swap `rec`'s sink for `sink` (the old one is flushed and closed), then send the
     introduction and the static calls; returns the statics' version sent."""
     rec.set_sinks(sink, default_blueprint=intro.blueprint)
+    return send_introduction(rec, intro, statics)
+
+
+def send_introduction(rec: rr.RecordingStream, intro: Introduction, statics: StaticCalls) -> int:
+    """The recording name, the properties and the static calls, to `rec`'s sinks (the default
+    blueprint goes with the sink); returns the statics' version sent."""
     rec.send_recording_name(intro.recording_name)
     if intro.properties:
         rec.send_property(

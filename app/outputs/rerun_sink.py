@@ -24,7 +24,7 @@ from typing import Generic, Protocol, TypeVar
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from tracklens.app.outputs.calls import Introduction, StaticCalls
+from tracklens.app.outputs.calls import Introduction, StaticCalls, send_introduction
 from tracklens.app.outputs.file_parts import FileParts
 from tracklens.app.outputs.viewer_link import Recording, ViewerLink, check_url
 from tracklens.blueprints.archetypes import RUN_EVENTS
@@ -122,9 +122,7 @@ def open_recording(
     parts = None
     if stdout:
         rec.stdout(default_blueprint=blueprint)
-        rec.send_recording_name(recording_name)
-        if values:
-            rec.send_property(PROPERTIES_NAME, rr.AnyValues(drop_untyped_nones=True, **values))
+        send_introduction(rec, intro, statics)
     elif save is not None:
         parts = FileParts(Path(save), intro, statics, part_s)
         parts.open(rec)
