@@ -364,9 +364,7 @@ def _whole_ball(
     cv2.bitwise_and(grown, disc, dst=grown)
     seed = np.zeros_like(grown)
     cv2.drawContours(seed, [det.contour - np.array([x0 + wx0, y0 + wy0], np.int32)], -1, 255, -1)
-    _, labels = cv2.connectedComponents(cv2.bitwise_or(grown, seed), connectivity=8)
-    touching = np.unique(labels[seed > 0])
-    blob = np.where(np.isin(labels, touching[touching > 0]), 255, 0).astype(np.uint8)
+    blob = _connected_to(seed, grown)
     outlines, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not outlines:
         return det
@@ -402,8 +400,13 @@ def _with_dark_part(
     if config.open_ksize > 1:
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (config.open_ksize,) * 2)
         dark = cv2.morphologyEx(dark, cv2.MORPH_OPEN, kernel)
-    _, labels = cv2.connectedComponents(cv2.bitwise_or(dark, lit), connectivity=8)
-    touching = np.unique(labels[lit > 0])
+    return _connected_to(lit, dark)
+
+
+def _connected_to(seed: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """uint8 0/255: `seed` and the pixels of `mask` 8-connected to it (through either)."""
+    _, labels = cv2.connectedComponents(cv2.bitwise_or(mask, seed), connectivity=8)
+    touching = np.unique(labels[seed > 0])
     return np.where(np.isin(labels, touching[touching > 0]), 255, 0).astype(np.uint8)
 
 
