@@ -159,20 +159,20 @@ def frames_received(state: bytes, timeline: str = "frame") -> int | None:
         if number != 3 or not isinstance(recording, bytes):
             continue
         for inner, entry in _safe_fields(recording):
-            if inner != 2 or not isinstance(entry, bytes):
+            if inner != 2 or _field(_field(entry, 1), 1) != timeline.encode():
                 continue
-            parts = dict(_safe_fields(entry))
-            name = (
-                dict(_safe_fields(parts.get(1, b""))).get(1)
-                if isinstance(parts.get(1), bytes)
-                else None
-            )
-            if name != timeline.encode() or not isinstance(parts.get(3), bytes):
+            received = _field(entry, 3)
+            if not isinstance(received, bytes):
                 continue
-            high = dict(_safe_fields(parts[3])).get(2, 0)
+            high = _field(received, 2) or 0  # a protobuf field left out is 0
             if isinstance(high, int):
                 newest = high if newest is None else max(newest, high)
     return newest
+
+
+def _field(message: int | bytes | None, number: int) -> int | bytes | None:
+    """Field `number` of a submessage, or None (no such field, or no submessage)."""
+    return dict(_safe_fields(message)).get(number) if isinstance(message, bytes) else None
 
 
 def _safe_fields(message: bytes) -> list[tuple[int, int | bytes]]:
