@@ -76,7 +76,7 @@ class Health:
         self._lock = threading.Lock()
         self.faults: Counter[tuple[str, str]] = Counter()  # (stream, kind) -> count
         self.stale_stops: Counter[str] = Counter()  # stream -> stops for it going stale
-        self.longest_stop_ns = 0  # longest time from an input going stale to its stop
+        self.longest_stop_ns = 0  # longest time from an input going stale to the robot stopping
         self.recoveries: Counter[str] = Counter()  # stream -> times it came back and resumed
         self.losses: dict[tuple[str, str], int] = {}  # (what, kind) -> count, set at the end
         self.notes: dict[str, str] = {}  # what -> where the run's settings came from
@@ -101,7 +101,8 @@ class Health:
         return None
 
     def stale_stop(self, stream: str, late_ns: int) -> None:
-        """A stop for `stream` going stale, published `late_ns` after it went stale."""
+        """A stop for `stream` going stale; the robot stopped `late_ns` after it went stale
+        (0 when a stop already stood)."""
         with self._lock:
             self.stale_stops[stream] += 1
             self.longest_stop_ns = max(self.longest_stop_ns, int(late_ns))

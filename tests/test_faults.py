@@ -66,6 +66,18 @@ def test_the_camera_stops_for_2_s_the_robot_stops_within_200_ms_and_resumes(ball
 
 
 @pytest.mark.slow
+def test_the_robot_gone_for_2_s_its_frame_back_before_odometry_is_no_late_stop(ball_messages):
+    """As when a robot is killed and restarted: camera and odometry stop together; when they
+    come back the first frame comes before any odometry. The robot has stood stopped since the
+    camera went stale, so odometry's stop is not 2 s late, and both inputs are told back."""
+    gone = [Fault("drop", "frame/ball", 3.0, 2.0), Fault("drop", "Odometry", 3.0, 2.02)]
+    run, _, _ = drive_ball(ball_messages, gone)
+    assert run.health.stale_stops == {"frame/ball": 1, "Odometry": 1}
+    assert 0 <= run.health.longest_stop_ns <= 200_000_000
+    assert run.health.recoveries == {"frame/ball": 1, "Odometry": 1}
+
+
+@pytest.mark.slow
 def test_bad_sensor_messages_are_dropped_told_and_counted(ball_messages):
     faults = [
         Fault("nan", "Odometry", 1.0, 0.4),  # 14 odometry messages (every 30 ms)

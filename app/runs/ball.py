@@ -110,7 +110,8 @@ class BallRun:
         self.summary = BallSummary()
         self.health = health or Health()
         self._stale: str | None = None  # the input that is stale now (the robot is stopped)
-        self._resume: str | None = None  # the input whose stop has not been followed by a turn
+        self._resume: list[str] = []  # the inputs whose stops have not been followed by a turn
+        self._stopped_ns: int | None = None  # when the stop that stands now was sent
         self._camera = "frame/ball"
         self._pending: _Pending | None = None
         self._odometry_ns: int | None = None
@@ -169,9 +170,10 @@ class BallRun:
                 self._stale_stop(stamp, "Odometry", age, reason)
             return
         self._stale = None
-        if self._resume is not None:
-            self._event(stamp, self.health.recovered(self._resume))
-            self._resume = None
+        for stream in self._resume:
+            self._event(stamp, self.health.recovered(stream))
+        self._resume = []
+        self._stopped_ns = None
         omega = result.turn_rate
         self._send(VelocityCommand(stamp, 0.0, 0.0, omega, "facing the ball"))
         self._moving = omega != 0.0
@@ -188,17 +190,26 @@ class BallRun:
             self._stale_stop(now_ns, self._camera, age, reason)
 
     def _stale_stop(self, stamp_ns: int, stream: str, age_ns: int, reason: str) -> None:
-        """A stop for `stream` being `age_ns` old: told and counted once until it recovers."""
+        """A stop for `stream` being `age_ns` old: told and counted once until it recovers. It
+        is late by the time from the input going stale to the robot stopping: none when a stop
+        already stood then (a robot gone stops for its camera before a frame finds odometry
+        stale)."""
         if self._stale == stream:
             self._send(VelocityCommand.stop(stamp_ns, reason))
             return
-        self.health.stale_stop(stream, age_ns - self.stale_ns)
-        self._stale = self._resume = stream
+        stale_at = stamp_ns - age_ns + self.stale_ns
+        stopped_at = stamp_ns if self._stopped_ns is None else self._stopped_ns
+        self.health.stale_stop(stream, max(stopped_at - stale_at, 0))
+        self._stale = stream
+        if stream not in self._resume:
+            self._resume.append(stream)
         self._stop(stamp_ns, reason)
 
     def _stop(self, stamp_ns: int, reason: str) -> None:
         self._send(VelocityCommand.stop(stamp_ns, reason))
         self._moving = False
+        if self._stopped_ns is None:
+            self._stopped_ns = stamp_ns
         if reason != self._stop_reason:
             self.summary.stops += 1
             self._event(stamp_ns, f"stop: {reason}", "WARN")
