@@ -141,6 +141,32 @@ def test_a_live_run_with_odometry_from_the_future_stops_when_odometry_freezes():
     assert run.health.longest_stop_ns < 200_000_000
 
 
+@pytest.mark.slow
+def test_a_live_camera_resending_its_last_stamp_stops_the_robot_within_200_ms():
+    """Each repeat is refused and, after the first, not told: it still holds the inbox's own tick
+    back, so it must move the run's clock, or the watchdog waits for the 10th (100th, ...)."""
+    clock = FakeClock(0)
+    port = TimedPort(clock=clock)
+    run, sim = ball_run(port)
+    checks = InputChecks(run.health, time=TimeSanity(live=True, wall_ns=clock, monotonic_ns=clock))
+    messages = [m for m in sim.stream(duration_s=3.0) if type(m).__name__ != "BallTruth"]
+    for message in messages:
+        clock.ns = message.stamp_ns  # arrives when it is stamped
+        for m in checked_sync([message], checks):
+            run.handle(m)
+    assert port.sent[-1][1].angular_z != 0.0, "the ball should be off-centre and tracked here"
+    last = [m for m in messages if isinstance(m, CameraFrame)][-1]
+    for k in range(1, 30):  # the camera sends its last frame again at 30 fps; odometry is gone
+        clock.ns = last.stamp_ns + k * 33_333_333
+        for m in checked_sync([last], checks):
+            run.handle(m)
+    stops = [(t, c) for t, c in port.sent if c.reason.startswith("stale input: no camera")]
+    assert stops, [c.reason for _, c in port.sent[-5:]]
+    assert stops[0][0] - (last.stamp_ns + 200_000_000) <= 34_000_000  # the next repeat after 200 ms
+    assert run.health.fault_count("frame/ball", TIME_REPEATED) == 29
+    assert run.health.longest_stop_ns <= 34_000_000
+
+
 def _fields(message):
     return {name: getattr(message, name) for name in message.__dataclass_fields__}
 

@@ -7,7 +7,8 @@ goes backwards or repeats is dropped) and, live, not be ahead of the local clock
 must be finite, a scan must have at least one finite range and the length of the stream's
 first scan, an image must be non-empty BGR uint8 of its camera's size (the configured one,
 else the stream's first). A message that fails is replaced by the event that tells it (when
-Health says it is worth telling) or by nothing.
+Health says it is worth telling), else, live, by a tick (a stream refused over and over holds
+the inbox's ticks back, and the run's watchdog must still run), else by nothing.
 """
 
 from __future__ import annotations
@@ -116,8 +117,9 @@ class InputChecks:
         return None
 
     def admit(self, message: T) -> T | Tick | LinkEvent | None:
-        """The message if it is good; else the event telling its fault, or None. A live
-        run's tick is re-stamped with the clock of the admitted stamps."""
+        """The message if it is good; else the event telling its fault, or (not worth telling)
+        a tick, or None. A live run's tick is re-stamped with the clock of the admitted stamps;
+        a refused live message is a tick on that clock, since it held the inbox's own back."""
         if isinstance(message, Tick) and self.time.live:
             now = self.time.now_ns()
             return message if now is None else Tick(now)
@@ -128,7 +130,10 @@ class InputChecks:
             return message
         kind, detail = problem
         text = self.health.fault(check_stream(message), kind, detail)
-        return None if text is None else LinkEvent(self._trusted_ns(message), text, "WARN")
+        if text is not None:
+            return LinkEvent(self._trusted_ns(message), text, "WARN")
+        now = self.time.now_ns() if self.time.live else None
+        return None if now is None else Tick(now)
 
     def _trusted_ns(self, refused: Message) -> int:
         """When a refused message's event happened: by the admitted stamps, never its own
