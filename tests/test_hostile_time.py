@@ -167,6 +167,39 @@ def test_a_live_camera_resending_its_last_stamp_stops_the_robot_within_200_ms():
     assert run.health.longest_stop_ns <= 34_000_000
 
 
+@pytest.mark.slow
+def test_a_robot_back_with_its_clock_behind_and_no_odometry_is_not_steered_by_the_old_one():
+    """Its frames are re-based onto its new clock; the odometry the run holds is the old robot's,
+    stamped an hour after them: no fresher for that, so the robot is stopped, not steered."""
+    clock = FakeClock(0)
+    port = TimedPort(clock=clock)
+    run, sim = ball_run(port)
+    checks = InputChecks(run.health, time=TimeSanity(live=True, wall_ns=clock, monotonic_ns=clock))
+
+    def feed(message: object, at_ns: int) -> None:
+        clock.ns = at_ns
+        for m in checked_sync([message], checks):
+            run.handle(m)
+
+    messages = [m for m in sim.stream(duration_s=3.0) if type(m).__name__ != "BallTruth"]
+    for message in messages:
+        feed(message, message.stamp_ns)
+    assert port.sent[-1][1].angular_z != 0.0, "the ball should be off-centre and tracked here"
+    gone_ns = messages[-1].stamp_ns
+    for k in range(1, 21):  # the robot is gone for 1 s: the inbox ticks
+        feed(Tick(0), gone_ns + k * 50_000_000)
+    back = len(port.sent)
+    behind_ns = 3600 * 10**9 - 1_000_000_000  # its clock: an hour behind, less the second gone
+    frames = [m for m in messages if isinstance(m, CameraFrame) and m.stamp_ns > gone_ns - 1e9]
+    for frame in frames:  # its camera is back, its odometry is not
+        behind = CameraFrame(frame.stamp_ns - behind_ns, frame.camera_id, frame.image)
+        feed(behind, frame.stamp_ns + 2 * 10**9)
+    assert run.health.fault_count("frame/ball", h.TIME_REBASED) == 1
+    sent = [c for _, c in port.sent[back:]]
+    assert sent and all(c.angular_z == 0.0 for c in sent), [c.reason for c in sent]
+    assert any(c.reason.startswith("stale input: odometry") for c in sent)
+
+
 def _fields(message):
     return {name: getattr(message, name) for name in message.__dataclass_fields__}
 

@@ -161,7 +161,9 @@ class BallRun:
         if result.turn_rate is None:
             self._stop(stamp, f"no ball track ({result.state.value})")
             return
-        if self._odometry_ns is None or stamp - self._odometry_ns > self.stale_ns:
+        # odometry stamped further after the frame than the limit is on another clock (the
+        # robot came back with its clock behind): no fresher for that
+        if self._odometry_ns is None or abs(stamp - self._odometry_ns) > self.stale_ns:
             if self._odometry_ns is None:
                 self._stop(stamp, "stale input: odometry (none yet)")
             else:
