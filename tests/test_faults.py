@@ -276,6 +276,20 @@ def test_the_laser_stops_or_goes_bad_the_follower_stops_then_resumes(kind):
     assert any("recovered: LaserScan is back" in e for e in run.summary.events)
 
 
+def test_frames_and_laser_gone_for_2_s_frames_back_first_the_laser_stop_is_not_late():
+    """As when a robot is killed and restarted: the loop's watchdog stops the follower for its
+    cameras; when frames come back before a scan, that stop still stands: the laser's stop is
+    not 2 s late, and both inputs are told back."""
+    world = FakeWorld(n=80, visible=range(2, 80))
+    frames = [Fault("drop", f"frame/{cid}", 1.0, 2.0) for cid in ("left", "right")]
+    run, _ = drive_follow(world, [*frames, Fault("drop", "LaserScan", 1.0, 2.1)])
+    assert run.health.stale_stops == {"camera frames": 1, "LaserScan": 1}
+    # the laser went stale at 1.1 s, the cameras' stop came at 1.15 s and stood
+    assert 0 <= run.health.longest_stop_ns < 2 * PERIOD_NS
+    assert run.health.recoveries == {"camera frames": 1, "LaserScan": 1}
+    assert set(moving(world, 3.3, 4.0)) == {0.5}  # moving again once both are back
+
+
 def test_one_pan_tilt_camera_fails_the_follower_goes_on_with_the_other_and_takes_it_back():
     world = FakeWorld(n=60, visible=range(2, 60))
     run, injector = drive_follow(world, [Fault("camera_fails", "right", 1.0, 1.0)])

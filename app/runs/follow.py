@@ -162,7 +162,8 @@ class FollowRun:
         self.stale_ns = stale_ns
         self.summary = FollowSummary()
         self.health = health or Health()
-        self._stale: str | None = None  # the input whose going stale stopped the robot
+        self._stale: list[str] = []  # the inputs whose going stale stopped the robot
+        self._stopped_ns: int | None = None  # when the stop that stands now was published
         self._now_ns = 0
         self._frames: dict[str, CameraFrame] = {}
         self._frames_stamp: int | None = None
@@ -269,9 +270,10 @@ class FollowRun:
             reason = result.state.value if result.rule is None else f"rule {result.rule}"
             self._publish(VelocityCommand(stamp, result.linear, 0.0, result.angular, reason))
             self._stop_reason = None
-            if self._stale is not None:
-                self._app_event(self.health.recovered(self._stale))
-                self._stale = None
+            for stream in self._stale:
+                self._app_event(self.health.recovered(stream))
+            self._stale = []
+            self._stopped_ns = None
         else:
             stop_reason = (
                 result.stop.reason
@@ -284,7 +286,9 @@ class FollowRun:
                 self._stop_reason = stop_reason
             if result.stop is not None and result.stop.stale_input:
                 overdue_ns = int(result.stop.overdue_s * 1e9)
-                self._stale_stop(STALE_STREAMS[result.stop.kind], overdue_ns)
+                self._stale_stop(STALE_STREAMS[result.stop.kind], stamp, overdue_ns)
+            if self._stopped_ns is None:
+                self._stopped_ns = stamp
         self._moving = moving
         self._count(result, moving)
         self.summary.events.extend(f"frame {result.frame}: {e}" for e in result.events)
@@ -295,14 +299,17 @@ class FollowRun:
         )
         self._out = _Out(result, images, laser, stop_reason, events)
 
-    def _stale_stop(self, stream: str, overdue_ns: int) -> None:
+    def _stale_stop(self, stream: str, stamp_ns: int, overdue_ns: int) -> None:
         """A stop for `stream` going stale, counted in the health once until the robot moves
-        again (its recovery is told then)."""
-        if self._stale == stream:
+        again (its recovery is told then). It is late by the time from the input going stale to
+        the robot stopping: none when a stop already stood then (a robot gone stops for its
+        cameras before a frame pair finds the laser stale)."""
+        if stream in self._stale:
             return
-        self.health.stale_stop(stream, overdue_ns)
+        stopped_at = stamp_ns if self._stopped_ns is None else self._stopped_ns
+        self.health.stale_stop(stream, max(stopped_at - (stamp_ns - overdue_ns), 0))
         self.summary.stale_stops += 1
-        self._stale = stream
+        self._stale.append(stream)
 
     def _watchdog(self) -> None:
         """Between steps: no frame pair for longer than the limit while moving is a stale stop."""
@@ -318,7 +325,8 @@ class FollowRun:
             self._moving = False
             self._stop_reason = reason
             self.summary.stops += 1
-            self._stale_stop("camera frames", age - self.stale_ns)
+            self._stale_stop("camera frames", self._now_ns, age - self.stale_ns)
+            self._stopped_ns = self._now_ns
             self._app_event(f"stop: {reason}")  # logged with the next step, or at the end
 
     def _publish(self, command: VelocityCommand) -> None:
