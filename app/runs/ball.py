@@ -168,7 +168,13 @@ class BallRun:
                 self._stop(stamp, "stale input: odometry (none yet)")
             else:
                 age = stamp - self._odometry_ns
-                reason = f"stale input: odometry ({_ms(age)}, limit {_ms(self.stale_ns)})"
+                limit = _ms(self.stale_ns)
+                reason = (
+                    f"stale input: odometry ({_ms(age)}, limit {limit})"
+                    if age > 0
+                    else f"stale input: odometry stamped {_ms(-age)} after the frame (limit "
+                    f"{limit}): another clock"
+                )
                 self._stale_stop(stamp, "Odometry", age, reason)
             return
         self._stale = None
