@@ -28,7 +28,7 @@ from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig
 from tracklens.pipelines.ball.pipeline import BallPipelineConfig
 from tracklens.pipelines.ball.tracker import TrackerConfig
-from tracklens.pipelines.follow.pipeline import FollowConfig
+from tracklens.pipelines.follow.config import FollowConfig
 from tracklens.pipelines.ranges import Range, range_of, ranged
 
 if TYPE_CHECKING:

@@ -17,14 +17,10 @@ from collections.abc import Callable
 
 import cv2
 import numpy as np
+from tracklens.pipelines.follow.config import CameraGeometry, FollowConfig, PanTiltReading
 from tracklens.pipelines.follow.hsi import to_hsi
 from tracklens.pipelines.follow.laser import Avoider, LaserConfig, LaserReading, SectorSplitter
-from tracklens.pipelines.follow.pipeline import (
-    CameraGeometry,
-    FollowConfig,
-    FollowPipeline,
-    PanTiltReading,
-)
+from tracklens.pipelines.follow.pipeline import FollowPipeline
 from tracklens.pipelines.follow.region_growing import (
     ColourModel,
     GrowConfig,

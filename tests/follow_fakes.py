@@ -15,9 +15,9 @@ from tracklens.drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
+from tracklens.pipelines.follow.config import PanTiltReading
 from tracklens.pipelines.follow.drive import DriveInputs, DriveLimits, Driver
 from tracklens.pipelines.follow.laser import LaserConfig, LaserReading
-from tracklens.pipelines.follow.pipeline import PanTiltReading
 from tracklens.pipelines.follow.result import (
     CameraView,
     FollowState,

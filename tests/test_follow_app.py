@@ -269,7 +269,8 @@ def closed_loop(scenario: str, *, blind_from: int | None = None) -> list[dict[st
     from tracklens.app.runs.follow import FollowRun
     from tracklens.app.runs.follow_session import follow_defaults
     from tracklens.app.sources.conversions import follow_cameras_from_sim
-    from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
+    from tracklens.pipelines.follow.config import FollowConfig
+    from tracklens.pipelines.follow.pipeline import FollowPipeline
 
     indoor = pytest.importorskip("tracklens.drivers.sim.indoor")
     FollowTruth = indoor.FollowTruth
@@ -346,8 +347,9 @@ def test_unknown_colour_learns_the_movers_colour():
         pan_tilt_reading,
     )
     from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS, FollowSimulator
+    from tracklens.pipelines.follow.config import FollowConfig
     from tracklens.pipelines.follow.hsi import hue_distance_deg
-    from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
+    from tracklens.pipelines.follow.pipeline import FollowPipeline
 
     sim = FollowSimulator("unknown_colour", seed=0)
     pipeline = FollowPipeline(FollowConfig(), follow_cameras_from_sim(sim.cameras))

@@ -6,17 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from tracklens.pipelines.follow.config import CameraGeometry, FollowConfig, PanTiltReading
 from tracklens.pipelines.follow.hsi import hue_distance_deg
 from tracklens.pipelines.follow.laser import LaserReading
-from tracklens.pipelines.follow.pipeline import (
-    CameraGeometry,
-    FollowConfig,
-    FollowPipeline,
-    OdometryReading,
-    PanTiltReading,
-)
+from tracklens.pipelines.follow.pipeline import FollowPipeline
 from tracklens.pipelines.follow.result import FollowEvent, FollowState, StopKind
 from tracklens.pipelines.follow.steering import SteeringConfig
+from tracklens.pipelines.odometry import OdometryReading
 
 from tests.colours import hsi_to_bgr
 

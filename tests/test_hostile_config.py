@@ -28,7 +28,7 @@ from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
-from tracklens.pipelines.follow.pipeline import FollowConfig
+from tracklens.pipelines.follow.config import FollowConfig
 from tracklens.pipelines.odometry import OdometryReading
 from tracklens.pipelines.ranges import DEFAULT_RANGE, Range, range_of, ranged
 

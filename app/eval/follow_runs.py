@@ -10,7 +10,8 @@ from tracklens.app.outputs.follow_csv import TruthRow
 from tracklens.app.runs.follow import FollowRun
 from tracklens.app.runs.follow_session import follow_defaults
 from tracklens.app.sources.conversions import follow_cameras_from_sim
-from tracklens.pipelines.follow.pipeline import FollowConfig, FollowPipeline
+from tracklens.pipelines.follow.config import FollowConfig
+from tracklens.pipelines.follow.pipeline import FollowPipeline
 from tracklens.pipelines.follow.result import FollowState, FollowStepResult
 
 

@@ -51,8 +51,8 @@ from tracklens.drivers.messages import (
     PanTiltState,
     VelocityCommand,
 )
+from tracklens.pipelines.follow.config import PanTiltReading
 from tracklens.pipelines.follow.laser import LaserReading
-from tracklens.pipelines.follow.pipeline import PanTiltReading
 from tracklens.pipelines.follow.result import FollowStepResult, StopKind
 
 # the health's name for each stale input the pipeline stops for

@@ -10,8 +10,8 @@ from __future__ import annotations
 from tracklens.drivers.messages import LaserScan, Odometry, PanTiltState
 from tracklens.drivers.sim import SimCamera
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.follow.config import PanTiltReading
 from tracklens.pipelines.follow.laser import LaserReading
-from tracklens.pipelines.follow.pipeline import PanTiltReading
 from tracklens.pipelines.odometry import OdometryReading
 
 
@@ -45,7 +45,7 @@ def pinhole_from_sim(camera: SimCamera) -> PinholeCamera:
 
 def follow_cameras_from_sim(specs) -> tuple:
     """The pipeline's CameraGeometry of each simulated pan/tilt camera (PanTiltCameraSpec)."""
-    from tracklens.pipelines.follow.pipeline import CameraGeometry
+    from tracklens.pipelines.follow.config import CameraGeometry
 
     return tuple(
         CameraGeometry(
