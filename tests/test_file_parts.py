@@ -11,11 +11,12 @@ import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
-from tracklens.app.cli import build_parser, run_options
+from tracklens.app.cli import run_options
 from tracklens.app.errors import UserError
 from tracklens.app.options import check_options
 from tracklens.app.outputs.file_parts import part_path
 from tracklens.app.outputs.rerun_sink import close_recording, open_recording
+from tracklens.app.parser import build_parser
 from tracklens.blueprints import ball
 
 from tests.cli_tools import run_tracklens

@@ -6,9 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from tracklens.app.cli import build_parser, run_options
+from tracklens.app.cli import run_options
 from tracklens.app.errors import UserError
 from tracklens.app.options import DEFAULT_VIEWER_URL, RunOptions, check_options
+from tracklens.app.parser import build_parser
 from tracklens.blueprints import ball
 
 from tests.cli_tools import run_tracklens
