@@ -47,6 +47,23 @@ def test_hits_false_detections_and_tracked_frames(tmp_path) -> None:
     assert (s.visible, s.hits, s.tracked, s.hidden, s.false, s.unlabelled) == (3, 1, 2, 2, 1, 1)
     assert s.hit_rate == pytest.approx(1 / 3) and s.false_rate == pytest.approx(0.5)
     assert "1/3 labelled frames" in s.summary()
+    assert (s.measured_hits, s.measured_false) == (1, 1)
+
+
+def test_a_blob_the_coasting_track_did_not_take_is_not_measured(tmp_path) -> None:
+    labels = {0: Circle(100, 100, 10), 1: None, 2: None}
+    tracks = _tracks(
+        tmp_path / "t.csv",
+        [
+            (0, "1", "101", "100", "coasting"),  # found, not taken: a hit, not a measured one
+            (1, "1", "100", "100", "coasting"),  # the ball held in the hand, not taken
+            (2, "1", "100", "100", "tracking"),  # ... taken
+        ],
+    )
+    s = score_tracks(labels, tracks)
+    assert (s.hits, s.false) == (1, 2)
+    assert (s.measured_hits, s.measured_false) == (0, 1)
+    assert "hits 0/1 (0.0%), false 1/2 (50.0%)" in s.summary()
 
 
 def test_a_fragment_near_the_centre_is_a_hit_but_not_the_ball_s_size(tmp_path) -> None:

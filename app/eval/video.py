@@ -8,6 +8,11 @@ centre; a detection on a frame whose label says the ball is not visible is false
 the ball is tracked when the run's state there is tracking or coasting. A hit is also counted as
 sized when its radius is within a factor 2 of the label's: a fragment of the ball (its lit cap,
 a strip between seams) lies within one radius of the centre too, but does not range the ball.
+
+The figures above are the detector's (ODM found a blob). The tracker's are beside them: a
+detection counts as measured only on a frame whose state is tracking, the track having taken
+it as its measurement; a coasting track found a blob but did not use it (cut by the border, no
+range, outside the gate).
 """
 
 from __future__ import annotations
@@ -32,6 +37,8 @@ class VideoScore:
     false: int  # ... with a detection
     unlabelled: int  # run frames with no label row
     sized: int = 0  # hits whose radius is within a factor 2 of the label's
+    measured_hits: int = 0  # hits on frames whose track took the detection (state tracking)
+    measured_false: int = 0  # false detections the track took
 
     @property
     def hit_rate(self) -> float:
@@ -51,7 +58,9 @@ class VideoScore:
             f"({self.hit_rate:.1%}; {self.sized} of them the ball's size, its radius within a"
             f" factor 2); a track running on {self.tracked}/{self.visible} "
             f"({self.tracked_rate:.1%}); detections on {self.false}/{self.hidden} frames "
-            f"without the ball ({self.false_rate:.1%})"
+            f"without the ball ({self.false_rate:.1%}). Taken by the track as its measurement:"
+            f" hits {_share(self.measured_hits, self.visible)},"
+            f" false {_share(self.measured_false, self.hidden)}"
         )
 
     def as_dict(self) -> dict:
@@ -60,12 +69,19 @@ class VideoScore:
             "hit_rate": self.hit_rate,
             "false_rate": self.false_rate,
             "tracked_rate": self.tracked_rate,
+            "measured_hit_rate": self.measured_hits / self.visible if self.visible else math.nan,
+            "measured_false_rate": self.measured_false / self.hidden if self.hidden else math.nan,
         }
+
+
+def _share(n: int, of: int) -> str:
+    return f"{n}/{of} ({n / of if of else math.nan:.1%})"
 
 
 def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoScore:
     """Score a `--tracks-out` CSV against video labels."""
-    visible = hits = tracked = hidden = false = unlabelled = sized = 0
+    visible = hits = tracked = hidden = false = unlabelled = sized = measured_hits = 0
+    measured_false = 0
     with tracks_csv.open(newline="") as f:
         for row in csv.DictReader(f):
             frame = int(row["frame"])
@@ -74,18 +90,23 @@ def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoSco
                 continue
             ball = labels[frame]
             detected = row["detected"] == "1" and row["u"] != ""
+            measured = detected and row["state"] == "tracking"
             if ball is None:
                 hidden += 1
                 false += int(detected)
+                measured_false += int(measured)
                 continue
             visible += 1
             tracked += int(row["state"] in TRACKING_STATES)
             if detected:
                 d = math.hypot(float(row["u"]) - ball.u, float(row["v"]) - ball.v)
                 hits += int(d <= ball.r)
+                measured_hits += int(measured and d <= ball.r)
                 radius = row.get("radius_px") or ""
                 sized += int(d <= ball.r and radius != "" and 0.5 <= float(radius) / ball.r <= 2.0)
-    return VideoScore(visible, hits, tracked, hidden, false, unlabelled, sized)
+    return VideoScore(
+        visible, hits, tracked, hidden, false, unlabelled, sized, measured_hits, measured_false
+    )
 
 
 def eval_video(
