@@ -20,6 +20,8 @@ from tracklens.pipelines.ball.acd.ballness import (
 )
 from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS, candidate_patch, relative_size
 
+FIELD = ("green", "white")
+
 
 def _disk_image() -> np.ndarray:
     img = np.full((120, 160, 3), 200, np.uint8)
@@ -28,20 +30,33 @@ def _disk_image() -> np.ndarray:
 
 
 def test_a_patch_is_centred_on_the_circle_with_its_size_as_a_channel() -> None:
-    patch = candidate_patch(_disk_image(), (80.0, 60.0), 20.5, 20, 1.6)
-    assert patch.shape == (4, 20, 20) and patch.dtype == np.float32
+    patch = candidate_patch(_disk_image(), (80.0, 60.0), 20.5, 20, 1.6, FIELD)
+    assert patch.shape == (5, 20, 20) and patch.dtype == np.float32
     red = patch[2] + 0.5  # BGR channel 2, back to 0..1
     assert red[10, 10] == pytest.approx(1.0, abs=0.02)  # the disk's centre is red
     assert red[0, 0] == pytest.approx(200 / 255, abs=0.02)  # the corner is the background
     # The disk fills about pi r^2 of the patch's (2 x 1.6 r)^2.
     assert (red > 0.9).mean() == pytest.approx(np.pi / (2 * 1.6) ** 2, abs=0.06)
     assert (patch[3] == relative_size(20.5, 120)).all()  # the size channel, constant
-    bigger = candidate_patch(_disk_image(), (80.0, 60.0), 41.0, 20, 1.6)
+    bigger = candidate_patch(_disk_image(), (80.0, 60.0), 41.0, 20, 1.6, FIELD)
     assert bigger[3, 0, 0] > patch[3, 0, 0]
 
 
+def test_the_background_channel_marks_the_field_round_the_ball_not_the_ball() -> None:
+    img = np.zeros((120, 160, 3), np.uint8)
+    img[:] = (40, 160, 30)  # the field's green (OpenCV H ~ 57)
+    cv2.circle(img, (80, 60), 20, (0, 0, 255), -1)
+    patch = candidate_patch(img, (80.0, 60.0), 20.5, 20, 1.6, FIELD)
+    assert patch[4, 10, 10] == -0.5  # the red ball: not background
+    assert patch[4, 0, 0] == 0.5  # the corner: the field
+    # The same patch with no background colours named: nothing is background.
+    none = candidate_patch(img, (80.0, 60.0), 20.5, 20, 1.6, ())
+    assert (none[4] == -0.5).all()
+    assert (none[:4] == patch[:4]).all()
+
+
 def test_a_patch_off_the_image_repeats_the_border() -> None:
-    patch = candidate_patch(_disk_image(), (0.0, 0.0), 10.0, 20, 1.6)
+    patch = candidate_patch(_disk_image(), (0.0, 0.0), 10.0, 20, 1.6, FIELD)
     assert np.isfinite(patch).all()
     assert patch[2, 0, 0] == patch[2, 0, 1] == pytest.approx(200 / 255 - 0.5, abs=0.02)
 
@@ -50,6 +65,7 @@ def test_the_shipped_network_loads_with_its_metadata() -> None:
     meta = json.loads(DEFAULT_MODEL.with_suffix(".json").read_text())
     scorer = default_scorer()
     assert scorer.meta.patch_size == meta["patch_size"]
+    assert scorer.meta.background == tuple(meta["background"]) == AcdConfig().background
     assert 0.0 < scorer.meta.threshold < 1.0
     assert DEFAULT_MODEL.stat().st_size < 10 * 2**20
     size = meta["patch_size"]
@@ -153,9 +169,13 @@ def test_count_and_calibrate() -> None:
         _blobs("d", False, [False]),
     ]
     confidences = [np.array([0.9, 0.2]), np.array([0.7, 0.3]), np.array([0.6])]
-    assert count(images, confidences, 0.5) == Counts(with_ball=2, hits=1, without_ball=1, false=1)
-    assert count(images, confidences, 0.95) == Counts(with_ball=2, hits=0, without_ball=1, false=0)
+    assert count(images, confidences, 0.5) == Counts(
+        2, hits=1, without_ball=1, false=1, ranked_first=1
+    )
+    assert count(images, confidences, 0.95) == Counts(
+        2, hits=0, without_ball=1, false=0, ranked_first=1
+    )
     t = calibrate(images, confidences)
     # Above the ball-less image's 0.6, at or below the first ball's 0.9: one hit, no false.
     assert 0.6 < t <= 0.9
-    assert count(images, confidences, t) == Counts(2, 1, 1, 0)
+    assert count(images, confidences, t) == Counts(2, 1, 1, 0, 1)

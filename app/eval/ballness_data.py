@@ -138,8 +138,8 @@ class ImageBlobs:
     name: str
     group: str
     has_ball: bool
-    patches: np.ndarray  # (N, 3, S, S) uint8: BGR
-    size: np.ndarray  # (N,) float32: the patches' constant fourth channel (`relative_size`)
+    patches: np.ndarray  # (N, 4, S, S) uint8: BGR and the background channel (0 or 255)
+    size: np.ndarray  # (N,) float32: the patches' constant size channel (`relative_size`)
     labels: np.ndarray  # (N,) uint8: 1 ball, 0 not, IGNORED
     hit: np.ndarray  # (N,) bool: chosen, this blob would be a hit (centre in a ball box)
 
@@ -156,9 +156,9 @@ def image_blobs(
     labels = np.array(
         [IGNORED if (y := label_candidate(c, frame)) is None else y for c in blobs], np.uint8
     )
-    patches = candidate_patches(image, blobs, size, context)
-    patches[:, :3] += 0.5
-    as_bytes = np.clip(np.rint(patches[:, :3] * 255.0), 0, 255).astype(np.uint8)
+    patches = candidate_patches(image, blobs, size, context, config.background)
+    pixels = patches[:, [0, 1, 2, 4]] + 0.5  # BGR and background, without the size channel
+    as_bytes = np.clip(np.rint(pixels * 255.0), 0, 255).astype(np.uint8)
     return ImageBlobs(
         frame.name,
         frame.group,

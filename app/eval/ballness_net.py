@@ -63,8 +63,14 @@ def hue_rotation(angle: float) -> np.ndarray:
     )
 
 
+# The share of patches whose background channel is blanked (as in a room whose walls are none of
+# the named colours), so that the network does not lean on it alone.
+BACKGROUND_DROPOUT = 0.5
+
+
 def augment(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
-    """A random hue turn, gain and offset per patch, and mirror images (shading stays on top)."""
+    """A random hue turn, gain and offset per patch, mirror images (shading stays on top), and
+    a blanked background channel on a share of the patches."""
     n = x.shape[0]
     mats = torch.from_numpy(np.stack([hue_rotation(a) for a in rng.uniform(0, 2 * math.pi, n)]))
     colour = x[:, :3] + 0.5  # 0..1, BGR; the grey axis is the same in any channel order
@@ -72,7 +78,9 @@ def augment(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
     gain = torch.from_numpy(rng.uniform(0.6, 1.4, (n, 1, 1, 1)).astype(np.float32))
     offset = torch.from_numpy(rng.uniform(-0.1, 0.1, (n, 1, 1, 1)).astype(np.float32))
     colour = (colour * gain + offset).clamp(0.0, 1.0) - 0.5
-    out = torch.cat([colour, x[:, 3:]], dim=1)  # the size channel unchanged
+    out = torch.cat([colour, x[:, 3:]], dim=1)  # the size and background channels unchanged
     flip = torch.from_numpy(rng.random(n) < 0.5)
     out[flip] = out[flip].flip(3)
+    blank = torch.from_numpy(rng.random(n) < BACKGROUND_DROPOUT)
+    out[blank, 4] = -0.5
     return out

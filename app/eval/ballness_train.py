@@ -51,7 +51,7 @@ class TrainConfig:
     epochs: int = 16
     members: int = 3  # networks averaged (`train_ensemble`)
     seed: int = 0
-    cache: Path = Path("out/train/blobs-v3.npz")
+    cache: Path = Path("out/train/blobs-v5.npz")  # v5: with the background channel
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,7 @@ class Counts:
     hits: int = 0
     without_ball: int = 0
     false: int = 0  # images without a ball that got a detection
+    ranked_first: int = 0  # images with a ball whose most confident blob is a hit (any threshold)
 
     def __add__(self, other: Counts) -> Counts:
         return Counts(
@@ -69,6 +70,7 @@ class Counts:
             self.hits + other.hits,
             self.without_ball + other.without_ball,
             self.false + other.false,
+            self.ranked_first + other.ranked_first,
         )
 
 
@@ -138,9 +140,14 @@ def count(
     """Image-level hits and false detections at `threshold`."""
     total = Counts()
     for image, conf in zip(images, confidences, strict=True):
-        chosen = int(np.argmax(conf)) if len(conf) and conf.max() >= threshold else None
+        best = int(np.argmax(conf)) if len(conf) else None
+        chosen = best if best is not None and conf[best] >= threshold else None
         if image.has_ball:
-            total += Counts(with_ball=1, hits=int(chosen is not None and image.hit[chosen]))
+            total += Counts(
+                with_ball=1,
+                hits=int(chosen is not None and image.hit[chosen]),
+                ranked_first=int(best is not None and image.hit[best]),
+            )
         else:
             total += Counts(without_ball=1, false=int(chosen is not None))
     return total
@@ -232,11 +239,13 @@ def _image_batch(
 
 
 def _as_float(patches: np.ndarray, size: np.ndarray) -> np.ndarray:
-    """Stored patches back to `candidate_patch`'s floats, the size channel appended."""
+    """Stored patches back to `candidate_patch`'s floats, the size channel put back in."""
     n, _, h, w = patches.shape
     x = np.empty((n, PATCH_CHANNELS, h, w), np.float32)
-    x[:, :3] = patches / np.float32(255.0) - np.float32(0.5)
+    pixels = patches / np.float32(255.0) - np.float32(0.5)
+    x[:, :3] = pixels[:, :3]
     x[:, 3] = size[:, None, None]
+    x[:, 4] = pixels[:, 3]
     return x
 
 
@@ -314,6 +323,7 @@ def export(net, path: Path, meta: BallnessMeta, report: dict) -> None:
         "patch_size": meta.patch_size,
         "context": meta.context,
         "threshold": meta.threshold,
+        "background": list(meta.background),
         **report,
     }
     path.with_suffix(".json").write_text(json.dumps(meta_json, indent=1) + "\n")
@@ -328,13 +338,31 @@ def export(net, path: Path, meta: BallnessMeta, report: dict) -> None:
         raise RuntimeError(f"{path}: cv2.dnn disagrees with torch ({got} against {want})")
 
 
+def by_source(
+    images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray], threshold: float
+) -> dict[str, dict[str, int]]:
+    """`count` at `threshold` of the RoboCup days and of the videos, apart."""
+    out = {}
+    for source, robocup in (("robocup", True), ("videos", False)):
+        mine = [n for n, i in enumerate(images) if i.group.isdigit() is robocup]
+        c = count([images[n] for n in mine], [confidences[n] for n in mine], threshold)
+        out[source] = c.__dict__
+    return out
+
+
 def format_counts(per_group: dict[str, Counts]) -> str:
-    head = f"{'day':<14} {'hits':>9} {'hit rate':>8} {'false':>7}"
+    head = f"{'day':<14} {'hits':>9} {'hit rate':>8} {'false':>7} {'ranked first':>12}"
     lines = [head, "-" * len(head)]
-    for group, c in [*sorted(per_group.items()), ("all", sum(per_group.values(), Counts()))]:
+    robocup = {g: c for g, c in per_group.items() if g.isdigit()}
+    rows = [
+        *sorted(per_group.items()),
+        ("RoboCup", sum(robocup.values(), Counts())),
+        ("all", sum(per_group.values(), Counts())),
+    ]
+    for group, c in rows:
         rate = c.hits / c.with_ball if c.with_ball else math.nan
         hits, false = f"{c.hits}/{c.with_ball}", f"{c.false}/{c.without_ball}"
-        lines.append(f"{group:<14} {hits:>9} {rate:>8.1%} {false:>7}")
+        lines.append(f"{group:<14} {hits:>9} {rate:>8.1%} {false:>7} {c.ranked_first:>12}")
     return "\n".join(lines)
 
 
@@ -358,10 +386,12 @@ def train_command(config: TrainConfig) -> int:
         "cross_day_robocup": total.__dict__,
         "cross_day_videos": {g: c.__dict__ for g, c in videos.items()},
         "fold_thresholds": thresholds,
-        "cross_day_at_shipped_threshold": count(images, held_out, threshold).__dict__,
+        "cross_day_at_shipped_threshold": by_source(images, held_out, threshold),
         "licence": "trained on robocup_ml (Apache-2.0, Andre Pool) and ball2.mp4 (MIT, "
         "Florian Trautweiler); see ballness.LICENCE",
     }
-    export(net, config.out, BallnessMeta(PATCH_SIZE, CONTEXT, threshold), report)
+    meta = BallnessMeta(PATCH_SIZE, CONTEXT, threshold, AcdConfig().background)
+    export(net, config.out, meta, report)
+    print(f"at the shipped threshold, across days: {report['cross_day_at_shipped_threshold']}")
     print(f"wrote {config.out} (threshold {threshold:.2f}) in {time.monotonic() - t0:.0f} s")
     return 0

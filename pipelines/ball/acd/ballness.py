@@ -30,6 +30,7 @@ class BallnessMeta:
     patch_size: int
     context: float  # patch half-side / enclosing radius
     threshold: float  # confidence at and above which a candidate is a ball
+    background: tuple[str, ...]  # the named colours of the patch's background channel
 
 
 class BallnessScorer:
@@ -47,14 +48,17 @@ class BallnessScorer:
             onnx = path.read_bytes()
             raw = json.loads(meta_path.read_text())
             meta = BallnessMeta(
-                int(raw["patch_size"]), float(raw["context"]), float(raw["threshold"])
+                int(raw["patch_size"]),
+                float(raw["context"]),
+                float(raw["threshold"]),
+                tuple(str(name) for name in raw["background"]),
             )
             return cls(onnx, meta)
         except (OSError, ValueError, KeyError, TypeError, cv2.error) as exc:
             raise ValueError(f"ball scorer {path}: {exc}") from exc
 
     def confidences(self, patches: np.ndarray) -> np.ndarray:
-        """(N,) float: sigmoid of the network's logit for each (4, S, S) `candidate_patch`."""
+        """(N,) float: sigmoid of the network's logit for each (5, S, S) `candidate_patch`."""
         if len(patches) == 0:
             return np.zeros(0)
         self._net.setInput(np.ascontiguousarray(patches, np.float32))
@@ -83,5 +87,7 @@ def blob_confidence(
     (u, v), r = cv2.minEnclosingCircle(contour.reshape(-1, 1, 2).astype(np.float32))
     radius = r + 0.5  # to the outer edge of the pixels, as the sweep's candidates
     meta = scorer.meta
-    patch = candidate_patch(image_bgr, (u, v), radius, meta.patch_size, meta.context)
+    patch = candidate_patch(
+        image_bgr, (u, v), radius, meta.patch_size, meta.context, meta.background
+    )
     return float(scorer.confidences(patch[None])[0]), (u, v), radius

@@ -1,5 +1,7 @@
 """What the learned scorer sees of a candidate: a square patch of the image round its enclosing
-circle, with its size against the image's height as a fourth (constant) channel.
+circle, its size against the image's height as a fourth (constant) channel, and as a fifth the
+patch's pixels of the known background colours (`background.py`: the field, white lines and
+walls).
 
 The patch spans ``context`` times the circle's diameter, so the ring round the blob (the field,
 the wall, the hand) is in it: a ball is a round blob unlike its surroundings, with a shaded rim.
@@ -9,6 +11,11 @@ trust its shape; without it one network ranked the ball first on 76 % of held-ou
 images instead of 72 % (the same folds and seed; docs/RESULTS.md).
 Colour is in the patch, but training rotates every patch's hue (`app.eval.ballness_train`), so
 the scorer learns shape, shading and texture, not which colour the ball was on the training days.
+The background channel gives back, colour-free, what the rotation hides of the surroundings: a
+ball lies on the field or before a wall, a ceiling lamp (the RoboCup images' worst confuser)
+does not. It is computed on the patch itself, so the sweep, the tracked blob and training see
+the same thing; with it one network ranked the ball first on 81 % of held-out days' RoboCup
+images instead of 74 % (two seeds; docs/RESULTS.md).
 """
 
 from __future__ import annotations
@@ -19,8 +26,9 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 from tracklens.pipelines.ball.acd.result import Candidate
+from tracklens.pipelines.ball.background import background_mask
 
-PATCH_CHANNELS = 4  # B, G, R, relative size
+PATCH_CHANNELS = 5  # B, G, R, relative size, background
 
 
 def relative_size(radius: float, image_height: int) -> float:
@@ -35,9 +43,11 @@ def candidate_patch(
     radius: float,
     size: int,
     context: float,
+    background: Sequence[str],
 ) -> np.ndarray:
-    """(4, size, size) float32: BGR in [-0.5, 0.5] and `relative_size`, of the circle at
-    `centre` (full-resolution pixels). Outside the image the patch repeats the border pixels."""
+    """(5, size, size) float32: BGR in [-0.5, 0.5], `relative_size`, and 0.5 on the pixels of
+    the named `background` colours (-0.5 elsewhere), of the circle at `centre` (full-resolution
+    pixels). Outside the image the patch repeats the border pixels."""
     half = max(6.0, context * radius)
     u, v = centre
     # The affine map from the patch's pixel grid to the image's: patch pixel (i + 0.5) covers
@@ -52,14 +62,20 @@ def candidate_patch(
     out = np.empty((PATCH_CHANNELS, size, size), np.float32)
     out[:3] = patch.transpose(2, 0, 1) / 255.0 - 0.5
     out[3] = relative_size(radius, image_bgr.shape[0])
+    known = background_mask(cv2.cvtColor(patch, cv2.COLOR_BGR2HSV), background)
+    out[4] = known / 255.0 - 0.5
     return out
 
 
 def candidate_patches(
-    image_bgr: np.ndarray, candidates: Sequence[Candidate], size: int, context: float
+    image_bgr: np.ndarray,
+    candidates: Sequence[Candidate],
+    size: int,
+    context: float,
+    background: Sequence[str],
 ) -> np.ndarray:
-    """(N, 4, size, size) float32: `candidate_patch` of each candidate."""
+    """(N, 5, size, size) float32: `candidate_patch` of each candidate."""
     out = np.empty((len(candidates), PATCH_CHANNELS, size, size), np.float32)
     for i, c in enumerate(candidates):
-        out[i] = candidate_patch(image_bgr, c.centre, c.radius, size, context)
+        out[i] = candidate_patch(image_bgr, c.centre, c.radius, size, context, background)
     return out

@@ -144,7 +144,7 @@ def scored_blobs(
     ]
     meta = scorer.meta
     confidence = scorer.confidences(
-        candidate_patches(image_bgr, blobs, meta.patch_size, meta.context)
+        candidate_patches(image_bgr, blobs, meta.patch_size, meta.context, meta.background)
     )
     blobs = sorted(
         (
