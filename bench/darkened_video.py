@@ -1,0 +1,71 @@
+"""The labelled hand-held video made darker: how the ball run holds up in a dimmer room.
+
+Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0]` (defaults:
+ball2.mp4 of the shared data, its labels, configs/ball2.toml). Each gain scales every pixel of
+every frame (a darker exposure: the wall drops out of the "white" background colour below
+V 120, the ball towards the sweep's V bound of 50); the copy goes through `tracklens eval-video`
+and its figures are printed, one line a gain.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tracklens.app.eval.video import eval_video
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data" / "ball_videos"
+
+
+def darkened(video: Path, gain: float, out: Path) -> float:
+    """`video` with every pixel scaled by `gain`, written to `out`; the last frame's median V."""
+    cap = cv2.VideoCapture(str(video))
+    if not cap.isOpened():
+        raise SystemExit(f"{video}: not a readable video")
+    size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+    fps = cap.get(cv2.CAP_PROP_FPS)
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+    lut = np.clip(np.rint(np.arange(256) * gain), 0, 255).astype(np.uint8)
+    frame = None
+    while True:
+        ok, image = cap.read()
+        if not ok:
+            break
+        frame = cv2.LUT(image, lut)
+        writer.write(frame)
+    cap.release()
+    writer.release()
+    if frame is None:
+        raise SystemExit(f"{video}: no frames")
+    return float(np.median(cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)[..., 2]))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--video", type=Path, default=DATA / "ball2.mp4")
+    parser.add_argument("--labels", type=Path, default=DATA / "ball2.labels.csv")
+    parser.add_argument("--camera-config", type=Path, default=ROOT / "configs" / "ball2.toml")
+    parser.add_argument("--gains", default="0.5,0.55,0.6,0.7,1.0")
+    args = parser.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="tracklens-dark-") as tmp:
+        for gain in (float(g) for g in args.gains.split(",")):
+            copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
+            median_v = darkened(args.video, gain, copy)
+            score, _ = eval_video(copy, args.labels, args.camera_config, None)
+            rows.append((gain, median_v, score))
+    print("| gain | median V (last frame) | within one radius | a track running | false |")
+    print("| --- | --- | --- | --- | --- |")
+    for gain, median_v, s in rows:
+        print(
+            f"| {gain:g} | {median_v:.0f} | {s.hits}/{s.visible} ({s.hit_rate:.1%}) "
+            f"| {s.tracked}/{s.visible} | {s.false}/{s.hidden} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
