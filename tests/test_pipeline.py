@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth, render_still
-from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.pipelines.ball.acd import AcdConfig, HueInterval, detect_colour
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, SearchedColour
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
 
 
@@ -111,3 +113,26 @@ def test_ground_plane_distance_error_under_two_percent(distance: float, bearing:
     measured = float(np.hypot(x, y))
     true = float(np.hypot(still.truth.x_m, still.truth.y_m))
     assert abs(measured - true) / true < 0.02
+
+
+@pytest.mark.parametrize("wrong_colour", [False, True])
+def test_no_track_on_the_colour_in_use_searches_again_sooner(wrong_colour: bool) -> None:
+    """While tracking, ACD re-runs every `acd_period_frames`; while no track runs on the colour
+    in use (the search framed the wrong blob), every `acd_searching_period_frames`."""
+    sim = BallSimulator("exp1")
+    config = BallPipelineConfig(
+        ball_radius_m=sim.ball_radius_m, acd_period_frames=40, acd_searching_period_frames=8
+    )
+    pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
+    frames = [m for m in sim.stream(duration_s=2.5) if isinstance(m, CameraFrame)]
+    acd = pipeline.colour_search(frames[0].image)
+    assert acd.interval is not None and not acd.interval.contains(60)
+    if wrong_colour:  # the field's green: no blob of it reaches the threshold
+        acd = dataclasses.replace(acd, refined=HueInterval(55, 65))
+    pipeline.on_frame(frames[0].stamp_ns, frames[0].image, SearchedColour(0, acd))
+    due = []
+    for frame in frames[1:50]:
+        pipeline.on_frame(frame.stamp_ns, frame.image)
+        due.append(pipeline.search_due)
+    assert (pipeline.state is TrackState.SEARCHING) is wrong_colour
+    assert due.index(True) + 1 == (8 if wrong_colour else 40)

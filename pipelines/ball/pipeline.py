@@ -41,6 +41,10 @@ class BallPipelineConfig:
     ball_radius_m: float = ranged(0.11, gt=0)
     background: tuple[str, ...] = ("green", "white")
     acd_period_frames: int = ranged(150, gt=0)  # re-run ACD every 5 s at 30 fps, for lighting drift
+    # ... and every 1 s while no track runs on the colour in use (`searching`): a colour whose
+    # blobs never reach the scorer's threshold (the first search framed the wrong blob, in a dim
+    # room) is searched again soon. LOST searches every frame.
+    acd_searching_period_frames: int = ranged(30, gt=0)
     # A re-run changes colour only for a winner at least this good. ACD's score is 1 - roundness
     # evidence x colour contrast: a whole ball on the simulated field scores about 0.8, the best
     # blob of a view without a ball 0.99 and more.
@@ -191,7 +195,12 @@ class BallPipeline:
             return False
         if self.hue is None or self.state is TrackState.LOST or self._last_acd_frame is None:
             return True
-        return self._frame - self._last_acd_frame >= self.config.acd_period_frames
+        period = (
+            self.config.acd_searching_period_frames
+            if self.state is TrackState.SEARCHING
+            else self.config.acd_period_frames
+        )
+        return self._frame - self._last_acd_frame >= period
 
     def colour_search(self, image: np.ndarray) -> AcdResult:
         """ACD on `image`: the sweep, its candidates and their scores. Changes nothing."""
