@@ -14,6 +14,7 @@ import urllib.request
 import psutil
 import pytest
 
+from tests.net import wait_for
 from tests.viewer_tools import headless_viewer, stop
 
 pytestmark = [
@@ -51,16 +52,15 @@ def port_of(url: str) -> int:
 def test_serve_binds_loopback_only_and_a_viewer_receives_the_data(tmp_path):
     proc, web_url, grpc_url, child = start_serving(tmp_path)
     try:
+
+        def listening() -> list:
+            return [c.laddr for c in child.net_connections("inet") if c.status == "LISTEN"]
+
         # the viewer process may open its web port a moment after the URLs are printed
         ports = {port_of(web_url), port_of(grpc_url)}
-        deadline = time.monotonic() + 10
-        while True:
-            listening = [c.laddr for c in child.net_connections("inet") if c.status == "LISTEN"]
-            if {a.port for a in listening} == ports or time.monotonic() > deadline:
-                break
-            time.sleep(0.1)
-        assert {a.port for a in listening} == ports
-        assert {a.ip for a in listening} == {"127.0.0.1"}, listening
+        wait_for(lambda: {a.port for a in listening()} == ports, 10)
+        assert {a.port for a in listening()} == ports
+        assert {a.ip for a in listening()} == {"127.0.0.1"}, listening()
         assert urllib.parse.unquote(web_url.split("?url=")[1]) == grpc_url
 
         page = urllib.request.urlopen(web_url.split("?")[0], timeout=10).read()
