@@ -52,6 +52,14 @@ class VideoScore:
     def tracked_rate(self) -> float:
         return self.tracked / self.visible if self.visible else math.nan
 
+    @property
+    def measured_hit_rate(self) -> float:
+        return self.measured_hits / self.visible if self.visible else math.nan
+
+    @property
+    def measured_false_rate(self) -> float:
+        return self.measured_false / self.hidden if self.hidden else math.nan
+
     def summary(self) -> str:
         return (
             f"ball found within one radius on {self.hits}/{self.visible} labelled frames "
@@ -59,8 +67,8 @@ class VideoScore:
             f" factor 2); a track running on {self.tracked}/{self.visible} "
             f"({self.tracked_rate:.1%}); detections on {self.false}/{self.hidden} frames "
             f"without the ball ({self.false_rate:.1%}). Taken by the track as its measurement:"
-            f" hits {_share(self.measured_hits, self.visible)},"
-            f" false {_share(self.measured_false, self.hidden)}"
+            f" hits {self.measured_hits}/{self.visible} ({self.measured_hit_rate:.1%}),"
+            f" false {self.measured_false}/{self.hidden} ({self.measured_false_rate:.1%})"
         )
 
     def as_dict(self) -> dict:
@@ -69,13 +77,9 @@ class VideoScore:
             "hit_rate": self.hit_rate,
             "false_rate": self.false_rate,
             "tracked_rate": self.tracked_rate,
-            "measured_hit_rate": self.measured_hits / self.visible if self.visible else math.nan,
-            "measured_false_rate": self.measured_false / self.hidden if self.hidden else math.nan,
+            "measured_hit_rate": self.measured_hit_rate,
+            "measured_false_rate": self.measured_false_rate,
         }
-
-
-def _share(n: int, of: int) -> str:
-    return f"{n}/{of} ({n / of if of else math.nan:.1%})"
 
 
 def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoScore:
