@@ -23,6 +23,7 @@ from tracklens.drivers.ros2.graph import DISTROS
 from tracklens.drivers.ros2.keys import KeyStyle
 from tracklens.drivers.ros2.topics import TopicNames
 from tracklens.pipelines.ball.acd import AcdConfig
+from tracklens.pipelines.ball.exposure import ExposureConfig
 from tracklens.pipelines.ball.gaze import GazeConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig
@@ -113,8 +114,9 @@ def load_world(path: Path) -> WorldConfig:
 
 
 def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineConfig:
-    """Parse `--config`: a [ball] table with [ball.acd], [ball.odm], [ball.tracker] and
-    [ball.gaze] (the turn towards the ball) sub-tables."""
+    """Parse `--config`: a [ball] table with [ball.exposure] (underexposed frames brought up),
+    [ball.acd], [ball.odm], [ball.tracker] and [ball.gaze] (the turn towards the ball)
+    sub-tables."""
     data = read_toml(path) if path is not None else {}
     if path is not None:
         _reject_unknown(data, PIPELINE_TABLES, path, "")
@@ -124,6 +126,7 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
         return base
     overrides: dict[str, Any] = {}
     tables = (
+        ("exposure", ExposureConfig),
         ("acd", AcdConfig),
         ("odm", OdmConfig),
         ("tracker", TrackerConfig),
@@ -133,7 +136,7 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
         if name in ball:
             overrides[name] = _build(cls, _table(ball, name, path), path, f"ball.{name}")
     scalars = {k: v for k, v in ball.items() if k not in dict(tables)}
-    allowed = {"acd_period_frames", "max_missed_frames"}
+    allowed = {"acd_period_frames", "acd_searching_period_frames", "max_missed_frames"}
     _reject_unknown(scalars, allowed, path, "ball.")
     hints = typing.get_type_hints(BallPipelineConfig)
     for key, value in scalars.items():

@@ -74,9 +74,13 @@ def test_missing_file_is_a_config_error(tmp_path: Path) -> None:
 
 def test_pipeline_config_overrides(tmp_path: Path) -> None:
     world = load_world(write(tmp_path, CAMERA))
-    text = "[ball]\nmax_missed_frames = 5\n[ball.tracker]\naccel_sigma = 0.5\n"
+    text = (
+        "[ball]\nmax_missed_frames = 5\nacd_searching_period_frames = 12\n"
+        "[ball.tracker]\naccel_sigma = 0.5\n[ball.exposure]\nbright_level = 0\n"
+    )
     config = load_pipeline_config(write(tmp_path, text, "p.toml"), world)
-    assert config.max_missed_frames == 5
+    assert config.max_missed_frames == 5 and config.acd_searching_period_frames == 12
+    assert config.exposure.bright_level == 0
     assert config.tracker.accel_sigma == 0.5
     assert config.ball_radius_m == world.ball_radius_m
 

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 from tracklens.app.eval.metrics import Box, HitCounts, point_in_box, score_detections
 from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, detect_colour
+from tracklens.pipelines.ball.exposure import ExposureConfig, exposed, exposure_gain
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 BALL_CLASS = 0
@@ -116,9 +117,10 @@ class ImageOutcome:
 
 
 def run_acd(image: np.ndarray, config: AcdConfig) -> tuple[AcdResult, float]:
-    """The ACD result and its cost in ms of the process's CPU time (the machine is shared)."""
+    """The ACD result and its cost in ms of the process's CPU time (the machine is shared), on
+    the image brought up first where it is underexposed, as the ball run does."""
     t0 = time.process_time()
-    result = detect_colour(image, config)
+    result = detect_colour(exposed(image, exposure_gain(image, ExposureConfig())), config)
     return result, 1e3 * (time.process_time() - t0)
 
 

@@ -7,7 +7,9 @@ a later frame), so that no frame waits on it. The tracker coasts through
 `max_missed_frames` frames without a measurement, then declares the ball lost and searches again.
 Beyond the paper, a detection is ranged from the ground plane, from its apparent radius, or both
 (`pipelines.ball.ranging`), so a ball held in the air or seen by a level camera is tracked too; a
-detection refused as a track start says why (`StartRefused`), once per streak.
+detection refused as a track start says why (`StartRefused`), once per streak; and an
+underexposed frame is brought up to the brightness the search was made for before either stage
+sees it (`pipelines.ball.exposure`), with an event once per streak.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
 from tracklens.pipelines.ball.acd.ballness import blob_confidence, default_scorer
+from tracklens.pipelines.ball.exposure import ExposureConfig, exposed, exposure_gain
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.imm import ImmTracker
@@ -64,6 +67,7 @@ class BallPipelineConfig:
     # The ball's colour when it is known: ACD never runs (to judge the tracker apart from the
     # colour search, as bench/ball2_track.py --hue does).
     known_hue: HueInterval | None = None
+    exposure: ExposureConfig = field(default_factory=ExposureConfig)
     acd: AcdConfig = field(default_factory=AcdConfig)
     odm: OdmConfig = field(default_factory=OdmConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -114,6 +118,7 @@ class BallPipeline:
         own = self.scorer is not None and search_elsewhere
         self._search_scorer = default_scorer() if own else self.scorer
         self._no_ball_told = False
+        self._underexposed = False  # the last frame was brought up (`pipelines.ball.exposure`)
 
     def on_odometry(self, reading: OdometryReading) -> None:
         self.tracker.on_odometry(reading)
@@ -130,9 +135,12 @@ class BallPipeline:
                 f"the camera is {self.camera.width}x{self.camera.height}"
             )
         events: list[str] = []
+        gain = exposure_gain(image, self.config.exposure)
+        self._tell_exposure(gain, events)
+        image = exposed(image, gain)
         self.tracker.predict_to(stamp_ns)
         if searched is None and not self.search_elsewhere and self.search_due:
-            searched = SearchedColour(self._frame, self.colour_search(image))
+            searched = SearchedColour(self._frame, self._search(image))
         acd = None if searched is None else self._adopt(searched, events)
         if self.hue is None:
             return self._result(stamp_ns, acd, None, None, None, events, None)
@@ -204,6 +212,9 @@ class BallPipeline:
 
     def colour_search(self, image: np.ndarray) -> AcdResult:
         """ACD on `image`: the sweep, its candidates and their scores. Changes nothing."""
+        return self._search(exposed(image, exposure_gain(image, self.config.exposure)))
+
+    def _search(self, image: np.ndarray) -> AcdResult:
         return detect_colour(
             image, self.config.acd, self.camera, self.config.ball_radius_m, self._search_scorer
         )
@@ -223,6 +234,15 @@ class BallPipeline:
         )
         self.hue = found
         return acd
+
+    def _tell_exposure(self, gain: float, events: list[str]) -> None:
+        """Once per streak of underexposed frames: by how much they are brought up."""
+        if gain > 1.0 and not self._underexposed:
+            level = self.config.exposure.bright_level
+            events.append(f"frame underexposed: brought up x{gain:.2f} to brightness {level}")
+        elif gain == 1.0 and self._underexposed:
+            events.append("exposure normal again")
+        self._underexposed = gain > 1.0
 
     def _tell_no_ball(self, acd: AcdResult, events: list[str]) -> None:
         """Once per streak of sweeps that found no candidate confident enough: "no ball"."""

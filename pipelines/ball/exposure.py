@@ -1,0 +1,52 @@
+"""An underexposed frame brought up to the brightness the colour search was made for.
+
+Beyond the paper: its S and V bounds are constants, and so are the background colours'
+(`background.py`: white is V 120 and more) and the learned scorer was trained on real images
+whose brightest pixels are bright. In a dimmer room (a camera of fixed exposure, as robots'
+often are) every pixel is darker by about one factor, and the ball's shaded half drops under
+the V bound, the white wall out of "white", and the scorer's confidence under its threshold.
+
+So a frame whose brightest pixels (the `quantile` of each pixel's largest channel) are under
+`bright_level` is scaled by the gain that brings them to it, at most `max_gain`. A gain is the
+same factor on B, G and R: hue and saturation are unchanged. `bright_level` sits under every
+real training image's: the 861 RoboCup images' brightest 0.1 % reach 222 and more, ball2.mp4's
+frames 171 and more, so none of them is changed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from tracklens.pipelines.ranges import ranged
+
+
+@dataclass(frozen=True)
+class ExposureConfig:
+    bright_level: int = ranged(160, ge=0, le=255)  # 0: never change a frame
+    quantile: float = ranged(0.999, gt=0, le=1)
+    max_gain: float = ranged(4.0, ge=1)
+    stride: int = ranged(4, gt=0)  # the level is read on every stride-th pixel and row
+
+
+def exposure_gain(image_bgr: np.ndarray, config: ExposureConfig) -> float:
+    """The factor that brings `image_bgr`'s brightest pixels to `bright_level` (1: bright
+    enough already)."""
+    if config.bright_level == 0:
+        return 1.0
+    b, g, r = (image_bgr[:: config.stride, :: config.stride, k] for k in range(3))
+    brightest = np.maximum(np.maximum(b, g), r)  # 10x faster than .max(axis=2) on this view
+    cdf = np.cumsum(np.bincount(brightest.ravel(), minlength=256))
+    level = int(np.searchsorted(cdf, config.quantile * cdf[-1]))
+    if level >= config.bright_level:
+        return 1.0
+    return min(config.max_gain, config.bright_level / max(level, 1))
+
+
+def exposed(image_bgr: np.ndarray, gain: float) -> np.ndarray:
+    """`image_bgr` with every channel scaled by `gain` (clipped at 255); itself for gain 1."""
+    if gain == 1.0:
+        return image_bgr
+    lut = np.clip(np.rint(np.arange(256) * gain), 0, 255).astype(np.uint8)
+    return cv2.LUT(image_bgr, lut)
