@@ -1,10 +1,11 @@
 """The labelled hand-held video made darker: how the ball run holds up in a dimmer room.
 
-Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0]` (defaults:
-ball2.mp4 of the shared data, its labels, configs/ball2.toml). Each gain scales every pixel of
-every frame (a darker exposure: the wall drops out of the "white" background colour below
-V 120, the ball towards the sweep's V bound of 50); the copy goes through `tracklens eval-video`
-and its figures are printed, one line a gain.
+Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0] [--noise 2]`
+(defaults: ball2.mp4 of the shared data, its labels, configs/ball2.toml). Each gain scales every
+pixel of every frame (a darker exposure: the wall drops out of the "white" background colour
+below V 120, the ball towards the sweep's V bound of 50); `--noise` adds Gaussian noise of that
+many grey levels after it (the sensor's noise, no darker in a darker room). The copy goes
+through `tracklens eval-video` and its figures are printed, one line a gain.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "ball_videos"
 
 
-def darkened(video: Path, gain: float, out: Path) -> float:
-    """`video` with every pixel scaled by `gain`, written to `out`; the last frame's median V."""
+def darkened(video: Path, gain: float, noise: float, out: Path) -> float:
+    """`video` with every pixel scaled by `gain` and `noise` grey levels of Gaussian noise added,
+    written to `out`; the last frame's median V."""
     cap = cv2.VideoCapture(str(video))
     if not cap.isOpened():
         raise SystemExit(f"{video}: not a readable video")
@@ -30,12 +32,16 @@ def darkened(video: Path, gain: float, out: Path) -> float:
     fps = cap.get(cv2.CAP_PROP_FPS)
     writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
     lut = np.clip(np.rint(np.arange(256) * gain), 0, 255).astype(np.uint8)
+    rng = np.random.default_rng(0)
     frame = None
     while True:
         ok, image = cap.read()
         if not ok:
             break
         frame = cv2.LUT(image, lut)
+        if noise > 0:
+            grain = rng.normal(0.0, noise, frame.shape)
+            frame = np.clip(frame + grain, 0, 255).astype(np.uint8)
         writer.write(frame)
     cap.release()
     writer.release()
@@ -50,12 +56,13 @@ def main() -> None:
     parser.add_argument("--labels", type=Path, default=DATA / "ball2.labels.csv")
     parser.add_argument("--camera-config", type=Path, default=ROOT / "configs" / "ball2.toml")
     parser.add_argument("--gains", default="0.5,0.55,0.6,0.7,1.0")
+    parser.add_argument("--noise", type=float, default=0.0, help="grey levels (default 0)")
     args = parser.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="tracklens-dark-") as tmp:
         for gain in (float(g) for g in args.gains.split(",")):
             copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
-            median_v = darkened(args.video, gain, copy)
+            median_v = darkened(args.video, gain, args.noise, copy)
             score, _ = eval_video(copy, args.labels, args.camera_config, None)
             rows.append((gain, median_v, score))
     print("| gain | median V (last frame) | within one radius | a track running | false |")
