@@ -17,6 +17,20 @@ class VideoOpenError(Exception):
     """The file is missing or OpenCV cannot decode it."""
 
 
+def video_size(path: Path) -> tuple[int, int] | None:
+    """(width, height) of the file's frames, as its container says; None where OpenCV cannot
+    open it (the source, opened later, says why)."""
+    capture = cv2.VideoCapture(str(path))
+    try:
+        if not capture.isOpened():
+            return None
+        width = int(capture.get(cv2.CAP_PROP_FRAME_WIDTH))
+        height = int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        return (width, height) if width > 0 and height > 0 else None
+    finally:
+        capture.release()
+
+
 class VideoFileSource:
     """Reads every frame of a video file; stamps come from the frame index and the file's fps."""
 

@@ -74,10 +74,16 @@ def test_unreadable_video_file(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_video_of_the_wrong_size(tmp_path: Path) -> None:
-    write_video(tmp_path / "small.avi", (320, 240))
-    result = run_tracklens("run", "--source", "video:small.avi", "--no-rerun", cwd=tmp_path)
-    assert_user_error(result, "small.avi", "camera.width", "camera.height")
+def test_a_video_of_another_size_runs_with_the_camera_resized(tmp_path: Path) -> None:
+    """A video file not of the camera config's size: the config's camera is scaled to it, and
+    the run says so (a live camera of the wrong size is refused: tests/test_camera_device.py)."""
+    write_video(tmp_path / "small.avi", (320, 240), frames=6)
+    result = run_tracklens(
+        "run", "--source", "video:small.avi", "--tracks-out", "t.csv", "--no-rerun", cwd=tmp_path
+    )
+    assert result.returncode == 0, result.stderr
+    assert "is 320x240" in result.stderr and "scaled x0.50" in result.stderr
+    assert len((tmp_path / "t.csv").read_text().splitlines()) == 1 + 6
 
 
 @pytest.mark.slow

@@ -71,3 +71,18 @@ def test_expected_radius_matches_the_simulator(distance: float) -> None:
     assert radius == pytest.approx(still.truth.radius_px, rel=0.02)
     # Off the axis the image is larger than on it at the same distance.
     assert radius > 320.0 * math.tan(math.asin(0.11 / math.hypot(distance, 0.69)))
+
+
+@pytest.mark.parametrize(("width", "height"), [(1280, 960), (1280, 720), (320, 240)])
+def test_a_resized_camera_sees_the_same_ground_point(width: int, height: int) -> None:
+    """The same lens at another resolution (a video of another size): a ground point projects
+    to the pixel the scale says, and back to the same point."""
+    resized = CAMERA.resized(width, height)
+    s = width / CAMERA.width
+    crop = (height - CAMERA.height * s) / 2.0
+    for x, y in [(2.0, 0.0), (3.0, -0.8), (5.0, 1.2)]:
+        uv, uv2 = CAMERA.ground_to_pixel(x, y), resized.ground_to_pixel(x, y)
+        assert uv is not None and uv2 is not None
+        want = ((uv[0] + 0.5) * s - 0.5, (uv[1] + 0.5) * s - 0.5 + crop)
+        np.testing.assert_allclose(uv2, want, atol=1e-6)
+        np.testing.assert_allclose(resized.pixel_to_ground(*uv2), [x, y], atol=1e-9)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import AsyncIterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -33,13 +34,13 @@ from tracklens.app.sources.registry import (
 )
 from tracklens.app.sources.request import OpenedSource, SourceRequest, image_limits
 from tracklens.app.sources.robot_camera import with_robot_camera
-from tracklens.app.sources.spec import SourceSpec
+from tracklens.app.sources.spec import SourceKind, SourceSpec
 from tracklens.app.sources.zenoh import robot_ros
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints.recorder import Recorder
 from tracklens.drivers.recording import read_recording
 from tracklens.drivers.sim import BALL_RADIUS_M, DEFAULT_CAMERA, DEFAULT_SCENARIO, BallSimulator
-from tracklens.drivers.video import VideoOpenError
+from tracklens.drivers.video import VideoOpenError, video_size
 from tracklens.pipelines.ball.background import BACKGROUND_COLOURS
 from tracklens.pipelines.ball.pipeline import BallPipeline
 
@@ -152,6 +153,8 @@ def _world_for(
         world = WorldConfig(pinhole_from_sim(DEFAULT_CAMERA), BALL_RADIUS_M)
     else:
         world = load_world(HAND_HELD_CAMERA)
+    if spec.kind is SourceKind.VIDEO:
+        world = _fitted_to_video(world, spec, options.camera_config or HAND_HELD_CAMERA)
     unknown = [c for c in world.background if c not in BACKGROUND_COLOURS]
     if unknown:
         raise ConfigError(
@@ -159,6 +162,24 @@ def _world_for(
             f" (known: {', '.join(BACKGROUND_COLOURS)})"
         )
     return world
+
+
+def _fitted_to_video(world: WorldConfig, spec: SourceSpec, config: Path) -> WorldConfig:
+    """A video file whose frames are not the camera config's size: the config's camera resized
+    to them (`PinholeCamera.resized`), and a note that says so. Only for a file: a live camera
+    of the wrong size is refused, as its ranges would steer a robot."""
+    size = video_size(Path(spec.target))
+    camera = world.camera
+    if size is None or size == (camera.width, camera.height):
+        return world
+    width, height = size
+    print(
+        f"tracklens: note: {spec} is {width}x{height}, {config} says {camera.width}x"
+        f"{camera.height}: its camera scaled x{width / camera.width:.2f} to the video (the same"
+        " field of view across); pass a --camera-config of this size for its own",
+        file=sys.stderr,
+    )
+    return replace(world, camera=camera.resized(width, height))
 
 
 def _robot_world(

@@ -14,7 +14,7 @@ taken; with the default ``none`` every result is the plain pinhole's.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import cv2
@@ -63,6 +63,21 @@ class PinholeCamera:
     @property
     def distorted(self) -> bool:
         return self.distortion_model != "none"
+
+    def resized(self, width: int, height: int) -> PinholeCamera:
+        """The same lens and mount at another resolution: scaled by the widths (the field of
+        view across is kept), the rows cropped or extended about the middle (a 16:9 video is
+        the middle of a 4:3 sensor). The distortion acts on normalised coordinates: unchanged."""
+        s = width / self.width
+        return replace(
+            self,
+            width=width,
+            height=height,
+            fx=self.fx * s,
+            fy=self.fy * s,
+            cx=(self.cx + 0.5) * s - 0.5,
+            cy=(self.cy + 0.5) * s - 0.5 + (height - self.height * s) / 2.0,
+        )
 
     @cached_property
     def camera_matrix(self) -> np.ndarray:
