@@ -72,3 +72,18 @@ def test_the_pipeline_finds_the_ball_in_a_dark_frame_and_says_it_brought_it_up()
             off = np.hypot(chosen.centre[0] - cols.mean(), chosen.centre[1] - rows.mean())
             assert off < chosen.radius
     assert found == {ExposureConfig().bright_level: True, 0: False}
+
+
+def test_the_search_made_off_the_loop_brings_the_frame_up_too() -> None:
+    """A live run's search (`colour_search`, on another thread) is handed the raw frame."""
+    still = render_still(2.0, 0.0, ball_hue=110)
+    sim = BallSimulator()
+    dark = darkened(still.image, 0.3)
+    chosen = {}
+    for level in (ExposureConfig().bright_level, 0):
+        config = BallPipelineConfig(
+            ball_radius_m=sim.ball_radius_m, exposure=ExposureConfig(bright_level=level)
+        )
+        pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
+        chosen[level] = pipeline.colour_search(dark).chosen is not None
+    assert chosen == {ExposureConfig().bright_level: True, 0: False}
