@@ -50,21 +50,36 @@ test: $(STAMP) typecheck browser
 # .venv-3.X, where pyenv or PATH has that Python (a missing one is skipped, and said).
 OTHER_PYTHONS := 3.10 3.12 3.13
 
-test-pythons:
+test-pythons: $(STAMP)
+	@$(BIN)/python -c "import tomllib; p = tomllib.load(open('pyproject.toml', 'rb'))['project']; \
+	  print(*p['dependencies'], *p['optional-dependencies']['dev'], sep='\n')" > $(VENV)/requirements-others.txt
+	@$(MAKE) --no-print-directory -j3 $(OTHER_PYTHONS:%=venv-deps-%)
 	@for v in $(OTHER_PYTHONS); do \
-	  py=$$(ls -d $$HOME/.pyenv/versions/$$v.*/bin/python 2>/dev/null | tail -n 1); \
-	  [ -n "$$py" ] || py=$$(command -v python$$v || true); \
-	  if [ -z "$$py" ]; then echo "test-pythons: no Python $$v here: skipped"; continue; fi; \
 	  venv=.venv-$$v; \
-	  if [ ! $$venv/.installed -nt pyproject.toml ] || [ ! $$venv/.installed -nt constraints.txt ]; then \
-	    $$py -m venv $$venv && $$venv/bin/pip install --quiet --upgrade pip \
-	      && $$venv/bin/pip install --quiet -c constraints.txt -e '.[dev]' \
-	      && touch $$venv/.installed || exit 1; \
+	  if [ ! -f $$venv/.deps ]; then echo "test-pythons: no Python $$v here: skipped"; continue; fi; \
+	  if [ ! $$venv/.installed -nt $$venv/.deps ]; then \
+	    $$venv/bin/pip install --quiet --no-deps -e . && touch $$venv/.installed || exit 1; \
 	  fi; \
-	  echo "test-pythons: Python $$v ($$py)"; \
+	  echo "test-pythons: Python $$v ($$(readlink -f $$venv/bin/python))"; \
 	  $$venv/bin/python -m pytest -q -p no:cacheprovider -m "not slow and not realtime" \
 	    -n auto --dist loadfile || exit 1; \
 	done
+
+# One other Python's .venv-3.X with the project's dependencies (constraints.txt's versions),
+# remade where pyproject.toml or constraints.txt changed; nothing where that Python is not here.
+# test-pythons makes them side by side (their downloads overlap), then installs the project
+# itself into each in turn: setuptools writes tracklens.egg-info into this folder.
+venv-deps-%:
+	@py=$$(ls -d $$HOME/.pyenv/versions/$*.*/bin/python 2>/dev/null | tail -n 1); \
+	[ -n "$$py" ] || py=$$(command -v python$* || true); \
+	venv=.venv-$*; \
+	if [ -z "$$py" ]; then rm -f $$venv/.deps; exit 0; fi; \
+	if [ ! $$venv/.deps -nt pyproject.toml ] || [ ! $$venv/.deps -nt constraints.txt ]; then \
+	  rm -f $$venv/.deps; \
+	  $$py -m venv $$venv && $$venv/bin/pip install --quiet --upgrade pip \
+	    && $$venv/bin/pip install --quiet -c constraints.txt -r $(VENV)/requirements-others.txt \
+	    && touch $$venv/.deps; \
+	fi
 
 # the quick loop while working: lint, types and the tests not marked slow (under a minute), the
 # ones held to the wall clock alone after the rest
