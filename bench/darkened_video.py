@@ -41,7 +41,7 @@ def darkened(video: Path, gain: float, noise: float, out: Path) -> float:
         frame = cv2.LUT(image, lut)
         if noise > 0:
             grain = rng.normal(0.0, noise, frame.shape)
-            frame = np.clip(frame + grain, 0, 255).astype(np.uint8)
+            frame = np.clip(np.rint(frame + grain), 0, 255).astype(np.uint8)
         writer.write(frame)
     cap.release()
     writer.release()

@@ -18,15 +18,12 @@ class VideoOpenError(Exception):
 
 
 def video_size(path: Path) -> tuple[int, int] | None:
-    """(width, height) of the file's frames, as its container says; None where OpenCV cannot
-    open it (the source, opened later, says why)."""
+    """(width, height) of the file's first decoded frame; None where OpenCV cannot decode one
+    (the source, opened later, says why)."""
     capture = cv2.VideoCapture(str(path))
     try:
-        if not capture.isOpened():
-            return None
-        width = int(capture.get(cv2.CAP_PROP_FRAME_WIDTH))
-        height = int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT))
-        return (width, height) if width > 0 and height > 0 else None
+        ok, image = capture.read()
+        return (image.shape[1], image.shape[0]) if ok else None
     finally:
         capture.release()
 

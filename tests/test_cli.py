@@ -76,14 +76,46 @@ def test_unreadable_video_file(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_a_video_of_another_size_runs_with_the_camera_resized(tmp_path: Path) -> None:
     """A video file not of the camera config's size: the config's camera is scaled to it, and
-    the run says so (a live camera of the wrong size is refused: tests/test_camera_device.py)."""
+    the run says so (a live camera of the wrong size is refused: the test below)."""
     write_video(tmp_path / "small.avi", (320, 240), frames=6)
     result = run_tracklens(
         "run", "--source", "video:small.avi", "--tracks-out", "t.csv", "--no-rerun", cwd=tmp_path
     )
     assert result.returncode == 0, result.stderr
     assert "is 320x240" in result.stderr and "scaled x0.50" in result.stderr
+    assert "cropped" not in result.stderr
     assert len((tmp_path / "t.csv").read_text().splitlines()) == 1 + 6
+
+
+@pytest.mark.slow
+def test_a_video_with_a_camera_info_of_another_size_runs_with_that_camera_resized(
+    tmp_path: Path,
+) -> None:
+    """--camera-info replaces the camera before the video's size is matched (1280x720 against
+    the YAML's 640x480: scaled x2, the middle 720 of 960 rows)."""
+    from tests.test_camera_geometry import YAML_TEXT
+
+    (tmp_path / "cal.yaml").write_text(YAML_TEXT)
+    write_video(tmp_path / "wide.avi", (1280, 720), frames=3)
+    result = run_tracklens(
+        "run", "--source", "video:wide.avi", "--camera-info", "cal.yaml", "--no-rerun",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "cal.yaml says 640x480" in result.stderr, result.stderr
+    assert "scaled x2.00, cropped from 1280x960 about the middle" in result.stderr
+
+
+@pytest.mark.slow
+def test_a_camera_of_the_wrong_size_is_refused(tmp_path: Path) -> None:
+    """A camera (here OpenCV reading a file as one) whose frames are not the config's size:
+    its ranges would steer a robot, so the run stops and names the keys to set."""
+    write_video(tmp_path / "small.avi", (320, 240), frames=30)
+    source = f"camera:{tmp_path / 'small.avi'}"
+    result = run_tracklens("run", "--source", source, "--no-rerun", cwd=tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+    error = result.stderr[result.stderr.index("tracklens: error:") :]
+    assert "frame is 240x320x3" in error and "camera.width = 640" in error
 
 
 @pytest.mark.slow

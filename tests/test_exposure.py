@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import BallSimulator, render_still
-from tracklens.pipelines.ball.exposure import ExposureConfig, exposed, exposure_gain
+from tracklens.pipelines.ball.exposure import ExposureConfig, exposed, exposure
 from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 
 
@@ -16,7 +16,7 @@ def darkened(image: np.ndarray, gain: float) -> np.ndarray:
 
 def test_a_bright_frame_is_left_as_it_is() -> None:
     image = render_still(2.0, 0.0, ball_hue=110).image
-    assert exposure_gain(image, ExposureConfig()) == 1.0
+    assert exposure(image, ExposureConfig(), brightening=False).gain == 1.0
     assert exposed(image, 1.0) is image
 
 
@@ -24,7 +24,7 @@ def test_a_bright_frame_is_left_as_it_is() -> None:
 def test_a_darkened_frame_is_brought_back_to_the_bright_level(gain: float) -> None:
     config = ExposureConfig()
     image = darkened(render_still(2.0, 0.0, ball_hue=110).image, gain)
-    up = exposure_gain(image, config)
+    up = exposure(image, config, brightening=False).gain
     assert up > 1.0
     brightest = np.quantile(exposed(image, up).max(axis=2), config.quantile)
     assert abs(brightest - config.bright_level) <= 3
@@ -32,16 +32,53 @@ def test_a_darkened_frame_is_brought_back_to_the_bright_level(gain: float) -> No
 
 def test_the_gain_is_bounded_and_can_be_switched_off() -> None:
     black = np.zeros((48, 64, 3), np.uint8)
-    assert exposure_gain(black, ExposureConfig(max_gain=3.0)) == 3.0
+    assert exposure(black, ExposureConfig(max_gain=3.0), brightening=False).gain == 3.0
     dim = darkened(render_still(2.0, 0.0, ball_hue=110).image, 0.4)
-    assert exposure_gain(dim, ExposureConfig(bright_level=0)) == 1.0
+    assert exposure(dim, ExposureConfig(bright_level=0), brightening=False).gain == 1.0
+
+
+def test_a_frame_just_under_the_level_starts_no_brightening_but_one_in_a_streak_goes_on() -> None:
+    """Hysteresis: a gain under `start_gain` does not start brightening (a room near the level
+    would flicker between brightened and not); once brightening, it goes on to the level."""
+    config = ExposureConfig()
+    image = render_still(2.0, 0.0, ball_hue=110).image
+    level = exposure(image, config, brightening=False).level
+    near = darkened(image, 0.97 * config.bright_level / level)  # needs a gain of about 1.03
+    assert exposure(near, config, brightening=False).gain == 1.0
+    assert 1.0 < exposure(near, config, brightening=True).gain < config.start_gain
+
+
+def test_the_pipeline_tells_each_streak_once() -> None:
+    """Dark, dark, near the level, bright, bright: one event as the streak starts, one as it
+    ends."""
+    sim = BallSimulator()
+    image = render_still(2.0, 0.0, ball_hue=110).image
+    config = ExposureConfig()
+    level = exposure(image, config, brightening=False).level
+    frames = [
+        darkened(image, 0.4),
+        darkened(image, 0.4),
+        darkened(image, 0.97 * config.bright_level / level),
+        image,
+        image,
+    ]
+    pipeline = BallPipeline(
+        BallPipelineConfig(ball_radius_m=sim.ball_radius_m), pinhole_from_sim(sim.camera)
+    )
+    events = [
+        [e for e in pipeline.on_frame(i, f).events if "xposure" in e or "underexposed" in e]
+        for i, f in enumerate(frames)
+    ]
+    assert [len(e) for e in events] == [1, 0, 0, 1, 0]
+    assert events[0][0].startswith("frame underexposed") and events[0][0].endswith(", to 160")
+    assert events[3][0].startswith("exposure normal again")
 
 
 def test_the_gain_keeps_hue_and_saturation() -> None:
     import cv2
 
     image = darkened(render_still(2.0, 0.0, ball_hue=110).image, 0.5)
-    up = exposed(image, exposure_gain(image, ExposureConfig()))
+    up = exposed(image, exposure(image, ExposureConfig(), brightening=False).gain)
     before = cv2.cvtColor(image, cv2.COLOR_BGR2HSV).astype(int)
     after = cv2.cvtColor(up, cv2.COLOR_BGR2HSV).astype(int)
     lit = (before[..., 2] > 40) & (after[..., 2] < 250)

@@ -43,13 +43,14 @@ FUZZ = settings(
 # -- config files --------------------------------------------------------------------------------
 
 TABLES = [
-    "ball", "ball.acd", "ball.odm", "ball.tracker", "follow", "follow.grow", "follow.motion",
-    "follow.pantilt", "follow.laser", "follow.steering", "ros", "ros.topics", "camera",
-    "background", "bogus",
+    "ball", "ball.exposure", "ball.acd", "ball.odm", "ball.tracker", "follow", "follow.grow",
+    "follow.motion", "follow.pantilt", "follow.laser", "follow.steering", "ros", "ros.topics",
+    "camera", "background", "bogus",
 ]  # fmt: skip
 KEYS = [
-    "acd_period_frames", "max_missed_frames", "mode", "window", "step", "scale", "gate_nis",
-    "accel_sigma", "pixel_sigma", "known_hue_deg", "known_intensity", "safety_m", "key_style",
+    "acd_period_frames", "max_missed_frames", "bright_level", "quantile", "max_gain", "mode",
+    "window", "step", "scale", "gate_nis", "accel_sigma", "pixel_sigma", "known_hue_deg",
+    "known_intensity", "safety_m", "key_style",
     "namespace", "domain_id", "odom", "compressed", "width", "height", "fx", "fy", "cx", "cy",
     "mount_height_m", "pitch_deg", "colors", "radius_m", "bogus",
 ]  # fmt: skip

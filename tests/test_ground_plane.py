@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -73,16 +74,31 @@ def test_expected_radius_matches_the_simulator(distance: float) -> None:
     assert radius > 320.0 * math.tan(math.asin(0.11 / math.hypot(distance, 0.69)))
 
 
-@pytest.mark.parametrize(("width", "height"), [(1280, 960), (1280, 720), (320, 240)])
-def test_a_resized_camera_sees_the_same_ground_point(width: int, height: int) -> None:
-    """The same lens at another resolution (a video of another size): a ground point projects
-    to the pixel the scale says, and back to the same point."""
-    resized = CAMERA.resized(width, height)
-    s = width / CAMERA.width
-    crop = (height - CAMERA.height * s) / 2.0
+DISTORTED = dataclasses.replace(
+    CAMERA, distortion_model="plumb_bob", distortion=(-0.25, 0.07, 0.001, -0.0005, 0.0)
+)
+FISHEYE = dataclasses.replace(
+    CAMERA, distortion_model="equidistant", distortion=(-0.02, 0.01, 0.0, 0.0)
+)
+
+
+@pytest.mark.parametrize("camera", [CAMERA, DISTORTED, FISHEYE], ids=["pinhole", "plumb", "fish"])
+@pytest.mark.parametrize(
+    ("width", "height"), [(1280, 960), (1280, 720), (320, 240), (480, 480), (853, 480)]
+)
+def test_a_resized_camera_sees_the_same_ground_point(
+    camera: PinholeCamera, width: int, height: int
+) -> None:
+    """The same lens at another resolution (a video of another size): the image scaled until
+    it covers the new size, then cropped about the middle, as `cv2.resize` and slicing would
+    make it. A ground point lands where that image has it, and goes back to the same point."""
+    resized = camera.resized(width, height)
+    s = max(width / camera.width, height / camera.height)
+    crop = ((width - camera.width * s) / 2.0, (height - camera.height * s) / 2.0)
+    assert resized.fx == pytest.approx(camera.fx * s) and max(crop) <= 1e-9  # within the sensor
     for x, y in [(2.0, 0.0), (3.0, -0.8), (5.0, 1.2)]:
-        uv, uv2 = CAMERA.ground_to_pixel(x, y), resized.ground_to_pixel(x, y)
+        uv, uv2 = camera.ground_to_pixel(x, y), resized.ground_to_pixel(x, y)
         assert uv is not None and uv2 is not None
-        want = ((uv[0] + 0.5) * s - 0.5, (uv[1] + 0.5) * s - 0.5 + crop)
+        want = ((uv[0] + 0.5) * s - 0.5 + crop[0], (uv[1] + 0.5) * s - 0.5 + crop[1])
         np.testing.assert_allclose(uv2, want, atol=1e-6)
-        np.testing.assert_allclose(resized.pixel_to_ground(*uv2), [x, y], atol=1e-9)
+        np.testing.assert_allclose(resized.pixel_to_ground(*uv2), [x, y], atol=1e-6)

@@ -80,6 +80,7 @@ def test_an_insane_camera_is_a_config_error_naming_file_key_value_and_range(
         ("ball.tracker", "gate_nis", "-1", "[1e-06, 1e+06]"),
         ("ball", "max_missed_frames", "-5", "[0, 1e+06]"),
         ("ball.acd", "s_min", "300", "[0, 255]"),
+        ("ball.exposure", "quantile", "0", "[1e-06, 1]"),
         ("ball.tracker.imm", "cv_mean_stay_s", "0", "[1e-06, 1e+06]"),
     ],
 )

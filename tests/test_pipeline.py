@@ -139,30 +139,25 @@ def test_no_track_on_the_colour_in_use_searches_again_sooner(wrong_colour: bool)
     assert due.index(True) + 1 == (8 if wrong_colour else 40)
 
 
-def test_a_camera_of_twice_the_resolution_sees_the_same_ball() -> None:
-    """The same view at 1280x960 (the camera's intrinsics doubled): the search chooses the same
-    ball, at twice the pixels, and the track starts at the same range (real cameras differ in
-    resolution; the work scale, the blur and the scorer's patch must not depend on it)."""
+@pytest.mark.parametrize(("width", "height", "rows"), [(1280, 960, 0), (1280, 720, 120)])
+def test_a_camera_of_twice_the_resolution_sees_the_same_ball(
+    width: int, height: int, rows: int
+) -> None:
+    """The same view at twice the resolution (`PinholeCamera.resized`), whole or its middle
+    rows only (16:9 from a 4:3 sensor): the search chooses the same ball at twice the pixels,
+    and the track starts at the same range (real cameras differ in resolution; the work scale,
+    the blur and the scorer's patch must not depend on it)."""
     still = render_still(2.0, 10.0, ball_hue=110)
     sim = BallSimulator()
     camera = pinhole_from_sim(sim.camera)
-    double = dataclasses.replace(
-        camera,
-        width=2 * camera.width,
-        height=2 * camera.height,
-        fx=2 * camera.fx,
-        fy=2 * camera.fy,
-        cx=2 * camera.cx + 0.5,
-        cy=2 * camera.cy + 0.5,
-    )
     config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
     native = BallPipeline(config, camera).on_frame(0, still.image)
-    big = cv2.resize(still.image, (double.width, double.height), interpolation=cv2.INTER_LINEAR)
-    twice = BallPipeline(config, double).on_frame(0, big)
+    big = cv2.resize(still.image, (2 * camera.width, 2 * camera.height))[rows : rows + height]
+    twice = BallPipeline(config, camera.resized(width, height)).on_frame(0, big)
     for result in (native, twice):
         assert result.acd is not None and result.acd.chosen is not None
         assert result.measurement is not None
     (u1, v1), (u2, v2) = native.acd.chosen.centre, twice.acd.chosen.centre
-    assert np.hypot(u2 - (2 * u1 + 0.5), v2 - (2 * v1 + 0.5)) < 3.0
+    assert np.hypot(u2 - (2 * u1 + 0.5), v2 + rows - (2 * v1 + 0.5)) < 3.0
     r1, r2 = np.hypot(*native.measurement), np.hypot(*twice.measurement)
     assert abs(r2 / r1 - 1.0) < 0.03

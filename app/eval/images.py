@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 from tracklens.app.eval.metrics import Box, HitCounts, point_in_box, score_detections
 from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, detect_colour
-from tracklens.pipelines.ball.exposure import ExposureConfig, exposed, exposure_gain
+from tracklens.pipelines.ball.exposure import ExposureConfig, exposed, exposure
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 BALL_CLASS = 0
@@ -120,7 +120,8 @@ def run_acd(image: np.ndarray, config: AcdConfig) -> tuple[AcdResult, float]:
     """The ACD result and its cost in ms of the process's CPU time (the machine is shared), on
     the image brought up first where it is underexposed, as the ball run does."""
     t0 = time.process_time()
-    result = detect_colour(exposed(image, exposure_gain(image, ExposureConfig())), config)
+    seen = exposure(image, ExposureConfig(), brightening=False)
+    result = detect_colour(exposed(image, seen.gain), config)
     return result, 1e3 * (time.process_time() - t0)
 
 

@@ -86,7 +86,10 @@ def prepare_ball_run(
     own: RunRecording | None = None
     try:  # the source is open: whatever fails now closes it (and the recording) again
         try:
-            world = _robot_world(options, world, source, entry.describes_camera, health)
+            origin = _camera_origin(options, spec)
+            world = _robot_world(options, world, source, entry.describes_camera, health, origin)
+            if spec.kind is SourceKind.VIDEO:
+                world = _fitted_to_video(world, spec, options.camera_info or origin)
         except (ConfigError, ValueError) as e:
             raise UserError(str(e)) from None
         limits.update(image_limits({"ball": (world.camera.width, world.camera.height)}))
@@ -153,8 +156,6 @@ def _world_for(
         world = WorldConfig(pinhole_from_sim(DEFAULT_CAMERA), BALL_RADIUS_M)
     else:
         world = load_world(HAND_HELD_CAMERA)
-    if spec.kind is SourceKind.VIDEO:
-        world = _fitted_to_video(world, spec, options.camera_config or HAND_HELD_CAMERA)
     unknown = [c for c in world.background if c not in BACKGROUND_COLOURS]
     if unknown:
         raise ConfigError(
@@ -164,22 +165,32 @@ def _world_for(
     return world
 
 
-def _fitted_to_video(world: WorldConfig, spec: SourceSpec, config: Path) -> WorldConfig:
-    """A video file whose frames are not the camera config's size: the config's camera resized
-    to them (`PinholeCamera.resized`), and a note that says so. Only for a file: a live camera
-    of the wrong size is refused, as its ranges would steer a robot."""
+def _camera_origin(options: RunOptions, spec: SourceSpec) -> str:
+    """Where the run's camera comes from, before a robot or a recording says otherwise."""
+    if options.camera_config is not None:
+        return str(options.camera_config)
+    return str(HAND_HELD_CAMERA) if spec.kind is SourceKind.VIDEO else "the simulator's camera"
+
+
+def _fitted_to_video(world: WorldConfig, spec: SourceSpec, origin: Path | str) -> WorldConfig:
+    """A video file whose frames are not its camera's size: that camera resized to them
+    (`PinholeCamera.resized`), and a note that says so. Only for a file: a live camera of the
+    wrong size is refused, as its ranges would steer a robot."""
     size = video_size(Path(spec.target))
     camera = world.camera
     if size is None or size == (camera.width, camera.height):
         return world
-    width, height = size
+    resized = camera.resized(*size)
+    scale = resized.fx / camera.fx
+    covered = (round(camera.width * scale), round(camera.height * scale))
+    crop = "" if covered == size else f", cropped from {covered[0]}x{covered[1]} about the middle"
     print(
-        f"tracklens: note: {spec} is {width}x{height}, {config} says {camera.width}x"
-        f"{camera.height}: its camera scaled x{width / camera.width:.2f} to the video (the same"
-        " field of view across); pass a --camera-config of this size for its own",
+        f"tracklens: note: {spec} is {size[0]}x{size[1]}, {origin} says {camera.width}x"
+        f"{camera.height}: its camera scaled x{scale:.2f}{crop}; ranges assume the same lens."
+        " Pass a --camera-config of this size for its own",
         file=sys.stderr,
     )
-    return replace(world, camera=camera.resized(width, height))
+    return replace(world, camera=resized)
 
 
 def _robot_world(
@@ -188,11 +199,12 @@ def _robot_world(
     source: OpenedSource,
     describes_camera: bool,
     health: Health,
+    base: str,
 ) -> WorldConfig:
-    """The world with the camera that `--camera-info`, the robot or the recording describes."""
+    """The world with the camera that `--camera-info`, the robot or the recording describes
+    (`base`: where the camera it replaces came from)."""
     if not describes_camera and options.camera_info is None:
         return world
-    base = str(options.camera_config) if options.camera_config else "the simulator's camera"
     recording = None if source.recording is None else read_recording(source.recording)
     return with_robot_camera(
         world,

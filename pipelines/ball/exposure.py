@@ -10,7 +10,12 @@ So a frame whose brightest pixels (the `quantile` of each pixel's largest channe
 `bright_level` is scaled by the gain that brings them to it, at most `max_gain`. A gain is the
 same factor on B, G and R: hue and saturation are unchanged. `bright_level` sits under every
 real training image's: the 861 RoboCup images' brightest 0.1 % reach 222 and more, ball2.mp4's
-frames 171 and more, so none of them is changed.
+frames 171 and more, so none of them is changed. A run starts brightening only at a gain of
+`start_gain` or more, and then goes on until its frames reach `bright_level` by themselves: a
+room near the level is not brightened one frame and left the next. The step is the camera's
+side of the pipeline, not a detector's, so it runs before every ACD and ODM mode (the paper's
+`literal` ones too); the eval's ACD section and `bench.dim_light` call the stages on the raw
+frame and do not include it.
 """
 
 from __future__ import annotations
@@ -27,21 +32,30 @@ class ExposureConfig:
     bright_level: int = ranged(160, ge=0, le=255)  # 0: never change a frame
     quantile: float = ranged(0.999, gt=0, le=1)
     max_gain: float = ranged(4.0, ge=1)
+    start_gain: float = ranged(1.1, ge=1)  # the least gain that starts brightening (hysteresis)
     stride: int = ranged(4, gt=0)  # the level is read on every stride-th pixel and row
 
 
-def exposure_gain(image_bgr: np.ndarray, config: ExposureConfig) -> float:
-    """The factor that brings `image_bgr`'s brightest pixels to `bright_level` (1: bright
-    enough already)."""
+@dataclass(frozen=True)
+class Exposure:
+    """A frame's brightest pixels (`level`, 0-255) and the gain it is brought up by (1: none)."""
+
+    level: int
+    gain: float = 1.0
+
+
+def exposure(image_bgr: np.ndarray, config: ExposureConfig, brightening: bool) -> Exposure:
+    """How `image_bgr` is brought up; `brightening`: the frames before it were (hysteresis)."""
     if config.bright_level == 0:
-        return 1.0
+        return Exposure(255)
     b, g, r = (image_bgr[:: config.stride, :: config.stride, k] for k in range(3))
     brightest = np.maximum(np.maximum(b, g), r)  # 10x faster than .max(axis=2) on this view
     cdf = np.cumsum(np.bincount(brightest.ravel(), minlength=256))
     level = int(np.searchsorted(cdf, config.quantile * cdf[-1]))
-    if level >= config.bright_level:
-        return 1.0
-    return min(config.max_gain, config.bright_level / max(level, 1))
+    gain = min(config.max_gain, config.bright_level / max(level, 1))
+    if gain <= 1.0 or (gain < config.start_gain and not brightening):
+        return Exposure(level)
+    return Exposure(level, gain)
 
 
 def exposed(image_bgr: np.ndarray, gain: float) -> np.ndarray:

@@ -65,17 +65,18 @@ class PinholeCamera:
         return self.distortion_model != "none"
 
     def resized(self, width: int, height: int) -> PinholeCamera:
-        """The same lens and mount at another resolution: scaled by the widths (the field of
-        view across is kept), the rows cropped or extended about the middle (a 16:9 video is
-        the middle of a 4:3 sensor). The distortion acts on normalised coordinates: unchanged."""
-        s = width / self.width
+        """The same lens and mount at another resolution: the image scaled until it covers
+        `width` x `height`, then cropped about its middle (a 16:9 video is the middle rows of
+        a 4:3 sensor, a 4:3 one the middle columns of a 16:9 sensor); never beyond the sensor.
+        The distortion acts on normalised coordinates: unchanged."""
+        s = max(width / self.width, height / self.height)
         return replace(
             self,
             width=width,
             height=height,
             fx=self.fx * s,
             fy=self.fy * s,
-            cx=(self.cx + 0.5) * s - 0.5,
+            cx=(self.cx + 0.5) * s - 0.5 + (width - self.width * s) / 2.0,
             cy=(self.cy + 0.5) * s - 0.5 + (height - self.height * s) / 2.0,
         )
 

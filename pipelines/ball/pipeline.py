@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
 from tracklens.pipelines.ball.acd.ballness import blob_confidence, default_scorer
-from tracklens.pipelines.ball.exposure import ExposureConfig, exposed, exposure_gain
+from tracklens.pipelines.ball.exposure import Exposure, ExposureConfig, exposed, exposure
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.imm import ImmTracker
@@ -135,9 +135,9 @@ class BallPipeline:
                 f"the camera is {self.camera.width}x{self.camera.height}"
             )
         events: list[str] = []
-        gain = exposure_gain(image, self.config.exposure)
-        self._tell_exposure(gain, events)
-        image = exposed(image, gain)
+        seen = exposure(image, self.config.exposure, self._underexposed)
+        self._tell_exposure(seen, events)
+        image = exposed(image, seen.gain)
         self.tracker.predict_to(stamp_ns)
         if searched is None and not self.search_elsewhere and self.search_due:
             searched = SearchedColour(self._frame, self._search(image))
@@ -211,8 +211,10 @@ class BallPipeline:
         return self._frame - self._last_acd_frame >= period
 
     def colour_search(self, image: np.ndarray) -> AcdResult:
-        """ACD on `image`: the sweep, its candidates and their scores. Changes nothing."""
-        return self._search(exposed(image, exposure_gain(image, self.config.exposure)))
+        """ACD on `image` (brought up first, as `on_frame` would): the sweep, its candidates and
+        their scores. Changes nothing, so another thread may run it."""
+        seen = exposure(image, self.config.exposure, self._underexposed)
+        return self._search(exposed(image, seen.gain))
 
     def _search(self, image: np.ndarray) -> AcdResult:
         return detect_colour(
@@ -235,14 +237,17 @@ class BallPipeline:
         self.hue = found
         return acd
 
-    def _tell_exposure(self, gain: float, events: list[str]) -> None:
-        """Once per streak of underexposed frames: by how much they are brought up."""
-        if gain > 1.0 and not self._underexposed:
-            level = self.config.exposure.bright_level
-            events.append(f"frame underexposed: brought up x{gain:.2f} to brightness {level}")
-        elif gain == 1.0 and self._underexposed:
-            events.append("exposure normal again")
-        self._underexposed = gain > 1.0
+    def _tell_exposure(self, seen: Exposure, events: list[str]) -> None:
+        """Once per streak of underexposed frames: how dark, and by how much they are brought up."""
+        brightened = seen.gain > 1.0
+        if brightened and not self._underexposed:
+            events.append(
+                f"frame underexposed (brightest pixels at {seen.level}): brought up"
+                f" x{seen.gain:.2f}, to {min(255, round(seen.level * seen.gain))}"
+            )
+        elif not brightened and self._underexposed:
+            events.append(f"exposure normal again (brightest pixels at {seen.level})")
+        self._underexposed = brightened
 
     def _tell_no_ball(self, acd: AcdResult, events: list[str]) -> None:
         """Once per streak of sweeps that found no candidate confident enough: "no ball"."""
