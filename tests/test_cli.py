@@ -87,15 +87,22 @@ def test_a_video_of_another_size_runs_with_the_camera_resized(tmp_path: Path) ->
     assert len((tmp_path / "t.csv").read_text().splitlines()) == 1 + 6
 
 
+CAMERA_INFO_640 = """image_width: 640
+image_height: 480
+camera_name: ball_camera_optical
+camera_matrix: {rows: 3, cols: 3, data: [320.0, 0.0, 320.0, 0.0, 320.0, 240.0, 0.0, 0.0, 1.0]}
+distortion_model: plumb_bob
+distortion_coefficients: {rows: 1, cols: 5, data: [0.0, 0.0, 0.0, 0.0, 0.0]}
+"""
+
+
 @pytest.mark.slow
 def test_a_video_with_a_camera_info_of_another_size_runs_with_that_camera_resized(
     tmp_path: Path,
 ) -> None:
     """--camera-info replaces the camera before the video's size is matched (1280x720 against
     the YAML's 640x480: scaled x2, the middle 720 of 960 rows)."""
-    from tests.test_camera_geometry import YAML_TEXT
-
-    (tmp_path / "cal.yaml").write_text(YAML_TEXT)
+    (tmp_path / "cal.yaml").write_text(CAMERA_INFO_640)
     write_video(tmp_path / "wide.avi", (1280, 720), frames=3)
     result = run_tracklens(
         "run", "--source", "video:wide.avi", "--camera-info", "cal.yaml", "--no-rerun",
