@@ -1,16 +1,19 @@
 """The labelled hand-held video made darker: how the ball run holds up in a dimmer room.
 
-Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0] [--noise 2]`
-(defaults: ball2.mp4 of the shared data, its labels, configs/ball2.toml). Each gain scales every
-pixel of every frame (a darker exposure: the wall drops out of the "white" background colour
-below V 120, the ball towards the sweep's V bound of 50); `--noise` adds Gaussian noise of that
-many grey levels after it (the sensor's noise, no darker in a darker room). The copy goes
-through `tracklens eval-video` and its figures are printed, one line a gain.
+Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0] [--noise 2]
+[--lamp 0.003]` (defaults: ball2.mp4 of the shared data, its labels, configs/ball2.toml). Each
+gain scales every pixel of every frame (a darker exposure: the wall drops out of the "white"
+background colour below V 120, the ball towards the sweep's V bound of 50); `--noise` adds
+Gaussian noise of that many grey levels after it (the sensor's noise, no darker in a darker
+room); `--lamp` draws a white disc of that share of the frame in its top left corner (a lamp
+in view, as bright in a dark room as in a lit one). The copy goes through `tracklens
+eval-video` and its figures are printed, one line a gain.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import tempfile
 from pathlib import Path
 
@@ -22,9 +25,9 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "ball_videos"
 
 
-def darkened(video: Path, gain: float, noise: float, out: Path) -> float:
-    """`video` with every pixel scaled by `gain` and `noise` grey levels of Gaussian noise added,
-    written to `out`; the last frame's median V."""
+def darkened(video: Path, gain: float, noise: float, lamp: float, out: Path) -> float:
+    """`video` with every pixel scaled by `gain`, `noise` grey levels of Gaussian noise added and
+    a white disc of `lamp` times its area drawn, written to `out`; the last frame's median V."""
     cap = cv2.VideoCapture(str(video))
     if not cap.isOpened():
         raise SystemExit(f"{video}: not a readable video")
@@ -42,6 +45,9 @@ def darkened(video: Path, gain: float, noise: float, out: Path) -> float:
         if noise > 0:
             grain = rng.normal(0.0, noise, frame.shape)
             frame = np.clip(np.rint(frame + grain), 0, 255).astype(np.uint8)
+        if lamp > 0:
+            radius = round(math.sqrt(lamp * size[0] * size[1] / math.pi))
+            cv2.circle(frame, (radius + 20, radius + 20), radius, (255, 255, 255), -1)
         writer.write(frame)
     cap.release()
     writer.release()
@@ -57,12 +63,13 @@ def main() -> None:
     parser.add_argument("--camera-config", type=Path, default=ROOT / "configs" / "ball2.toml")
     parser.add_argument("--gains", default="0.5,0.55,0.6,0.7,1.0")
     parser.add_argument("--noise", type=float, default=0.0, help="grey levels (default 0)")
+    parser.add_argument("--lamp", type=float, default=0.0, help="share of the frame (default 0)")
     args = parser.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="tracklens-dark-") as tmp:
         for gain in (float(g) for g in args.gains.split(",")):
             copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
-            median_v = darkened(args.video, gain, args.noise, copy)
+            median_v = darkened(args.video, gain, args.noise, args.lamp, copy)
             score, _ = eval_video(copy, args.labels, args.camera_config, None)
             rows.append((gain, median_v, score))
     print("| gain | median V (last frame) | within one radius | a track running | false |")

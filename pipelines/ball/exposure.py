@@ -8,10 +8,13 @@ the V bound, the white wall out of "white", and the scorer's confidence under it
 
 So a frame whose brightest pixels (the `quantile` of each pixel's largest channel) are under
 `bright_level` is scaled by the gain that brings them to it, at most `max_gain`. A gain is the
-same factor on B, G and R: hue and saturation are unchanged. `bright_level` sits under every
-real training image's: the 861 RoboCup images' brightest 0.1 % reach 222 and more, ball2.mp4's
-frames 171 and more, so none of them is changed. A run starts brightening only at a gain of
-`start_gain` or more, and then goes on until its frames reach `bright_level` by themselves: a
+same factor on B, G and R: hue and saturation are unchanged. The brightest 1 %, not 0.1 %: a
+lamp in view of a dark room (0.3 % of ball2's frame drawn white, every pixel else at half its
+brightness) would hold the 0.1 % level up, and the ball was then found on 172 of 841 frames
+instead of 819. `bright_level` sits under the real training images' levels: ball2.mp4's frames
+reach 169 and more, and of the 861 RoboCup images one (a dark hall, its ceiling lamps in
+view, level 117) is brought up, its ball still chosen. A run starts brightening only at a gain
+of `start_gain` or more, and then goes on until its frames reach `bright_level` by themselves: a
 room near the level is not brightened one frame and left the next. The step is the camera's
 side of the pipeline, not a detector's, so it runs before every ACD and ODM mode (the paper's
 `literal` ones too); the eval's ACD section and `bench.dim_light` call the stages on the raw
@@ -30,7 +33,7 @@ from tracklens.pipelines.ranges import ranged
 @dataclass(frozen=True)
 class ExposureConfig:
     bright_level: int = ranged(160, ge=0, le=255)  # 0: never change a frame
-    quantile: float = ranged(0.999, gt=0, le=1)
+    quantile: float = ranged(0.99, gt=0, le=1)
     max_gain: float = ranged(4.0, ge=1)
     start_gain: float = ranged(1.1, ge=1)  # the least gain that starts brightening (hysteresis)
     stride: int = ranged(4, gt=0)  # the level is read on every stride-th pixel and row
