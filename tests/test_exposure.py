@@ -26,8 +26,9 @@ def test_a_darkened_frame_is_brought_back_to_the_bright_level(gain: float) -> No
     image = darkened(render_still(2.0, 0.0, ball_hue=110).image, gain)
     up = exposure(image, config, brightening=False).gain
     assert up > 1.0
-    brightest = np.quantile(exposed(image, up).max(axis=2), config.quantile)
-    assert abs(brightest - config.bright_level) <= 3
+    # read as the step reads it (every `stride`-th pixel): brought up, the frame is at the level
+    again = exposure(exposed(image, up), config, brightening=True)
+    assert abs(again.level - config.bright_level) <= 2 and again.gain < 1.02
 
 
 def test_the_gain_is_bounded_and_can_be_switched_off() -> None:
