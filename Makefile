@@ -51,7 +51,9 @@ test: $(STAMP) typecheck browser
 OTHER_PYTHONS := 3.10 3.12 3.13
 
 test-pythons: $(STAMP)
-	@$(BIN)/python -c "import tomllib; p = tomllib.load(open('pyproject.toml', 'rb'))['project']; \
+	@$(BIN)/python -c "import sys; \
+	  toml = __import__('tomllib' if sys.version_info >= (3, 11) else 'tomli'); \
+	  p = toml.load(open('pyproject.toml', 'rb'))['project']; \
 	  print(*p['dependencies'], *p['optional-dependencies']['dev'], sep='\n')" > $(VENV)/requirements-others.txt
 	@$(MAKE) --no-print-directory -j3 $(OTHER_PYTHONS:%=venv-deps-%)
 	@for v in $(OTHER_PYTHONS); do \
