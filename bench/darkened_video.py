@@ -20,6 +20,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 from tracklens.app.eval.video import eval_video
+from tracklens.pipelines.ball.exposure import exposed
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "ball_videos"
@@ -34,14 +35,13 @@ def darkened(video: Path, gain: float, noise: float, lamp: float, out: Path) -> 
     size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
     fps = cap.get(cv2.CAP_PROP_FPS)
     writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
-    lut = np.clip(np.rint(np.arange(256) * gain), 0, 255).astype(np.uint8)
     rng = np.random.default_rng(0)
     frame = None
     while True:
         ok, image = cap.read()
         if not ok:
             break
-        frame = cv2.LUT(image, lut)
+        frame = exposed(image, gain)  # the pipeline's own scaling, here below 1
         if noise > 0:
             grain = rng.normal(0.0, noise, frame.shape)
             frame = np.clip(np.rint(frame + grain), 0, 255).astype(np.uint8)
