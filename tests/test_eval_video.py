@@ -66,6 +66,24 @@ def test_a_blob_the_coasting_track_did_not_take_is_not_measured(tmp_path) -> Non
     assert "hits 0/1 (0.0%), false 1/2 (50.0%)" in s.summary()
 
 
+def test_false_detections_cut_by_the_border_are_counted_apart(tmp_path) -> None:
+    labels = {0: None, 1: None, 2: None}
+    path = tmp_path / "t.csv"
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", "detected", "u", "v", "state", "clipped"])
+        w.writerows(
+            [
+                (0, "1", "3", "100", "tracking", "1"),  # the ball half out of view
+                (1, "1", "300", "200", "tracking", "0"),  # a whole blob where there is none
+                (2, "0", "", "", "coasting", "0"),
+            ]
+        )
+    s = score_tracks(labels, path)
+    assert (s.false, s.false_clipped) == (2, 1)
+    assert "(66.7%; 1 of them cut by the image border)" in s.summary()
+
+
 def test_a_fragment_near_the_centre_is_a_hit_but_not_the_ball_s_size(tmp_path) -> None:
     labels = {0: Circle(100, 100, 20), 1: Circle(100, 100, 20), 2: Circle(100, 100, 20)}
     tracks = tmp_path / "t.csv"

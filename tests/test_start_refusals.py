@@ -64,6 +64,7 @@ def test_a_new_reason_is_a_new_streak() -> None:
     )
     events = _refusal_events(results)
     assert len(events) == 3 and "cut by the image border" in events[1]
+    assert [r.clipped for r in results] == [False] * 3 + [True] * 3 + [False] * 2
 
 
 def test_no_ground_point_and_no_usable_radius() -> None:

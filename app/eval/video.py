@@ -4,8 +4,10 @@ The video goes through `tracklens run` itself (``--source video:``, ``--no-rerun
 ``--tracks-out``), so the figures are those of the run a user makes. Labels are
 ``frame,u,v,radius_px,visible`` rows (`ballness_data.read_video_labels`). A labelled frame with
 the ball visible is a hit when the run's detection lies within one labelled radius of its
-centre; a detection on a frame whose label says the ball is not visible is false; a frame with
-the ball is tracked when the run's state there is tracking or coasting. A hit is also counted as
+centre; a detection on a frame whose label says the ball is not visible is false (counted apart
+too where the detection is cut by the image border: the labels call a ball partly out of view
+hidden, and the run still sees and measures it); a frame with the ball is tracked when the
+run's state there is tracking or coasting. A hit is also counted as
 sized when its radius is within a factor 2 of the label's: a fragment of the ball (its lit cap,
 a strip between seams) lies within one radius of the centre too, but does not range the ball.
 
@@ -39,6 +41,7 @@ class VideoScore:
     sized: int = 0  # hits whose radius is within a factor 2 of the label's
     measured_hits: int = 0  # hits on frames whose track took the detection (state tracking)
     measured_false: int = 0  # false detections the track took
+    false_clipped: int = 0  # false detections cut by the image border (the ball partly in view)
 
     @property
     def hit_rate(self) -> float:
@@ -66,7 +69,8 @@ class VideoScore:
             f"({self.hit_rate:.1%}; {self.sized} of them the ball's size, its radius within a"
             f" factor 2); a track running on {self.tracked}/{self.visible} "
             f"({self.tracked_rate:.1%}); detections on {self.false}/{self.hidden} frames "
-            f"without the ball ({self.false_rate:.1%}). Taken by the track as its measurement:"
+            f"without the ball ({self.false_rate:.1%}; {self.false_clipped} of them cut by the"
+            f" image border). Taken by the track as its measurement:"
             f" hits {self.measured_hits}/{self.visible} ({self.measured_hit_rate:.1%}),"
             f" false {self.measured_false}/{self.hidden} ({self.measured_false_rate:.1%})"
         )
@@ -85,7 +89,7 @@ class VideoScore:
 def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoScore:
     """Score a `--tracks-out` CSV against video labels."""
     visible = hits = tracked = hidden = false = unlabelled = sized = measured_hits = 0
-    measured_false = 0
+    measured_false = false_clipped = 0
     with tracks_csv.open(newline="") as f:
         for row in csv.DictReader(f):
             frame = int(row["frame"])
@@ -99,6 +103,7 @@ def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoSco
                 hidden += 1
                 false += int(detected)
                 measured_false += int(measured)
+                false_clipped += int(detected and row.get("clipped") == "1")
                 continue
             visible += 1
             tracked += int(row["state"] in TRACKING_STATES)
@@ -109,7 +114,16 @@ def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoSco
                 radius = row.get("radius_px") or ""
                 sized += int(d <= ball.r and radius != "" and 0.5 <= float(radius) / ball.r <= 2.0)
     return VideoScore(
-        visible, hits, tracked, hidden, false, unlabelled, sized, measured_hits, measured_false
+        visible,
+        hits,
+        tracked,
+        hidden,
+        false,
+        unlabelled,
+        sized,
+        measured_hits,
+        measured_false,
+        false_clipped,
     )
 
 

@@ -13,6 +13,7 @@ COLUMNS = (
     "track_x", "track_y", "track_vx", "track_vy", "cov_xx", "cov_xy", "cov_yy",
     "innov_x", "innov_y", "hue_lo", "hue_hi", "state",
     "truth_x_m", "truth_y_m", "truth_visible", "range_source", "ball_z_m", "start_refused",
+    "clipped",
 )  # fmt: skip
 
 
@@ -47,6 +48,7 @@ def row(result: BallFrameResult, truth: tuple[float, float, float] | None = None
         "" if result.range_source is None else result.range_source.value,
         _num(result.ball_height_m),
         "" if result.refusal is None else result.refusal.reason.value,
+        "1" if result.clipped else "0",
     ]
 
 

@@ -160,6 +160,7 @@ def _log_camera(
             rr.Points2D(
                 [(det.u, det.v)],
                 labels=f"ball {hue}({det.u:.0f}, {det.v:.0f}) r {det.radius_px:.0f}px"
+                + (", cut by the border" if result.clipped and result.refusal is None else "")
                 + range_label(result),
             ),
             rr.Ellipses2D(centers=[(det.u, det.v)], half_sizes=[(det.radius_px, det.radius_px)]),

@@ -471,6 +471,7 @@ class BallPipeline:
         if refusal is not None and refusal.streak == 1:
             events.append(refusal.text())
         track = self.tracker.estimate()
+        det = None if odm is None else odm.detection
         return BallFrameResult(
             frame=self._frame,
             stamp_ns=stamp_ns,
@@ -490,6 +491,7 @@ class BallPipeline:
             ball_height_m=None if position is None else position.height_m,
             refusal=refusal,
             turn_rate=self._turn_rate(track),
+            clipped=det is not None and self._clipped(det.u, det.v, det.radius_px),
         )
 
     def _turn_rate(self, track: TrackEstimate | None) -> float | None:

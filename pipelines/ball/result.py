@@ -93,6 +93,9 @@ class BallFrameResult:
     range_source: RangeSource | None = None  # how `measurement` was ranged (None: no measurement)
     ball_height_m: float | None = None  # the measured ball centre's height, m (the radius at rest)
     refusal: StartRefused | None = None  # this frame's detection did not start a track: why
+    # The detection's circle crosses the image border: part of the ball is unseen (a running
+    # track still takes it, its centre as uncertain as its radius; a new track does not start)
+    clipped: bool = False
     # The turn towards the tracked ball, rad/s, left positive (pipelines.ball.gaze); None with no
     # track to face. The run sends it, or a stop when its inputs are stale.
     turn_rate: float | None = None
