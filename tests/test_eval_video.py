@@ -76,7 +76,7 @@ def test_false_detections_cut_by_the_border_are_counted_apart(tmp_path) -> None:
             [
                 (0, "1", "3", "100", "tracking", "1"),  # the ball half out of view
                 (1, "1", "300", "200", "tracking", "0"),  # a whole blob where there is none
-                (2, "0", "", "", "coasting", "0"),
+                (2, "0", "", "", "coasting", ""),
             ]
         )
     s = score_tracks(labels, path)

@@ -48,7 +48,7 @@ def row(result: BallFrameResult, truth: tuple[float, float, float] | None = None
         "" if result.range_source is None else result.range_source.value,
         _num(result.ball_height_m),
         "" if result.refusal is None else result.refusal.reason.value,
-        "1" if result.clipped else "0",
+        "" if det is None else ("1" if result.clipped else "0"),
     ]
 
 

@@ -155,6 +155,7 @@ def _log_camera(
         rec.log(DETECTION, CLEAR)
     else:
         hue = "" if result.hue is None else f"hue {result.hue}, "
+        # A clipped ball refused as a track start is refused as clipped: the refusal says so.
         rec.log(
             DETECTION,
             rr.Points2D(
