@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 from tracklens.app.eval.ballness_data import Circle, ImageBlobs, LabelledFrame, label_candidate
-from tracklens.app.eval.ballness_train import Counts, calibrate, count, split_groups
+from tracklens.app.eval.ballness_train import Counts, calibrate, collect, count, split_groups
 from tracklens.drivers.sim import render_still
 from tracklens.pipelines.ball.acd import AcdConfig, Candidate, HueInterval, detect_colour
 from tracklens.pipelines.ball.acd.ballness import (
@@ -179,3 +179,24 @@ def test_count_and_calibrate() -> None:
     # Above the ball-less image's 0.6, at or below the first ball's 0.9: one hit, no false.
     assert 0.6 < t <= 0.9
     assert count(images, confidences, t) == Counts(2, 1, 1, 0, 1)
+
+
+def test_a_truncated_blob_cache_is_collected_again(tmp_path, capsys) -> None:
+    """A training run stopped while writing its cache: the next run says so and collects
+    again, and the cache it writes is whole."""
+    still = render_still(3.0, 0.3, ball_hue=0, seed=1)
+    day = tmp_path / "data" / "robocup_ml" / "20230101"
+    day.mkdir(parents=True)
+    cv2.imwrite(str(day / "a.png"), still.image)
+    h, w = still.image.shape[:2]
+    r, u, v = still.truth.radius_px, still.truth.u, still.truth.v
+    (day / "a.txt").write_text(f"0 {u / w} {v / h} {2 * r / w} {2 * r / h}\n")
+    cache = tmp_path / "blobs.npz"
+    cache.write_bytes(b"PK\x03\x04 and then nothing")
+    images = collect(tmp_path / "data", cache)
+    assert "unreadable" in capsys.readouterr().out
+    assert [(i.group, i.has_ball) for i in images] == [("20230101", True)]
+    again = collect(tmp_path / "data", cache)
+    assert "unreadable" not in capsys.readouterr().out
+    assert np.array_equal(again[0].labels, images[0].labels)
+    assert list(tmp_path.glob("*.partial")) == []

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import zipfile
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -77,7 +78,10 @@ class Counts:
 def collect(data: Path, cache: Path) -> list[ImageBlobs]:
     """Every labelled image's blobs under `data` (robocup_ml and ball_videos), cached."""
     if cache.is_file():
-        return _load(cache)
+        try:
+            return _load(cache)
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as e:
+            print(f"{cache}: unreadable ({e}), collected again", flush=True)
     config = AcdConfig()
     images = []
     sources = list(robocup_frames(data / "robocup_ml"))
@@ -92,19 +96,23 @@ def collect(data: Path, cache: Path) -> list[ImageBlobs]:
 
 
 def _save(path: Path, images: list[ImageBlobs]) -> None:
+    """The cache, written beside `path` and moved over it whole (a stopped run leaves none)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     counts = np.array([len(i.labels) for i in images])
-    np.savez(
-        path,
-        names=np.array([i.name for i in images]),
-        groups=np.array([i.group for i in images]),
-        has_ball=np.array([i.has_ball for i in images]),
-        counts=counts,
-        patches=np.concatenate([i.patches for i in images]),
-        size=np.concatenate([i.size for i in images]),
-        labels=np.concatenate([i.labels for i in images]),
-        hit=np.concatenate([i.hit for i in images]),
-    )
+    partial = path.with_name(path.name + ".partial")
+    with partial.open("wb") as f:
+        np.savez(
+            f,
+            names=np.array([i.name for i in images]),
+            groups=np.array([i.group for i in images]),
+            has_ball=np.array([i.has_ball for i in images]),
+            counts=counts,
+            patches=np.concatenate([i.patches for i in images]),
+            size=np.concatenate([i.size for i in images]),
+            labels=np.concatenate([i.labels for i in images]),
+            hit=np.concatenate([i.hit for i in images]),
+        )
+    partial.replace(path)
 
 
 def _load(path: Path) -> list[ImageBlobs]:
