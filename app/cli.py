@@ -116,7 +116,9 @@ def _eval_command(args: argparse.Namespace) -> int:
                 args.video, args.labels, args.camera_config, args.config, args.out
             )
         if args.command == "train":
-            return commands.train_command(args.data, args.out, args.folds, args.epochs)
+            return commands.train_command(
+                args.data, args.out, args.folds, args.epochs, args.robocup_only
+            )
         return commands.bench_command(args.frames, args.scenario, args.out)
     except ValueError as e:
         raise UserError(str(e)) from None

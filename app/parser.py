@@ -213,6 +213,11 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", type=Path, help="the .onnx to write (default: the shipped one)")
     train.add_argument("--folds", type=int, default=3, help="cross-day folds (default 3)")
     train.add_argument("--epochs", type=int, default=16, help="epochs a network (default 16)")
+    train.add_argument(
+        "--robocup-only",
+        action="store_true",
+        help="train on the RoboCup days alone, so that the videos can be scored as never seen",
+    )
     bench = commands.add_parser("bench", help="ms per frame per stage, against baselines")
     bench.add_argument("--frames", type=int, default=300, help="frames to time (default 300)")
     bench.add_argument("--scenario", default="exp3", help="ball scenario the frames come from")

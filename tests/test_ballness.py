@@ -4,12 +4,20 @@ ACD mode's choice and its "no ball", and the training's pure parts (split, count
 from __future__ import annotations
 
 import json
+import math
 
 import cv2
 import numpy as np
 import pytest
 from tracklens.app.eval.ballness_data import Circle, ImageBlobs, LabelledFrame, label_candidate
-from tracklens.app.eval.ballness_train import Counts, calibrate, collect, count, split_groups
+from tracklens.app.eval.ballness_train import (
+    Counts,
+    calibrate,
+    collect,
+    count,
+    format_curve,
+    split_groups,
+)
 from tracklens.drivers.sim import render_still
 from tracklens.pipelines.ball.acd import AcdConfig, Candidate, HueInterval, detect_colour
 from tracklens.pipelines.ball.acd.ballness import (
@@ -179,6 +187,37 @@ def test_count_and_calibrate() -> None:
     # Above the ball-less image's 0.6, at or below the first ball's 0.9: one hit, no false.
     assert 0.6 < t <= 0.9
     assert count(images, confidences, t) == Counts(2, 1, 1, 0, 1)
+
+
+def test_the_threshold_curve_counts_robocup_days_only() -> None:
+    images = [
+        _blobs("20240101", True, [True, False]),
+        _blobs("20240101", False, [False]),
+        _blobs("ball2#a", False, [False]),  # a video's frame: not a RoboCup day
+    ]
+    confidences = [np.array([0.92, 0.1]), np.array([0.75]), np.array([0.99])]
+    threshold, hits, false = (
+        line.split() for line in format_curve(images, confidences).splitlines()
+    )
+    assert threshold[0] == "threshold" and hits[0] == "hits/1" and false[0] == "false/1"
+    at = dict(zip(threshold[1:], zip(hits[1:], false[1:], strict=True), strict=True))
+    assert at["0.7"] == ("1", "1") and at["0.8"] == ("1", "0") and at["0.93"] == ("0", "0")
+
+
+def test_an_image_with_a_ball_is_also_asked_without_it() -> None:
+    """Two images, the first with its ball at logit 2 beside a blob at 1, the second ball-less
+    with one blob at 0.5: three questions, the third the first image without its ball."""
+    torch = pytest.importorskip("torch", reason="the train extra (torch) is not installed")
+    from tracklens.app.eval.ballness_net import choice_loss
+
+    logits = torch.tensor([[2.0, 1.0, 9.0], [0.5, 9.0, 9.0]])  # 9: padding, never counted
+    y = torch.tensor([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    valid = torch.tensor([[True, True, False], [True, False, False]])
+    with_ball = math.log(math.exp(2) + math.exp(1) + 1) - 2
+    ball_less = math.log(math.exp(0.5) + 1)
+    without_its_ball = math.log(math.exp(1) + 1)
+    want = (with_ball + ball_less + without_its_ball) / 3
+    assert choice_loss(logits, y, valid).item() == pytest.approx(want, rel=1e-6)
 
 
 def test_a_truncated_blob_cache_is_collected_again(tmp_path, capsys) -> None:

@@ -53,6 +53,7 @@ class TrainConfig:
     members: int = 3  # networks averaged (`train_ensemble`)
     seed: int = 0
     cache: Path = Path("out/train/blobs-v5.npz")  # v5: with the background channel
+    robocup_only: bool = False  # leave the videos out, to score them as never seen
 
 
 @dataclass(frozen=True)
@@ -188,10 +189,11 @@ def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> t
     Two losses: each blob's own (binary cross-entropy: is it a ball), and each image's choice
     (a softmax over its blobs and a "no ball" logit fixed at 0, whose target is its balls, or
     "no ball" where it has none): the detector picks the best blob of a frame, so the network
-    is taught to rank the ball above that frame's other blobs, not only above blobs in general.
+    is taught to rank the ball above that frame's other blobs, not only above blobs in general,
+    and, asked again without its balls, to say "no ball" (`choice_loss`).
     """
     import torch
-    from tracklens.app.eval.ballness_net import BallnessNet, augment
+    from tracklens.app.eval.ballness_net import BallnessNet, augment, choice_loss
 
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
@@ -210,14 +212,8 @@ def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> t
             yb, vb = torch.from_numpy(y), torch.from_numpy(valid)
             logits = net(xb).reshape(n, k)
             own = (bce(logits, yb) * vb).sum() / vb.sum()
-            masked = logits.masked_fill(~vb, -1e4)
-            with_none = torch.cat([masked, torch.zeros(n, 1)], dim=1)
-            target = torch.cat([masked.masked_fill(yb < 0.5, -1e4), torch.zeros(n, 1)], dim=1)
-            has_ball = (yb > 0.5).any(dim=1)
-            target[has_ball, -1] = -1e4  # an image with a ball: "no ball" is wrong
-            choice = (torch.logsumexp(with_none, 1) - torch.logsumexp(target, 1)).mean()
             opt.zero_grad()
-            (own + choice).backward()
+            (own + choice_loss(logits, yb, vb)).backward()
             opt.step()
             sched.step()
     net.eval()
@@ -358,6 +354,25 @@ def by_source(
     return out
 
 
+CURVE_THRESHOLDS = (0.5, 0.7, 0.8, 0.85, 0.9, 0.93, 0.95, 0.97, 0.99)
+
+
+def format_curve(images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]) -> str:
+    """The RoboCup days' hits and false detections at a row of thresholds, out of fold: what
+    any calibration could have given, and what the calibrated thresholds cost."""
+    mine = [n for n, i in enumerate(images) if i.group.isdigit()]
+    at = [
+        count([images[n] for n in mine], [confidences[n] for n in mine], t)
+        for t in CURVE_THRESHOLDS
+    ]
+    rows = [
+        ("threshold", [f"{t:g}" for t in CURVE_THRESHOLDS]),
+        (f"hits/{at[0].with_ball}", [str(c.hits) for c in at]),
+        (f"false/{at[0].without_ball}", [str(c.false) for c in at]),
+    ]
+    return "\n".join(f"{name:<14}" + "".join(f"{v:>6}" for v in values) for name, values in rows)
+
+
 def format_counts(per_group: dict[str, Counts]) -> str:
     head = f"{'day':<14} {'hits':>9} {'hit rate':>8} {'false':>7} {'ranked first':>12}"
     lines = [head, "-" * len(head)]
@@ -377,10 +392,14 @@ def format_counts(per_group: dict[str, Counts]) -> str:
 def train_command(config: TrainConfig) -> int:
     t0 = time.monotonic()
     images = collect(config.data, config.cache)
+    if config.robocup_only:
+        images = [i for i in images if i.group.isdigit()]
     blobs = sum(len(i.labels) for i in images)
     print(f"{len(images)} images, {blobs} blobs ({time.monotonic() - t0:.0f} s)")
     per_group, thresholds, held_out = cross_validate(images, config)
     print(format_counts(per_group))
+    print("RoboCup, out of fold, at one threshold for every fold:")
+    print(format_curve(images, held_out))
     robocup = {g: c for g, c in per_group.items() if g.isdigit()}
     videos = {g: c for g, c in per_group.items() if not g.isdigit()}
     # The shipped network's threshold: calibrated on every training day's out-of-fold

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from tracklens.app.errors import UserError
@@ -75,7 +76,9 @@ def eval_video_command(
     return 0
 
 
-def train_command(data: Path, out: Path | None, folds: int, epochs: int) -> int:
+def train_command(
+    data: Path, out: Path | None, folds: int, epochs: int, robocup_only: bool = False
+) -> int:
     try:
         import torch  # noqa: F401
     except ImportError:
@@ -87,8 +90,8 @@ def train_command(data: Path, out: Path | None, folds: int, epochs: int) -> int:
 
     if not (data / "robocup_ml").is_dir():
         raise UserError(f"{data}: no robocup_ml folder to train on")
-    config = TrainConfig(data=data, folds=folds, epochs=epochs)
-    return train(config if out is None else TrainConfig(data, out, folds, epochs))
+    config = TrainConfig(data=data, folds=folds, epochs=epochs, robocup_only=robocup_only)
+    return train(config if out is None else replace(config, out=out))
 
 
 def bench_command(frames: int, scenario: str, out: Path | None) -> int:
