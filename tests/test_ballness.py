@@ -4,7 +4,6 @@ ACD mode's choice and its "no ball", and the training's pure parts (split, count
 from __future__ import annotations
 
 import json
-import math
 
 import cv2
 import numpy as np
@@ -202,22 +201,6 @@ def test_the_threshold_curve_counts_robocup_days_only() -> None:
     assert threshold[0] == "threshold" and hits[0] == "hits/1" and false[0] == "false/1"
     at = dict(zip(threshold[1:], zip(hits[1:], false[1:], strict=True), strict=True))
     assert at["0.7"] == ("1", "1") and at["0.8"] == ("1", "0") and at["0.93"] == ("0", "0")
-
-
-def test_an_image_with_a_ball_is_also_asked_without_it() -> None:
-    """Two images, the first with its ball at logit 2 beside a blob at 1, the second ball-less
-    with one blob at 0.5: three questions, the third the first image without its ball."""
-    torch = pytest.importorskip("torch", reason="the train extra (torch) is not installed")
-    from tracklens.app.eval.ballness_net import choice_loss
-
-    logits = torch.tensor([[2.0, 1.0, 9.0], [0.5, 9.0, 9.0]])  # 9: padding, never counted
-    y = torch.tensor([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-    valid = torch.tensor([[True, True, False], [True, False, False]])
-    with_ball = math.log(math.exp(2) + math.exp(1) + 1) - 2
-    ball_less = math.log(math.exp(0.5) + 1)
-    without_its_ball = math.log(math.exp(1) + 1)
-    want = (with_ball + ball_less + without_its_ball) / 3
-    assert choice_loss(logits, y, valid).item() == pytest.approx(want, rel=1e-6)
 
 
 def test_a_truncated_blob_cache_is_collected_again(tmp_path, capsys) -> None:

@@ -84,23 +84,3 @@ def augment(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
     blank = torch.from_numpy(rng.random(n) < BACKGROUND_DROPOUT)
     out[blank, 4] = -0.5
     return out
-
-
-def choice_loss(logits: torch.Tensor, y: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-    """Each image's choice among its blobs and "no ball" (a logit fixed at 0): the mean of
-    -log softmax of the right answer, its balls where it has one, else "no ball".
-
-    An image with a ball is asked twice: as it is, and as it would be without its balls (its
-    other blobs, "no ball" right). Few images have no ball; without the second question only
-    they would teach that the best of a frame's other blobs is still no ball.
-    """
-    n = logits.shape[0]
-    none = torch.zeros(n, 1)
-    ball = valid & (y > 0.5)
-    has_ball = ball.any(dim=1)
-    blobs = logits.masked_fill(~valid, -1e4)
-    every_answer = torch.logsumexp(torch.cat([blobs, none], dim=1), dim=1)
-    right = torch.where(has_ball, torch.logsumexp(blobs.masked_fill(~ball, -1e4), dim=1), 0.0)
-    without_balls = torch.logsumexp(torch.cat([blobs.masked_fill(ball, -1e4), none], dim=1), 1)
-    asked = (every_answer - right).sum() + without_balls[has_ball].sum()
-    return asked / (n + has_ball.sum())

@@ -189,11 +189,10 @@ def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> t
     Two losses: each blob's own (binary cross-entropy: is it a ball), and each image's choice
     (a softmax over its blobs and a "no ball" logit fixed at 0, whose target is its balls, or
     "no ball" where it has none): the detector picks the best blob of a frame, so the network
-    is taught to rank the ball above that frame's other blobs, not only above blobs in general,
-    and, asked again without its balls, to say "no ball" (`choice_loss`).
+    is taught to rank the ball above that frame's other blobs, not only above blobs in general.
     """
     import torch
-    from tracklens.app.eval.ballness_net import BallnessNet, augment, choice_loss
+    from tracklens.app.eval.ballness_net import BallnessNet, augment
 
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
@@ -212,8 +211,14 @@ def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> t
             yb, vb = torch.from_numpy(y), torch.from_numpy(valid)
             logits = net(xb).reshape(n, k)
             own = (bce(logits, yb) * vb).sum() / vb.sum()
+            masked = logits.masked_fill(~vb, -1e4)
+            with_none = torch.cat([masked, torch.zeros(n, 1)], dim=1)
+            target = torch.cat([masked.masked_fill(yb < 0.5, -1e4), torch.zeros(n, 1)], dim=1)
+            has_ball = (yb > 0.5).any(dim=1)
+            target[has_ball, -1] = -1e4  # an image with a ball: "no ball" is wrong
+            choice = (torch.logsumexp(with_none, 1) - torch.logsumexp(target, 1)).mean()
             opt.zero_grad()
-            (own + choice_loss(logits, yb, vb)).backward()
+            (own + choice).backward()
             opt.step()
             sched.step()
     net.eval()
