@@ -23,6 +23,7 @@ from tracklens.drivers.ros2.graph import DISTROS
 from tracklens.drivers.ros2.keys import KeyStyle
 from tracklens.drivers.ros2.topics import TopicNames
 from tracklens.pipelines.ball.acd import AcdConfig
+from tracklens.pipelines.ball.acd.ballness import BallnessScorer
 from tracklens.pipelines.ball.exposure import ExposureConfig
 from tracklens.pipelines.ball.gaze import GazeConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
@@ -147,6 +148,13 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
         config.acd.resolved()
     except ValueError as e:
         raise ConfigError(f"{path}: [ball.acd]: {e}") from None
+    if config.acd.model:  # a path in the file is read from the file's folder
+        model = path.parent / config.acd.model
+        try:
+            BallnessScorer.load(model)
+        except ValueError as e:
+            raise ConfigError(f"{path}: ball.acd.model: {e}") from None
+        config = dataclasses.replace(config, acd=dataclasses.replace(config.acd, model=str(model)))
     if config.odm.mode not in ODM_MODES:
         modes = " or ".join(ODM_MODES)
         raise ConfigError(f"{path}: ball.odm.mode: unknown mode {config.odm.mode!r} ({modes})")

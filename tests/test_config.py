@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import json
+import shutil
 from pathlib import Path
 
 import pytest
 from tracklens.app.config import ConfigError, load_follow_config, load_pipeline_config, load_world
+from tracklens.pipelines.ball.acd.ballness import DEFAULT_MODEL
+from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -85,9 +89,30 @@ def test_pipeline_config_overrides(tmp_path: Path) -> None:
     assert config.ball_radius_m == world.ball_radius_m
 
 
+def test_a_pipeline_config_names_its_own_ball_scorer(tmp_path: Path) -> None:
+    """`[ball.acd] model`, read from the config file's folder: the pipeline scores with that
+    network and its threshold (here the shipped one's, copied with another threshold)."""
+    models = tmp_path / "models"
+    models.mkdir()
+    shutil.copy(DEFAULT_MODEL, models / "mine.onnx")
+    meta = json.loads(DEFAULT_MODEL.with_suffix(".json").read_text())
+    (models / "mine.json").write_text(json.dumps({**meta, "threshold": 0.25}))
+    world = load_world(write(tmp_path, CAMERA))
+    config = load_pipeline_config(
+        write(tmp_path, '[ball.acd]\nmodel = "models/mine.onnx"\n'), world
+    )
+    assert Path(config.acd.model) == models / "mine.onnx"
+    pipeline = BallPipeline(config, world.camera)
+    assert pipeline.scorer is not None and pipeline.scorer.meta.threshold == 0.25
+    assert (
+        BallPipeline(BallPipelineConfig(), world.camera).scorer.meta.threshold == meta["threshold"]
+    )
+
+
 @pytest.mark.parametrize(
     ("text", "word"),
     [
+        ('[ball.acd]\nmodel = "nowhere.onnx"\n', "ball.acd.model: ball scorer"),
         ("[ball]\nmax_missed = 5\n", "unknown key 'ball.max_missed'"),
         ("[ball.tracker]\naccel_sigma = true\n", "ball.tracker.accel_sigma"),
         ("[ball.acd]\nno_such_knob = 1\n", "unknown key 'ball.acd.no_such_knob'"),

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
-from tracklens.pipelines.ball.acd.ballness import blob_confidence, default_scorer
+from tracklens.pipelines.ball.acd.ballness import blob_confidence, scorer_for
 from tracklens.pipelines.ball.exposure import Exposure, ExposureConfig, exposed, exposure
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
@@ -113,10 +113,10 @@ class BallPipeline:
         self._height = config.ball_radius_m  # the tracked ball centre's last measured height
         self._range_source: RangeSource | None = None  # the range the track last used
         self._refused: tuple[RefusalReason, int, int] | None = None  # (reason, last frame, streak)
-        self.scorer = default_scorer() if config.acd.mode == "default" else None
+        self.scorer = scorer_for(config.acd.model) if config.acd.mode == "default" else None
         # the search's own network: a cv2.dnn net is not to be run by two threads at once
         own = self.scorer is not None and search_elsewhere
-        self._search_scorer = default_scorer() if own else self.scorer
+        self._search_scorer = scorer_for(config.acd.model) if own else self.scorer
         self._no_ball_told = False
         self._underexposed = False  # the last frame was brought up (`pipelines.ball.exposure`)
 

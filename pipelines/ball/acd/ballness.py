@@ -79,6 +79,12 @@ def default_scorer() -> BallnessScorer:
     return BallnessScorer(onnx, meta)
 
 
+def scorer_for(model: str) -> BallnessScorer:
+    """A scorer on the network at `model` (an .onnx, its .json beside it), or on the shipped
+    one where `model` is empty (`AcdConfig.model`)."""
+    return BallnessScorer.load(Path(model)) if model else default_scorer()
+
+
 def blob_confidence(
     scorer: BallnessScorer, image_bgr: np.ndarray, contour: np.ndarray
 ) -> tuple[float, tuple[float, float], float]:

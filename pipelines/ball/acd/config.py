@@ -18,6 +18,8 @@ class AcdConfig:
     # "default" (the learned scorer, `ballness.py`), "rules" (hand-made shape and colour cues)
     # or "literal" (the paper, kept for comparison)
     mode: str = "default"
+    # default mode: the scorer's .onnx, its .json beside it (`make train --out`); "": the shipped
+    model: str = ""
     background: tuple[str, ...] = ("green", "white")  # removed before the sweep (background.py)
     # the fixed S and V bounds of every window (paper: "constant")
     s_min: int = ranged(60, ge=0, le=255)
