@@ -23,7 +23,7 @@ from tracklens.drivers.ros2.graph import DISTROS
 from tracklens.drivers.ros2.keys import KeyStyle
 from tracklens.drivers.ros2.topics import TopicNames
 from tracklens.pipelines.ball.acd import AcdConfig
-from tracklens.pipelines.ball.acd.ballness import BallnessScorer
+from tracklens.pipelines.ball.acd.ballness import scorer_for
 from tracklens.pipelines.ball.exposure import ExposureConfig
 from tracklens.pipelines.ball.gaze import GazeConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
@@ -149,12 +149,12 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
     except ValueError as e:
         raise ConfigError(f"{path}: [ball.acd]: {e}") from None
     if config.acd.model:  # a path in the file is read from the file's folder
-        model = path.parent / config.acd.model
+        acd = dataclasses.replace(config.acd, model=str(path.parent / config.acd.model))
         try:
-            BallnessScorer.load(model)
+            scorer_for(acd.model)  # read here, once: the pipeline's scorers reuse it
         except ValueError as e:
             raise ConfigError(f"{path}: ball.acd.model: {e}") from None
-        config = dataclasses.replace(config, acd=dataclasses.replace(config.acd, model=str(model)))
+        config = dataclasses.replace(config, acd=acd)
     if config.odm.mode not in ODM_MODES:
         modes = " or ".join(ODM_MODES)
         raise ConfigError(f"{path}: ball.odm.mode: unknown mode {config.odm.mode!r} ({modes})")

@@ -67,22 +67,22 @@ class BallnessScorer:
 
 
 @cache
-def _shipped() -> tuple[bytes, BallnessMeta]:
-    scorer = BallnessScorer.load(DEFAULT_MODEL)
-    return DEFAULT_MODEL.read_bytes(), scorer.meta
-
-
-def default_scorer() -> BallnessScorer:
-    """A scorer on the shipped network, whose file is read once per process. A cv2.dnn net is
-    not thread-safe: each pipeline (or thread) makes its own."""
-    onnx, meta = _shipped()
-    return BallnessScorer(onnx, meta)
+def _read(path: Path) -> tuple[bytes, BallnessMeta]:
+    scorer = BallnessScorer.load(path)
+    return path.read_bytes(), scorer.meta
 
 
 def scorer_for(model: str) -> BallnessScorer:
     """A scorer on the network at `model` (an .onnx, its .json beside it), or on the shipped
-    one where `model` is empty (`AcdConfig.model`)."""
-    return BallnessScorer.load(Path(model)) if model else default_scorer()
+    one where `model` is empty (`AcdConfig.model`); each file is read once per process. A
+    cv2.dnn net is not thread-safe: each pipeline (or thread) makes its own."""
+    onnx, meta = _read(Path(model) if model else DEFAULT_MODEL)
+    return BallnessScorer(onnx, meta)
+
+
+def default_scorer() -> BallnessScorer:
+    """A scorer on the shipped network."""
+    return scorer_for("")
 
 
 def blob_confidence(
