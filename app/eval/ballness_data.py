@@ -49,6 +49,12 @@ class LabelledFrame:
     boxes: tuple[tuple[float, float, float, float], ...]  # robocup ball boxes (empty: video)
 
 
+def is_robocup_day(group: str) -> bool:
+    """Whether a `LabelledFrame.group` is a RoboCup day (its folder's date, YYYYMMDD) rather
+    than a video's half (NAME#a, NAME#b)."""
+    return group.isdigit()
+
+
 def robocup_frames(root: Path) -> Iterator[tuple[LabelledFrame, np.ndarray]]:
     """Every labelled image under `root` (robocup_ml), grouped by its day folder."""
     for item in find_labelled_images(root):

@@ -27,6 +27,7 @@ import numpy as np
 from tracklens.app.eval.ballness_data import (
     ImageBlobs,
     image_blobs,
+    is_robocup_day,
     robocup_frames,
     video_frames,
 )
@@ -353,7 +354,7 @@ def by_source(
     """`count` at `threshold` of the RoboCup days and of the videos, apart."""
     out = {}
     for source, robocup in (("robocup", True), ("videos", False)):
-        mine = [n for n, i in enumerate(images) if i.group.isdigit() is robocup]
+        mine = [n for n, i in enumerate(images) if is_robocup_day(i.group) is robocup]
         c = count([images[n] for n in mine], [confidences[n] for n in mine], threshold)
         out[source] = c.__dict__
     return out
@@ -365,7 +366,7 @@ CURVE_THRESHOLDS = (0.5, 0.7, 0.8, 0.85, 0.9, 0.93, 0.95, 0.97, 0.99)
 def format_curve(images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]) -> str:
     """The RoboCup days' hits and false detections at a row of thresholds, out of fold: what
     any calibration could have given, and what the calibrated thresholds cost."""
-    mine = [n for n, i in enumerate(images) if i.group.isdigit()]
+    mine = [n for n, i in enumerate(images) if is_robocup_day(i.group)]
     at = [
         count([images[n] for n in mine], [confidences[n] for n in mine], t)
         for t in CURVE_THRESHOLDS
@@ -381,7 +382,7 @@ def format_curve(images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]
 def format_counts(per_group: dict[str, Counts]) -> str:
     head = f"{'day':<14} {'hits':>9} {'hit rate':>8} {'false':>7} {'ranked first':>12}"
     lines = [head, "-" * len(head)]
-    robocup = {g: c for g, c in per_group.items() if g.isdigit()}
+    robocup = {g: c for g, c in per_group.items() if is_robocup_day(g)}
     rows = [
         *sorted(per_group.items()),
         ("RoboCup", sum(robocup.values(), Counts())),
@@ -398,15 +399,15 @@ def train_command(config: TrainConfig) -> int:
     t0 = time.monotonic()
     images = collect(config.data, config.cache)
     if config.robocup_only:
-        images = [i for i in images if i.group.isdigit()]
+        images = [i for i in images if is_robocup_day(i.group)]
     blobs = sum(len(i.labels) for i in images)
     print(f"{len(images)} images, {blobs} blobs ({time.monotonic() - t0:.0f} s)")
     per_group, thresholds, held_out = cross_validate(images, config)
     print(format_counts(per_group))
     print("RoboCup, out of fold, at one threshold for every fold:")
     print(format_curve(images, held_out))
-    robocup = {g: c for g, c in per_group.items() if g.isdigit()}
-    videos = {g: c for g, c in per_group.items() if not g.isdigit()}
+    robocup = {g: c for g, c in per_group.items() if is_robocup_day(g)}
+    videos = {g: c for g, c in per_group.items() if not is_robocup_day(g)}
     # The shipped network's threshold: calibrated on every training day's out-of-fold
     # confidences (each image scored by a network that never saw its day).
     threshold = calibrate(images, held_out)
