@@ -34,6 +34,7 @@ from tracklens.pipelines.ball.result import (
     TrackEstimate,
     TrackState,
 )
+from tracklens.pipelines.ball.start_gate import cut_by_border, refusal_reason, too_far
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
 from tracklens.pipelines.odometry import OdometryReading
 from tracklens.pipelines.ranges import ranged
@@ -158,7 +159,8 @@ class BallPipeline:
         det = odm.detection
         self._last_detection_area = None if det is None else det.area_px
         position = None if det is None else self._locate(det)
-        if self.tracker.active and position is not None and self._too_far(position):
+        far = position is not None and too_far(position, self.config.max_range_m)
+        if self.tracker.active and far:
             position = None
         innovation = None
         if not self.tracker.active:
@@ -310,7 +312,7 @@ class BallPipeline:
         chosen = acd.chosen
         if chosen is None or chosen.score > self.config.acd_switch_score:
             return False
-        if self._clipped(chosen.centre[0], chosen.centre[1], chosen.radius):
+        if cut_by_border(self.camera, *chosen.centre, chosen.radius):
             return False
         if not self.tracker.active:
             return True
@@ -323,27 +325,13 @@ class BallPipeline:
         return seen is None or seen < self.config.acd_keep_coverage * chosen.pixel_area
 
     def _start_refusal(self, det: Detection, position: BallPosition | None) -> StartRefused | None:
-        """Why `det` may not begin a track (None: it may).
-
-        Beyond the paper: a new track starts only from a whole ball (not cut by the border), of
-        a scored confidence at least `min_start_confidence`, with a range within `max_range_m`,
-        and, when ranged from the ground alone, of the size the ground plane expects there; a
-        cut or undersized blob (noise, a far speck of the same hue) may continue a track but not
-        begin one. A ball ranged by its radius (lifted, or no ground point) has no expected size.
-        """
+        """Why `det` may not begin a track (None: it may; the rules: `start_gate`), counted in
+        streaks of one reason."""
         expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
-        range_m = None if position is None else float(np.hypot(*position.xy))
-        reason = None
-        if self._clipped(det.u, det.v, det.radius_px):
-            reason = RefusalReason.CLIPPED
-        elif det.confidence is not None and det.confidence < self._start_threshold():
-            reason = RefusalReason.CONFIDENCE
-        elif position is None:
-            reason = RefusalReason.NO_RANGE
-        elif self._too_far(position):
-            reason = RefusalReason.TOO_FAR
-        elif position.source is RangeSource.GROUND and not self._ground_sized(det, expected):
-            reason = RefusalReason.SIZE
+        threshold = self._start_threshold()
+        reason = refusal_reason(
+            self.camera, det, position, expected, threshold, self.config.max_range_m
+        )
         if reason is None:
             return None
         streak = 1
@@ -356,22 +344,11 @@ class BallPipeline:
             reason=reason,
             radius_px=det.radius_px,
             expected_px=expected,
-            range_m=range_m,
+            range_m=None if position is None else float(np.hypot(*position.xy)),
             confidence=det.confidence,
-            threshold=self._start_threshold(),
+            threshold=threshold,
             streak=streak,
         )
-
-    def _too_far(self, position: BallPosition) -> bool:
-        return float(np.hypot(*position.xy)) > self.config.max_range_m
-
-    @staticmethod
-    def _ground_sized(det: Detection, expected: float | None) -> bool:
-        """A whole ball of the size the ground plane expects at its pixel."""
-        if expected is None:
-            return False
-        ratio = det.radius_px / expected
-        return 0.5 <= ratio <= 2.0 and det.area_px >= 0.5 * math.pi * expected**2
 
     def _hidden_part_px(self, det: Detection) -> float:
         """Beyond the paper: a blob smaller than the whole ball the ground plane expects there is
@@ -383,11 +360,6 @@ class BallPipeline:
             return 0.0
         seen = min(1.0, det.area_px / (math.pi * expected**2))
         return (1.0 - seen) * expected
-
-    def _clipped(self, u: float, v: float, radius: float) -> bool:
-        """Whether a blob's enclosing circle crosses the image border (part of it is unseen)."""
-        w, h = self.camera.width, self.camera.height
-        return u - radius < 0.5 or v - radius < 0.5 or u + radius > w - 1.5 or v + radius > h - 1.5
 
     def _predicted_image(self) -> tuple[tuple[float, float] | None, float | None]:
         """Where the track predicts the ball in the image, and how large: its pixel, and its
@@ -411,7 +383,7 @@ class BallPipeline:
         with its covariance from pixel noise; None where neither ranges it. The radius is used
         only from a whole ball (not cut by the border) large and sure enough to range by."""
         sigma_px = self.config.tracker.pixel_sigma
-        clipped = self._clipped(det.u, det.v, det.radius_px)
+        clipped = cut_by_border(self.camera, det.u, det.v, det.radius_px)
         if clipped:
             # Beyond the paper: a ball cut by the image border has its centroid pulled inwards
             # by up to its radius, so that is its uncertainty.
@@ -491,7 +463,7 @@ class BallPipeline:
             ball_height_m=None if position is None else position.height_m,
             refusal=refusal,
             turn_rate=self._turn_rate(track),
-            clipped=det is not None and self._clipped(det.u, det.v, det.radius_px),
+            clipped=det is not None and cut_by_border(self.camera, det.u, det.v, det.radius_px),
         )
 
     def _turn_rate(self, track: TrackEstimate | None) -> float | None:

@@ -1,0 +1,59 @@
+"""Whether a detection may begin a track, and if not, why (beyond the paper).
+
+A new track starts only from a whole ball (not cut by the border), of a scored confidence at
+least the start threshold, with a range within `max_range_m`, and, when ranged from the ground
+alone, of the size the ground plane expects there: a cut or undersized blob (noise, a far speck
+of the same hue) may continue a track but not begin one. A ball ranged by its radius (lifted, or
+no ground point) has no expected size.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
+from tracklens.pipelines.ball.odm import Detection
+from tracklens.pipelines.ball.ranging import BallPosition, RangeSource
+from tracklens.pipelines.ball.result import RefusalReason
+
+
+def cut_by_border(camera: PinholeCamera, u: float, v: float, radius: float) -> bool:
+    """Whether a blob's enclosing circle crosses the image border (part of it is unseen)."""
+    w, h = camera.width, camera.height
+    return u - radius < 0.5 or v - radius < 0.5 or u + radius > w - 1.5 or v + radius > h - 1.5
+
+
+def too_far(position: BallPosition, max_range_m: float) -> bool:
+    return float(np.hypot(*position.xy)) > max_range_m
+
+
+def ground_sized(det: Detection, expected: float | None) -> bool:
+    """A whole ball of the size the ground plane expects at its pixel."""
+    if expected is None:
+        return False
+    ratio = det.radius_px / expected
+    return 0.5 <= ratio <= 2.0 and det.area_px >= 0.5 * math.pi * expected**2
+
+
+def refusal_reason(
+    camera: PinholeCamera,
+    det: Detection,
+    position: BallPosition | None,
+    expected: float | None,
+    threshold: float,
+    max_range_m: float,
+) -> RefusalReason | None:
+    """The first rule `det` fails as a track start (None: it may start one); `expected` is the
+    radius the ground plane expects at its pixel, `threshold` the confidence a start needs."""
+    if cut_by_border(camera, det.u, det.v, det.radius_px):
+        return RefusalReason.CLIPPED
+    if det.confidence is not None and det.confidence < threshold:
+        return RefusalReason.CONFIDENCE
+    if position is None:
+        return RefusalReason.NO_RANGE
+    if too_far(position, max_range_m):
+        return RefusalReason.TOO_FAR
+    if position.source is RangeSource.GROUND and not ground_sized(det, expected):
+        return RefusalReason.SIZE
+    return None
