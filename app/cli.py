@@ -117,7 +117,7 @@ def _eval_command(args: argparse.Namespace) -> int:
             )
         if args.command == "train":
             return commands.train_command(
-                args.data, args.out, args.folds, args.epochs, args.robocup_only
+                args.data, args.out, args.folds, args.epochs, args.robocup_only, args.pasted
             )
         return commands.bench_command(args.frames, args.scenario, args.out)
     except ValueError as e:

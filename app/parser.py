@@ -218,6 +218,13 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="train on the RoboCup days alone, so that the videos can be scored as never seen",
     )
+    train.add_argument(
+        "--pasted",
+        type=float,
+        default=1.0,
+        help="images with a ball pasted in from another training day, per training image with"
+        " a ball (default 1; 0: none)",
+    )
     bench = commands.add_parser("bench", help="ms per frame per stage, against baselines")
     bench.add_argument("--frames", type=int, default=300, help="frames to time (default 300)")
     bench.add_argument("--scenario", default="exp3", help="ball scenario the frames come from")

@@ -2,10 +2,13 @@
 
 1. Every labelled image's blobs, as the learned ACD mode sees them (`ballness_data.py`).
 2. Days (and videos) split into `folds` groups of about equal size. For each fold, a network is
-   trained on the other folds' days, less a fifth of them held back to calibrate the threshold;
-   the fold's own days, never trained or tuned on, are then scored image by image: the chosen
-   blob is the most confident one if it reaches the threshold. These are the figures reported.
-3. The shipped network is trained on every day, with the median of the folds' thresholds.
+   trained on the other folds' days, less a fifth of them held back to calibrate the threshold,
+   and on pasted images: for each of its RoboCup images with a ball, one more, a ball of one of
+   its days laid on an image of another (`ballness_paste.py`). The fold's own days, never
+   trained or tuned on, are then scored image by image: the chosen blob is the most confident
+   one if it reaches the threshold. These are the figures reported.
+3. The shipped network is trained on every day (and their pasted images), with the threshold
+   calibrated on every image's out-of-fold confidence.
 
 Training needs the optional ``train`` extra (torch, onnx); inference needs neither (OpenCV's
 dnn). Every patch's hue is rotated at random each epoch, so the network cannot learn the
@@ -26,11 +29,13 @@ from pathlib import Path
 import numpy as np
 from tracklens.app.eval.ballness_data import (
     ImageBlobs,
+    LabelledFrame,
     image_blobs,
     is_robocup_day,
     robocup_frames,
     video_frames,
 )
+from tracklens.app.eval.ballness_paste import pasted_images
 from tracklens.pipelines.ball.acd import AcdConfig
 from tracklens.pipelines.ball.acd.ballness import DEFAULT_MODEL, BallnessMeta, BallnessScorer
 from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS
@@ -55,6 +60,7 @@ class TrainConfig:
     seed: int = 0
     cache: Path = Path("out/train/blobs-v5.npz")  # v5: with the background channel
     robocup_only: bool = False  # leave the videos out, to score them as never seen
+    pasted: float = 1.0  # pasted images (`ballness_paste`) per training image with a ball
 
 
 @dataclass(frozen=True)
@@ -174,6 +180,21 @@ def calibrate(images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]) -
     return best_t
 
 
+Frames = Sequence[tuple[LabelledFrame, np.ndarray]]
+
+
+def with_pasted(
+    images: Sequence[ImageBlobs], frames: Frames, config: TrainConfig, seed: int
+) -> list[ImageBlobs]:
+    """`images` and `config.pasted` pasted images for each of them with a ball, pasted from
+    and into the RoboCup `frames` of `images`' own days only."""
+    groups = {i.group for i in images}
+    mine = [(f, image) for f, image in frames if f.group in groups]
+    n = round(config.pasted * sum(1 for i in images if i.has_ball and is_robocup_day(i.group)))
+    rng = np.random.default_rng(seed)
+    return [*images, *pasted_images(mine, n, rng, AcdConfig(), PATCH_SIZE, CONTEXT)]
+
+
 def train_ensemble(images: Sequence[ImageBlobs], config: TrainConfig, seed: int):
     """`config.members` networks trained from different seeds, as one module whose logit is
     their mean: one network's confidences swing from seed to seed, and with them the calibrated
@@ -275,11 +296,12 @@ def predict(net, images: Sequence[ImageBlobs]) -> list[np.ndarray]:
 
 
 def cross_validate(
-    images: list[ImageBlobs], config: TrainConfig
+    images: list[ImageBlobs], config: TrainConfig, frames: Frames = ()
 ) -> tuple[dict[str, Counts], list[float], list[np.ndarray]]:
     """Per group: its figures under a network that never saw its fold's days (at a threshold
     calibrated on a held-back fifth of the other days); the folds' thresholds; and every
-    image's out-of-fold confidences (for the shipped network's threshold)."""
+    image's out-of-fold confidences (for the shipped network's threshold). `frames` are the
+    RoboCup images themselves, pasted into each other within each fold's training days."""
     per_group: dict[str, Counts] = {}
     thresholds = []
     held_out: dict[int, np.ndarray] = {}
@@ -289,6 +311,7 @@ def cross_validate(
         fit = [i for i in rest if i.group not in calib_groups]
         calib = [i for i in rest if i.group in calib_groups]
         t0 = time.monotonic()
+        fit = with_pasted(fit, frames, config, config.seed + 100 + k)
         net = train_ensemble(fit, config, config.seed + k)
         threshold = calibrate(calib, predict(net, calib))
         thresholds.append(threshold)
@@ -402,7 +425,8 @@ def train_command(config: TrainConfig) -> int:
         images = [i for i in images if is_robocup_day(i.group)]
     blobs = sum(len(i.labels) for i in images)
     print(f"{len(images)} images, {blobs} blobs ({time.monotonic() - t0:.0f} s)")
-    per_group, thresholds, held_out = cross_validate(images, config)
+    frames = list(robocup_frames(config.data / "robocup_ml")) if config.pasted > 0 else []
+    per_group, thresholds, held_out = cross_validate(images, config, frames)
     print(format_counts(per_group))
     print("RoboCup, out of fold, at one threshold for every fold:")
     print(format_curve(images, held_out))
@@ -411,7 +435,8 @@ def train_command(config: TrainConfig) -> int:
     # The shipped network's threshold: calibrated on every training day's out-of-fold
     # confidences (each image scored by a network that never saw its day).
     threshold = calibrate(images, held_out)
-    net = train_ensemble(images, config, config.seed)
+    everything = with_pasted(images, frames, config, config.seed + 100)
+    net = train_ensemble(everything, config, config.seed)
     total = sum(robocup.values(), Counts())
     report = {
         "trained_on": sorted({i.group for i in images}),
@@ -419,6 +444,7 @@ def train_command(config: TrainConfig) -> int:
         "cross_day_robocup": total.__dict__,
         "cross_day_videos": {g: c.__dict__ for g, c in videos.items()},
         "fold_thresholds": thresholds,
+        "pasted": config.pasted,
         "cross_day_at_shipped_threshold": by_source(images, held_out, threshold),
         "licence": "trained on robocup_ml (Apache-2.0, Andre Pool) and ball2.mp4 (MIT, "
         "Florian Trautweiler); see ballness.LICENCE",

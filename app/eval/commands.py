@@ -77,7 +77,12 @@ def eval_video_command(
 
 
 def train_command(
-    data: Path, out: Path | None, folds: int, epochs: int, robocup_only: bool = False
+    data: Path,
+    out: Path | None,
+    folds: int,
+    epochs: int,
+    robocup_only: bool = False,
+    pasted: float = 1.0,
 ) -> int:
     try:
         import torch  # noqa: F401
@@ -90,7 +95,9 @@ def train_command(
 
     if not (data / "robocup_ml").is_dir():
         raise UserError(f"{data}: no robocup_ml folder to train on")
-    config = TrainConfig(data=data, folds=folds, epochs=epochs, robocup_only=robocup_only)
+    if not pasted >= 0:
+        raise UserError(f"--pasted {pasted}: expected a number of images, 0 or more")
+    config = TrainConfig(data, folds=folds, epochs=epochs, robocup_only=robocup_only, pasted=pasted)
     return train(config if out is None else replace(config, out=out))
 
 
