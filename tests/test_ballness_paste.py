@@ -9,6 +9,7 @@ import numpy as np
 from tracklens.app.eval.ballness_data import Circle, LabelledFrame, image_blobs
 from tracklens.app.eval.ballness_paste import paste_ball, pasteable, pasted_images
 from tracklens.app.eval.ballness_train import TrainConfig, with_pasted
+from tracklens.app.eval.metrics import Box
 from tracklens.drivers.sim import render_still
 from tracklens.pipelines.ball.acd import AcdConfig
 
@@ -26,11 +27,8 @@ def _ball_and_fields(days: tuple[str, ...]):
     ]
 
 
-def _frame(name: str, day: str, boxes: tuple[tuple[float, float, float, float], ...]):
-    balls = tuple(
-        Circle((x0 + x1) / 2, (y0 + y1) / 2, max(x1 - x0, y1 - y0) / 2) for x0, y0, x1, y1 in boxes
-    )
-    return LabelledFrame(name, day, balls, boxes)
+def _frame(name: str, day: str, boxes: tuple[Box, ...]) -> LabelledFrame:
+    return LabelledFrame(name, day, tuple(Circle.of_box(b) for b in boxes), boxes)
 
 
 def test_the_disc_is_the_source_s_pixels_and_the_rest_the_target_s() -> None:

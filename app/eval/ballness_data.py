@@ -23,6 +23,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 from tracklens.app.eval.images import ball_boxes, find_labelled_images
+from tracklens.app.eval.metrics import Box
 from tracklens.pipelines.ball.acd import AcdConfig, Candidate
 from tracklens.pipelines.ball.acd.patches import candidate_patches
 from tracklens.pipelines.ball.acd.sweep import distinct_blobs, sweep_candidates
@@ -38,6 +39,12 @@ class Circle:
     v: float
     r: float
 
+    @classmethod
+    def of_box(cls, box: Box) -> Circle:
+        """The ball of a label box: its centre, and half its longer side."""
+        x0, y0, x1, y1 = box
+        return cls((x0 + x1) / 2, (y0 + y1) / 2, max(x1 - x0, y1 - y0) / 2)
+
 
 @dataclass(frozen=True)
 class LabelledFrame:
@@ -46,7 +53,7 @@ class LabelledFrame:
     name: str
     group: str
     balls: tuple[Circle, ...]
-    boxes: tuple[tuple[float, float, float, float], ...]  # robocup ball boxes (empty: video)
+    boxes: tuple[Box, ...]  # robocup ball boxes (empty: video)
 
 
 def is_robocup_day(group: str) -> bool:
@@ -63,10 +70,7 @@ def robocup_frames(root: Path) -> Iterator[tuple[LabelledFrame, np.ndarray]]:
             raise ValueError(f"{item.image}: not a readable image")
         h, w = image.shape[:2]
         boxes = tuple(ball_boxes(item.labels, w, h))
-        balls = tuple(
-            Circle((x0 + x1) / 2, (y0 + y1) / 2, max(x1 - x0, y1 - y0) / 2)
-            for x0, y0, x1, y1 in boxes
-        )
+        balls = tuple(Circle.of_box(box) for box in boxes)
         day = Path(item.session).parts[0]
         yield LabelledFrame(item.image.name, day, balls, boxes), image
 

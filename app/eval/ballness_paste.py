@@ -15,9 +15,8 @@ from collections.abc import Sequence
 
 import numpy as np
 from tracklens.app.eval.ballness_data import Circle, ImageBlobs, LabelledFrame, image_blobs
+from tracklens.app.eval.metrics import Box
 from tracklens.pipelines.ball.acd import AcdConfig
-
-Box = tuple[float, float, float, float]
 
 MIN_DIAMETER = 6.0  # px: a smaller labelled ball is too few pixels to carry its look
 MAX_ASPECT = 1.25  # a box further from square holds an occluded ball, or more than the ball
@@ -62,11 +61,10 @@ def paste_ball(
     out = target.copy()
     blend = source[r0:r1, c0:c1] * alpha + target[r0:r1, c0:c1] * (1.0 - alpha)
     out[r0:r1, c0:c1] = np.rint(blend).astype(np.uint8)
-    ball = Circle(u, v, max(x1 - x0, y1 - y0) / 2)
     frame = LabelledFrame(
         f"{target_frame.name}+ball",
         target_frame.group,
-        (*target_frame.balls, ball),
+        (*target_frame.balls, Circle.of_box(box)),
         (*target_frame.boxes, box),
     )
     return out, frame
