@@ -143,3 +143,73 @@ def test_a_detection_on_the_blob_its_search_chose_takes_the_search_s_confidence(
             assert result.odm.detection.confidence == 0.9
         else:  # under the threshold either way: refused with the better of the two
             assert result.refusal is not None and result.refusal.confidence == 0.3
+
+
+def _scored_at(monkeypatch, confidence: list[float]) -> None:
+    """Every scored blob gets `confidence[0]` (a list, so the test may change it midway)."""
+    score = pipeline_module.blob_confidence
+
+    def fixed(scorer, image, contour):
+        _, centre, radius = score(scorer, image, contour)
+        return confidence[0], centre, radius
+
+    monkeypatch.setattr(pipeline_module, "blob_confidence", fixed)
+
+
+def _scored_pipeline() -> BallPipeline:
+    """The wall scene's pipeline with the ball's colour known and a scorer whose first-start
+    threshold is 0.9 and reacquire threshold 0.6."""
+    (image,) = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 1)
+    hue = BallPipeline(WALL_CONFIG, PITCHED).on_frame(0, image).hue
+    acd = replace(WALL_CONFIG.acd, mode="default")
+    pipeline = BallPipeline(replace(WALL_CONFIG, acd=acd, known_hue=hue), PITCHED)
+    assert pipeline.scorer is not None
+    meta = pipeline.scorer.meta
+    pipeline.scorer.meta = replace(meta, threshold=0.9, reacquire_threshold=0.6)
+    return pipeline
+
+
+def test_a_lost_track_restarts_at_the_reacquire_threshold(monkeypatch) -> None:
+    """A ball scored between the two thresholds may restart a lost track on its colour, but not
+    begin the first track."""
+    confidence = [0.95]
+    _scored_at(monkeypatch, confidence)
+    ball = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 1)[0]
+    gone = _frames((DEFAULT_CAMERA, (-2.0, 0.0, R), R), 1)[0]  # behind the camera: a bare wall
+
+    pipeline = _scored_pipeline()
+    assert pipeline.on_frame(0, ball).state is TrackState.TRACKING
+    seen = _run(pipeline, [gone] * (WALL_CONFIG.max_missed_frames + 1), first=1)
+    assert seen[-1].state is TrackState.LOST and pipeline.reacquiring
+    confidence[0] = 0.75
+    back = pipeline.on_frame(40 * FRAME_NS, ball)
+    assert back.state is TrackState.TRACKING
+    assert back.events[-1].startswith("ball reacquired")
+
+    first = _scored_pipeline().on_frame(0, ball)
+    assert first.state is TrackState.SEARCHING
+    assert first.refusal is not None and first.refusal.reason is RefusalReason.CONFIDENCE
+    assert first.refusal.threshold == 0.9
+
+
+@pytest.mark.parametrize(("confidence", "restarts"), [(0.75, True), (0.5, False)])
+def test_a_lost_track_is_looked_for_in_its_own_colour(monkeypatch, confidence, restarts) -> None:
+    """A search may put another colour in use while the track is lost (a hand's, while the ball
+    is held): the ball is still found in the lost track's colour, at the reacquire threshold."""
+    scored = [0.95]
+    _scored_at(monkeypatch, scored)
+    ball = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 1)[0]
+    gone = _frames((DEFAULT_CAMERA, (-2.0, 0.0, R), R), 1)[0]
+    pipeline = _scored_pipeline()
+    pipeline.on_frame(0, ball)
+    _run(pipeline, [gone] * (WALL_CONFIG.max_missed_frames + 1), first=1)
+    lost = pipeline.hue
+    pipeline.hue = replace(lost, lo=(lost.lo + 90) % 180, hi=(lost.hi + 90) % 180)
+    scored[0] = confidence
+    back = pipeline.on_frame(40 * FRAME_NS, ball)
+    assert (back.state is TrackState.TRACKING) is restarts
+    assert (pipeline.hue == lost) is restarts
+    if restarts:
+        assert back.events[:2] == (f"colour back to hue {lost}, the lost track's", back.events[1])
+        assert back.events[1].startswith("ball reacquired")
+        assert back.odm is not None and back.odm.detection is not None

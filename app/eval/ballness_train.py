@@ -36,6 +36,7 @@ from tracklens.app.eval.ballness_data import (
     video_frames,
 )
 from tracklens.app.eval.ballness_paste import pasted_images
+from tracklens.app.eval.ballness_reacquire import of_ball_colour
 from tracklens.pipelines.ball.acd import AcdConfig
 from tracklens.pipelines.ball.acd.ballness import DEFAULT_MODEL, BallnessMeta, BallnessScorer
 from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS
@@ -61,6 +62,14 @@ class TrainConfig:
     cache: Path = Path("out/train/blobs-v5.npz")  # v5: with the background channel
     robocup_only: bool = False  # leave the videos out, to score them as never seen
     pasted: float = 1.0  # pasted images (`ballness_paste`) per training image with a ball
+
+    @property
+    def out_of_fold(self) -> Path:
+        """Where every image's out-of-fold confidences are kept, to calibrate again without
+        training: beside the cache for the shipped network, beside `out` for another."""
+        if self.out == DEFAULT_MODEL:
+            return self.cache.with_name("out-of-fold.npz")
+        return self.out.with_suffix(".out-of-fold.npz")
 
 
 @dataclass(frozen=True)
@@ -132,6 +141,29 @@ def _load(path: Path) -> list[ImageBlobs]:
         ImageBlobs(str(n), str(g), bool(b), patches[s:e], size[s:e], labels[s:e], hit[s:e])
         for n, g, b, s, e in zip(z["names"], z["groups"], z["has_ball"], starts, ends, strict=True)
     ]
+
+
+def save_out_of_fold(
+    path: Path, images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]
+) -> None:
+    """Each image's name and its blobs' out-of-fold confidences."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("wb") as f:
+        np.savez(
+            f,
+            names=np.array([i.name for i in images]),
+            counts=np.array([len(c) for c in confidences]),
+            confidences=np.concatenate([np.asarray(c, np.float64) for c in confidences]),
+        )
+
+
+def load_out_of_fold(path: Path, images: Sequence[ImageBlobs]) -> list[np.ndarray]:
+    """`save_out_of_fold`'s confidences of `images`, which must be the images it was saved with."""
+    z = np.load(path)
+    if [str(n) for n in z["names"]] != [i.name for i in images]:
+        raise ValueError(f"{path}: saved for other images than these")
+    ends = np.cumsum(z["counts"])
+    return [z["confidences"][e - n : e] for n, e in zip(z["counts"], ends, strict=True)]
 
 
 def split_groups(images: Sequence[ImageBlobs], k: int, seed: int) -> list[set[str]]:
@@ -356,6 +388,7 @@ def export(net, path: Path, meta: BallnessMeta, report: dict) -> None:
         "patch_size": meta.patch_size,
         "context": meta.context,
         "threshold": meta.threshold,
+        "reacquire_threshold": meta.reacquire_threshold,
         "background": list(meta.background),
         **report,
     }
@@ -427,6 +460,7 @@ def train_command(config: TrainConfig) -> int:
     print(f"{len(images)} images, {blobs} blobs ({time.monotonic() - t0:.0f} s)")
     frames = list(robocup_frames(config.data / "robocup_ml")) if config.pasted > 0 else []
     per_group, thresholds, held_out = cross_validate(images, config, frames)
+    save_out_of_fold(config.out_of_fold, images, held_out)
     print(format_counts(per_group))
     print("RoboCup, out of fold, at one threshold for every fold:")
     print(format_curve(images, held_out))
@@ -435,6 +469,9 @@ def train_command(config: TrainConfig) -> int:
     # The shipped network's threshold: calibrated on every training day's out-of-fold
     # confidences (each image scored by a network that never saw its day).
     threshold = calibrate(images, held_out)
+    # ... and a lost track's, on the blobs of each day's ball colour (`ballness_reacquire`)
+    of_colour = of_ball_colour(images, held_out, AcdConfig())
+    reacquire = calibrate(*of_colour)
     everything = with_pasted(images, frames, config, config.seed + 100)
     net = train_ensemble(everything, config, config.seed)
     total = sum(robocup.values(), Counts())
@@ -446,11 +483,17 @@ def train_command(config: TrainConfig) -> int:
         "fold_thresholds": thresholds,
         "pasted": config.pasted,
         "cross_day_at_shipped_threshold": by_source(images, held_out, threshold),
+        "cross_day_of_ball_colour_at_reacquire_threshold": by_source(*of_colour, reacquire),
         "licence": "trained on robocup_ml (Apache-2.0, Andre Pool) and ball2.mp4 (MIT, "
         "Florian Trautweiler); see ballness.LICENCE",
     }
-    meta = BallnessMeta(PATCH_SIZE, CONTEXT, threshold, AcdConfig().background)
+    meta = BallnessMeta(PATCH_SIZE, CONTEXT, threshold, AcdConfig().background, reacquire)
     export(net, config.out, meta, report)
     print(f"at the shipped threshold, across days: {report['cross_day_at_shipped_threshold']}")
-    print(f"wrote {config.out} (threshold {threshold:.2f}) in {time.monotonic() - t0:.0f} s")
+    at_reacquire = report["cross_day_of_ball_colour_at_reacquire_threshold"]
+    print(f"of the ball's colour, at the reacquire threshold: {at_reacquire}")
+    print(
+        f"wrote {config.out} (threshold {threshold:.2f}, reacquire {reacquire:.2f}) in"
+        f" {time.monotonic() - t0:.0f} s"
+    )
     return 0

@@ -7,7 +7,9 @@ a later frame), so that no frame waits on it. The tracker coasts through
 `max_missed_frames` frames without a measurement, then declares the ball lost and searches again.
 Beyond the paper, a detection is ranged from the ground plane, from its apparent radius, or both
 (`pipelines.ball.ranging`), so a ball held in the air or seen by a level camera is tracked too; a
-detection refused as a track start says why (`StartRefused`), once per streak; and an
+detection refused as a track start says why (`StartRefused`), once per streak; a lost track
+is looked for in its own colour as well as the one a search has since put in use, and restarts
+at the scorer's reacquire threshold (`_start_threshold`, `_in_lost_colour`); and an
 underexposed frame is brought up to the brightness the search was made for before either stage
 sees it (`pipelines.ball.exposure`), with an event once per streak.
 """
@@ -110,6 +112,7 @@ class BallPipeline:
         self._missed = 0
         self._rejections = 0
         self._was_lost = False
+        self._lost_hue: HueInterval | None = None  # the colour in use when the track was lost
         self._last_detection_area: float | None = None
         self._height = config.ball_radius_m  # the tracked ball centre's last measured height
         self._range_source: RangeSource | None = None  # the range the track last used
@@ -146,16 +149,7 @@ class BallPipeline:
         if self.hue is None:
             return self._result(stamp_ns, acd, None, None, None, events, None)
 
-        predicted_px, predicted_radius_px = self._predicted_image()
-        odm = detect_ball(
-            image,
-            self.hue,
-            self.config.odm,
-            background=self.config.background,
-            predicted_px=predicted_px,
-            predicted_radius_px=predicted_radius_px,
-        )
-        odm = self._vouched(self._scored(image, odm), searched)
+        odm = self._detect(image, self.hue, searched)
         det = odm.detection
         self._last_detection_area = None if det is None else det.area_px
         position = None if det is None else self._locate(det)
@@ -165,6 +159,14 @@ class BallPipeline:
         innovation = None
         if not self.tracker.active:
             refusal = None if det is None else self._start_refusal(det, position)
+            starts = position is not None and refusal is None
+            in_lost_colour = None if starts else self._in_lost_colour(image, searched)
+            if in_lost_colour is not None:
+                odm, position = in_lost_colour
+                self._last_detection_area = odm.detection.area_px if odm.detection else None
+                refusal = None
+                self.hue = self._lost_hue
+                events.append(f"colour back to hue {self.hue}, the lost track's")
             if position is None or refusal is not None:
                 if refusal is not None and refusal.reason is RefusalReason.CONFIDENCE:
                     odm = replace(odm, detection=None)  # not a ball: the frame says none
@@ -267,6 +269,44 @@ class BallPipeline:
         )
         events.append(f"no ball: {scored} (threshold {acd.threshold:.2f})")
 
+    def _detect(
+        self, image: np.ndarray, hue: HueInterval, searched: SearchedColour | None
+    ) -> OdmResult:
+        """ODM on `hue`, near the track's prediction, its detection scored."""
+        predicted_px, predicted_radius_px = self._predicted_image()
+        odm = detect_ball(
+            image,
+            hue,
+            self.config.odm,
+            background=self.config.background,
+            predicted_px=predicted_px,
+            predicted_radius_px=predicted_radius_px,
+        )
+        return self._vouched(self._scored(image, odm), searched)
+
+    def _in_lost_colour(
+        self, image: np.ndarray, searched: SearchedColour | None
+    ) -> tuple[OdmResult, BallPosition] | None:
+        """Beyond the paper: where a search has put another colour in use since the track was
+        lost, the ball is looked for in the lost track's colour too, and may restart the track
+        there at the reacquire threshold (ODM and its start rules, once more: about 2 ms).
+        On ball2.mp4, with a network that never saw it, the searches take the hand's hue while
+        the ball is held, frames 827-966."""
+        lost = self._lost_hue
+        if not self._was_lost or lost is None or lost == self.hue or self.scorer is None:
+            return None
+        odm = self._detect(image, lost, searched)
+        det = odm.detection
+        position = None if det is None else self._locate(det)
+        if det is None or position is None:
+            return None
+        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
+        threshold = self.scorer.meta.reacquire_threshold
+        refusal = refusal_reason(
+            self.camera, det, position, expected, threshold, self.config.max_range_m
+        )
+        return None if refusal is not None else (odm, position)
+
     def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
         """The ODM's detection with its P(ball), for `_start_refusal` and the viewer.
 
@@ -296,10 +336,22 @@ class BallPipeline:
         return replace(odm, detection=replace(det, confidence=confidence))
 
     def _start_threshold(self) -> float:
-        """The confidence a start needs: the scorer's calibrated threshold, where there is one."""
-        return (
-            self.config.min_start_confidence if self.scorer is None else self.scorer.meta.threshold
-        )
+        """The confidence a start needs: the scorer's calibrated threshold, where there is one.
+
+        Beyond the paper: a track lost while its colour is still in use is restarted at the
+        scorer's reacquire threshold, calibrated for a ball more likely in view than at a first
+        start (`BallnessMeta.reacquire_threshold`). A ball that left the view and came back,
+        held in a hand, scores under the first-start threshold (ball2.mp4, frames 834-1000,
+        with a network that never saw it)."""
+        if self.scorer is None:
+            return self.config.min_start_confidence
+        meta = self.scorer.meta
+        return meta.reacquire_threshold if self.reacquiring else meta.threshold
+
+    @property
+    def reacquiring(self) -> bool:
+        """Whether the track was lost and the colour in use is still the one it was lost on."""
+        return self._was_lost and self.hue == self._lost_hue
 
     def _credible(self, acd: AcdResult) -> bool:
         """Whether a re-run's winner may replace the colour in use (the first run always does).
@@ -425,6 +477,7 @@ class BallPipeline:
             self.tracker.drop()
             self._range_source = None
             self._was_lost = True
+            self._lost_hue = self.hue
             self.state = TrackState.LOST
             events.append(f"ball lost after {self._missed} frames unseen")
         else:

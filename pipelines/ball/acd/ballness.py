@@ -31,6 +31,9 @@ class BallnessMeta:
     context: float  # patch half-side / enclosing radius
     threshold: float  # confidence at and above which a candidate is a ball
     background: tuple[str, ...]  # the named colours of the patch's background channel
+    # the confidence a lost track needs to restart on its colour (calibrated on the blobs of
+    # the ball's colour only: `app.eval.ballness_reacquire`)
+    reacquire_threshold: float
 
 
 class BallnessScorer:
@@ -52,6 +55,8 @@ class BallnessScorer:
                 float(raw["context"]),
                 float(raw["threshold"]),
                 tuple(str(name) for name in raw["background"]),
+                # a network trained before reacquisition was calibrated has only the one
+                float(raw.get("reacquire_threshold", raw["threshold"])),
             )
             return cls(onnx, meta)
         except (OSError, ValueError, KeyError, TypeError, cv2.error) as exc:
