@@ -208,7 +208,7 @@ def calibrate(images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]) -
         c = count(images, confidences, float(t))
         gain = c.hits / max(1, c.with_ball) - FALSE_WEIGHT * c.false / max(1, c.without_ball)
         if gain > best:
-            best, best_t = gain, float(t)
+            best, best_t = gain, round(float(t), 2)
     return best_t
 
 
