@@ -204,11 +204,11 @@ def count(
 def calibrate(images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]) -> float:
     """The threshold that maximises hit rate - FALSE_WEIGHT x false rate on `images`."""
     best, best_t = -math.inf, 0.5
-    for t in np.linspace(0.05, 0.99, 95):
+    for t in np.round(np.linspace(0.05, 0.99, 95), 2):  # thresholds of two decimals
         c = count(images, confidences, float(t))
         gain = c.hits / max(1, c.with_ball) - FALSE_WEIGHT * c.false / max(1, c.without_ball)
         if gain > best:
-            best, best_t = gain, round(float(t), 2)
+            best, best_t = gain, float(t)
     return best_t
 
 
