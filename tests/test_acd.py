@@ -14,6 +14,7 @@ from tracklens.pipelines.ball.acd import (
     detect_colour,
     hue_distance,
     hue_windows,
+    same_colour,
 )
 from tracklens.pipelines.ball.background import (
     BACKGROUND_COLOURS,
@@ -56,6 +57,13 @@ def test_hue_distance_is_circular() -> None:
     assert hue_distance(178, 2) == pytest.approx(4)
     assert hue_distance(2, 178) == pytest.approx(4)
     assert hue_distance(0, 90) == pytest.approx(90)
+
+
+def test_same_colour_is_each_centre_within_the_other() -> None:
+    assert same_colour(HueInterval(26, 45), HueInterval(28, 44))  # the ball's, refined again
+    assert not same_colour(HueInterval(26, 45), HueInterval(6, 25))  # a hand's
+    assert same_colour(HueInterval(175, 5), HueInterval(178, 8))  # through 180
+    assert not same_colour(HueInterval(26, 45), None) and same_colour(None, None)
 
 
 def test_literal_windows_are_the_papers_18() -> None:

@@ -156,13 +156,14 @@ def _scored_at(monkeypatch, confidence: list[float]) -> None:
     monkeypatch.setattr(pipeline_module, "blob_confidence", fixed)
 
 
-def _scored_pipeline() -> BallPipeline:
+def _scored_pipeline(search_elsewhere: bool = False) -> BallPipeline:
     """The wall scene's pipeline with the ball's colour known and a scorer whose first-start
     threshold is 0.9 and reacquire threshold 0.6."""
     (image,) = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 1)
     hue = BallPipeline(WALL_CONFIG, PITCHED).on_frame(0, image).hue
     acd = replace(WALL_CONFIG.acd, mode="default")
-    pipeline = BallPipeline(replace(WALL_CONFIG, acd=acd, known_hue=hue), PITCHED)
+    config = replace(WALL_CONFIG, acd=acd, known_hue=hue)
+    pipeline = BallPipeline(config, PITCHED, search_elsewhere=search_elsewhere)
     assert pipeline.scorer is not None
     meta = pipeline.scorer.meta
     pipeline.scorer.meta = replace(meta, threshold=0.9, reacquire_threshold=0.6)
@@ -210,6 +211,30 @@ def test_a_lost_track_is_looked_for_in_its_own_colour(monkeypatch, confidence, r
     assert (back.state is TrackState.TRACKING) is restarts
     assert (pipeline.hue == lost) is restarts
     if restarts:
-        assert back.events[:2] == (f"colour back to hue {lost}, the lost track's", back.events[1])
+        assert len(back.events) == 2
+        assert back.events[0] == f"colour back to hue {lost}, the lost track's"
         assert back.events[1].startswith("ball reacquired")
         assert back.odm is not None and back.odm.detection is not None
+
+
+def test_a_search_of_another_colour_does_not_vouch_in_the_lost_one(monkeypatch) -> None:
+    """While lost, a search adopting another colour (its confident winner covering the ball, as
+    a hand holding it would) lends its confidence to nothing of the lost colour: a ball scored
+    under the reacquire threshold there does not restart the track."""
+    scored = [0.95]
+    _scored_at(monkeypatch, scored)
+    ball = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 1)[0]
+    gone = _frames((DEFAULT_CAMERA, (-2.0, 0.0, R), R), 1)[0]
+    pipeline = _scored_pipeline(search_elsewhere=True)
+    pipeline.on_frame(0, ball)
+    _run(pipeline, [gone] * (WALL_CONFIG.max_missed_frames + 1), first=1)
+    lost = pipeline.hue
+    acd = BallPipeline(WALL_CONFIG, PITCHED).colour_search(ball)
+    assert acd.chosen is not None
+    other = replace(lost, lo=(lost.lo + 90) % 180, hi=(lost.hi + 90) % 180)
+    acd = replace(acd, refined=other, chosen=replace(acd.chosen, confidence=0.99))
+    scored[0] = 0.5
+    frame = WALL_CONFIG.max_missed_frames + 2
+    result = pipeline.on_frame(40 * FRAME_NS, ball, pipeline_module.SearchedColour(frame, acd))
+    assert result.hue == other, "the search's colour was adopted"
+    assert result.state is TrackState.LOST and pipeline.hue == other

@@ -9,8 +9,8 @@ blobs narrowed to those of its day's ball colour. A day without a ball has no co
 to: its images are left out.
 
 A blob's colour is the circular mean hue of the saturated, non-background pixels at the centre
-of its patch; a day's ball colour is the interval of its balls' hues as ACD refines a chosen
-interval (`refine.refined_interval`: quantiles, a margin either side, a least width).
+of its patch; a day's ball colour is the interval of all its balls' hues, refined as ACD refines
+a chosen interval (`refine.refined_interval`).
 """
 
 from __future__ import annotations
@@ -54,23 +54,25 @@ def blob_hues(patches: np.ndarray, config: AcdConfig) -> np.ndarray:
 
 
 def ball_interval(hues: np.ndarray, config: AcdConfig) -> HueInterval | None:
-    """The interval of a day's ball hues, as ACD refines one: its quantiles, `refine_margin`
-    either side, `refine_min_width` at least. None without a coloured ball."""
+    """The interval of a day's ball hues, as ACD refines one (`refine.refined_interval`): the
+    hues within one sweep window of their circular mean, their quantiles, `refine_margin`
+    either side, between `refine_min_width` and the window's width. None without a coloured
+    ball."""
     hues = hues[np.isfinite(hues)]
     if hues.size == 0:
         return None
+    width, _, _ = config.resolved()
     angle = hues * (2.0 * math.pi / HUE_MAX)
-    centre = math.atan2(np.sin(angle).mean(), np.cos(angle).mean()) * HUE_MAX / (2.0 * math.pi)
-    rel = (hues - centre + HUE_MAX / 2) % HUE_MAX - HUE_MAX / 2
+    base = round(math.atan2(np.sin(angle).mean(), np.cos(angle).mean()) * HUE_MAX / (2 * math.pi))
+    rel = (hues - base + HUE_MAX / 2) % HUE_MAX - HUE_MAX / 2  # signed offset from the mean
+    rel = rel[np.abs(rel) <= width]
     q_lo, q_hi = np.quantile(rel, config.refine_quantiles)
     lo = math.floor(q_lo) - config.refine_margin
     hi = math.ceil(q_hi) + config.refine_margin
-    if hi - lo + 1 < config.refine_min_width:
-        lo = round(float(np.median(rel)) - (config.refine_min_width - 1) / 2)
-        hi = lo + config.refine_min_width - 1
-    if hi - lo + 1 >= HUE_MAX:
-        return HueInterval(0, HUE_MAX - 1)
-    base = round(centre)
+    target = min(max(hi - lo + 1, config.refine_min_width), width)
+    if target != hi - lo + 1:
+        lo = round(float(np.median(rel)) - (target - 1) / 2)
+        hi = lo + target - 1
     return HueInterval((base + lo) % HUE_MAX, (base + hi) % HUE_MAX)
 
 
@@ -89,7 +91,7 @@ def of_ball_colour(
         interval = intervals[image.group]
         if interval is None:
             continue
-        mine = np.array([np.isfinite(x) and interval.contains(x) for x in h], bool)
+        mine = np.array([np.isfinite(x) and interval.contains(round(x)) for x in h], bool)
         narrowed.append(
             replace(
                 image,

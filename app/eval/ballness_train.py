@@ -63,14 +63,6 @@ class TrainConfig:
     robocup_only: bool = False  # leave the videos out, to score them as never seen
     pasted: float = 1.0  # pasted images (`ballness_paste`) per training image with a ball
 
-    @property
-    def out_of_fold(self) -> Path:
-        """Where every image's out-of-fold confidences are kept, to calibrate again without
-        training: beside the cache for the shipped network, beside `out` for another."""
-        if self.out == DEFAULT_MODEL:
-            return self.cache.with_name("out-of-fold.npz")
-        return self.out.with_suffix(".out-of-fold.npz")
-
 
 @dataclass(frozen=True)
 class Counts:
@@ -141,29 +133,6 @@ def _load(path: Path) -> list[ImageBlobs]:
         ImageBlobs(str(n), str(g), bool(b), patches[s:e], size[s:e], labels[s:e], hit[s:e])
         for n, g, b, s, e in zip(z["names"], z["groups"], z["has_ball"], starts, ends, strict=True)
     ]
-
-
-def save_out_of_fold(
-    path: Path, images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]
-) -> None:
-    """Each image's name and its blobs' out-of-fold confidences."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("wb") as f:
-        np.savez(
-            f,
-            names=np.array([i.name for i in images]),
-            counts=np.array([len(c) for c in confidences]),
-            confidences=np.concatenate([np.asarray(c, np.float64) for c in confidences]),
-        )
-
-
-def load_out_of_fold(path: Path, images: Sequence[ImageBlobs]) -> list[np.ndarray]:
-    """`save_out_of_fold`'s confidences of `images`, which must be the images it was saved with."""
-    z = np.load(path)
-    if [str(n) for n in z["names"]] != [i.name for i in images]:
-        raise ValueError(f"{path}: saved for other images than these")
-    ends = np.cumsum(z["counts"])
-    return [z["confidences"][e - n : e] for n, e in zip(z["counts"], ends, strict=True)]
 
 
 def split_groups(images: Sequence[ImageBlobs], k: int, seed: int) -> list[set[str]]:
@@ -460,7 +429,6 @@ def train_command(config: TrainConfig) -> int:
     print(f"{len(images)} images, {blobs} blobs ({time.monotonic() - t0:.0f} s)")
     frames = list(robocup_frames(config.data / "robocup_ml")) if config.pasted > 0 else []
     per_group, thresholds, held_out = cross_validate(images, config, frames)
-    save_out_of_fold(config.out_of_fold, images, held_out)
     print(format_counts(per_group))
     print("RoboCup, out of fold, at one threshold for every fold:")
     print(format_curve(images, held_out))

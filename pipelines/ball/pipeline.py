@@ -9,7 +9,7 @@ Beyond the paper, a detection is ranged from the ground plane, from its apparent
 (`pipelines.ball.ranging`), so a ball held in the air or seen by a level camera is tracked too; a
 detection refused as a track start says why (`StartRefused`), once per streak; a lost track
 is looked for in its own colour as well as the one a search has since put in use, and restarts
-at the scorer's reacquire threshold (`_start_threshold`, `_in_lost_colour`); and an
+at the scorer's reacquire threshold (default mode: `_start_threshold`, `_in_lost_colour`); and an
 underexposed frame is brought up to the brightness the search was made for before either stage
 sees it (`pipelines.ball.exposure`), with an event once per streak.
 """
@@ -20,7 +20,13 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from tracklens.pipelines.ball.acd import AcdConfig, AcdResult, HueInterval, detect_colour
+from tracklens.pipelines.ball.acd import (
+    AcdConfig,
+    AcdResult,
+    HueInterval,
+    detect_colour,
+    same_colour,
+)
 from tracklens.pipelines.ball.acd.ballness import blob_confidence, scorer_for
 from tracklens.pipelines.ball.exposure import Exposure, ExposureConfig, exposed, exposure
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
@@ -162,8 +168,8 @@ class BallPipeline:
             starts = position is not None and refusal is None
             in_lost_colour = None if starts else self._in_lost_colour(image, searched)
             if in_lost_colour is not None:
-                odm, position = in_lost_colour
-                self._last_detection_area = odm.detection.area_px if odm.detection else None
+                odm, det, position = in_lost_colour
+                self._last_detection_area = det.area_px
                 refusal = None
                 self.hue = self._lost_hue
                 events.append(f"colour back to hue {self.hue}, the lost track's")
@@ -286,16 +292,23 @@ class BallPipeline:
 
     def _in_lost_colour(
         self, image: np.ndarray, searched: SearchedColour | None
-    ) -> tuple[OdmResult, BallPosition] | None:
+    ) -> tuple[OdmResult, Detection, BallPosition] | None:
         """Beyond the paper: where a search has put another colour in use since the track was
         lost, the ball is looked for in the lost track's colour too, and may restart the track
-        there at the reacquire threshold (ODM and its start rules, once more: about 2 ms).
-        On ball2.mp4, with a network that never saw it, the searches take the hand's hue while
-        the ball is held, frames 827-966."""
+        there at the reacquire threshold (ODM and its start rules, once more: about 2 ms; the
+        default mode only, whose scorer calibrated that threshold). On ball2.mp4, with a
+        network that never saw it, the searches take the hand's hue while the ball is held,
+        frames 827-966. A refusal here is not reported: the frame's refusal is the colour in
+        use's. The lost colour is the one in use when the track was lost, the ball's as far as
+        the track knew."""
         lost = self._lost_hue
-        if not self._was_lost or lost is None or lost == self.hue or self.scorer is None:
+        if not self._was_lost or lost is None or same_colour(lost, self.hue):
             return None
-        odm = self._detect(image, lost, searched)
+        if self.scorer is None:
+            return None
+        # a search of another colour does not vouch for a blob of this one
+        vouching = searched if searched is not None and searched.acd.interval == lost else None
+        odm = self._detect(image, lost, vouching)
         det = odm.detection
         position = None if det is None else self._locate(det)
         if det is None or position is None:
@@ -305,7 +318,7 @@ class BallPipeline:
         refusal = refusal_reason(
             self.camera, det, position, expected, threshold, self.config.max_range_m
         )
-        return None if refusal is not None else (odm, position)
+        return None if refusal is not None else (odm, det, position)
 
     def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
         """The ODM's detection with its P(ball), for `_start_refusal` and the viewer.
@@ -339,10 +352,10 @@ class BallPipeline:
         """The confidence a start needs: the scorer's calibrated threshold, where there is one.
 
         Beyond the paper: a track lost while its colour is still in use is restarted at the
-        scorer's reacquire threshold, calibrated for a ball more likely in view than at a first
-        start (`BallnessMeta.reacquire_threshold`). A ball that left the view and came back,
-        held in a hand, scores under the first-start threshold (ball2.mp4, frames 834-1000,
-        with a network that never saw it)."""
+        scorer's reacquire threshold, calibrated on blobs of the ball's colour alone
+        (`BallnessMeta.reacquire_threshold`, `app.eval.ballness_reacquire`): a first start
+        takes the best blob of any colour, a restart only blobs of the colour it was lost on.
+        With `known_hue` every start after a loss is such a restart."""
         if self.scorer is None:
             return self.config.min_start_confidence
         meta = self.scorer.meta
@@ -351,7 +364,7 @@ class BallPipeline:
     @property
     def reacquiring(self) -> bool:
         """Whether the track was lost and the colour in use is still the one it was lost on."""
-        return self._was_lost and self.hue == self._lost_hue
+        return self._was_lost and same_colour(self._lost_hue, self.hue)
 
     def _credible(self, acd: AcdResult) -> bool:
         """Whether a re-run's winner may replace the colour in use (the first run always does).

@@ -28,7 +28,13 @@ mask, the hue quantised once; each hue window's mask is a lookup on it) and one 
 from tracklens.pipelines.ball.acd.config import MODES, AcdConfig
 from tracklens.pipelines.ball.acd.consensus import consensus
 from tracklens.pipelines.ball.acd.default import blob_roundness
-from tracklens.pipelines.ball.acd.hues import HUE_MAX, HueInterval, hue_distance, hue_windows
+from tracklens.pipelines.ball.acd.hues import (
+    HUE_MAX,
+    HueInterval,
+    hue_distance,
+    hue_windows,
+    same_colour,
+)
 from tracklens.pipelines.ball.acd.masks import blurred_hsv
 from tracklens.pipelines.ball.acd.result import AcdResult, Candidate
 from tracklens.pipelines.ball.acd.sweep import detect_colour
@@ -46,4 +52,5 @@ __all__ = [
     "detect_colour",
     "hue_distance",
     "hue_windows",
+    "same_colour",
 ]

@@ -4,6 +4,8 @@ The network (`app.eval.ballness_train`, trained on the real RoboCup images and t
 video of ``../shared/data``) reads a `patches.candidate_patch` and returns one logit; the
 confidence is its sigmoid. ``threshold`` was calibrated on training days only: below it a
 candidate is not a ball, and a frame none of whose candidates reaches it says "no ball".
+``reacquire_threshold``, calibrated the same way on the blobs of each day's ball colour alone,
+is the confidence a lost track needs to restart on its colour.
 The weights and their metadata ship beside this module (``ballness.onnx``, ``ballness.json``,
 the data's licences in ``ballness.LICENCE``).
 """

@@ -33,6 +33,14 @@ def hue_distance(a: float, b: float) -> float:
     return min(d, HUE_MAX - d)
 
 
+def same_colour(a: HueInterval | None, b: HueInterval | None) -> bool:
+    """Whether two intervals are one colour: the centre of each within the other (a search
+    re-refining the ball's interval moves its bounds by a few hues, not its colour)."""
+    if a is None or b is None:
+        return a is b
+    return a.contains(b.centre) and b.contains(a.centre)
+
+
 def hue_windows(width: int, step: int) -> tuple[HueInterval, ...]:
     """Windows of `width` hues starting every `step`; the last ones wrap through 180."""
     return tuple(HueInterval(lo, (lo + width - 1) % HUE_MAX) for lo in range(0, HUE_MAX, step))
