@@ -4,6 +4,7 @@ ACD mode's choice and its "no ball", and the training's pure parts (split, count
 from __future__ import annotations
 
 import json
+import shutil
 
 import cv2
 import numpy as np
@@ -74,11 +75,23 @@ def test_the_shipped_network_loads_with_its_metadata() -> None:
     assert scorer.meta.patch_size == meta["patch_size"]
     assert scorer.meta.background == tuple(meta["background"]) == AcdConfig().background
     assert 0.0 < scorer.meta.threshold < 1.0
+    assert scorer.meta.reacquire_threshold == meta["reacquire_threshold"]
+    assert 0.0 < scorer.meta.reacquire_threshold <= scorer.meta.threshold
     assert DEFAULT_MODEL.stat().st_size < 10 * 2**20
     size = meta["patch_size"]
     p = scorer.confidences(np.zeros((3, PATCH_CHANNELS, size, size), np.float32))
     assert p.shape == (3,) and ((p >= 0) & (p <= 1)).all()
     assert len(scorer.confidences(np.zeros((0, PATCH_CHANNELS, size, size), np.float32))) == 0
+
+
+def test_a_network_without_a_reacquire_threshold_restarts_at_its_threshold(tmp_path) -> None:
+    """Weights trained before the reacquire threshold: a restart needs what a first start does."""
+    shutil.copy(DEFAULT_MODEL, tmp_path / "old.onnx")
+    meta = json.loads(DEFAULT_MODEL.with_suffix(".json").read_text())
+    del meta["reacquire_threshold"]
+    (tmp_path / "old.json").write_text(json.dumps({**meta, "threshold": 0.7}))
+    loaded = BallnessScorer.load(tmp_path / "old.onnx").meta
+    assert loaded.threshold == loaded.reacquire_threshold == 0.7
 
 
 def test_a_broken_model_file_is_a_clear_error(tmp_path) -> None:
