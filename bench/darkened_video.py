@@ -1,7 +1,8 @@
 """The labelled hand-held video made darker: how the ball run holds up in a dimmer room.
 
 Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0] [--noise 2]
-[--lamp 0.003]` (defaults: ball2.mp4 of the shared data, its labels, configs/ball2.toml). Each
+[--lamp 0.003] [--config TOML]` (defaults: ball2.mp4 of the shared data, its labels,
+configs/ball2.toml, the shipped network; `--config` as for `tracklens run`). Each
 gain scales every pixel of every frame (a darker exposure: the wall drops out of the "white"
 background colour below V 120, the ball towards the sweep's V bound of 50); `--noise` adds
 Gaussian noise of that many grey levels after it (the sensor's noise, no darker in a darker
@@ -64,13 +65,16 @@ def main() -> None:
     parser.add_argument("--gains", default="0.5,0.55,0.6,0.7,1.0")
     parser.add_argument("--noise", type=float, default=0.0, help="grey levels (default 0)")
     parser.add_argument("--lamp", type=float, default=0.0, help="share of the frame (default 0)")
+    parser.add_argument(
+        "--config", type=Path, help="pipeline TOML, as for run (another network: [ball.acd] model)"
+    )
     args = parser.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="tracklens-dark-") as tmp:
         for gain in (float(g) for g in args.gains.split(",")):
             copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
             median_v = darkened(args.video, gain, args.noise, args.lamp, copy)
-            score, _ = eval_video(copy, args.labels, args.camera_config, None)
+            score, _ = eval_video(copy, args.labels, args.camera_config, args.config)
             rows.append((gain, median_v, score))
     print("| gain | median V (last frame) | within one radius | a track running | false |")
     print("| --- | --- | --- | --- | --- |")
