@@ -215,6 +215,10 @@ def test_a_lost_track_is_looked_for_in_its_own_colour(monkeypatch, confidence, r
         assert back.events[0] == f"colour back to hue {lost}, the lost track's"
         assert back.events[1].startswith("ball reacquired")
         assert back.odm is not None and back.odm.detection is not None
+    else:  # the colour in use saw nothing: the refusal said is the lost colour's
+        assert back.refusal is not None and back.refusal.reason is RefusalReason.CONFIDENCE
+        assert back.refusal.threshold == 0.6 and back.refusal.confidence == 0.5
+        assert _refusal_events([back]) == [back.refusal.text()]
 
 
 def test_a_search_of_another_colour_does_not_vouch_in_the_lost_one(monkeypatch) -> None:

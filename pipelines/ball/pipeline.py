@@ -166,13 +166,21 @@ class BallPipeline:
         if not self.tracker.active:
             refusal = None if det is None else self._start_refusal(det, position)
             starts = position is not None and refusal is None
-            in_lost_colour = None if starts else self._in_lost_colour(image, searched)
-            if in_lost_colour is not None:
-                odm, det, position = in_lost_colour
-                self._last_detection_area = det.area_px
-                refusal = None
-                self.hue = self._lost_hue
-                events.append(f"colour back to hue {self.hue}, the lost track's")
+            look = None if starts else self._in_lost_colour(image, searched)
+            if look is not None:
+                lost_odm, lost_det, lost_position = look
+                threshold = self._reacquire_threshold()
+                if det is None:  # the colour in use saw nothing: the frame's verdict is this
+                    refusal = self._start_refusal(lost_det, lost_position, threshold)
+                    odm, position = lost_odm, lost_position
+                    restarts = refusal is None
+                else:
+                    restarts = self._refusal_reason(lost_det, lost_position, threshold) is None
+                if restarts:
+                    odm, position, refusal = lost_odm, lost_position, None
+                    self._last_detection_area = lost_det.area_px
+                    self.hue = self._lost_hue
+                    events.append(f"colour back to hue {self.hue}, the lost track's")
             if position is None or refusal is not None:
                 if refusal is not None and refusal.reason is RefusalReason.CONFIDENCE:
                     odm = replace(odm, detection=None)  # not a ball: the frame says none
@@ -292,15 +300,13 @@ class BallPipeline:
 
     def _in_lost_colour(
         self, image: np.ndarray, searched: SearchedColour | None
-    ) -> tuple[OdmResult, Detection, BallPosition] | None:
+    ) -> tuple[OdmResult, Detection, BallPosition | None] | None:
         """Beyond the paper: where a search has put another colour in use since the track was
-        lost, the ball is looked for in the lost track's colour too, and may restart the track
-        there at the reacquire threshold (ODM and its start rules, once more: about 2 ms; the
-        default mode only, whose scorer calibrated that threshold). On ball2.mp4, with a
-        network that never saw it, the searches take the hand's hue while the ball is held,
-        frames 827-966. A refusal here is not reported: the frame's refusal is the colour in
-        use's. The lost colour is the one in use when the track was lost, the ball's as far as
-        the track knew."""
+        lost, the ball is looked for in the lost track's colour too (ODM once more, about
+        2 ms; the default mode only, whose scorer calibrated the reacquire threshold a restart
+        there needs). On ball2.mp4, with a network that never saw it, the searches take the
+        hand's hue while the ball is held, frames 827-966. The lost colour is the one in use
+        when the track was lost, the ball's as far as the track knew. Its detection, if any."""
         lost = self._lost_hue
         if not self._was_lost or lost is None or same_colour(lost, self.hue):
             return None
@@ -310,15 +316,7 @@ class BallPipeline:
         vouching = searched if searched is not None and searched.acd.interval == lost else None
         odm = self._detect(image, lost, vouching)
         det = odm.detection
-        position = None if det is None else self._locate(det)
-        if det is None or position is None:
-            return None
-        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
-        threshold = self.scorer.meta.reacquire_threshold
-        refusal = refusal_reason(
-            self.camera, det, position, expected, threshold, self.config.max_range_m
-        )
-        return None if refusal is not None else (odm, det, position)
+        return None if det is None else (odm, det, self._locate(det))
 
     def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
         """The ODM's detection with its P(ball), for `_start_refusal` and the viewer.
@@ -358,8 +356,12 @@ class BallPipeline:
         With `known_hue` every start after a loss is such a restart."""
         if self.scorer is None:
             return self.config.min_start_confidence
-        meta = self.scorer.meta
-        return meta.reacquire_threshold if self.reacquiring else meta.threshold
+        return self._reacquire_threshold() if self.reacquiring else self.scorer.meta.threshold
+
+    def _reacquire_threshold(self) -> float:
+        if self.scorer is None:
+            return self.config.min_start_confidence
+        return self.scorer.meta.reacquire_threshold
 
     @property
     def reacquiring(self) -> bool:
@@ -389,14 +391,22 @@ class BallPipeline:
         seen = self._last_detection_area
         return seen is None or seen < self.config.acd_keep_coverage * chosen.pixel_area
 
-    def _start_refusal(self, det: Detection, position: BallPosition | None) -> StartRefused | None:
-        """Why `det` may not begin a track (None: it may; the rules: `start_gate`), counted in
-        streaks of one reason."""
+    def _refusal_reason(
+        self, det: Detection, position: BallPosition | None, threshold: float
+    ) -> RefusalReason | None:
+        """The first start rule `det` fails at `threshold` (`start_gate`), None if none."""
         expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
-        threshold = self._start_threshold()
-        reason = refusal_reason(
+        return refusal_reason(
             self.camera, det, position, expected, threshold, self.config.max_range_m
         )
+
+    def _start_refusal(
+        self, det: Detection, position: BallPosition | None, threshold: float | None = None
+    ) -> StartRefused | None:
+        """Why `det` may not begin a track (None: it may), at `threshold` (the start threshold
+        by default), counted in streaks of one reason."""
+        threshold = self._start_threshold() if threshold is None else threshold
+        reason = self._refusal_reason(det, position, threshold)
         if reason is None:
             return None
         streak = 1
@@ -408,7 +418,7 @@ class BallPipeline:
         return StartRefused(
             reason=reason,
             radius_px=det.radius_px,
-            expected_px=expected,
+            expected_px=self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m),
             range_m=None if position is None else float(np.hypot(*position.xy)),
             confidence=det.confidence,
             threshold=threshold,
