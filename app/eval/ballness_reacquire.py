@@ -25,6 +25,7 @@ import numpy as np
 from tracklens.app.eval.ballness_data import ImageBlobs
 from tracklens.pipelines.ball.acd import AcdConfig, HueInterval
 from tracklens.pipelines.ball.acd.hues import HUE_MAX
+from tracklens.pipelines.ball.acd.refine import interval_about
 
 CORE_PX = 4.0  # the patch's central disc (the blob's own pixels for any blob of 4 px or more)
 MIN_PIXELS = 5  # a blob with fewer saturated pixels there has no colour
@@ -54,26 +55,15 @@ def blob_hues(patches: np.ndarray, config: AcdConfig) -> np.ndarray:
 
 
 def ball_interval(hues: np.ndarray, config: AcdConfig) -> HueInterval | None:
-    """The interval of a day's ball hues, as ACD refines one (`refine.refined_interval`): the
-    hues within one sweep window of their circular mean, their quantiles, `refine_margin`
-    either side, between `refine_min_width` and the window's width. None without a coloured
-    ball."""
+    """The interval of a day's ball hues, as ACD refines one (`refine.interval_about`, within
+    one sweep window of their circular mean). None without a coloured ball."""
     hues = hues[np.isfinite(hues)]
     if hues.size == 0:
         return None
     width, _, _ = config.resolved()
     angle = hues * (2.0 * math.pi / HUE_MAX)
     base = round(math.atan2(np.sin(angle).mean(), np.cos(angle).mean()) * HUE_MAX / (2 * math.pi))
-    rel = (hues - base + HUE_MAX / 2) % HUE_MAX - HUE_MAX / 2  # signed offset from the mean
-    rel = rel[np.abs(rel) <= width]
-    q_lo, q_hi = np.quantile(rel, config.refine_quantiles)
-    lo = math.floor(q_lo) - config.refine_margin
-    hi = math.ceil(q_hi) + config.refine_margin
-    target = min(max(hi - lo + 1, config.refine_min_width), width)
-    if target != hi - lo + 1:
-        lo = round(float(np.median(rel)) - (target - 1) / 2)
-        hi = lo + target - 1
-    return HueInterval((base + lo) % HUE_MAX, (base + hi) % HUE_MAX)
+    return interval_about(hues, base, width, config)
 
 
 def of_ball_colour(

@@ -29,14 +29,23 @@ def refined_interval(
     cv2.drawContours(blob, [pts - np.array([x, y], np.int32)], -1, 255, -1)
     cv2.bitwise_and(blob, fg[y : y + h, x : x + w], dst=blob)
     hues = hsv[y : y + h, x : x + w, 0][blob > 0].astype(np.int32)
+    refined = interval_about(hues, base, width, config)
+    return iv if refined is None else refined
+
+
+def interval_about(
+    hues: np.ndarray, base: int, width: int, config: AcdConfig
+) -> HueInterval | None:
+    """The interval of `hues` within `width` of hue `base`: their `refine_quantiles`,
+    `refine_margin` either side, between `refine_min_width` and `width` about their median
+    hue. None where no hue is that near."""
     rel = (hues - base + HUE_MAX // 2) % HUE_MAX - HUE_MAX // 2  # signed offset from the centre
     rel = rel[np.abs(rel) <= width]
     if rel.size == 0:
-        return iv
+        return None
     q_lo, q_hi = np.quantile(rel, config.refine_quantiles)
     lo = math.floor(q_lo) - config.refine_margin
     hi = math.ceil(q_hi) + config.refine_margin
-    # Between refine_min_width and the window's own width, about the blob's median hue.
     target = min(max(hi - lo + 1, config.refine_min_width), width)
     if target != hi - lo + 1:
         lo = round(float(np.median(rel)) - (target - 1) / 2)
