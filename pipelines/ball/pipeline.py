@@ -32,8 +32,9 @@ from tracklens.pipelines.ball.exposure import Exposure, ExposureConfig, exposed,
 from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.imm import ImmTracker
+from tracklens.pipelines.ball.measurement import measured_position, predicted_image
 from tracklens.pipelines.ball.odm import Detection, OdmConfig, OdmResult, detect_ball
-from tracklens.pipelines.ball.ranging import BallPosition, RangeSource, locate_ball
+from tracklens.pipelines.ball.ranging import BallPosition, RangeSource
 from tracklens.pipelines.ball.result import (
     BallFrameResult,
     Innovation,
@@ -425,59 +426,21 @@ class BallPipeline:
             streak=streak,
         )
 
-    def _hidden_part_px(self, det: Detection) -> float:
-        """Beyond the paper: a blob smaller than the whole ball the ground plane expects there is
-        partly hidden (a robot passing in front): its centroid moves towards the part seen, by
-        about the hidden share of the radius (6.5 px with 16 % seen in exp1), so that is its
-        uncertainty. A whole ball gives ~0."""
-        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
-        if expected is None:
-            return 0.0
-        seen = min(1.0, det.area_px / (math.pi * expected**2))
-        return (1.0 - seen) * expected
-
     def _predicted_image(self) -> tuple[tuple[float, float] | None, float | None]:
-        """Where the track predicts the ball in the image, and how large: its pixel, and its
-        apparent radius f tan(asin(R / d)), d the camera's distance to the predicted centre
-        (beyond the paper: ODM weighs blobs by both, pipelines.ball.odm). (None, None) without
-        a track or with the ball behind the camera."""
-        p = self.tracker.predicted_position()
-        if p is None:
-            return None, None
-        centre = np.array([p[0], p[1], self._height])
-        uv = self.camera.project(centre)
-        if uv is None:
-            return None, None
-        d = float(np.linalg.norm(centre - self.camera.position))
-        radius = self.config.ball_radius_m
-        size = None if d <= radius else self.camera.focal_px * radius / math.sqrt(d * d - radius**2)
-        return (float(uv[0]), float(uv[1])), size
+        """Where the track predicts the ball in the image, and how large (`measurement`)."""
+        predicted = self.tracker.predicted_position()
+        return predicted_image(self.camera, predicted, self._height, self.config.ball_radius_m)
 
     def _locate(self, det: Detection) -> BallPosition | None:
-        """The ball centre from the ground plane and the apparent radius (pipelines.ball.ranging),
-        with its covariance from pixel noise; None where neither ranges it. The radius is used
-        only from a whole ball (not cut by the border) large and sure enough to range by."""
-        sigma_px = self.config.tracker.pixel_sigma
-        clipped = cut_by_border(self.camera, det.u, det.v, det.radius_px)
-        if clipped:
-            # Beyond the paper: a ball cut by the image border has its centroid pulled inwards
-            # by up to its radius, so that is its uncertainty.
-            sigma_px = max(sigma_px, det.radius_px)
-        else:
-            sigma_px = max(sigma_px, self._hidden_part_px(det))
-        usable = (
-            not clipped
-            and det.radius_px >= self.config.radius_range_min_px
-            and det.radius_sigma_px <= self.config.radius_range_max_rel_sigma * det.radius_px
-        )
-        return locate_ball(
+        """The ball centre of `det` and its covariance (`measurement`), None where unranged."""
+        c = self.config
+        return measured_position(
             self.camera,
-            det.u,
-            det.v,
-            self.config.ball_radius_m,
-            sigma_px,
-            self.config.tracker.measurement_floor_m,
-            (det.radius_px, det.radius_sigma_px) if usable else None,
+            det,
+            c.ball_radius_m,
+            c.tracker,
+            c.radius_range_min_px,
+            c.radius_range_max_rel_sigma,
         )
 
     def _hit(self, events: list[str], event: str | None, position: BallPosition) -> None:
