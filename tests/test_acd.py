@@ -9,6 +9,7 @@ import pytest
 from tracklens.pipelines.ball.acd import (
     AcdConfig,
     AcdResult,
+    Candidate,
     HueInterval,
     consensus,
     detect_colour,
@@ -16,6 +17,7 @@ from tracklens.pipelines.ball.acd import (
     hue_windows,
     same_colour,
 )
+from tracklens.pipelines.ball.acd.refine import refined_interval
 from tracklens.pipelines.ball.background import (
     BACKGROUND_COLOURS,
     background_mask,
@@ -226,9 +228,32 @@ def test_refined_interval_centres_on_the_blobs_hue() -> None:
     width = (res.refined.hi - res.refined.lo) % 180 + 1
     assert 10 <= width <= 20
     assert res.refined.contains(0)
-    assert hue_distance(res.refined.centre, 0.0) <= 2.0
+    # Within the refinement's margin of the disc's hue: its blurred rim, red blending into the
+    # field's green, adds hues on one side only.
+    assert hue_distance(res.refined.centre, 0.0) <= AcdConfig().refine_margin
     unrefined = detect_colour(_shapes_image(), AcdConfig(mode="rules", refine_interval=False))
     assert unrefined.refined is None and unrefined.interval == unrefined.chosen.interval
+
+
+def test_refined_interval_moves_onto_the_ball_from_a_crescent_of_it() -> None:
+    """The blob a window traced can be the part of the ball inside it: the shaded lower rim
+    (hue 36) of a ball of hue 45, traced in the window 20-39, the hand (hue 15) beside it. Its
+    own hues would keep the interval at 20-39; the circle round it holds the rest of the ball."""
+    hsv = np.zeros((120, 160, 3), np.uint8)
+    hsv[..., 1:] = 200
+    yy, xx = np.mgrid[:120, :160]
+    r = np.hypot(xx - 80, yy - 60)
+    rim = (r > 24) & (r <= 30) & (yy >= 60)
+    hsv[..., 0][r <= 24] = 45  # the ball's lit face, outside the window
+    hsv[..., 0][rim] = 36
+    hsv[..., 0][(r > 30) & (r <= 36) & (xx > 95)] = 15  # the hand beside it
+    contours, _ = cv2.findContours(rim.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    (u, v), radius = cv2.minEnclosingCircle(contours[0])
+    crescent = Candidate(HueInterval(20, 39), contours[0].reshape(-1, 2), (u, v), radius, 0, 0, 0)
+    fg = np.full((120, 160), 255, np.uint8)
+    refined = refined_interval(hsv, fg, crescent, AcdConfig(), 1.0)
+    assert refined.contains(45) and not refined.contains(15)
+    assert hue_distance(refined.centre, 45) <= 5.0
 
 
 def test_consensus_over_frames() -> None:

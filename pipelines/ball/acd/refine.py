@@ -1,4 +1,4 @@
-"""The default mode's re-centred interval: the chosen window narrowed to the blob's own hues."""
+"""The default mode's re-centred interval: the chosen window moved onto the ball's own hues."""
 
 from __future__ import annotations
 
@@ -10,37 +10,64 @@ from tracklens.pipelines.ball.acd.config import AcdConfig
 from tracklens.pipelines.ball.acd.hues import HUE_MAX, HueInterval
 from tracklens.pipelines.ball.acd.result import Candidate
 
+PEAK_SMOOTHING = 5  # hues: the histogram's box filter before its peak is taken
+
 
 def refined_interval(
     hsv: np.ndarray, fg: np.ndarray, chosen: Candidate, config: AcdConfig, scale: float
 ) -> HueInterval:
-    """The chosen window re-centred on, and narrowed to, the quantiles of the blob's own hues.
+    """The chosen window re-centred on the most common hue inside the blob's enclosing circle,
+    and narrowed to the quantiles of the hues about it.
 
-    The blob was traced in one window, so a ball whose hue sits near that window's edge has
-    pixels just outside it: hues up to one window-width from the window's centre count, so the
-    refined interval may leave the window to centre on the ball.
+    The circle, not the blob: the blob was traced in one window, so where the ball's hue sits
+    near that window's edge it is the part of the ball inside the window (a shaded rim, a
+    crescent with the hand beside it), and its own hues would hold the interval there (ball2
+    through one encoding more: a window of 20-39 on a ball of hue 45, refined to 24-43). The
+    circle holds the rest of the ball too. Its hues up to one window-width from the window's
+    centre count; their peak is the ball's colour, and the interval is taken about it so that
+    a neighbour of another hue in the circle (the hand) does not pull it off.
     """
     iv = chosen.interval
     width = (iv.hi - iv.lo) % HUE_MAX + 1
     base = iv.lo + width // 2
-    pts = np.rint((chosen.contour.astype(np.float64) + 0.5) * scale - 0.5).astype(np.int32)
-    x, y, w, h = cv2.boundingRect(pts)
-    blob = np.zeros((h, w), np.uint8)
-    cv2.drawContours(blob, [pts - np.array([x, y], np.int32)], -1, 255, -1)
-    cv2.bitwise_and(blob, fg[y : y + h, x : x + w], dst=blob)
-    hues = hsv[y : y + h, x : x + w, 0][blob > 0].astype(np.int32)
-    refined = interval_about(hues, base, width, config)
+    (u, v), r = chosen.centre, chosen.radius
+    cx, cy, cr = (u + 0.5) * scale - 0.5, (v + 0.5) * scale - 0.5, r * scale
+    h, w = fg.shape
+    x0, x1 = max(0, math.floor(cx - cr)), min(w, math.ceil(cx + cr) + 1)
+    y0, y1 = max(0, math.floor(cy - cr)), min(h, math.ceil(cy + cr) + 1)
+    disc = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    cv2.circle(disc, (round(cx - x0), round(cy - y0)), max(1, round(cr)), 255, -1)
+    cv2.bitwise_and(disc, fg[y0:y1, x0:x1], dst=disc)
+    hues = hsv[y0:y1, x0:x1, 0][disc > 0].astype(np.int32)
+    peak = hue_peak(hues, base, width)
+    refined = None if peak is None else interval_about(hues, peak, width // 2, config, width)
     return iv if refined is None else refined
 
 
+def hue_peak(hues: np.ndarray, base: int, reach: int) -> int | None:
+    """The most common of `hues` within `reach` of hue `base`: the peak of their histogram
+    smoothed over `PEAK_SMOOTHING` hues, then the median of the hues that near it (the box
+    filter moves a peak towards its heavier side). None where no hue is within `reach`."""
+    rel = (hues - base + HUE_MAX // 2) % HUE_MAX - HUE_MAX // 2
+    rel = rel[np.abs(rel) <= reach]
+    if rel.size == 0:
+        return None
+    counts = np.bincount(rel + reach, minlength=2 * reach + 1).astype(np.float64)
+    smoothed = np.convolve(counts, np.ones(PEAK_SMOOTHING), mode="same")
+    peak = int(np.argmax(smoothed)) - reach
+    near = rel[np.abs(rel - peak) <= PEAK_SMOOTHING // 2]
+    return (base + round(float(np.median(near)))) % HUE_MAX
+
+
 def interval_about(
-    hues: np.ndarray, base: int, width: int, config: AcdConfig
+    hues: np.ndarray, base: int, reach: int, config: AcdConfig, width: int | None = None
 ) -> HueInterval | None:
-    """The interval of `hues` within `width` of hue `base`: their `refine_quantiles`,
-    `refine_margin` either side, between `refine_min_width` and `width` about their median
-    hue. None where no hue is that near."""
+    """The interval of `hues` within `reach` of hue `base`: their `refine_quantiles`,
+    `refine_margin` either side, between `refine_min_width` and `width` (default `reach`)
+    about their median hue. None where no hue is that near."""
+    width = reach if width is None else width
     rel = (hues - base + HUE_MAX // 2) % HUE_MAX - HUE_MAX // 2  # signed offset from the centre
-    rel = rel[np.abs(rel) <= width]
+    rel = rel[np.abs(rel) <= reach]
     if rel.size == 0:
         return None
     q_lo, q_hi = np.quantile(rel, config.refine_quantiles)
