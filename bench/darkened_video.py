@@ -1,19 +1,23 @@
 """The labelled hand-held video made darker: how the ball run holds up in a dimmer room.
 
 Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0] [--noise 2]
-[--lamp 0.003] [--config TOML]` (defaults: ball2.mp4 of the shared data, its labels,
+[--lamp 0.003] [--config TOML] [--hd]` (defaults: ball2.mp4 of the shared data, its labels,
 configs/ball2.toml, the shipped network; `--config` as for `tracklens run`). Each
 gain scales every pixel of every frame (a darker exposure: the wall drops out of the "white"
 background colour below V 120, the ball towards the sweep's V bound of 50); `--noise` adds
 Gaussian noise of that many grey levels after it (the sensor's noise, no darker in a darker
 room); `--lamp` draws a white disc of that share of the frame in its top left corner (a lamp
-in view, as bright in a dark room as in a lit one). The copy goes through `tracklens
-eval-video` and its figures are printed, one line a gain.
+in view, as bright in a dark room as in a lit one); `--hd` writes the copy at 1280x720, each
+frame scaled by 2 and its middle 720 rows kept (another camera's size and framing; the labels
+mapped the same way, a ball whose centre leaves the frame counted as hidden). The copy goes
+through `tracklens eval-video` (which scales the camera config to the copy's size) and its
+figures are printed, one line a gain.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import math
 import tempfile
 from pathlib import Path
@@ -27,13 +31,43 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "ball_videos"
 
 
-def darkened(video: Path, gain: float, noise: float, lamp: float, out: Path) -> float:
+HD = (1280, 720)
+
+
+def hd_crop(size: tuple[int, int]) -> tuple[float, int]:
+    """(scale, rows cropped off the top) that turn a frame of `size` into `HD`'s middle rows."""
+    scale = max(HD[0] / size[0], HD[1] / size[1])
+    return scale, round((size[1] * scale - HD[1]) / 2)
+
+
+def hd_labels(labels: Path, size: tuple[int, int], out: Path) -> None:
+    """`labels` (frame,u,v,radius_px,visible) mapped as `hd_crop` maps the frames."""
+    scale, top = hd_crop(size)
+    with labels.open(newline="") as f, out.open("w", newline="") as g:
+        writer = csv.writer(g)
+        writer.writerow(["frame", "u", "v", "radius_px", "visible"])
+        for row in csv.DictReader(f):
+            if row["visible"] != "1":
+                writer.writerow([row["frame"], "", "", "", 0])
+                continue
+            u, v = float(row["u"]) * scale, float(row["v"]) * scale - top
+            inside = 0 <= u < HD[0] and 0 <= v < HD[1]
+            r = float(row["radius_px"]) * scale
+            writer.writerow([row["frame"], f"{u:.1f}", f"{v:.1f}", f"{r:.1f}", int(inside)])
+
+
+def darkened(
+    video: Path, gain: float, noise: float, lamp: float, out: Path, hd: bool = False
+) -> float:
     """`video` with every pixel scaled by `gain`, `noise` grey levels of Gaussian noise added and
-    a white disc of `lamp` times its area drawn, written to `out`; the last frame's median V."""
+    a white disc of `lamp` times its area drawn (at `HD`'s size where `hd`), written to `out`;
+    the last frame's median V."""
     cap = cv2.VideoCapture(str(video))
     if not cap.isOpened():
         raise SystemExit(f"{video}: not a readable video")
-    size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+    source = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+    scale, top = hd_crop(source)
+    size = HD if hd else source
     fps = cap.get(cv2.CAP_PROP_FPS)
     writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
     rng = np.random.default_rng(0)
@@ -42,6 +76,9 @@ def darkened(video: Path, gain: float, noise: float, lamp: float, out: Path) -> 
         ok, image = cap.read()
         if not ok:
             break
+        if hd:
+            image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
+            image = image[top : top + HD[1], : HD[0]]
         frame = exposed(image, gain)  # the pipeline's own scaling, here below 1
         if noise > 0:
             grain = rng.normal(0.0, noise, frame.shape)
@@ -68,13 +105,21 @@ def main() -> None:
     parser.add_argument(
         "--config", type=Path, help="pipeline TOML, as for run (another network: [ball.acd] model)"
     )
+    parser.add_argument("--hd", action="store_true", help="the copy at 1280x720 (its middle)")
     args = parser.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="tracklens-dark-") as tmp:
+        labels = args.labels
+        if args.hd:
+            labels = Path(tmp) / "hd.labels.csv"
+            cap = cv2.VideoCapture(str(args.video))
+            size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+            cap.release()
+            hd_labels(args.labels, size, labels)
         for gain in (float(g) for g in args.gains.split(",")):
             copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
-            median_v = darkened(args.video, gain, args.noise, args.lamp, copy)
-            score, _ = eval_video(copy, args.labels, args.camera_config, args.config)
+            median_v = darkened(args.video, gain, args.noise, args.lamp, copy, args.hd)
+            score, _ = eval_video(copy, labels, args.camera_config, args.config)
             rows.append((gain, median_v, score))
     print("| gain | median V (last frame) | within one radius | a track running | false |")
     print("| --- | --- | --- | --- | --- |")
