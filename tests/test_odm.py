@@ -235,3 +235,22 @@ def test_a_fragment_does_not_grow_into_what_is_no_ball() -> None:
     ).detection
     assert det.radius_px < 10.0  # the strip is not round: the cap stays the detection
     assert math.dist((det.u, det.v), (160, 100)) < 1.5
+
+
+@pytest.mark.parametrize("scale", [1, 2])
+def test_the_window_and_distance_weight_scale_with_the_frame(scale: int) -> None:
+    """A thrown ball 70 px (at 640 px across) from its prediction, a speck of its hue at the
+    prediction: the same scene at twice the resolution is the same answer, the ball."""
+    img = np.full((360 * scale, 640 * scale, 3), (40, 140, 40), np.uint8)
+    red = (0, 0, 255)
+    cv2.circle(img, (350 * scale, 180 * scale), 20 * scale, red, -1)
+    cv2.circle(img, (284 * scale, 180 * scale), 5 * scale, red, -1)
+    res = detect_ball(
+        img,
+        HueInterval(175, 5),
+        OdmConfig(),
+        predicted_px=(280.0 * scale, 180.0 * scale),
+        predicted_radius_px=20.0 * scale,
+    )
+    assert res.detection is not None
+    assert math.dist((res.detection.u, res.detection.v), (350 * scale, 180 * scale)) < 2 * scale

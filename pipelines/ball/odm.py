@@ -37,6 +37,10 @@ from tracklens.pipelines.ranges import ranged
 CENTRES = ("fit", "enclosing", "moments")  # OdmConfig.centre's choices
 _CIRCLE_FIT_MIN_POINTS = 6  # fewer outline points: the enclosing circle instead of a fit
 _FIT_ROUNDS = 5  # fit_outer_circle's refits at most
+# OdmConfig's window and distance weight are in pixels of a frame this wide; a wider frame sees
+# the same motion as more pixels (ball2 at 1280x720, both at 640 px: 689/753 frames within one
+# radius, a thrown ball leaving the window; both scaled: 737/753).
+REFERENCE_WIDTH_PX = 640
 
 
 @dataclass(frozen=True)
@@ -71,10 +75,11 @@ class OdmConfig:
     min_area_px: float = 12.0  # default mode: smaller blobs are ignored
     evidence_area_px: float = 50.0  # roundness prior, as in AcdConfig
     prior_roundness: float = ranged(0.4, ge=0, le=1)
-    roi_half_px: int = 96  # with predicted_px: process only this square around it (0: never)
+    # with predicted_px: process only this square around it (0: never); px at REFERENCE_WIDTH_PX
+    roi_half_px: int = 96
     roi_fallback: bool = True  # nothing found in the window, or a blob cut by its edge: the whole
     # frame
-    # default mode: Gaussian weight on the distance to predicted_px
+    # default mode: Gaussian weight on the distance to predicted_px (px at REFERENCE_WIDTH_PX)
     distance_sigma_px: float = ranged(48.0, gt=0)
     # default mode, beyond the paper: with a track's expected radius, a log-normal weight on the
     # blob's radius against it (the sigma of ln(r / r_expected); 0.7: a factor 2 is one sigma).
@@ -150,10 +155,18 @@ def detect_ball(
     predicted_radius_px: float | None = None,
 ) -> OdmResult:
     """Threshold on `interval`, denoise, and measure the ball (literal: the moment centroid).
-    `predicted_px` and `predicted_radius_px`: where a track expects the ball, and how large."""
+    `predicted_px` and `predicted_radius_px`: where a track expects the ball, and how large.
+    The window and the distance weight scale with the frame's width (`REFERENCE_WIDTH_PX`)."""
     if config.mode not in ("default", "literal"):
         raise ValueError(f"unknown ODM mode {config.mode!r} (default or literal)")
     h, w = image_bgr.shape[:2]
+    if w != REFERENCE_WIDTH_PX:
+        scale = w / REFERENCE_WIDTH_PX
+        config = replace(
+            config,
+            roi_half_px=round(config.roi_half_px * scale),
+            distance_sigma_px=config.distance_sigma_px * scale,
+        )
     if predicted_px is not None and config.roi_half_px > 0:
         u, v = predicted_px
         if math.isfinite(u) and math.isfinite(v):
