@@ -139,6 +139,33 @@ def test_no_track_on_the_colour_in_use_searches_again_sooner(wrong_colour: bool)
     assert due.index(True) + 1 == (8 if wrong_colour else 40)
 
 
+@pytest.mark.parametrize("shift", [5, 40])
+def test_a_re_run_moves_the_tracked_colour_only_to_a_neighbouring_one(shift: int) -> None:
+    """While tracking, a re-run whose winner is the tracked ball, seen more wholly than the
+    colour in use sees it, moves the colour: light drifts a hue by a few (5). A colour far
+    from the one in use (40) at the ball's place is another thing there, a hand holding the
+    ball: the colour stays."""
+    sim = BallSimulator("exp1")
+    config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
+    pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
+    frames = [m for m in sim.stream(duration_s=1.5) if isinstance(m, CameraFrame)]
+    first = pipeline.colour_search(frames[0].image)
+    pipeline.on_frame(frames[0].stamp_ns, frames[0].image, SearchedColour(0, first))
+    for frame in frames[1:30]:
+        pipeline.on_frame(frame.stamp_ns, frame.image)
+    assert pipeline.state is TrackState.TRACKING and pipeline.hue is not None
+    in_use = pipeline.hue
+    acd = pipeline.colour_search(frames[30].image)
+    assert acd.chosen is not None
+    moved = HueInterval((in_use.lo + shift) % 180, (in_use.hi + shift) % 180)
+    # the winner covers more than the colour in use sees of it, so a switch is worth making
+    whole = dataclasses.replace(acd.chosen, pixel_area=10.0 * acd.chosen.pixel_area)
+    acd = dataclasses.replace(acd, chosen=whole, refined=moved)
+    result = pipeline.on_frame(frames[30].stamp_ns, frames[30].image, SearchedColour(30, acd))
+    assert pipeline.hue == (moved if shift == 5 else in_use)
+    assert any(e.startswith("colour now") for e in result.events) is (shift == 5)
+
+
 @pytest.mark.parametrize(("width", "height", "rows"), [(1280, 960, 0), (1280, 720, 120)])
 def test_a_camera_of_twice_the_resolution_sees_the_same_ball(
     width: int, height: int, rows: int

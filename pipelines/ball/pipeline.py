@@ -25,6 +25,7 @@ from tracklens.pipelines.ball.acd import (
     AcdResult,
     HueInterval,
     detect_colour,
+    overlaps,
     same_colour,
 )
 from tracklens.pipelines.ball.acd.ballness import blob_confidence, scorer_for
@@ -373,9 +374,12 @@ class BallPipeline:
         """Whether a re-run's winner may replace the colour in use (the first run always does).
 
         Beyond the paper: with the ball out of view the sweep still picks *something*, so a
-        re-run must find a whole, round blob; while tracking it must be the tracked ball, and
-        the colour in use must be failing it (its mask covers under `acd_keep_coverage` of the
-        blob ACD found): a colour that still sees the whole ball is kept.
+        re-run must find a whole, round blob; while tracking it must be the tracked ball, of a
+        colour that overlaps the one in use (light drifts a ball's hue by a few; a blob of
+        another colour where the ball is, is what holds it: ball2 with its colour washed out,
+        the hand, hue 3-18, took over from the ball's 30-48 for 236 frames), and the colour in
+        use must be failing it (its mask covers under `acd_keep_coverage` of the blob ACD
+        found): a colour that still sees the whole ball is kept.
         """
         chosen = acd.chosen
         if chosen is None or chosen.score > self.config.acd_switch_score:
@@ -384,6 +388,8 @@ class BallPipeline:
             return False
         if not self.tracker.active:
             return True
+        if acd.interval is None or self.hue is None or not overlaps(acd.interval, self.hue):
+            return False
         predicted, _ = self._predicted_image()
         if predicted is None:
             return False

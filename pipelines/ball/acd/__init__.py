@@ -33,6 +33,7 @@ from tracklens.pipelines.ball.acd.hues import (
     HueInterval,
     hue_distance,
     hue_windows,
+    overlaps,
     same_colour,
 )
 from tracklens.pipelines.ball.acd.masks import blurred_hsv
@@ -52,5 +53,6 @@ __all__ = [
     "detect_colour",
     "hue_distance",
     "hue_windows",
+    "overlaps",
     "same_colour",
 ]

@@ -41,6 +41,11 @@ def same_colour(a: HueInterval | None, b: HueInterval | None) -> bool:
     return a.contains(b.centre) and b.contains(a.centre)
 
 
+def overlaps(a: HueInterval, b: HueInterval) -> bool:
+    """Whether two intervals share a hue."""
+    return a.contains(b.lo) or a.contains(b.hi) or b.contains(a.lo) or b.contains(a.hi)
+
+
 def hue_windows(width: int, step: int) -> tuple[HueInterval, ...]:
     """Windows of `width` hues starting every `step`; the last ones wrap through 180."""
     return tuple(HueInterval(lo, (lo + width - 1) % HUE_MAX) for lo in range(0, HUE_MAX, step))
