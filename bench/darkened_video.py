@@ -1,13 +1,15 @@
 """The labelled hand-held video made darker: how the ball run holds up in a dimmer room.
 
 Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0] [--noise 2]
-[--lamp 0.003] [--config TOML] [--hd]` (defaults: ball2.mp4 of the shared data, its labels,
+[--lamp 0.003] [--saturation 0.6]
+[--config TOML] [--hd]` (defaults: ball2.mp4 of the shared data, its labels,
 configs/ball2.toml, the shipped network; `--config` as for `tracklens run`). Each
 gain scales every pixel of every frame (a darker exposure: the wall drops out of the "white"
 background colour below V 120, the ball towards the sweep's V bound of 50); `--noise` adds
 Gaussian noise of that many grey levels after it (the sensor's noise, no darker in a darker
 room); `--lamp` draws a white disc of that share of the frame in its top left corner (a lamp
-in view, as bright in a dark room as in a lit one); `--hd` writes the copy at 1280x720, each
+in view, as bright in a dark room as in a lit one); `--saturation` scales every pixel's S
+before the gain (a paler ball, a washed-out camera); `--hd` writes the copy at 1280x720, each
 frame scaled by 2 and its middle 720 rows kept (another camera's size and framing; the labels
 mapped the same way, a ball whose centre leaves the frame counted as hidden). The copy goes
 through `tracklens eval-video` (which scales the camera config to the copy's size) and its
@@ -57,11 +59,17 @@ def hd_labels(labels: Path, size: tuple[int, int], out: Path) -> None:
 
 
 def darkened(
-    video: Path, gain: float, noise: float, lamp: float, out: Path, hd: bool = False
+    video: Path,
+    gain: float,
+    noise: float,
+    lamp: float,
+    out: Path,
+    hd: bool = False,
+    saturation: float = 1.0,
 ) -> float:
-    """`video` with every pixel scaled by `gain`, `noise` grey levels of Gaussian noise added and
-    a white disc of `lamp` times its area drawn (at `HD`'s size where `hd`), written to `out`;
-    the last frame's median V."""
+    """`video` with every pixel's S scaled by `saturation`, then every pixel by `gain`, `noise`
+    grey levels of Gaussian noise added and a white disc of `lamp` times its area drawn (at
+    `HD`'s size where `hd`), written to `out`; the last frame's median V."""
     cap = cv2.VideoCapture(str(video))
     if not cap.isOpened():
         raise SystemExit(f"{video}: not a readable video")
@@ -79,6 +87,10 @@ def darkened(
         if hd:
             image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
             image = image[top : top + HD[1], : HD[0]]
+        if saturation != 1.0:
+            hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+            hsv[..., 1] = np.clip(np.rint(hsv[..., 1] * saturation), 0, 255).astype(np.uint8)
+            image = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
         frame = exposed(image, gain)  # the pipeline's own scaling, here below 1
         if noise > 0:
             grain = rng.normal(0.0, noise, frame.shape)
@@ -105,6 +117,7 @@ def main() -> None:
     parser.add_argument(
         "--config", type=Path, help="pipeline TOML, as for run (another network: [ball.acd] model)"
     )
+    parser.add_argument("--saturation", type=float, default=1.0, help="S scale (default 1)")
     parser.add_argument("--hd", action="store_true", help="the copy at 1280x720 (its middle)")
     args = parser.parse_args()
     rows = []
@@ -118,7 +131,9 @@ def main() -> None:
             hd_labels(args.labels, size, labels)
         for gain in (float(g) for g in args.gains.split(",")):
             copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
-            median_v = darkened(args.video, gain, args.noise, args.lamp, copy, args.hd)
+            median_v = darkened(
+                args.video, gain, args.noise, args.lamp, copy, args.hd, args.saturation
+            )
             score, _ = eval_video(copy, labels, args.camera_config, args.config)
             rows.append((gain, median_v, score))
     print("| gain | median V (last frame) | within one radius | a track running | false |")
