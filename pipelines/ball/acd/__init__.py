@@ -15,7 +15,7 @@ mask, the hue quantised once; each hue window's mask is a lookup on it) and one 
   patch `patches.py`): P(ball) from shape, shading, texture and size, not from which colour the
   ball was on the training days. The most confident blob wins if it reaches the calibrated
   threshold; else the frame says "no ball" (``chosen`` None). The chosen interval is re-centred
-  on the blob's own hues (`refine.py`).
+  on the hues inside the blob's enclosing circle (`refine.py`).
 - ``"rules"``: the same sweep with hand-made cues measured on the real images: each blob scored
   by roundness with its evidence and the ground-plane size prior (`default.py`) times its colour
   contrast with a ring round it (`contrast.py`). Always chooses something.

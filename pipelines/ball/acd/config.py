@@ -40,7 +40,7 @@ class AcdConfig:
     # spread of ln(r / r_expected) (about x1.5) with a camera
     radius_log_sigma: float = ranged(0.4, gt=0)
     radius_floor: float = ranged(0.05, ge=0, le=1)  # the geometric factor never drops below this
-    refine_interval: bool = True  # narrow the chosen window to the blob's own hues
+    refine_interval: bool = True  # re-centre the chosen window on the ball's hues (refine.py)
     refine_quantiles: tuple[float, float] = ranged((0.05, 0.95), ge=0, le=1)
     refine_margin: int = 4  # hues added either side of the quantiles (shading and tint move them)
     refine_min_width: int = 10

@@ -6,7 +6,7 @@ skipped, and overlapping windows whose occupied hue bins are the same reuse the 
 result. Literal mode scores each window's contours by the paper's relative error
 (`literal.py`); default mode by shape (`default.py`), then the blobs that could win by colour
 contrast too (`contrast.py`), keeping the ``max_candidates`` best, and re-centres the chosen
-interval on the blob's hues (`refine.py`). Default mode works on an image downscaled by
+interval on the ball's hues (`refine.py`). Default mode works on an image downscaled by
 ``work_scale`` for speed; contours are converted back to full-resolution pixels at the end.
 """
 
