@@ -188,3 +188,45 @@ def test_a_camera_of_twice_the_resolution_sees_the_same_ball(
     assert np.hypot(u2 - (2 * u1 + 0.5), v2 + rows - (2 * v1 + 0.5)) < 3.0
     r1, r2 = np.hypot(*native.measurement), np.hypot(*twice.measurement)
     assert abs(r2 / r1 - 1.0) < 0.03
+
+
+@pytest.mark.parametrize(("confidence", "restarts"), [(0.9, True), (0.2, False)])
+def test_a_restart_after_rejections_passes_the_start_rules(
+    confidence: float, restarts: bool
+) -> None:
+    """A tracked ball that reappears far off is gated out, and after `restart_after_rejections`
+    in a row the track restarts there, if that detection could start a track at
+    `restart_min_confidence`: a blob the scorer rates as no ball is not followed."""
+    camera = pinhole_from_sim(BallSimulator().camera)
+    config = BallPipelineConfig(ball_radius_m=0.11, known_hue=HueInterval(170, 9))
+    pipeline = BallPipeline(config, camera)
+    rated = {"p": 0.99}
+
+    def scored(image: np.ndarray, odm):
+        """The scorer's verdict on the detection: the test's `rated` P(ball)."""
+        if odm.detection is None:
+            return odm
+        det = dataclasses.replace(odm.detection, confidence=rated["p"])
+        return dataclasses.replace(odm, detection=det)
+
+    pipeline._scored = scored  # type: ignore[method-assign]
+    events: list[str] = []
+    for n in range(22):
+        u, v = (320.0, 330.0) if n < 10 else (120.0, 250.0)
+        if n == 10:
+            rated["p"] = confidence
+        image = np.full((480, 640, 3), (40, 140, 40), np.uint8)
+        radius = camera.expected_radius_px(u, v, 0.11)
+        assert radius is not None
+        cv2.circle(image, (round(u), round(v)), round(radius), (0, 0, 255), -1)
+        result = pipeline.on_frame(n * 33_000_000, image)
+        events += result.events
+        if n == 9:
+            assert pipeline.state is TrackState.TRACKING
+    assert any(e.startswith("track restarted") for e in events) is restarts
+    rejected = sum(e.startswith("measurement rejected") for e in events)
+    assert (
+        rejected == config.restart_after_rejections - 1
+        if restarts
+        else rejected >= config.restart_after_rejections
+    )

@@ -69,6 +69,11 @@ class BallPipelineConfig:
     max_range_m: float = ranged(11.0, gt=0)
     max_missed_frames: int = 30  # coast this long (1 s at 30 fps) before the ball is lost
     restart_after_rejections: int = 5  # this many gated-out measurements in a row restart the track
+    # ... on a detection that passes the start rules at this confidence: not the start threshold,
+    # which a network that never saw a held ball misses on the whole ball (ball2: 806 -> 793
+    # within one radius), but enough to refuse a speck of the ball's hue rejected five times
+    # (ball2 washed out and darkened: the track restarted on specks by the border, 644 -> 738)
+    restart_min_confidence: float = ranged(0.5, ge=0)
     radius_range_min_px: float = 4.0  # a smaller ball is too few pixels to range by its size
     radius_range_max_rel_sigma: float = 0.25  # nor one whose radius is this uncertain (sigma_r/r)
     # A detection's confidence (Detection.confidence, when a scorer gave one) needed to start a
@@ -199,9 +204,14 @@ class BallPipeline:
             if used:
                 self._rejections = 0
                 self._hit(events, None, position)
-            elif self._rejections + 1 >= self.config.restart_after_rejections:
+            elif (
+                self._rejections + 1 >= self.config.restart_after_rejections
+                and det is not None
+                and self._refusal_reason(det, position, self.config.restart_min_confidence) is None
+            ):
                 # So many rejections in a row: the track, not the measurements, is taken to be
-                # wrong (started from a bad measurement, or the ball was kicked).
+                # wrong (started from a bad measurement, or the ball was kicked). A restart is a
+                # start: it passes the start rules, at `restart_min_confidence`.
                 self.tracker.start(stamp_ns, position.xy, position.cov)
                 self._rejections = 0
                 self._hit(
