@@ -14,6 +14,7 @@ from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball import pipeline as pipeline_module
 from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import RefusalReason, TrackState
+from tracklens.pipelines.ball.start_gate import RefusalStreaks
 
 from tests.scenes import LEVEL_CAMERA, WALL_CONFIG, ball_on_wall
 
@@ -242,3 +243,16 @@ def test_a_search_of_another_colour_does_not_vouch_in_the_lost_one(monkeypatch) 
     result = pipeline.on_frame(40 * FRAME_NS, ball, pipeline_module.SearchedColour(frame, acd))
     assert result.hue == other, "the search's colour was adopted"
     assert result.state is TrackState.LOST and pipeline.hue == other
+
+
+def test_refusals_count_in_streaks_of_one_reason() -> None:
+    """A streak goes on while its reason recurs within the gap; another reason, a longer gap
+    or a started track begins a new one."""
+    streaks = RefusalStreaks(gap=3)
+    size, confidence = RefusalReason.SIZE, RefusalReason.CONFIDENCE
+    assert [streaks.counted(size, f) for f in (0, 1, 4)] == [1, 2, 3]
+    assert streaks.counted(size, 8) == 1  # 4 frames after the last: a new streak
+    assert streaks.counted(confidence, 9) == 1
+    assert streaks.counted(confidence, 10) == 2
+    streaks.end()
+    assert streaks.counted(confidence, 11) == 1

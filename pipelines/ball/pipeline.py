@@ -44,7 +44,12 @@ from tracklens.pipelines.ball.result import (
     TrackEstimate,
     TrackState,
 )
-from tracklens.pipelines.ball.start_gate import cut_by_border, refusal_reason, too_far
+from tracklens.pipelines.ball.start_gate import (
+    RefusalStreaks,
+    cut_by_border,
+    refusal_reason,
+    too_far,
+)
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
 from tracklens.pipelines.odometry import OdometryReading
 from tracklens.pipelines.ranges import ranged
@@ -129,7 +134,7 @@ class BallPipeline:
         self._last_detection_area: float | None = None
         self._height = config.ball_radius_m  # the tracked ball centre's last measured height
         self._range_source: RangeSource | None = None  # the range the track last used
-        self._refused: tuple[RefusalReason, int, int] | None = None  # (reason, last frame, streak)
+        self._refusals = RefusalStreaks(config.max_missed_frames)
         self.scorer = scorer_for(config.acd.model) if config.acd.mode == "default" else None
         # the search's own network: a cv2.dnn net is not to be run by two threads at once
         own = self.scorer is not None and search_elsewhere
@@ -171,30 +176,14 @@ class BallPipeline:
             position = None
         innovation = None
         if not self.tracker.active:
-            refusal = None if det is None else self._start_refusal(det, position)
-            starts = position is not None and refusal is None
-            look = None if starts else self._in_lost_colour(image, searched)
-            if look is not None:
-                lost_odm, lost_det, lost_position = look
-                threshold = self._reacquire_threshold()
-                if det is None:  # the colour in use saw nothing: the frame's verdict is this
-                    refusal = self._start_refusal(lost_det, lost_position, threshold)
-                    odm, position = lost_odm, lost_position
-                    restarts = refusal is None
-                else:
-                    restarts = self._refusal_reason(lost_det, lost_position, threshold) is None
-                if restarts:
-                    odm, position, refusal = lost_odm, lost_position, None
-                    self._last_detection_area = lost_det.area_px
-                    self.hue = self._lost_hue
-                    events.append(f"colour back to hue {self.hue}, the lost track's")
+            odm, position, refusal = self._start_candidate(image, searched, odm, position, events)
             if position is None or refusal is not None:
                 if refusal is not None and refusal.reason is RefusalReason.CONFIDENCE:
                     odm = replace(odm, detection=None)  # not a ball: the frame says none
                 self._miss(events)
                 return self._result(stamp_ns, acd, odm, position, None, events, refusal)
             self.tracker.start(stamp_ns, position.xy, position.cov)
-            self._refused = None
+            self._refusals.end()
             verb = "reacquired" if self._was_lost else "acquired"
             self._hit(events, f"ball {verb}, range from {position.source}", position)
         elif position is None:
@@ -310,6 +299,39 @@ class BallPipeline:
         )
         return self._vouched(self._scored(image, odm), searched)
 
+    def _start_candidate(
+        self,
+        image: np.ndarray,
+        searched: SearchedColour | None,
+        odm: OdmResult,
+        position: BallPosition | None,
+        events: list[str],
+    ) -> tuple[OdmResult, BallPosition | None, StartRefused | None]:
+        """What may start a track on this frame, and the refusal that stands: the colour in
+        use's detection or, where it may not start one and the track was lost, the lost
+        colour's (`_in_lost_colour`) at the reacquire threshold, which brings that colour back."""
+        det = odm.detection
+        refusal = None if det is None else self._start_refusal(det, position)
+        if position is not None and refusal is None:
+            return odm, position, None
+        look = self._in_lost_colour(image, searched)
+        if look is None:
+            return odm, position, refusal
+        lost_odm, lost_det, lost_position = look
+        threshold = self._reacquire_threshold()
+        if det is None:  # the colour in use saw nothing: the frame's verdict is this
+            refusal = self._start_refusal(lost_det, lost_position, threshold)
+            odm, position = lost_odm, lost_position
+            restarts = refusal is None
+        else:
+            restarts = self._refusal_reason(lost_det, lost_position, threshold) is None
+        if not restarts:
+            return odm, position, refusal
+        self._last_detection_area = lost_det.area_px
+        self.hue = self._lost_hue
+        events.append(f"colour back to hue {self.hue}, the lost track's")
+        return lost_odm, lost_position, None
+
     def _in_lost_colour(
         self, image: np.ndarray, searched: SearchedColour | None
     ) -> tuple[OdmResult, Detection, BallPosition | None] | None:
@@ -409,10 +431,16 @@ class BallPipeline:
         return seen is None or seen < self.config.acd_keep_coverage * chosen.pixel_area
 
     def _refusal_reason(
-        self, det: Detection, position: BallPosition | None, threshold: float
+        self,
+        det: Detection,
+        position: BallPosition | None,
+        threshold: float,
+        expected: float | None = None,
     ) -> RefusalReason | None:
-        """The first start rule `det` fails at `threshold` (`start_gate`), None if none."""
-        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
+        """The first start rule `det` fails at `threshold` (`start_gate`), None if none;
+        `expected`: the ground plane's radius at its pixel, where already known."""
+        if expected is None:
+            expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
         return refusal_reason(
             self.camera, det, position, expected, threshold, self.config.max_range_m
         )
@@ -423,23 +451,18 @@ class BallPipeline:
         """Why `det` may not begin a track (None: it may), at `threshold` (the start threshold
         by default), counted in streaks of one reason."""
         threshold = self._start_threshold() if threshold is None else threshold
-        reason = self._refusal_reason(det, position, threshold)
+        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
+        reason = self._refusal_reason(det, position, threshold, expected)
         if reason is None:
             return None
-        streak = 1
-        if self._refused is not None:
-            last_reason, last_frame, last_streak = self._refused
-            if last_reason is reason and self._frame - last_frame <= self.config.max_missed_frames:
-                streak = last_streak + 1
-        self._refused = (reason, self._frame, streak)
         return StartRefused(
             reason=reason,
             radius_px=det.radius_px,
-            expected_px=self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m),
+            expected_px=expected,
             range_m=None if position is None else float(np.hypot(*position.xy)),
             confidence=det.confidence,
             threshold=threshold,
-            streak=streak,
+            streak=self._refusals.counted(reason, self._frame),
         )
 
     def _predicted_image(self) -> tuple[tuple[float, float] | None, float | None]:

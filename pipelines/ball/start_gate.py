@@ -10,6 +10,7 @@ no ground point) has no expected size.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
@@ -57,3 +58,26 @@ def refusal_reason(
     if position.source is RangeSource.GROUND and not ground_sized(det, expected):
         return RefusalReason.SIZE
     return None
+
+
+@dataclass
+class RefusalStreaks:
+    """Refused starts counted in streaks of one reason: a streak goes on while its reason recurs
+    within `gap` frames (the event is told once a streak, the summary counts streaks)."""
+
+    gap: int
+    _last: tuple[RefusalReason, int, int] | None = None  # (reason, frame, streak so far)
+
+    def counted(self, reason: RefusalReason, frame: int) -> int:
+        """The length of `reason`'s streak with `frame`'s refusal counted."""
+        streak = 1
+        if self._last is not None:
+            last_reason, last_frame, last_streak = self._last
+            if last_reason is reason and frame - last_frame <= self.gap:
+                streak = last_streak + 1
+        self._last = (reason, frame, streak)
+        return streak
+
+    def end(self) -> None:
+        """A track started: the next refusal begins a streak."""
+        self._last = None
