@@ -15,7 +15,6 @@ source: the choices on a ball, those whose interval holds the ball's hue, and th
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from collections.abc import Iterator
 from dataclasses import replace
@@ -27,12 +26,12 @@ from tracklens.app.config import WorldConfig, load_pipeline_config, load_world
 from tracklens.app.eval.ballness_data import (
     LabelledFrame,
     is_hit,
-    read_video_labels,
     robocup_frames,
+    video_frames,
 )
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour, hue_distance
 from tracklens.pipelines.ball.acd.ballness import BallnessScorer, scorer_for
-from tracklens.pipelines.ball.acd.hues import HUE_MAX
+from tracklens.pipelines.ball.acd.hues import HUE_MAX, circular_mean_hue, hue_offsets
 from tracklens.pipelines.ball.background import background_mask
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,26 +50,8 @@ def ball_hue(image: np.ndarray, frame: LabelledFrame, config: AcdConfig) -> floa
     hues = hsv[..., 0][keep].astype(np.float64)
     if hues.size < 5:
         return None
-    angle = hues * (2 * math.pi / HUE_MAX)
-    mean = math.atan2(np.sin(angle).mean(), np.cos(angle).mean()) * HUE_MAX / (2 * math.pi)
-    offsets = (hues - mean + HUE_MAX / 2) % HUE_MAX - HUE_MAX / 2
-    return float((mean + np.median(offsets)) % HUE_MAX)
-
-
-def video_frames(path: Path, stride: int) -> Iterator[tuple[LabelledFrame, np.ndarray]]:
-    """Every `stride`-th frame of `path` whose label shows the ball."""
-    labels = read_video_labels(path.with_name(path.name.split(".")[0] + ".labels.csv"))
-    cap = cv2.VideoCapture(str(path))
-    n = 0
-    while True:
-        ok, image = cap.read()
-        if not ok:
-            break
-        ball = labels.get(n)
-        if ball is not None and n % stride == 0:
-            yield LabelledFrame(f"{path.name}:{n}", path.name, (ball,), ()), image
-        n += 1
-    cap.release()
+    mean = circular_mean_hue(hues)
+    return float((mean + np.median(hue_offsets(hues, mean))) % HUE_MAX)
 
 
 def score(
@@ -120,7 +101,8 @@ def main() -> None:
     video = acd_config(args.config, load_world(ROOT / "configs" / "ball2.toml"))
     for name in filter(None, args.videos.split(",")):
         path = Path(name) if "/" in name else DATA / "ball_videos" / name
-        score(video_frames(path, args.stride), video, scorer, str(path))
+        labels = path.with_name(path.name.split(".")[0] + ".labels.csv")
+        score(video_frames(path, labels, args.stride), video, scorer, str(path))
 
 
 def acd_config(path: Path | None, world: WorldConfig) -> AcdConfig:

@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 from tracklens.app.eval.ballness_data import ImageBlobs
 from tracklens.pipelines.ball.acd import AcdConfig, HueInterval
-from tracklens.pipelines.ball.acd.hues import HUE_MAX
+from tracklens.pipelines.ball.acd.hues import HUE_MAX, circular_mean_hue
 from tracklens.pipelines.ball.acd.refine import interval_about
 
 CORE_PX = 4.0  # the patch's central disc (the blob's own pixels for any blob of 4 px or more)
@@ -61,9 +61,7 @@ def ball_interval(hues: np.ndarray, config: AcdConfig) -> HueInterval | None:
     if hues.size == 0:
         return None
     width, _, _ = config.resolved()
-    angle = hues * (2.0 * math.pi / HUE_MAX)
-    base = round(math.atan2(np.sin(angle).mean(), np.cos(angle).mean()) * HUE_MAX / (2 * math.pi))
-    return interval_about(hues, base, width, config)
+    return interval_about(hues, round(circular_mean_hue(hues)), width, config)
 
 
 def of_ball_colour(

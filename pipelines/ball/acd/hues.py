@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+import numpy as np
 
 HUE_MAX = 180  # OpenCV's 8-bit hue runs 0..179
 
@@ -31,6 +34,18 @@ def hue_distance(a: float, b: float) -> float:
     """Circular distance between two OpenCV hues."""
     d = abs(a - b) % HUE_MAX
     return min(d, HUE_MAX - d)
+
+
+def hue_offsets(hues: np.ndarray, base: float) -> np.ndarray:
+    """Each hue's signed offset from `base` round the circle, -90 to 89 (integers stay integers)."""
+    return (hues - base + HUE_MAX // 2) % HUE_MAX - HUE_MAX // 2
+
+
+def circular_mean_hue(hues: np.ndarray) -> float:
+    """The circular mean of `hues`, 0 to 180."""
+    angle = hues * (2.0 * math.pi / HUE_MAX)
+    mean = math.atan2(float(np.sin(angle).mean()), float(np.cos(angle).mean()))
+    return (mean * HUE_MAX / (2.0 * math.pi)) % HUE_MAX
 
 
 def same_colour(a: HueInterval | None, b: HueInterval | None) -> bool:

@@ -7,7 +7,7 @@ import math
 import cv2
 import numpy as np
 from tracklens.pipelines.ball.acd.config import AcdConfig
-from tracklens.pipelines.ball.acd.hues import HUE_MAX, HueInterval
+from tracklens.pipelines.ball.acd.hues import HUE_MAX, HueInterval, hue_offsets
 from tracklens.pipelines.ball.acd.result import Candidate
 
 PEAK_SMOOTHING = 5  # hues: the histogram's box filter before its peak is taken
@@ -48,7 +48,7 @@ def hue_peak(hues: np.ndarray, base: int, reach: int) -> int | None:
     """The most common of `hues` within `reach` of hue `base`: the peak of their histogram
     smoothed over `PEAK_SMOOTHING` hues, then the median of the hues that near it (the box
     filter moves a peak towards its heavier side). None where no hue is within `reach`."""
-    rel = (hues - base + HUE_MAX // 2) % HUE_MAX - HUE_MAX // 2
+    rel = hue_offsets(hues, base)
     rel = rel[np.abs(rel) <= reach]
     if rel.size == 0:
         return None
@@ -66,7 +66,7 @@ def interval_about(
     `refine_margin` either side, between `refine_min_width` and `width` (default `reach`)
     about their median hue. None where no hue is that near."""
     width = reach if width is None else width
-    rel = (hues - base + HUE_MAX // 2) % HUE_MAX - HUE_MAX // 2  # signed offset from the centre
+    rel = hue_offsets(hues, base)
     rel = rel[np.abs(rel) <= reach]
     if rel.size == 0:
         return None
