@@ -27,6 +27,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 from tracklens.app.eval.video import eval_video
+from tracklens.drivers.video import video_size
 from tracklens.pipelines.ball.exposure import exposed
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -124,10 +125,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="tracklens-dark-") as tmp:
         labels = args.labels
         if args.hd:
+            size = video_size(args.video)
+            if size is None:
+                raise SystemExit(f"{args.video}: not a readable video")
             labels = Path(tmp) / "hd.labels.csv"
-            cap = cv2.VideoCapture(str(args.video))
-            size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
-            cap.release()
             hd_labels(args.labels, size, labels)
         for gain in (float(g) for g in args.gains.split(",")):
             copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
