@@ -46,8 +46,8 @@ from tracklens.pipelines.ball.result import (
 )
 from tracklens.pipelines.ball.start_gate import (
     RefusalStreaks,
+    StartGate,
     cut_by_border,
-    refusal_reason,
     too_far,
 )
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
@@ -134,7 +134,8 @@ class BallPipeline:
         self._last_detection_area: float | None = None
         self._height = config.ball_radius_m  # the tracked ball centre's last measured height
         self._range_source: RangeSource | None = None  # the range the track last used
-        self._refusals = RefusalStreaks(config.max_missed_frames)
+        streaks = RefusalStreaks(config.max_missed_frames)
+        self._gate = StartGate(camera, config.ball_radius_m, config.max_range_m, streaks)
         self.scorer = scorer_for(config.acd.model) if config.acd.mode == "default" else None
         # the search's own network: a cv2.dnn net is not to be run by two threads at once
         own = self.scorer is not None and search_elsewhere
@@ -183,7 +184,7 @@ class BallPipeline:
                 self._miss(events)
                 return self._result(stamp_ns, acd, odm, position, None, events, refusal)
             self.tracker.start(stamp_ns, position.xy, position.cov)
-            self._refusals.end()
+            self._gate.streaks.end()
             verb = "reacquired" if self._was_lost else "acquired"
             self._hit(events, f"ball {verb}, range from {position.source}", position)
         elif position is None:
@@ -196,7 +197,7 @@ class BallPipeline:
             elif (
                 self._rejections + 1 >= self.config.restart_after_rejections
                 and det is not None
-                and self._refusal_reason(det, position, self.config.restart_min_confidence) is None
+                and self._gate.reason(det, position, self.config.restart_min_confidence) is None
             ):
                 # So many rejections in a row: the track, not the measurements, is taken to be
                 # wrong (started from a bad measurement, or the ball was kicked). A restart is a
@@ -311,7 +312,8 @@ class BallPipeline:
         use's detection or, where it may not start one and the track was lost, the lost
         colour's (`_in_lost_colour`) at the reacquire threshold, which brings that colour back."""
         det = odm.detection
-        refusal = None if det is None else self._start_refusal(det, position)
+        start = self._start_threshold()
+        refusal = None if det is None else self._gate.refusal(det, position, start, self._frame)
         if position is not None and refusal is None:
             return odm, position, None
         look = self._in_lost_colour(image, searched)
@@ -320,11 +322,11 @@ class BallPipeline:
         lost_odm, lost_det, lost_position = look
         threshold = self._reacquire_threshold()
         if det is None:  # the colour in use saw nothing: the frame's verdict is this
-            refusal = self._start_refusal(lost_det, lost_position, threshold)
+            refusal = self._gate.refusal(lost_det, lost_position, threshold, self._frame)
             odm, position = lost_odm, lost_position
             restarts = refusal is None
         else:
-            restarts = self._refusal_reason(lost_det, lost_position, threshold) is None
+            restarts = self._gate.reason(lost_det, lost_position, threshold) is None
         if not restarts:
             return odm, position, refusal
         self._last_detection_area = lost_det.area_px
@@ -353,7 +355,7 @@ class BallPipeline:
         return None if det is None else (odm, det, self._locate(det))
 
     def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
-        """The ODM's detection with its P(ball), for `_start_refusal` and the viewer.
+        """The ODM's detection with its P(ball), for the start rules and the viewer.
 
         A running track is not held to it: the network rates a far, small rendered ball low
         (0.1-0.4 on exp1's far stretch), and refusing those lost 8 % of exp1's tracked frames;
@@ -429,41 +431,6 @@ class BallPipeline:
             return False
         seen = self._last_detection_area
         return seen is None or seen < self.config.acd_keep_coverage * chosen.pixel_area
-
-    def _refusal_reason(
-        self,
-        det: Detection,
-        position: BallPosition | None,
-        threshold: float,
-        expected: float | None = None,
-    ) -> RefusalReason | None:
-        """The first start rule `det` fails at `threshold` (`start_gate`), None if none;
-        `expected`: the ground plane's radius at its pixel, where already known."""
-        if expected is None:
-            expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
-        return refusal_reason(
-            self.camera, det, position, expected, threshold, self.config.max_range_m
-        )
-
-    def _start_refusal(
-        self, det: Detection, position: BallPosition | None, threshold: float | None = None
-    ) -> StartRefused | None:
-        """Why `det` may not begin a track (None: it may), at `threshold` (the start threshold
-        by default), counted in streaks of one reason."""
-        threshold = self._start_threshold() if threshold is None else threshold
-        expected = self.camera.expected_radius_px(det.u, det.v, self.config.ball_radius_m)
-        reason = self._refusal_reason(det, position, threshold, expected)
-        if reason is None:
-            return None
-        return StartRefused(
-            reason=reason,
-            radius_px=det.radius_px,
-            expected_px=expected,
-            range_m=None if position is None else float(np.hypot(*position.xy)),
-            confidence=det.confidence,
-            threshold=threshold,
-            streak=self._refusals.counted(reason, self._frame),
-        )
 
     def _predicted_image(self) -> tuple[tuple[float, float] | None, float | None]:
         """Where the track predicts the ball in the image, and how large (`measurement`)."""

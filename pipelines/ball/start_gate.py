@@ -16,7 +16,7 @@ import numpy as np
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import Detection
 from tracklens.pipelines.ball.ranging import BallPosition, RangeSource
-from tracklens.pipelines.ball.result import RefusalReason
+from tracklens.pipelines.ball.result import RefusalReason, StartRefused
 
 
 def cut_by_border(camera: PinholeCamera, u: float, v: float, radius: float) -> bool:
@@ -81,3 +81,50 @@ class RefusalStreaks:
     def end(self) -> None:
         """A track started: the next refusal begins a streak."""
         self._last = None
+
+
+@dataclass
+class StartGate:
+    """The start rules for one camera and ball (`refusal_reason`), and the streaks of refusals."""
+
+    camera: PinholeCamera
+    ball_radius_m: float
+    max_range_m: float
+    streaks: RefusalStreaks
+
+    def reason(
+        self, det: Detection, position: BallPosition | None, threshold: float
+    ) -> RefusalReason | None:
+        """The first rule `det` fails at `threshold`, None if none (nothing counted)."""
+        return self._reason(det, position, threshold, self._expected(det))
+
+    def refusal(
+        self, det: Detection, position: BallPosition | None, threshold: float, frame: int
+    ) -> StartRefused | None:
+        """Why `det` may not begin a track at `threshold` (None: it may), counted in its
+        streak."""
+        expected = self._expected(det)
+        reason = self._reason(det, position, threshold, expected)
+        if reason is None:
+            return None
+        return StartRefused(
+            reason=reason,
+            radius_px=det.radius_px,
+            expected_px=expected,
+            range_m=None if position is None else float(np.hypot(*position.xy)),
+            confidence=det.confidence,
+            threshold=threshold,
+            streak=self.streaks.counted(reason, frame),
+        )
+
+    def _expected(self, det: Detection) -> float | None:
+        return self.camera.expected_radius_px(det.u, det.v, self.ball_radius_m)
+
+    def _reason(
+        self,
+        det: Detection,
+        position: BallPosition | None,
+        threshold: float,
+        expected: float | None,
+    ) -> RefusalReason | None:
+        return refusal_reason(self.camera, det, position, expected, threshold, self.max_range_m)
