@@ -24,11 +24,11 @@ from tracklens.drivers.ros2.keys import KeyStyle
 from tracklens.drivers.ros2.topics import TopicNames
 from tracklens.pipelines.ball.acd import AcdConfig
 from tracklens.pipelines.ball.acd.ballness import scorer_for
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.exposure import ExposureConfig
 from tracklens.pipelines.ball.gaze import GazeConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig
-from tracklens.pipelines.ball.pipeline import BallPipelineConfig
 from tracklens.pipelines.ball.tracker import TrackerConfig
 from tracklens.pipelines.follow.config import FollowConfig
 from tracklens.pipelines.ranges import Range, range_of, ranged

@@ -24,8 +24,9 @@ import numpy as np
 from tracklens.app.config import load_world
 from tracklens.drivers.video import VideoFileSource
 from tracklens.pipelines.ball.acd import HueInterval
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.odm import CENTRES, OdmConfig
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import TrackState
 
 ROOT = Path(__file__).resolve().parents[1]

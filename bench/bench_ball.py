@@ -25,8 +25,9 @@ from tracklens.blueprints import ball as ball_blueprint
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
 from tracklens.pipelines.odometry import OdometryReading
 

@@ -20,8 +20,8 @@ import numpy as np
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import BallSimulator, render_still
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
-from tracklens.pipelines.ball.pipeline import BallPipelineConfig
 from tracklens.pipelines.ball.ranging import locate_ball, radius_range
 
 from bench.table1_range import COLOURS

@@ -28,7 +28,8 @@ import numpy as np
 from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, make_tracker
+from tracklens.pipelines.ball.config import BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline, make_tracker
 from tracklens.pipelines.ball.result import BallFrameResult
 from tracklens.pipelines.ball.tracker import TrackerConfig
 

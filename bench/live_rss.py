@@ -36,7 +36,8 @@ from tracklens.blueprints.items import ItemLog
 from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import BallSimulator
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.config import BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 from bench.soak import laps, rss_mib
 

@@ -35,8 +35,9 @@ from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallSimulator
 from tracklens.drivers.video import VideoFileSource
 from tracklens.pipelines.ball.acd import AcdResult
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 FRAME_HZ, ODOMETRY_HZ = 30.0, 50.0
 IMAGES_MAX = 120

@@ -46,7 +46,8 @@ from tracklens.blueprints.video import FrameLogger
 from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame, VelocityCommand
 from tracklens.drivers.ros2.topics import Ros2Codec
 from tracklens.drivers.sim import BallSimulator
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.config import BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 from bench.faults import Fault, FaultInjector, repeated
 

@@ -10,7 +10,8 @@ from tracklens.app.runs.ball import BallRun
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.messages import VelocityCommand
 from tracklens.drivers.sim import BallSimulator
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.config import BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 
 class Port:

@@ -13,7 +13,7 @@ from tracklens.drivers.sim.camera import CameraPose
 from tracklens.drivers.sim.lighting import LIGHT_DIR
 from tracklens.drivers.sim.simulator import ball_bgr
 from tracklens.pipelines.ball.acd import AcdConfig
-from tracklens.pipelines.ball.pipeline import BallPipelineConfig
+from tracklens.pipelines.ball.config import BallPipelineConfig
 
 LEVEL_CAMERA = replace(DEFAULT_CAMERA, mount_height_m=1.2, pitch_deg=0.0)  # hand-held, level
 WALL_BGR = (215, 215, 215)  # a white wall: no saturation, nothing of the ball's hue

@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 from tracklens.app.config import ConfigError, load_follow_config, load_pipeline_config, load_world
 from tracklens.pipelines.ball.acd.ballness import DEFAULT_MODEL
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.config import BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 REPO = Path(__file__).resolve().parents[1]
 

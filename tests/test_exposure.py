@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import BallSimulator, render_still
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.exposure import ExposureConfig, exposed, exposure
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 
 
 def darkened(image: np.ndarray, gain: float) -> np.ndarray:

@@ -26,8 +26,9 @@ from tracklens.app.config import (
 )
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.follow.config import FollowConfig
 from tracklens.pipelines.odometry import OdometryReading
 from tracklens.pipelines.ranges import DEFAULT_RANGE, Range, range_of, ranged

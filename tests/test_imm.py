@@ -17,8 +17,9 @@ from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.blueprints import ball
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.imm import ImmTracker, markov_matrix, stationary_probabilities
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import IMM_MODELS, BallFrameResult, TrackState
 from tracklens.pipelines.ball.tracker import BallTracker, ImmConfig, TrackerConfig, rotation
 from tracklens.pipelines.odometry import OdometryReading

@@ -17,7 +17,8 @@ from tracklens.app.sources.live import LiveInbox
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import BallSimulator
 from tracklens.pipelines.ball.acd import AcdResult
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, SearchedColour
+from tracklens.pipelines.ball.config import BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline, SearchedColour
 from tracklens.pipelines.ball.result import TrackState
 
 from tests.ball_runs import TimedPort

@@ -11,9 +11,10 @@ from tracklens.app.sources.conversions import odometry_reading, pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth, render_still
 from tracklens.pipelines.ball.acd import AcdConfig, HueInterval, detect_colour
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig, SearchedColour
+from tracklens.pipelines.ball.pipeline import BallPipeline, SearchedColour
 from tracklens.pipelines.ball.result import BallFrameResult, TrackState
 
 

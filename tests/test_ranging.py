@@ -11,8 +11,9 @@ import pytest
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA, render_still
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.ranging import (
     Range,
     RangeSource,

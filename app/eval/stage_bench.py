@@ -30,9 +30,10 @@ from tracklens.blueprints import ball as ball_blueprint
 from tracklens.drivers.messages import CameraFrame, Odometry
 from tracklens.drivers.sim import BallSimulator, BallTruth
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
-from tracklens.pipelines.ball.pipeline import BallPipeline, BallPipelineConfig
+from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
 from tracklens.pipelines.baselines.camshift import CamShiftConfig, CamShiftTracker
 from tracklens.pipelines.baselines.hough import HoughConfig, detect_circle
