@@ -11,7 +11,8 @@ detection refused as a track start says why (`StartRefused`), once per streak; a
 is looked for in its own colour as well as the one a search has since put in use, and restarts
 at the scorer's reacquire threshold (default mode: `_start_threshold`, `_in_lost_colour`); and an
 underexposed frame is brought up to the brightness the search was made for before either stage
-sees it (`pipelines.ball.exposure`), with an event once per streak.
+sees it (`pipelines.ball.exposure`), with an event once per streak; and a pale ball found in a
+grey scene is tracked at the S floor the search measured on it (`AcdResult.s_floor`).
 """
 
 from __future__ import annotations
@@ -83,6 +84,8 @@ class BallPipeline:
         self.search_elsewhere = search_elsewhere
         self.tracker = make_tracker(config.tracker)
         self.hue: HueInterval | None = config.known_hue
+        # the S floor the colour in use was found at, ODM's too where lower (None: ODM's own)
+        self.s_floor: int | None = None
         self.state = TrackState.SEARCHING
         self._frame = -1
         self._last_acd_frame: int | None = None
@@ -90,6 +93,7 @@ class BallPipeline:
         self._rejections = 0
         self._was_lost = False
         self._lost_hue: HueInterval | None = None  # the colour in use when the track was lost
+        self._lost_s_floor: int | None = None
         self._last_detection_area: float | None = None
         self._height = config.ball_radius_m  # the tracked ball centre's last measured height
         self._range_source: RangeSource | None = None  # the range the track last used
@@ -127,7 +131,7 @@ class BallPipeline:
         if self.hue is None:
             return self._result(stamp_ns, acd, None, None, None, events, None)
 
-        odm = self._detect(image, self.hue, searched)
+        odm = self._detect(image, self.hue, self.s_floor, searched)
         det = odm.detection
         self._last_detection_area = None if det is None else det.area_px
         position = None if det is None else self._locate(det)
@@ -206,14 +210,16 @@ class BallPipeline:
         acd = searched.acd
         self._tell_no_ball(acd, events)
         found = acd.interval
-        if found is None or found == self.hue:
+        if found is None or (found, acd.s_floor) == (self.hue, self.s_floor):
             return acd
         if self.hue is not None and not self._credible(acd):
             return acd
-        events.append(
-            f"colour found: hue {found}" if self.hue is None else f"colour now hue {found}"
-        )
-        self.hue = found
+        pale = "" if acd.s_floor is None else f" (S from {acd.s_floor}: a grey scene)"
+        if self.hue is None:
+            events.append(f"colour found: hue {found}{pale}")
+        elif found != self.hue or (acd.s_floor is None) != (self.s_floor is None):
+            events.append(f"colour now hue {found}{pale}")
+        self.hue, self.s_floor = found, acd.s_floor
         return acd
 
     def _tell_exposure(self, seen: Exposure, events: list[str]) -> None:
@@ -245,14 +251,22 @@ class BallPipeline:
         events.append(f"no ball: {scored} (threshold {acd.threshold:.2f})")
 
     def _detect(
-        self, image: np.ndarray, hue: HueInterval, searched: SearchedColour | None
+        self,
+        image: np.ndarray,
+        hue: HueInterval,
+        s_floor: int | None,
+        searched: SearchedColour | None,
     ) -> OdmResult:
-        """ODM on `hue`, near the track's prediction, its detection scored."""
+        """ODM on `hue` (S from `s_floor` where that is under ODM's own floor), near the track's
+        prediction, its detection scored."""
         predicted_px, predicted_radius_px = self._predicted_image()
+        odm_config = self.config.odm
+        if s_floor is not None and s_floor < odm_config.s_min:
+            odm_config = replace(odm_config, s_min=s_floor)
         odm = detect_ball(
             image,
             hue,
-            self.config.odm,
+            odm_config,
             background=self.config.background,
             predicted_px=predicted_px,
             predicted_radius_px=predicted_radius_px,
@@ -289,7 +303,7 @@ class BallPipeline:
         if not restarts:
             return odm, position, refusal
         self._last_detection_area = lost_det.area_px
-        self.hue = self._lost_hue
+        self.hue, self.s_floor = self._lost_hue, self._lost_s_floor
         events.append(f"colour back to hue {self.hue}, the lost track's")
         return lost_odm, lost_position, None
 
@@ -309,7 +323,7 @@ class BallPipeline:
             return None
         # a search of another colour does not vouch for a blob of this one
         vouching = searched if searched is not None and searched.acd.interval == lost else None
-        odm = self._detect(image, lost, vouching)
+        odm = self._detect(image, lost, self._lost_s_floor, vouching)
         det = odm.detection
         return None if det is None else (odm, det, self._locate(det))
 
@@ -428,7 +442,7 @@ class BallPipeline:
             self.tracker.drop()
             self._range_source = None
             self._was_lost = True
-            self._lost_hue = self.hue
+            self._lost_hue, self._lost_s_floor = self.hue, self.s_floor
             self.state = TrackState.LOST
             events.append(f"ball lost after {self._missed} frames unseen")
         else:

@@ -15,7 +15,10 @@ mask, the hue quantised once; each hue window's mask is a lookup on it) and one 
   patch `patches.py`): P(ball) from shape, shading, texture and size, not from which colour the
   ball was on the training days. The most confident blob wins if it reaches the calibrated
   threshold; else the frame says "no ball" (``chosen`` None). The chosen interval is re-centred
-  on the hues inside the blob's enclosing circle (`refine.py`).
+  on the hues inside the blob's enclosing circle (`refine.py`). In a grey scene the paper's
+  fixed S floor comes down (`masks.saturation_floor`): where the sweep at ``s_min`` finds no
+  ball, a second sweep looks for a paler one, and a ball paler than ``s_min`` is tracked from
+  its own pixels' S (`refine.ball_s_floor`, `AcdResult.s_floor`).
 - ``"rules"``: the same sweep with hand-made cues measured on the real images: each blob scored
   by roundness with its evidence and the ground-plane size prior (`default.py`) times its colour
   contrast with a ring round it (`contrast.py`). Always chooses something.

@@ -25,6 +25,13 @@ class AcdConfig:
     s_min: int = ranged(60, ge=0, le=255)
     v_min: int = ranged(50, ge=0, le=255)
     s_max: int = ranged(255, ge=0, le=255)
+    # Default mode: where the sweep at s_min finds no ball in a grey scene, it sweeps again
+    # with the S floor at `grey_scene_factor` times the frame's median S, never under
+    # `s_min_grey` (`masks.saturation_floor`)
+    s_min_grey: int = ranged(30, ge=0, le=255)
+    grey_scene_factor: float = ranged(3.0, ge=0)
+    # ... and a ball found so is tracked from this quantile of its pixels' S (`refine.py`)
+    ball_s_quantile: float = ranged(0.2, ge=0, le=1)
     v_max: int = ranged(255, ge=0, le=255)
     blur_ksize: int = ranged(5, ge=0, le=99)  # Gaussian blur at full resolution (x work_scale)
     min_area_px: float = 12.0  # blobs under this many full-resolution px^2 are noise

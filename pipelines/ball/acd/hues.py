@@ -21,6 +21,12 @@ class HueInterval:
         h = hue % HUE_MAX
         return self.lo <= h <= self.hi if self.lo <= self.hi else (h >= self.lo or h <= self.hi)
 
+    def contains_array(self, hues: np.ndarray) -> np.ndarray:
+        """`contains` of each of `hues` (0..179), as a bool array."""
+        if self.lo <= self.hi:
+            return (hues >= self.lo) & (hues <= self.hi)
+        return (hues >= self.lo) | (hues <= self.hi)
+
     @property
     def centre(self) -> float:
         width = (self.hi - self.lo) % HUE_MAX

@@ -4,6 +4,14 @@ Blur, one HSV conversion, one foreground mask (the named background colours remo
 quantised once through a lookup table; each hue window's mask is then a second lookup on that
 quantised image, and the histogram of the quantised image tells which windows have too few
 pixels to hold a blob.
+
+The paper's S floor is a constant, and on a camera that washes colours out, or with a pale ball
+in a drab room, it cuts the ball into fragments or hides it: ball2 with its saturation scaled by
+0.45 has the ball at a median S of 50, and the sweep found it whole on 8 of 84 frames at S 60.
+Where the default mode finds no ball at the constant, it sweeps again with the floor brought
+down to the grey scene's (`saturation_floor`): three times the frame's median S. The hand-held
+videos' rooms have a median S of 9-16, the RoboCup halls (a green carpet) 23-128, so there the
+floor stays at 60 on every image and no second sweep is made.
 """
 
 from __future__ import annotations
@@ -79,16 +87,31 @@ class WorkFrame:
     foreground: np.ndarray  # uint8 255 where the background removal kept the pixel
     bins: np.ndarray  # uint8 hue bin of each foreground pixel, 255 on the background
     hist: np.ndarray  # pixels per bin value (256)
+    s_floor: int  # the S floor the foreground was cut at (`saturation_floor`)
+
+
+def saturation_floor(saturation: np.ndarray, config: AcdConfig) -> int:
+    """The grey scene's S floor of one frame: ``grey_scene_factor`` times its median S, between
+    ``s_min_grey`` and ``s_min`` (a colourful scene's floor is the constant). A grey scene's
+    pixels are S noise about their median; a ball, however pale, stands out of it."""
+    hist = cv2.calcHist([saturation], [0], None, [256], [0, 256]).ravel()
+    median = int(np.searchsorted(np.cumsum(hist), 0.5 * saturation.size))
+    floor = math.ceil(config.grey_scene_factor * median)
+    return max(min(config.s_min_grey, config.s_min), min(config.s_min, floor))
 
 
 def work_frame(
-    image_bgr: np.ndarray, config: AcdConfig, tables: WindowTables, scale: float
+    image_bgr: np.ndarray,
+    config: AcdConfig,
+    tables: WindowTables,
+    scale: float,
+    s_floor: int | None = None,
 ) -> WorkFrame:
-    """Blur, HSV, foreground (opened in default mode if asked) and quantised hues, once."""
+    """Blur, HSV, foreground (at S `s_floor`, default ``s_min``; opened in default mode if
+    asked) and quantised hues, once."""
     bgr, hsv = blurred(image_bgr, config.blur_ksize, scale)
-    fg = foreground_mask(
-        hsv, config.background, config.s_min, config.v_min, config.s_max, config.v_max
-    )
+    s_floor = config.s_min if s_floor is None else s_floor
+    fg = foreground_mask(hsv, config.background, s_floor, config.v_min, config.s_max, config.v_max)
     k_open = max(1, round(config.open_ksize * scale)) if config.open_ksize > 0 else 0
     if config.mode != "literal" and k_open > 1:  # speckle makes most contours: remove it once
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_open, k_open))
@@ -96,4 +119,4 @@ def work_frame(
     bins = cv2.LUT(cv2.extractChannel(hsv, 0), tables.hue_lut)
     cv2.bitwise_or(bins, cv2.bitwise_not(fg), dst=bins)  # background -> bin 255
     hist = cv2.calcHist([bins], [0], None, [256], [0, 256]).ravel()
-    return WorkFrame(bgr, hsv, fg, bins, hist)
+    return WorkFrame(bgr, hsv, fg, bins, hist, s_floor)

@@ -9,6 +9,7 @@ import numpy as np
 from tracklens.pipelines.ball.acd.config import AcdConfig
 from tracklens.pipelines.ball.acd.hues import HUE_MAX, HueInterval, hue_offsets
 from tracklens.pipelines.ball.acd.result import Candidate
+from tracklens.pipelines.ball.background import foreground_mask
 
 PEAK_SMOOTHING = 5  # hues: the histogram's box filter before its peak is taken
 
@@ -29,7 +30,38 @@ def refined_interval(
     """
     iv = chosen.interval
     width = (iv.hi - iv.lo) % HUE_MAX + 1
-    base = iv.lo + width // 2
+    hues = circle_pixels(hsv, fg, chosen, scale)[:, 0].astype(np.int32)
+    peak = hue_peak(hues, iv.lo + width // 2, width)
+    refined = None if peak is None else interval_about(hues, peak, width // 2, config, width)
+    return iv if refined is None else refined
+
+
+def ball_s_floor(
+    hsv: np.ndarray,
+    chosen: Candidate,
+    interval: HueInterval,
+    floor: int,
+    config: AcdConfig,
+    scale: float,
+) -> int:
+    """The S floor a pale ball's colour is tracked at in a grey scene (whose floor is `floor`,
+    `masks.saturation_floor`): the `ball_s_quantile` of the S of its pixels (those of
+    `interval` in the chosen blob's circle, S down to `floor`), at most ``s_min``.
+
+    ODM follows the ball frame by frame into dark, noisy corners. At the grey scene's floor (30)
+    specks of the ball's hue took it on ball2 washed out and darkened (831 -> 772 frames within
+    one radius); at s_min it tracked the lit fragments of the pale ball (541 of 831 the ball's
+    size), also where the search had found one of them at s_min."""
+    fg = foreground_mask(hsv, config.background, floor, config.v_min, config.s_max, config.v_max)
+    pixels = circle_pixels(hsv, fg, chosen, scale)
+    s = pixels[interval.contains_array(pixels[:, 0]), 1]
+    if s.size == 0:
+        return config.s_min
+    return int(np.clip(np.quantile(s, config.ball_s_quantile), floor, config.s_min))
+
+
+def circle_pixels(hsv: np.ndarray, fg: np.ndarray, chosen: Candidate, scale: float) -> np.ndarray:
+    """(N, 3) HSV of the foreground pixels inside the chosen blob's enclosing circle."""
     (u, v), r = chosen.centre, chosen.radius
     cx, cy, cr = (u + 0.5) * scale - 0.5, (v + 0.5) * scale - 0.5, r * scale
     h, w = fg.shape
@@ -38,10 +70,7 @@ def refined_interval(
     disc = np.zeros((y1 - y0, x1 - x0), np.uint8)
     cv2.circle(disc, (round(cx - x0), round(cy - y0)), max(1, round(cr)), 255, -1)
     cv2.bitwise_and(disc, fg[y0:y1, x0:x1], dst=disc)
-    hues = hsv[y0:y1, x0:x1, 0][disc > 0].astype(np.int32)
-    peak = hue_peak(hues, base, width)
-    refined = None if peak is None else interval_about(hues, peak, width // 2, config, width)
-    return iv if refined is None else refined
+    return hsv[y0:y1, x0:x1][disc > 0]
 
 
 def hue_peak(hues: np.ndarray, base: int, reach: int) -> int | None:

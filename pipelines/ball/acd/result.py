@@ -44,6 +44,9 @@ class AcdResult:
     refined: HueInterval | None = None
     # Learned mode: the calibrated confidence threshold; below it the frame says "no ball".
     threshold: float | None = None
+    # Default mode, in a grey scene (`masks.saturation_floor`), a ball paler than ``s_min``:
+    # the S floor its colour is tracked at (`refine.ball_s_floor`). None: s_min.
+    s_floor: int | None = None
 
     @property
     def interval(self) -> HueInterval | None:

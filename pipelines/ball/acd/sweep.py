@@ -22,9 +22,15 @@ from tracklens.pipelines.ball.acd.config import AcdConfig
 from tracklens.pipelines.ball.acd.contrast import colour_scored
 from tracklens.pipelines.ball.acd.default import default_candidates
 from tracklens.pipelines.ball.acd.literal import literal_candidates
-from tracklens.pipelines.ball.acd.masks import WindowTables, WorkFrame, window_tables, work_frame
+from tracklens.pipelines.ball.acd.masks import (
+    WindowTables,
+    WorkFrame,
+    saturation_floor,
+    window_tables,
+    work_frame,
+)
 from tracklens.pipelines.ball.acd.patches import candidate_patches
-from tracklens.pipelines.ball.acd.refine import refined_interval
+from tracklens.pipelines.ball.acd.refine import ball_s_floor, refined_interval
 from tracklens.pipelines.ball.acd.result import AcdResult, Candidate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
@@ -46,14 +52,15 @@ def sweep_candidates(
     config: AcdConfig,
     camera: PinholeCamera | None = None,
     ball_radius_m: float | None = None,
+    s_floor: int | None = None,
 ) -> Sweep:
     """The paper's sweep: each hue window's mask, its contours, each scored by its mode's shape
     rule (the literal relative error, or `default.py`'s roundness, with the size prior in
-    rules mode)."""
+    rules mode). `s_floor` replaces ``s_min`` (the grey scene's second sweep)."""
     window, step, scale = config.resolved()
     literal = config.mode == "literal"
     tables = window_tables(window, step)
-    frame = work_frame(image_bgr, config, tables, scale)
+    frame = work_frame(image_bgr, config, tables, scale, s_floor)
     min_area_work = config.min_area_px * scale * scale
     use_prior = camera is not None and ball_radius_m is not None and config.mode == "rules"
 
@@ -101,7 +108,16 @@ def detect_colour(
     """
     sweep = sweep_candidates(image_bgr, config, camera, ball_radius_m)
     if config.mode == "default":
-        return _learned(image_bgr, config, sweep, scorer or default_scorer())
+        scorer = scorer or default_scorer()
+        found = _learned(image_bgr, config, sweep, scorer)
+        if found.chosen is not None:
+            return found
+        # No ball at the paper's S floor: in a grey scene, a paler one (masks.py).
+        s_floor = saturation_floor(cv2.extractChannel(sweep.frame.hsv, 1), config)
+        if s_floor >= sweep.frame.s_floor:
+            return found
+        pale = sweep_candidates(image_bgr, config, camera, ball_radius_m, s_floor)
+        return _learned(image_bgr, config, pale, scorer)
     tables, frame, scale, scores = sweep.tables, sweep.frame, sweep.scale, sweep.scores
     candidates, alias = sweep.candidates, sweep.alias
     literal = config.mode == "literal"
@@ -186,11 +202,17 @@ def _result(
     threshold: float | None = None,
 ) -> AcdResult:
     """The AcdResult of a mode's choice: the chosen interval refined where the mode does."""
+    frame = sweep.frame
     refined = None
     if chosen is not None and refine and config.refine_interval:
-        refined = refined_interval(
-            sweep.frame.hsv, sweep.frame.foreground, chosen, config, sweep.scale
-        )
+        refined = refined_interval(frame.hsv, frame.foreground, chosen, config, sweep.scale)
+    s_floor = None
+    if chosen is not None and config.mode == "default":
+        grey = saturation_floor(cv2.extractChannel(frame.hsv, 1), config)
+        if grey < config.s_min:  # a grey scene: is the ball paler than s_min?
+            interval = chosen.interval if refined is None else refined
+            pale = ball_s_floor(frame.hsv, chosen, interval, grey, config, sweep.scale)
+            s_floor = pale if pale < config.s_min else None
     return AcdResult(
         mode=config.mode,
         intervals=sweep.tables.intervals,
@@ -200,6 +222,7 @@ def _result(
         foreground=foreground01(sweep.frame, image_bgr.shape[:2]),
         refined=refined,
         threshold=threshold,
+        s_floor=s_floor,
     )
 
 
