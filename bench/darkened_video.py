@@ -1,7 +1,7 @@
 """The labelled hand-held video made darker: how the ball run holds up in a dimmer room.
 
 Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0] [--noise 2]
-[--lamp 0.003] [--saturation 0.6]
+[--lamp 0.003] [--saturation 0.6] [--ball-hue -35]
 [--config TOML] [--hd]` (defaults: ball2.mp4 of the shared data, its labels,
 configs/ball2.toml, the shipped network; `--config` as for `tracklens run`). Each
 gain scales every pixel of every frame (a darker exposure: the wall drops out of the "white"
@@ -9,7 +9,11 @@ background colour below V 120, the ball towards the sweep's V bound of 50); `--n
 Gaussian noise of that many grey levels after it (the sensor's noise, no darker in a darker
 room); `--lamp` draws a white disc of that share of the frame in its top left corner (a lamp
 in view, as bright in a dark room as in a lit one); `--saturation` scales every pixel's S
-before the gain (a paler ball, a washed-out camera); `--hd` writes the copy at 1280x720, each
+before the gain (a paler ball, a washed-out camera); `--ball-hue` turns the hue of the labelled
+ball's disc by that many OpenCV hues, first, and `--ball-saturation` scales its S (a ball of
+another colour in the same hand: -35 makes ball2's yellow-green ball orange, the skin's hue,
+and its S of 94 is the skin's, 104; a real orange ball is more saturated); `--hd` writes the copy at
+1280x720, each
 frame scaled by 2 and its middle 720 rows kept (another camera's size and framing; the labels
 mapped the same way, a ball whose centre leaves the frame counted as hidden). The copy goes
 through `tracklens eval-video` (which scales the camera config to the copy's size) and its
@@ -26,6 +30,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from tracklens.app.eval.ballness_data import Circle, read_video_labels
 from tracklens.app.eval.video import eval_video
 from tracklens.drivers.video import video_size
 from tracklens.pipelines.ball.exposure import exposed
@@ -67,10 +72,15 @@ def darkened(
     out: Path,
     hd: bool = False,
     saturation: float = 1.0,
+    ball_hue: int = 0,
+    balls: dict[int, Circle | None] | None = None,
+    ball_saturation: float = 1.0,
 ) -> float:
-    """`video` with every pixel's S scaled by `saturation`, then every pixel by `gain`, `noise`
-    grey levels of Gaussian noise added and a white disc of `lamp` times its area drawn (at
-    `HD`'s size where `hd`), written to `out`; the last frame's median V."""
+    """`video` with its ball's hue turned by `ball_hue` and its S scaled by `ball_saturation`
+    in the disc of each frame's label in `balls`, every pixel's S scaled by `saturation`, then
+    every pixel by `gain`, `noise` grey levels of Gaussian noise added and a white disc of
+    `lamp` times its area drawn (at `HD`'s size where `hd`), written to `out`; the last frame's
+    median V."""
     cap = cv2.VideoCapture(str(video))
     if not cap.isOpened():
         raise SystemExit(f"{video}: not a readable video")
@@ -81,10 +91,15 @@ def darkened(
     writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
     rng = np.random.default_rng(0)
     frame = None
+    index = -1
     while True:
         ok, image = cap.read()
         if not ok:
             break
+        index += 1
+        ball = None if balls is None else balls.get(index)
+        if ball is not None:
+            image = recoloured(image, ball, ball_hue, ball_saturation)
         if hd:
             image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
             image = image[top : top + HD[1], : HD[0]]
@@ -107,6 +122,22 @@ def darkened(
     return float(np.median(cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)[..., 2]))
 
 
+BALL_DISC = 1.2  # the recoloured disc against the label's radius (labels are +-3 px): no rim
+
+
+def recoloured(image: np.ndarray, ball: Circle, shift: int, saturation: float) -> np.ndarray:
+    """`image` with the pixels in `ball`'s disc (grown by `BALL_DISC`) turned by `shift` hues,
+    their S scaled by `saturation`."""
+    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+    disc = np.zeros(image.shape[:2], np.uint8)
+    cv2.circle(disc, (round(ball.u), round(ball.v)), round(BALL_DISC * ball.r), 255, -1)
+    inside = disc > 0
+    hue, sat = hsv[..., 0], hsv[..., 1]
+    hue[inside] = ((hue[inside].astype(np.int32) + shift) % 180).astype(np.uint8)
+    sat[inside] = np.clip(np.rint(sat[inside] * saturation), 0, 255).astype(np.uint8)
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--video", type=Path, default=DATA / "ball2.mp4")
@@ -120,8 +151,15 @@ def main() -> None:
     )
     parser.add_argument("--saturation", type=float, default=1.0, help="S scale (default 1)")
     parser.add_argument("--hd", action="store_true", help="the copy at 1280x720 (its middle)")
+    parser.add_argument(
+        "--ball-hue", type=int, default=0, help="OpenCV hues the ball's disc turns (default 0)"
+    )
+    parser.add_argument(
+        "--ball-saturation", type=float, default=1.0, help="the ball's S scale (default 1)"
+    )
     args = parser.parse_args()
     rows = []
+    recolour = args.ball_hue != 0 or args.ball_saturation != 1.0
     with tempfile.TemporaryDirectory(prefix="tracklens-dark-") as tmp:
         labels = args.labels
         if args.hd:
@@ -133,7 +171,16 @@ def main() -> None:
         for gain in (float(g) for g in args.gains.split(",")):
             copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
             median_v = darkened(
-                args.video, gain, args.noise, args.lamp, copy, args.hd, args.saturation
+                args.video,
+                gain,
+                args.noise,
+                args.lamp,
+                copy,
+                args.hd,
+                args.saturation,
+                args.ball_hue,
+                read_video_labels(args.labels) if recolour else None,
+                args.ball_saturation,
             )
             score, _ = eval_video(copy, labels, args.camera_config, args.config)
             rows.append((gain, median_v, score))
