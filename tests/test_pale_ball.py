@@ -110,3 +110,14 @@ def test_a_pale_ball_is_tracked_whole(pale_ball2) -> None:
     at_its_own, at_60 = whole(AcdConfig().ball_s_quantile), whole(1.0)
     print(f"\npale ball2, frames with the whole ball: {at_its_own} (at S 60: {at_60})")
     assert at_its_own >= at_60 + 15
+
+
+@pytest.mark.parametrize("mode", ["literal", "rules"])
+def test_the_papers_floor_stays_outside_the_default_mode(pale_ball2, mode: str) -> None:
+    """Literal mode is the paper's constant floor; rules mode always chooses, so no frame of it
+    says "no ball" and asks for a paler one."""
+    frame = pale_ball2[0][20]
+    result = detect_colour(frame, AcdConfig(mode=mode))
+    at_60 = detect_colour(frame, AcdConfig(mode=mode, s_min_grey=60))
+    assert result.s_floor is None and result.interval == at_60.interval
+    assert len(result.candidates) == len(at_60.candidates)
