@@ -95,9 +95,9 @@ def test_a_pale_ball_is_tracked_whole(pale_ball2) -> None:
     frames, balls = pale_ball2
     world = load_world(ROOT / "configs" / "ball2.toml")
 
-    def whole(ball_s_quantile: float) -> int:
+    def whole(s_min_grey: int) -> int:
         config = load_pipeline_config(None, world)
-        config = replace(config, acd=replace(config.acd, ball_s_quantile=ball_s_quantile))
+        config = replace(config, acd=replace(config.acd, s_min_grey=s_min_grey))
         pipeline = BallPipeline(config, world.camera)
         count = 0
         for k, (frame, ball) in enumerate(zip(frames, balls, strict=True)):
@@ -107,7 +107,7 @@ def test_a_pale_ball_is_tracked_whole(pale_ball2) -> None:
                 count += 0.67 <= det.radius_px / ball.r <= 1.5
         return count
 
-    at_its_own, at_60 = whole(AcdConfig().ball_s_quantile), whole(1.0)
+    at_its_own, at_60 = whole(AcdConfig().s_min_grey), whole(AcdConfig().s_min)
     print(f"\npale ball2, frames with the whole ball: {at_its_own} (at S 60: {at_60})")
     assert at_its_own >= at_60 + 15
 
@@ -117,6 +117,8 @@ def test_the_papers_floor_stays_outside_the_default_mode(pale_ball2, mode: str) 
     """Literal mode is the paper's constant floor; rules mode always chooses, so no frame of it
     says "no ball" and asks for a paler one."""
     frame = pale_ball2[0][20]
+    hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+    assert saturation_floor(hsv[..., 1], AcdConfig()) < AcdConfig().s_min  # a grey scene
     result = detect_colour(frame, AcdConfig(mode=mode))
     at_60 = detect_colour(frame, AcdConfig(mode=mode, s_min_grey=60))
     assert result.s_floor is None and result.interval == at_60.interval

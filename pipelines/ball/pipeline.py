@@ -84,7 +84,8 @@ class BallPipeline:
         self.search_elsewhere = search_elsewhere
         self.tracker = make_tracker(config.tracker)
         self.hue: HueInterval | None = config.known_hue
-        # the S floor the colour in use was found at, ODM's too where lower (None: ODM's own)
+        # the S floor ODM thresholds the colour in use at: a pale ball's own pixels' S, measured
+        # by the search that found the colour (AcdResult.s_floor; None: ODM's own s_min)
         self.s_floor: int | None = None
         self.state = TrackState.SEARCHING
         self._frame = -1
@@ -217,8 +218,11 @@ class BallPipeline:
         pale = "" if acd.s_floor is None else f" (S from {acd.s_floor}: a grey scene)"
         if self.hue is None:
             events.append(f"colour found: hue {found}{pale}")
-        elif found != self.hue or (acd.s_floor is None) != (self.s_floor is None):
+        elif found != self.hue:
             events.append(f"colour now hue {found}{pale}")
+        elif (acd.s_floor is None) != (self.s_floor is None):  # the floor alone, once per change
+            floor = "the paper's" if acd.s_floor is None else f"{acd.s_floor}: a grey scene"
+            events.append(f"colour hue {found} now from S {floor}")
         self.hue, self.s_floor = found, acd.s_floor
         return acd
 
@@ -317,6 +321,8 @@ class BallPipeline:
         hand's hue while the ball is held, frames 827-966. The lost colour is the one in use
         when the track was lost, the ball's as far as the track knew. Its detection, if any."""
         lost = self._lost_hue
+        # The same hue found again since, at another S floor, is not looked for apart: a pale
+        # ball's floor moves by a few levels from search to search.
         if not self._was_lost or lost is None or same_colour(lost, self.hue):
             return None
         if self.scorer is None:

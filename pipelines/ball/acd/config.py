@@ -30,7 +30,8 @@ class AcdConfig:
     # `s_min_grey` (`masks.saturation_floor`)
     s_min_grey: int = ranged(30, ge=0, le=255)
     grey_scene_factor: float = ranged(3.0, ge=0)
-    # ... and a ball found so is tracked from this quantile of its pixels' S (`refine.py`)
+    # ... and in a grey scene a ball paler than s_min (found by either sweep) is tracked from
+    # this quantile of its pixels' S (`refine.ball_s_floor`)
     ball_s_quantile: float = ranged(0.2, ge=0, le=1)
     v_max: int = ranged(255, ge=0, le=255)
     blur_ksize: int = ranged(5, ge=0, le=99)  # Gaussian blur at full resolution (x work_scale)

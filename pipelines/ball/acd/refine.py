@@ -51,7 +51,9 @@ def ball_s_floor(
     ODM follows the ball frame by frame into dark, noisy corners. At the grey scene's floor (30)
     specks of the ball's hue took it on ball2 washed out and darkened (831 -> 772 frames within
     one radius); at s_min it tracked the lit fragments of the pale ball (541 of 831 the ball's
-    size), also where the search had found one of them at s_min."""
+    size), also where the search had found one of them at s_min. The S is read on the search's
+    blurred, downscaled frame, which ODM does not blur: blurring narrows S about its mean, so the
+    quantile sits a little above the one ODM's pixels have."""
     fg = foreground_mask(hsv, config.background, floor, config.v_min, config.s_max, config.v_max)
     pixels = circle_pixels(hsv, fg, chosen, scale)
     s = pixels[interval.contains_array(pixels[:, 0]), 1]
