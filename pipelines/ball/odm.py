@@ -30,7 +30,7 @@ from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
-from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness
+from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness, overlaps
 from tracklens.pipelines.ball.background import boxes_for
 from tracklens.pipelines.ranges import ranged
 
@@ -121,13 +121,6 @@ def hue_mask(hsv: np.ndarray, interval: HueInterval, config: OdmConfig) -> np.nd
     return cv2.bitwise_or(a, cv2.inRange(hsv, (0, *lo_sv), (interval.hi, *hi_sv)))
 
 
-def _hues_overlap(a_lo: int, a_hi: int, b_lo: int, b_hi: int) -> bool:
-    def hues(lo: int, hi: int) -> set[int]:
-        return set(range(lo, hi + 1)) if lo <= hi else set(range(lo, HUE_MAX)) | set(range(hi + 1))
-
-    return bool(hues(a_lo, a_hi) & hues(b_lo, b_hi))
-
-
 def _remove_background(
     mask: np.ndarray,
     hsv: np.ndarray,
@@ -140,7 +133,7 @@ def _remove_background(
             continue
         if box.v_hi < config.v_min or box.v_lo > config.v_max:
             continue
-        if not _hues_overlap(box.h_lo, box.h_hi, interval.lo, interval.hi):
+        if not overlaps(HueInterval(box.h_lo, box.h_hi), interval):
             continue
         cv2.bitwise_and(mask, cv2.bitwise_not(box.mask(hsv)), dst=mask)
 
