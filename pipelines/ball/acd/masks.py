@@ -87,7 +87,8 @@ class WorkFrame:
     foreground: np.ndarray  # uint8 255 where the background removal kept the pixel
     bins: np.ndarray  # uint8 hue bin of each foreground pixel, 255 on the background
     hist: np.ndarray  # pixels per bin value (256)
-    s_floor: int  # the S floor the foreground was cut at (`saturation_floor`)
+    s_floor: int  # the S floor the foreground was cut at
+    grey_floor: int  # default mode: the frame's grey-scene floor (`saturation_floor`); else s_min
 
 
 def saturation_floor(saturation: np.ndarray, config: AcdConfig) -> int:
@@ -111,6 +112,8 @@ def work_frame(
     asked) and quantised hues, once."""
     bgr, hsv = blurred(image_bgr, config.blur_ksize, scale)
     s_floor = config.s_min if s_floor is None else s_floor
+    default = config.mode == "default"
+    grey_floor = saturation_floor(cv2.extractChannel(hsv, 1), config) if default else config.s_min
     fg = foreground_mask(hsv, config.background, s_floor, config.v_min, config.s_max, config.v_max)
     k_open = max(1, round(config.open_ksize * scale)) if config.open_ksize > 0 else 0
     if config.mode != "literal" and k_open > 1:  # speckle makes most contours: remove it once
@@ -119,4 +122,4 @@ def work_frame(
     bins = cv2.LUT(cv2.extractChannel(hsv, 0), tables.hue_lut)
     cv2.bitwise_or(bins, cv2.bitwise_not(fg), dst=bins)  # background -> bin 255
     hist = cv2.calcHist([bins], [0], None, [256], [0, 256]).ravel()
-    return WorkFrame(bgr, hsv, fg, bins, hist, s_floor)
+    return WorkFrame(bgr, hsv, fg, bins, hist, s_floor, grey_floor)

@@ -22,13 +22,7 @@ from tracklens.pipelines.ball.acd.config import AcdConfig
 from tracklens.pipelines.ball.acd.contrast import colour_scored
 from tracklens.pipelines.ball.acd.default import default_candidates
 from tracklens.pipelines.ball.acd.literal import literal_candidates
-from tracklens.pipelines.ball.acd.masks import (
-    WindowTables,
-    WorkFrame,
-    saturation_floor,
-    window_tables,
-    work_frame,
-)
+from tracklens.pipelines.ball.acd.masks import WindowTables, WorkFrame, window_tables, work_frame
 from tracklens.pipelines.ball.acd.patches import candidate_patches
 from tracklens.pipelines.ball.acd.refine import ball_s_floor, refined_interval
 from tracklens.pipelines.ball.acd.result import AcdResult, Candidate
@@ -113,10 +107,9 @@ def detect_colour(
         if found.chosen is not None:
             return found
         # No ball at the paper's S floor: in a grey scene, a paler one (masks.py).
-        s_floor = saturation_floor(cv2.extractChannel(sweep.frame.hsv, 1), config)
-        if s_floor >= sweep.frame.s_floor:
+        if sweep.frame.grey_floor >= sweep.frame.s_floor:
             return found
-        pale = sweep_candidates(image_bgr, config, camera, ball_radius_m, s_floor)
+        pale = sweep_candidates(image_bgr, config, camera, ball_radius_m, sweep.frame.grey_floor)
         return _learned(image_bgr, config, pale, scorer)
     tables, frame, scale, scores = sweep.tables, sweep.frame, sweep.scale, sweep.scores
     candidates, alias = sweep.candidates, sweep.alias
@@ -207,12 +200,10 @@ def _result(
     if chosen is not None and refine and config.refine_interval:
         refined = refined_interval(frame.hsv, frame.foreground, chosen, config, sweep.scale)
     s_floor = None
-    if chosen is not None and config.mode == "default":
-        grey = saturation_floor(cv2.extractChannel(frame.hsv, 1), config)
-        if grey < config.s_min:  # a grey scene: is the ball paler than s_min?
-            interval = chosen.interval if refined is None else refined
-            pale = ball_s_floor(frame.hsv, chosen, interval, grey, config, sweep.scale)
-            s_floor = pale if pale < config.s_min else None
+    if chosen is not None and frame.grey_floor < config.s_min:  # is the ball paler than s_min?
+        interval = chosen.interval if refined is None else refined
+        pale = ball_s_floor(frame.hsv, chosen, interval, frame.grey_floor, config, sweep.scale)
+        s_floor = pale if pale < config.s_min else None
     return AcdResult(
         mode=config.mode,
         intervals=sweep.tables.intervals,
