@@ -104,9 +104,7 @@ def darkened(
             image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
             image = image[top : top + HD[1], : HD[0]]
         if saturation != 1.0:
-            hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
-            hsv[..., 1] = np.clip(np.rint(hsv[..., 1] * saturation), 0, 255).astype(np.uint8)
-            image = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+            image = paler(image, saturation)
         frame = exposed(image, gain)  # the pipeline's own scaling, here below 1
         if noise > 0:
             grain = rng.normal(0.0, noise, frame.shape)
@@ -120,6 +118,13 @@ def darkened(
     if frame is None:
         raise SystemExit(f"{video}: no frames")
     return float(np.median(cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)[..., 2]))
+
+
+def paler(image: np.ndarray, saturation: float) -> np.ndarray:
+    """`image` with every pixel's S scaled by `saturation` (a washed-out camera, a paler ball)."""
+    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+    hsv[..., 1] = np.clip(np.rint(hsv[..., 1] * saturation), 0, 255).astype(np.uint8)
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
 
 
 BALL_DISC = 1.2  # the recoloured disc against the label's radius (labels are +-3 px): no rim

@@ -19,14 +19,10 @@ from tracklens.pipelines.ball.acd import AcdConfig, detect_colour
 from tracklens.pipelines.ball.acd.masks import saturation_floor
 from tracklens.pipelines.ball.pipeline import BallPipeline
 
+from bench.darkened_video import paler
+
 ROOT = Path(__file__).resolve().parents[1]
 PALE = 0.45  # the S scale of the washed-out copy
-
-
-def _paler(frame: np.ndarray, factor: float = PALE) -> np.ndarray:
-    hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
-    hsv[..., 1] = np.clip(np.rint(hsv[..., 1] * factor), 0, 255).astype(np.uint8)
-    return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
 
 
 def _frames(video: Path, first: int, last: int) -> list[np.ndarray]:
@@ -37,7 +33,7 @@ def _frames(video: Path, first: int, last: int) -> list[np.ndarray]:
             ok, frame = cap.read()
             assert ok, f"{video}: ended before frame {index}"
             if index >= first:
-                frames.append(_paler(frame))
+                frames.append(paler(frame, PALE))
     finally:
         cap.release()
     return frames
