@@ -137,7 +137,12 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
         if name in ball:
             overrides[name] = _build(cls, _table(ball, name, path), path, f"ball.{name}")
     scalars = {k: v for k, v in ball.items() if k not in dict(tables)}
-    allowed = {"acd_period_frames", "acd_searching_period_frames", "max_missed_frames"}
+    allowed = {
+        "acd_period_frames",
+        "acd_searching_period_frames",
+        "max_missed_frames",
+        "coast_whole_frame",
+    }
     _reject_unknown(scalars, allowed, path, "ball.")
     hints = typing.get_type_hints(BallPipelineConfig)
     for key, value in scalars.items():

@@ -207,6 +207,52 @@ def _detect(
     predicted_radius_px: float | None,
     roi: tuple[int, int, int, int],
 ) -> OdmResult:
+    x0, y0, _, _ = roi
+    hsv, mask = _masked(image_bgr, interval, config, background, roi)
+    if config.mode == "literal":
+        detection = _all_pixels(mask, config, x0, y0)
+    else:
+        pred = None if predicted_px is None else (predicted_px[0] - x0, predicted_px[1] - y0)
+        ranked = _ranked_blobs(mask, config, pred, predicted_radius_px)
+        detection = (
+            None
+            if not ranked
+            else _measure_blob(ranked[0], mask, hsv, interval, config, background, x0, y0)
+        )
+        if detection is not None and predicted_radius_px:
+            detection = _whole_ball(detection, hsv, interval, config, predicted_radius_px, x0, y0)
+    return OdmResult(mask=_frame_mask(mask, roi, image_bgr.shape[:2]), detection=detection)
+
+
+def ball_candidates(
+    image_bgr: np.ndarray,
+    interval: HueInterval,
+    config: OdmConfig,
+    *,
+    background: tuple[str, ...] = ("green", "white"),
+    count: int,
+) -> tuple[np.ndarray, list[Detection]]:
+    """The whole frame's 0/1 mask and its `count` blobs that best fit a ball (the default
+    mode's choice with no prediction), each measured as `detect_ball` measures its one, best
+    first: for a scorer to choose among."""
+    h, w = image_bgr.shape[:2]
+    hsv, mask = _masked(image_bgr, interval, config, background, (0, 0, w, h))
+    measured = (
+        _measure_blob(c, mask, hsv, interval, config, background, 0, 0)
+        for c in _ranked_blobs(mask, config, None)[:count]
+    )
+    return _frame_mask(mask, (0, 0, w, h), (h, w)), [d for d in measured if d is not None]
+
+
+def _masked(
+    image_bgr: np.ndarray,
+    interval: HueInterval,
+    config: OdmConfig,
+    background: tuple[str, ...],
+    roi: tuple[int, int, int, int],
+) -> tuple[np.ndarray, np.ndarray]:
+    """The window `roi`'s HSV and its uint8 0/255 mask: thresholded, background removed,
+    opened."""
     h, w = image_bgr.shape[:2]
     x0, y0, x1, y1 = roi
     # Blur a slightly larger window so the blur at its edges sees real pixels.
@@ -222,24 +268,20 @@ def _detect(
     if config.open_ksize > 1:
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (config.open_ksize,) * 2)
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
-    if config.mode == "literal":
-        detection = _all_pixels(mask, config, x0, y0)
-    else:
-        pred = None if predicted_px is None else (predicted_px[0] - x0, predicted_px[1] - y0)
-        best = _best_blob(mask, config, pred, predicted_radius_px)
-        detection = (
-            None
-            if best is None
-            else _measure_blob(best, mask, hsv, interval, config, background, x0, y0)
-        )
-        if detection is not None and predicted_radius_px:
-            detection = _whole_ball(detection, hsv, interval, config, predicted_radius_px, x0, y0)
+    return hsv, mask
+
+
+def _frame_mask(
+    mask: np.ndarray, roi: tuple[int, int, int, int], shape: tuple[int, int]
+) -> np.ndarray:
+    """The window's 0/255 mask as a 0/1 mask of the whole frame."""
+    x0, y0, x1, y1 = roi
     mask01 = cv2.threshold(mask, 0, 1, cv2.THRESH_BINARY)[1]  # (np.minimum cost 0.2 ms here)
-    if (x0, y0, x1, y1) == (0, 0, w, h):
-        return OdmResult(mask=mask01, detection=detection)
-    full = np.zeros((h, w), np.uint8)
+    if roi == (0, 0, shape[1], shape[0]):
+        return mask01
+    full = np.zeros(shape, np.uint8)
     full[y0:y1, x0:x1] = mask01
-    return OdmResult(mask=full, detection=detection)
+    return full
 
 
 def _all_pixels(mask: np.ndarray, config: OdmConfig, x0: int, y0: int) -> Detection | None:
@@ -260,24 +302,24 @@ def _all_pixels(mask: np.ndarray, config: OdmConfig, x0: int, y0: int) -> Detect
     )
 
 
-def _best_blob(
+def _ranked_blobs(
     mask: np.ndarray,
     config: OdmConfig,
     pred: tuple[float, float] | None,
     pred_radius: float | None = None,
-) -> np.ndarray | None:
-    """The outer contour of the blob that best fits a ball (and the prediction, when given:
-    its place, and its size)."""
+) -> list[np.ndarray]:
+    """The outer contours of the blobs, best fit to a ball first (and to the prediction, when
+    given: its place, and its size)."""
     contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     if hierarchy is None:
-        return None
+        return []
     hier = hierarchy[0]
     holes: dict[int, list[np.ndarray]] = {}
     for k, hh in enumerate(hier):
         if hh[3] >= 0:
             holes.setdefault(int(hh[3]), []).append(contours[k])
     a0, q0 = config.evidence_area_px, config.prior_roundness
-    best, best_fit = None, -1.0
+    fits: list[tuple[float, int]] = []
     for k, c in enumerate(contours):
         if hier[k][3] >= 0:
             continue
@@ -290,9 +332,9 @@ def _best_blob(
             fit *= math.exp(-0.5 * d2 / config.distance_sigma_px**2)
         if pred_radius is not None and pred_radius > 0.0 and radius > 0.0:
             fit *= math.exp(-0.5 * (math.log(radius / pred_radius) / config.size_sigma) ** 2)
-        if fit > best_fit:
-            best, best_fit = c, fit
-    return best
+        fits.append((fit, k))
+    fits.sort(key=lambda fk: -fk[0])  # stable: of equal fits, the first contour
+    return [contours[k] for _, k in fits]
 
 
 def _measure_blob(

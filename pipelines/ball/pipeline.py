@@ -35,7 +35,13 @@ from tracklens.pipelines.ball.gaze import turn_rate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.imm import ImmTracker
 from tracklens.pipelines.ball.measurement import measured_position, predicted_image
-from tracklens.pipelines.ball.odm import Detection, OdmResult, detect_ball
+from tracklens.pipelines.ball.odm import (
+    Detection,
+    OdmConfig,
+    OdmResult,
+    ball_candidates,
+    detect_ball,
+)
 from tracklens.pipelines.ball.ranging import BallPosition, RangeSource
 from tracklens.pipelines.ball.result import (
     BallFrameResult,
@@ -53,6 +59,9 @@ from tracklens.pipelines.ball.start_gate import (
 )
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
 from tracklens.pipelines.odometry import OdometryReading
+
+# a coasting track's rescue scores this many of the whole frame's blobs (`_whole_frame`)
+_RESCUE_BLOBS = 4
 
 
 def make_tracker(config: TrackerConfig) -> BallTracker | ImmTracker:
@@ -267,15 +276,47 @@ class BallPipeline:
         odm_config = self.config.odm
         if s_floor is not None and s_floor < odm_config.s_min:
             odm_config = replace(odm_config, s_min=s_floor)
-        odm = detect_ball(
+        odm = self._scored(
             image,
-            hue,
-            odm_config,
-            background=self.config.background,
-            predicted_px=predicted_px,
-            predicted_radius_px=predicted_radius_px,
+            detect_ball(
+                image,
+                hue,
+                odm_config,
+                background=self.config.background,
+                predicted_px=predicted_px,
+                predicted_radius_px=predicted_radius_px,
+            ),
         )
-        return self._vouched(self._scored(image, odm), searched)
+        coasting = predicted_px is not None and self._missed > 0
+        if coasting and self.config.coast_whole_frame and self._doubtful(odm.detection):
+            odm = self._whole_frame(image, hue, odm_config, odm)
+        return self._vouched(odm, searched)
+
+    def _doubtful(self, det: Detection | None) -> bool:
+        """Whether a scored detection is too unlike a ball to restart a track on."""
+        floor = self.config.restart_min_confidence
+        return det is not None and det.confidence is not None and det.confidence < floor
+
+    def _whole_frame(
+        self, image: np.ndarray, hue: HueInterval, odm_config: OdmConfig, near: OdmResult
+    ) -> OdmResult:
+        """Beyond the paper: a coasting track's window holds only a blob no ball (a speck of its
+        hue), which stands in the way of ODM's own fallback to the whole frame. So the whole
+        frame's best few blobs by shape (without the track's place or size: the size may be
+        what went wrong, ranged off the ground while the ball flew) are scored, and the most
+        ball-like is taken if it is a ball (P(ball) at least `restart_min_confidence`, above
+        the window's). On ball2 at 1280x720: a ball thrown back into view far from the coasting
+        prediction; a crisp speck outscores a shaded ball by shape alone."""
+        mask, found = ball_candidates(
+            image, hue, odm_config, background=self.config.background, count=_RESCUE_BLOBS
+        )
+        scored = [self._scored(image, OdmResult(mask, d)).detection for d in found]
+        best = max(scored, key=lambda d: d.confidence or 0.0, default=None)
+        kept = near.detection
+        if best is None or self._doubtful(best) or kept is None or kept.confidence is None:
+            return near
+        better = best.confidence is not None and best.confidence > kept.confidence
+        return OdmResult(mask, best) if better else near
 
     def _start_candidate(
         self,
