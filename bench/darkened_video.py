@@ -128,16 +128,26 @@ def paler(image: np.ndarray, saturation: float) -> np.ndarray:
 
 
 BALL_DISC = 1.2  # the recoloured disc against the label's radius (labels are +-3 px): no rim
+BALL_HUES = 25  # ... and in it only the pixels this near the ball's own hue: not the hand's
+BALL_S = 40  # the ball's own hue: the circular median of its disc's pixels at this S and above
 
 
 def recoloured(image: np.ndarray, ball: Circle, shift: int, saturation: float) -> np.ndarray:
-    """`image` with the pixels in `ball`'s disc (grown by `BALL_DISC`) turned by `shift` hues,
-    their S scaled by `saturation`."""
+    """`image` with the ball's pixels turned by `shift` hues, their S scaled by `saturation`:
+    the pixels in `ball`'s disc grown by `BALL_DISC`, within `BALL_HUES` of the ball's own hue
+    (the fingers round a held ball keep theirs, as they would round a ball of another colour)."""
     hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
-    disc = np.zeros(image.shape[:2], np.uint8)
-    cv2.circle(disc, (round(ball.u), round(ball.v)), round(BALL_DISC * ball.r), 255, -1)
-    inside = disc > 0
     hue, sat = hsv[..., 0], hsv[..., 1]
+    disc = np.zeros(image.shape[:2], np.uint8)
+    cv2.circle(disc, (round(ball.u), round(ball.v)), round(ball.r), 255, -1)
+    own = hue[(disc > 0) & (sat >= BALL_S)]
+    if own.size == 0:
+        return image
+    angle = own.astype(np.float64) * (2.0 * np.pi / 180.0)
+    centre = np.arctan2(np.sin(angle).mean(), np.cos(angle).mean()) * 180.0 / (2.0 * np.pi)
+    cv2.circle(disc, (round(ball.u), round(ball.v)), round(BALL_DISC * ball.r), 255, -1)
+    off = (hue.astype(np.int32) - round(centre) + 90) % 180 - 90
+    inside = (disc > 0) & (np.abs(off) <= BALL_HUES)
     hue[inside] = ((hue[inside].astype(np.int32) + shift) % 180).astype(np.uint8)
     sat[inside] = np.clip(np.rint(sat[inside] * saturation), 0, 255).astype(np.uint8)
     return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)

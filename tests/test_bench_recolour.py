@@ -1,0 +1,40 @@
+"""`bench.darkened_video.recoloured`: another colour of ball in the same hand. Only the ball's
+own hue turns; the fingers round it keep theirs, as round a real ball of another colour."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from tracklens.app.eval.ballness_data import Circle
+
+from bench.darkened_video import recoloured
+
+
+def _hsv_image(size: int = 120) -> np.ndarray:
+    """A white wall, a green ball (hue 45) at the centre, a finger of skin (hue 10) touching it
+    inside the recoloured disc's margin."""
+    hsv = np.zeros((size, size, 3), np.uint8)
+    hsv[...] = (0, 10, 230)
+    ball = np.zeros((size, size), np.uint8)
+    cv2.circle(ball, (60, 60), 30, 255, -1)
+    hsv[ball > 0] = (45, 150, 180)
+    hsv[25:95, 91:96] = (10, 120, 170)  # within 1.2 radii of the centre, outside the ball
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+
+
+def test_only_the_balls_own_hue_turns() -> None:
+    image = _hsv_image()
+    out = cv2.cvtColor(recoloured(image, Circle(60.0, 60.0, 30.0), -35, 1.0), cv2.COLOR_BGR2HSV)
+    ball_hue = int(np.median(out[50:70, 50:70, 0]))
+    finger_hue = int(np.median(out[40:80, 92:95, 0]))
+    assert abs(ball_hue - 10) <= 1  # 45 - 35
+    assert abs(finger_hue - 10) <= 1  # untouched
+    before = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)  # (HSV and back: within 2 levels)
+    assert np.abs(out[40:80, 92:95].astype(int) - before[40:80, 92:95]).max() <= 2
+
+
+def test_saturation_scales_the_ball_only() -> None:
+    image = _hsv_image()
+    out = cv2.cvtColor(recoloured(image, Circle(60.0, 60.0, 30.0), 0, 0.5), cv2.COLOR_BGR2HSV)
+    assert abs(int(np.median(out[50:70, 50:70, 1])) - 75) <= 3  # 150 x 0.5
+    assert abs(int(np.median(out[40:80, 92:95, 1])) - 120) <= 3  # the finger's own
