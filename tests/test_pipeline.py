@@ -203,14 +203,11 @@ def test_a_restart_after_rejections_passes_the_start_rules(
     pipeline = BallPipeline(config, camera)
     rated = {"p": 0.99}
 
-    def scored(image: np.ndarray, odm):
-        """The scorer's verdict on the detection: the test's `rated` P(ball)."""
-        if odm.detection is None:
-            return odm
-        det = dataclasses.replace(odm.detection, confidence=rated["p"])
-        return dataclasses.replace(odm, detection=det)
+    def scored(image: np.ndarray, det):
+        """The scorer's verdict on a detection: the test's `rated` P(ball)."""
+        return dataclasses.replace(det, confidence=rated["p"])
 
-    pipeline._scored = scored  # type: ignore[method-assign]
+    pipeline._odm._score = scored  # type: ignore[method-assign]
     events: list[str] = []
     for n in range(22):
         u, v = (320.0, 330.0) if n < 10 else (120.0, 250.0)

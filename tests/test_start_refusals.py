@@ -12,6 +12,7 @@ from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball import pipeline as pipeline_module
+from tracklens.pipelines.ball import scored_odm
 from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import RefusalReason, TrackState
 from tracklens.pipelines.ball.start_gate import RefusalStreaks
@@ -88,14 +89,14 @@ def test_a_track_start_resets_the_streak() -> None:
 @pytest.mark.parametrize(("confidence", "starts"), [(None, True), (0.9, True), (0.2, False)])
 def test_a_scored_detection_needs_the_confidence(monkeypatch, confidence, starts) -> None:
     """The scorer's confidence (Detection.confidence) gates a start; unscored is not held to it."""
-    detect = pipeline_module.detect_ball
+    detect = scored_odm.detect_ball
 
     def scored(*args, **kwargs):
         result = detect(*args, **kwargs)
         det = replace(result.detection, confidence=confidence)
         return replace(result, detection=det)
 
-    monkeypatch.setattr(pipeline_module, "detect_ball", scored)
+    monkeypatch.setattr(scored_odm, "detect_ball", scored)
     frames = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 2)
     results = _run(BallPipeline(WALL_CONFIG, PITCHED), frames)
     assert (results[-1].state is TrackState.TRACKING) is starts
@@ -124,13 +125,13 @@ def test_a_detection_on_the_blob_its_search_chose_takes_the_search_s_confidence(
 ) -> None:
     """ODM's one hue interval may score the ball under the threshold where the search's window
     scored it over: on the frame of the search, a detection on the chosen blob may start."""
-    detect = pipeline_module.detect_ball
+    detect = scored_odm.detect_ball
 
     def low(*args, **kwargs):
         result = detect(*args, **kwargs)
         return replace(result, detection=replace(result.detection, confidence=0.2))
 
-    monkeypatch.setattr(pipeline_module, "detect_ball", low)
+    monkeypatch.setattr(scored_odm, "detect_ball", low)
     (image,) = _frames((DEFAULT_CAMERA, (2.0, 0.0, R), R), 1)
     for vouch, starts in ((0.9, True), (0.3, False)):
         pipeline = BallPipeline(WALL_CONFIG, PITCHED, search_elsewhere=True)
@@ -148,13 +149,13 @@ def test_a_detection_on_the_blob_its_search_chose_takes_the_search_s_confidence(
 
 def _scored_at(monkeypatch, confidence: list[float]) -> None:
     """Every scored blob gets `confidence[0]` (a list, so the test may change it midway)."""
-    score = pipeline_module.blob_confidence
+    score = scored_odm.blob_confidence
 
     def fixed(scorer, image, contour):
         _, centre, radius = score(scorer, image, contour)
         return confidence[0], centre, radius
 
-    monkeypatch.setattr(pipeline_module, "blob_confidence", fixed)
+    monkeypatch.setattr(scored_odm, "blob_confidence", fixed)
 
 
 def _scored_pipeline(search_elsewhere: bool = False) -> BallPipeline:

@@ -17,7 +17,6 @@ grey scene is tracked at the S floor the search measured on it (`AcdResult.s_flo
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -28,20 +27,14 @@ from tracklens.pipelines.ball.acd import (
     overlaps,
     same_colour,
 )
-from tracklens.pipelines.ball.acd.ballness import blob_confidence, scorer_for
+from tracklens.pipelines.ball.acd.ballness import scorer_for
 from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.exposure import Exposure, exposed, exposure
 from tracklens.pipelines.ball.gaze import turn_rate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 from tracklens.pipelines.ball.imm import ImmTracker
 from tracklens.pipelines.ball.measurement import measured_position, predicted_image
-from tracklens.pipelines.ball.odm import (
-    Detection,
-    OdmConfig,
-    OdmResult,
-    ball_candidates,
-    detect_ball,
-)
+from tracklens.pipelines.ball.odm import Detection, OdmResult
 from tracklens.pipelines.ball.ranging import BallPosition, RangeSource
 from tracklens.pipelines.ball.result import (
     BallFrameResult,
@@ -51,6 +44,7 @@ from tracklens.pipelines.ball.result import (
     TrackEstimate,
     TrackState,
 )
+from tracklens.pipelines.ball.scored_odm import Expected, ScoredOdm
 from tracklens.pipelines.ball.start_gate import (
     RefusalStreaks,
     StartGate,
@@ -59,9 +53,6 @@ from tracklens.pipelines.ball.start_gate import (
 )
 from tracklens.pipelines.ball.tracker import BallTracker, TrackerConfig
 from tracklens.pipelines.odometry import OdometryReading
-
-# a coasting track's rescue scores this many of the whole frame's blobs (`_whole_frame`)
-_RESCUE_BLOBS = 4
 
 
 def make_tracker(config: TrackerConfig) -> BallTracker | ImmTracker:
@@ -113,6 +104,7 @@ class BallPipeline:
         # the search's own network: a cv2.dnn net is not to be run by two threads at once
         own = self.scorer is not None and search_elsewhere
         self._search_scorer = scorer_for(config.acd.model) if own else self.scorer
+        self._odm = ScoredOdm(config, self.scorer)
         self._no_ball_told = False
         self._underexposed = False  # the last frame was brought up (`pipelines.ball.exposure`)
 
@@ -270,53 +262,12 @@ class BallPipeline:
         s_floor: int | None,
         searched: SearchedColour | None,
     ) -> OdmResult:
-        """ODM on `hue` (S from `s_floor` where that is under ODM's own floor), near the track's
-        prediction, its detection scored."""
-        predicted_px, predicted_radius_px = self._predicted_image()
-        odm_config = self.config.odm
-        if s_floor is not None and s_floor < odm_config.s_min:
-            odm_config = replace(odm_config, s_min=s_floor)
-        odm = self._scored(
-            image,
-            detect_ball(
-                image,
-                hue,
-                odm_config,
-                background=self.config.background,
-                predicted_px=predicted_px,
-                predicted_radius_px=predicted_radius_px,
-            ),
-        )
-        coasting = predicted_px is not None and self._missed > 0
-        if coasting and self.config.coast_whole_frame and self._doubtful(odm.detection):
-            odm = self._whole_frame(image, hue, odm_config, odm)
-        return self._vouched(odm, searched)
-
-    def _doubtful(self, det: Detection | None) -> bool:
-        """Whether a scored detection is too unlike a ball to restart a track on."""
-        floor = self.config.restart_min_confidence
-        return det is not None and det.confidence is not None and det.confidence < floor
-
-    def _whole_frame(
-        self, image: np.ndarray, hue: HueInterval, odm_config: OdmConfig, near: OdmResult
-    ) -> OdmResult:
-        """Beyond the paper: a coasting track's window holds only a blob no ball (a speck of its
-        hue), which stands in the way of ODM's own fallback to the whole frame. So the whole
-        frame's best few blobs by shape (without the track's place or size: the size may be
-        what went wrong, ranged off the ground while the ball flew) are scored, and the most
-        ball-like is taken if it is a ball (P(ball) at least `restart_min_confidence`, above
-        the window's). On ball2 at 1280x720: a ball thrown back into view far from the coasting
-        prediction; a crisp speck outscores a shaded ball by shape alone."""
-        mask, found = ball_candidates(
-            image, hue, odm_config, background=self.config.background, count=_RESCUE_BLOBS
-        )
-        scored = [self._scored(image, OdmResult(mask, d)).detection for d in found]
-        best = max(scored, key=lambda d: d.confidence or 0.0, default=None)
-        kept = near.detection
-        if best is None or self._doubtful(best) or kept is None or kept.confidence is None:
-            return near
-        better = best.confidence is not None and best.confidence > kept.confidence
-        return OdmResult(mask, best) if better else near
+        """ODM on `hue` near the track's prediction, its detection scored (`ScoredOdm`)."""
+        centre, radius = self._predicted_image()
+        on_this_frame = searched is not None and searched.frame == self._frame
+        chosen = searched.acd.chosen if searched is not None and on_this_frame else None
+        expected = Expected(centre, radius, coasting=self._missed > 0)
+        return self._odm.detect(image, hue, s_floor, expected, chosen)
 
     def _start_candidate(
         self,
@@ -373,34 +324,6 @@ class BallPipeline:
         odm = self._detect(image, lost, self._lost_s_floor, vouching)
         det = odm.detection
         return None if det is None else (odm, det, self._locate(det))
-
-    def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
-        """The ODM's detection with its P(ball), for the start rules and the viewer.
-
-        A running track is not held to it: the network rates a far, small rendered ball low
-        (0.1-0.4 on exp1's far stretch), and refusing those lost 8 % of exp1's tracked frames;
-        on ball2.mp4 refusing under half the threshold cost 11 points of hits for 10 points
-        fewer false detections."""
-        det = odm.detection
-        if det is None or self.scorer is None:
-            return odm
-        p, _, _ = blob_confidence(self.scorer, image, det.contour)
-        return replace(odm, detection=replace(det, confidence=p))
-
-    def _vouched(self, odm: OdmResult, searched: SearchedColour | None) -> OdmResult:
-        """The detection's P(ball) raised to the search's where the search chose this very blob
-        on this very frame (beyond the paper: the sweep's hue windows can frame the ball better
-        than the one interval ODM thresholds on, and its confidence is for the same pixels)."""
-        det = odm.detection
-        if det is None or det.confidence is None or searched is None:
-            return odm
-        chosen = searched.acd.chosen
-        if searched.frame != self._frame or chosen is None or chosen.confidence is None:
-            return odm
-        if math.hypot(det.u - chosen.centre[0], det.v - chosen.centre[1]) > chosen.radius:
-            return odm
-        confidence = max(det.confidence, chosen.confidence)
-        return replace(odm, detection=replace(det, confidence=confidence))
 
     def _start_threshold(self) -> float:
         """The confidence a start needs: the scorer's calibrated threshold, where there is one.

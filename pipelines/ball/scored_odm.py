@@ -1,0 +1,131 @@
+"""ODM on the track's colour, its blob scored by the search's network (beyond the paper).
+
+Paper 1's ODM thresholds every frame on the found hue interval and takes the ball's centroid.
+With the default ACD mode, the blob ODM chose is also scored, P(ball), by the network that
+chose the colour (`pipelines.ball.acd.ballness`), for the start rules and the viewer; and where
+that blob is no ball while the track coasts, the whole frame's best blobs are scored instead
+(`ScoredOdm.detect`). `BallPipeline` owns the track; this owns what one frame's ODM reports.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from tracklens.pipelines.ball.acd import Candidate, HueInterval
+from tracklens.pipelines.ball.acd.ballness import BallnessScorer, blob_confidence
+from tracklens.pipelines.ball.config import BallPipelineConfig
+from tracklens.pipelines.ball.odm import (
+    Detection,
+    OdmConfig,
+    OdmResult,
+    ball_candidates,
+    detect_ball,
+)
+
+# a coasting track's rescue scores this many of the whole frame's blobs (`_whole_frame`)
+_RESCUE_BLOBS = 4
+
+
+@dataclass(frozen=True)
+class Expected:
+    """What the track expects of this frame's ball (all None without a track)."""
+
+    centre_px: tuple[float, float] | None = None
+    radius_px: float | None = None
+    coasting: bool = False  # the track had no measurement on the last frame
+
+
+class ScoredOdm:
+    """One frame's ODM on a colour, its detection scored (with a scorer) and, while a track
+    coasts on a blob no ball, rescued from the whole frame."""
+
+    def __init__(self, config: BallPipelineConfig, scorer: BallnessScorer | None) -> None:
+        self.config = config
+        self.scorer = scorer
+
+    def detect(
+        self,
+        image: np.ndarray,
+        hue: HueInterval,
+        s_floor: int | None,
+        expected: Expected,
+        chosen: Candidate | None = None,
+    ) -> OdmResult:
+        """ODM on `hue` (S from `s_floor` where that is under ODM's own floor) near the expected
+        ball, its detection scored; `chosen`: the blob a search chose on this very frame, whose
+        confidence vouches for the same blob (`_vouched`)."""
+        odm_config = self.config.odm
+        if s_floor is not None and s_floor < odm_config.s_min:
+            odm_config = replace(odm_config, s_min=s_floor)
+        odm = self._scored(
+            image,
+            detect_ball(
+                image,
+                hue,
+                odm_config,
+                background=self.config.background,
+                predicted_px=expected.centre_px,
+                predicted_radius_px=expected.radius_px,
+            ),
+        )
+        coasting = expected.centre_px is not None and expected.coasting
+        if coasting and self.config.coast_whole_frame and self.doubtful(odm.detection):
+            odm = self._whole_frame(image, hue, odm_config, odm)
+        return _vouched(odm, chosen)
+
+    def doubtful(self, det: Detection | None) -> bool:
+        """Whether a scored detection is too unlike a ball to restart a track on."""
+        floor = self.config.restart_min_confidence
+        return det is not None and det.confidence is not None and det.confidence < floor
+
+    def _whole_frame(
+        self, image: np.ndarray, hue: HueInterval, odm_config: OdmConfig, near: OdmResult
+    ) -> OdmResult:
+        """Beyond the paper: a coasting track's window holds only a blob no ball (a speck of its
+        hue), which stands in the way of ODM's own fallback to the whole frame. So the whole
+        frame's best few blobs by shape (without the track's place or size: the size may be
+        what went wrong, ranged off the ground while the ball flew) are scored, and the most
+        ball-like is taken if it is a ball (P(ball) at least `restart_min_confidence`, above
+        the window's). On ball2 at 1280x720: a ball thrown back into view far from the coasting
+        prediction; a crisp speck outscores a shaded ball by shape alone."""
+        mask, found = ball_candidates(
+            image, hue, odm_config, background=self.config.background, count=_RESCUE_BLOBS
+        )
+        scored = [self._score(image, d) for d in found]
+        best = max(scored, key=lambda d: d.confidence or 0.0, default=None)
+        kept = near.detection
+        if best is None or self.doubtful(best) or kept is None or kept.confidence is None:
+            return near
+        better = best.confidence is not None and best.confidence > kept.confidence
+        return OdmResult(mask, best) if better else near
+
+    def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
+        """The ODM's detection with its P(ball), for the start rules and the viewer.
+
+        A running track is not held to it: the network rates a far, small rendered ball low
+        (0.1-0.4 on exp1's far stretch), and refusing those lost 8 % of exp1's tracked frames;
+        on ball2.mp4 refusing under half the threshold cost 11 points of hits for 10 points
+        fewer false detections."""
+        det = odm.detection
+        return odm if det is None else replace(odm, detection=self._score(image, det))
+
+    def _score(self, image: np.ndarray, det: Detection) -> Detection:
+        if self.scorer is None:
+            return det
+        p, _, _ = blob_confidence(self.scorer, image, det.contour)
+        return replace(det, confidence=p)
+
+
+def _vouched(odm: OdmResult, chosen: Candidate | None) -> OdmResult:
+    """The detection's P(ball) raised to the search's where the search chose this very blob
+    on this very frame (beyond the paper: the sweep's hue windows can frame the ball better
+    than the one interval ODM thresholds on, and its confidence is for the same pixels)."""
+    det = odm.detection
+    if det is None or det.confidence is None or chosen is None or chosen.confidence is None:
+        return odm
+    if math.hypot(det.u - chosen.centre[0], det.v - chosen.centre[1]) > chosen.radius:
+        return odm
+    confidence = max(det.confidence, chosen.confidence)
+    return replace(odm, detection=replace(det, confidence=confidence))
