@@ -141,7 +141,7 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
         "acd_period_frames",
         "acd_searching_period_frames",
         "max_missed_frames",
-        "coast_whole_frame",
+        "whole_frame_rescue",
     }
     _reject_unknown(scalars, allowed, path, "ball.")
     hints = typing.get_type_hints(BallPipelineConfig)
@@ -206,7 +206,7 @@ def load_ros_config(path: Path | None) -> RosConfig:
 
 
 PIPELINE_TABLES = {"ball", "follow", "ros"}
-ODM_MODES = ("default", "literal")  # pipelines.ball.odm.detect's
+ODM_MODES = ("default", "literal")  # pipelines.ball.odm.detect_ball's
 
 
 def _table(

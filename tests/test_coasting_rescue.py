@@ -1,5 +1,5 @@
 """A coasting track whose window holds only a speck of the ball's hue looks over the whole frame,
-and takes the most ball-like of its best blobs by shape (`BallPipeline._whole_frame`).
+and takes the most ball-like of its best blobs by shape (`ScoredOdm._whole_frame`).
 
 The ball is a real one: ball2.mp4's (MIT, Florian Trautweiler) frame 290, its labelled disc
 pasted on a white wall, so that the shipped network scores it as it scores that video."""
@@ -15,10 +15,14 @@ import numpy as np
 import pytest
 from tracklens.app.config import load_pipeline_config, load_world
 from tracklens.app.eval.ballness_data import read_video_labels
-from tracklens.pipelines.ball.acd import HueInterval
+from tracklens.pipelines.ball import scored_odm
+from tracklens.pipelines.ball.acd import Candidate, HueInterval
+from tracklens.pipelines.ball.acd.ballness import scorer_for
+from tracklens.pipelines.ball.config import BallPipelineConfig
 from tracklens.pipelines.ball.odm import OdmConfig, ball_candidates, detect_ball
 from tracklens.pipelines.ball.pipeline import BallPipeline
 from tracklens.pipelines.ball.result import TrackState
+from tracklens.pipelines.ball.scored_odm import Expected, ScoredOdm
 
 ROOT = Path(__file__).resolve().parents[1]
 WALL = 225  # grey level of the white wall
@@ -63,11 +67,11 @@ def _wall(
     return image
 
 
-def _last_detection(ball_disc, coast_whole_frame: bool):
+def _last_detection(ball_disc, whole_frame_rescue: bool):
     """Ten frames of the ball, three of none (the track coasts), then a speck where the track
     expects the ball and the ball far from it: the last frame's state and detection."""
     world = load_world(ROOT / "configs" / "ball2.toml")
-    config = replace(load_pipeline_config(None, world), coast_whole_frame=coast_whole_frame)
+    config = replace(load_pipeline_config(None, world), whole_frame_rescue=whole_frame_rescue)
     pipeline = BallPipeline(config, world.camera)
     frames = (
         [_wall(ball_disc, FIRST_SEEN)] * 10
@@ -84,7 +88,7 @@ def _last_detection(ball_disc, coast_whole_frame: bool):
 
 
 def test_a_coasting_track_finds_the_ball_away_from_its_window(ball_disc) -> None:
-    state, det = _last_detection(ball_disc, coast_whole_frame=True)
+    state, det = _last_detection(ball_disc, whole_frame_rescue=True)
     assert state is TrackState.COASTING  # three frames of nothing, and a far jump
     assert det is not None and det.confidence is not None and det.confidence >= 0.5
     assert math.hypot(det.u - AWAY[0], det.v - AWAY[1]) < 20.0  # the ball's radius: 33 px
@@ -92,7 +96,7 @@ def test_a_coasting_track_finds_the_ball_away_from_its_window(ball_disc) -> None
 
 
 def test_without_the_rescue_the_window_keeps_its_speck(ball_disc) -> None:
-    _, det = _last_detection(ball_disc, coast_whole_frame=False)
+    _, det = _last_detection(ball_disc, whole_frame_rescue=False)
     assert det is not None and math.hypot(det.u - FIRST_SEEN[0], det.v - FIRST_SEEN[1]) < 2.0
     assert det.confidence is not None and det.confidence < 0.5
 
@@ -113,3 +117,121 @@ def test_candidates_come_best_fit_first() -> None:
     assert only is not None and (only.u, only.v) == (found[0].u, found[0].v)
     assert mask.shape == (240, 320) and mask.max() == 1
     assert len(ball_candidates(image, hue, config, background=(), count=5)[1]) == 3
+
+
+def test_of_equal_blobs_the_candidates_begin_with_odms_own() -> None:
+    image = np.full((240, 320, 3), WALL, np.uint8)
+    for u in (80, 240):  # two identical discs: equal fits
+        cv2.circle(image, (u, 120), 20, (40, 180, 40), -1)
+    hue = HueInterval(50, 70)
+    _, found = ball_candidates(image, hue, OdmConfig(), background=(), count=2)
+    only = detect_ball(image, hue, OdmConfig(), background=()).detection
+    assert only is not None and len(found) == 2 and (found[0].u, found[0].v) == (only.u, only.v)
+
+
+# ScoredOdm's rescue, its conditions one by one: a green wall scene with a speck of the ball's
+# colour where the track expects the ball and the ball itself far off, the network's verdict
+# fixed by blob size (a blob over 10 px in radius scores BALL_P, a smaller one SPECK_P).
+SPECK_AT, BALL_AT = (100, 100), (500, 300)
+SPECK_P, BALL_P = 0.1, 0.9
+RED = HueInterval(170, 9)
+
+
+def _scene() -> np.ndarray:
+    image = np.full((480, 640, 3), (40, 140, 40), np.uint8)
+    cv2.circle(image, SPECK_AT, 4, (0, 0, 220), -1)
+    cv2.circle(image, BALL_AT, 25, (0, 0, 220), -1)
+    return image
+
+
+@pytest.fixture
+def fixed_scores(monkeypatch) -> None:
+    def by_size(scorer, image, contour):
+        (u, v), r = cv2.minEnclosingCircle(contour.reshape(-1, 1, 2).astype(np.float32))
+        return (BALL_P if r > 10 else SPECK_P), (u, v), r + 0.5
+
+    monkeypatch.setattr(scored_odm, "blob_confidence", by_size)
+
+
+def _odm(**changes) -> ScoredOdm:
+    config = replace(BallPipelineConfig(), **changes)
+    return ScoredOdm(config, scorer_for(config.acd.model))
+
+
+def _centre(odm: ScoredOdm, expected: Expected, **kw) -> tuple[float, float]:
+    det = odm.detect(_scene(), RED, None, expected, **kw).detection
+    assert det is not None
+    return det.u, det.v
+
+
+COASTING = Expected(centre_px=(100.0, 100.0), radius_px=5.0, coasting=True)
+
+
+def _near(centre: tuple[float, float], at: tuple[int, int]) -> bool:
+    return math.hypot(centre[0] - at[0], centre[1] - at[1]) < 3.0
+
+
+@pytest.mark.usefixtures("fixed_scores")
+def test_a_coasting_tracks_speck_gives_way_to_the_ball() -> None:
+    assert _near(_centre(_odm(), COASTING), BALL_AT)
+
+
+@pytest.mark.usefixtures("fixed_scores")
+def test_no_rescue_while_the_track_has_its_measurements() -> None:
+    tracking = replace(COASTING, coasting=False)
+    assert _near(_centre(_odm(), tracking), SPECK_AT)
+
+
+@pytest.mark.usefixtures("fixed_scores")
+def test_no_rescue_when_it_is_turned_off_or_for_the_literal_odm() -> None:
+    assert _near(_centre(_odm(whole_frame_rescue=False), COASTING), SPECK_AT)
+    literal = _odm(odm=OdmConfig(mode="literal"))
+    det = literal.detect(_scene(), RED, None, COASTING).detection
+    assert det is not None and det.radius_px < 10.0  # the window's pixels, as the paper has it
+
+
+def test_no_rescue_for_a_credible_blob_or_to_a_blob_no_ball(monkeypatch) -> None:
+    for speck, ball in ((0.6, 0.9), (0.1, 0.4)):
+
+        def by_size(scorer, image, contour, speck=speck, ball=ball):
+            (u, v), r = cv2.minEnclosingCircle(contour.reshape(-1, 1, 2).astype(np.float32))
+            return (ball if r > 10 else speck), (u, v), r + 0.5
+
+        monkeypatch.setattr(scored_odm, "blob_confidence", by_size)
+        assert _near(_centre(_odm(), COASTING), SPECK_AT), (speck, ball)
+
+
+@pytest.mark.usefixtures("fixed_scores")
+def test_a_blob_the_search_chose_on_this_frame_is_not_rescued() -> None:
+    """The search's confidence vouches for the window's blob first: then it is no speck."""
+    chosen = Candidate(
+        interval=RED,
+        contour=np.zeros((0, 2), np.int32),
+        centre=(float(SPECK_AT[0]), float(SPECK_AT[1])),
+        radius=5.0,
+        area=50.0,
+        relative_error=0.0,
+        score=0.5,
+        confidence=0.95,
+    )
+    centre = _centre(_odm(), COASTING, chosen=chosen)
+    assert _near(centre, SPECK_AT)
+
+
+def test_with_no_track_a_crisp_speck_gives_way_to_a_ball_unlike_a_disc(monkeypatch) -> None:
+    """No track (a lost ball searched for): ODM's whole-frame choice by shape is the crisp
+    speck; the blob the network rates a ball (here an ellipse, which shape ranks below it)
+    is taken instead."""
+    image = np.full((480, 640, 3), (40, 140, 40), np.uint8)
+    cv2.circle(image, SPECK_AT, 4, (0, 0, 220), -1)
+    cv2.ellipse(image, BALL_AT, (40, 16), 0.0, 0.0, 360.0, (0, 0, 220), -1)
+    by_shape = detect_ball(image, RED, OdmConfig(), background=()).detection
+    assert by_shape is not None and _near((by_shape.u, by_shape.v), SPECK_AT)
+
+    def by_size(scorer, image, contour):
+        (u, v), r = cv2.minEnclosingCircle(contour.reshape(-1, 1, 2).astype(np.float32))
+        return (BALL_P if r > 10 else SPECK_P), (u, v), r + 0.5
+
+    monkeypatch.setattr(scored_odm, "blob_confidence", by_size)
+    det = _odm().detect(image, RED, None, Expected()).detection
+    assert det is not None and _near((det.u, det.v), BALL_AT) and det.confidence == BALL_P

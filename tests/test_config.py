@@ -81,10 +81,12 @@ def test_pipeline_config_overrides(tmp_path: Path) -> None:
     world = load_world(write(tmp_path, CAMERA))
     text = (
         "[ball]\nmax_missed_frames = 5\nacd_searching_period_frames = 12\n"
+        "whole_frame_rescue = false\n"
         "[ball.tracker]\naccel_sigma = 0.5\n[ball.exposure]\nbright_level = 0\n"
     )
     config = load_pipeline_config(write(tmp_path, text, "p.toml"), world)
     assert config.max_missed_frames == 5 and config.acd_searching_period_frames == 12
+    assert config.whole_frame_rescue is False
     assert config.exposure.bright_level == 0
     assert config.tracker.accel_sigma == 0.5
     assert config.ball_radius_m == world.ball_radius_m
@@ -118,6 +120,7 @@ def test_a_pipeline_config_names_its_own_ball_scorer(tmp_path: Path) -> None:
         ("[ball.tracker]\naccel_sigma = true\n", "ball.tracker.accel_sigma"),
         ("[ball.acd]\nno_such_knob = 1\n", "unknown key 'ball.acd.no_such_knob'"),
         ("[ball]\nmax_missed_frames = 2.5\n", "ball.max_missed_frames must be an integer"),
+        ("[ball]\nwhole_frame_rescue = 1\n", "ball.whole_frame_rescue"),
         ("[odm]\n", "unknown key 'odm'"),
     ],
 )

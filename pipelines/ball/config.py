@@ -37,9 +37,10 @@ class BallPipelineConfig:
     # within one radius), but enough to refuse a speck of the ball's hue rejected five times
     # (ball2 washed out and darkened: the track restarted on specks by the border, 644 -> 738)
     restart_min_confidence: float = ranged(0.5, ge=0)
-    # A coasting track whose window holds only a blob under that confidence looks for the ball
-    # over the whole frame too (`BallPipeline._whole_frame`; the default mode's scorer only)
-    coast_whole_frame: bool = True
+    # An ODM blob scored under that confidence, while the track coasts or no track runs, is
+    # weighed against the whole frame's best blobs (`ScoredOdm._whole_frame`; ODM's default
+    # mode, with the default ACD mode's scorer)
+    whole_frame_rescue: bool = True
     radius_range_min_px: float = 4.0  # a smaller ball is too few pixels to range by its size
     radius_range_max_rel_sigma: float = 0.25  # nor one whose radius is this uncertain (sigma_r/r)
     # A detection's confidence (Detection.confidence, when a scorer gave one) needed to start a

@@ -233,15 +233,19 @@ def ball_candidates(
     count: int,
 ) -> tuple[np.ndarray, list[Detection]]:
     """The whole frame's 0/1 mask and its `count` blobs that best fit a ball (the default
-    mode's choice with no prediction), each measured as `detect_ball` measures its one, best
-    first: for a scorer to choose among."""
+    mode's choice with no prediction), each measured as `detect_ball` measures its one with no
+    prediction (its dark part joined, no fragment grown), best first: for a scorer to choose
+    among."""
     h, w = image_bgr.shape[:2]
     hsv, mask = _masked(image_bgr, interval, config, background, (0, 0, w, h))
-    measured = (
-        _measure_blob(c, mask, hsv, interval, config, background, 0, 0)
-        for c in _ranked_blobs(mask, config, None)[:count]
-    )
-    return _frame_mask(mask, (0, 0, w, h), (h, w)), [d for d in measured if d is not None]
+    found: list[Detection] = []
+    for contour in _ranked_blobs(mask, config, None):
+        if len(found) == count:
+            break
+        det = _measure_blob(contour, mask, hsv, interval, config, background, 0, 0)
+        if det is not None:
+            found.append(det)
+    return _frame_mask(mask, (0, 0, w, h), (h, w)), found
 
 
 def _masked(
@@ -332,7 +336,8 @@ def _ranked_blobs(
             fit *= math.exp(-0.5 * d2 / config.distance_sigma_px**2)
         if pred_radius is not None and pred_radius > 0.0 and radius > 0.0:
             fit *= math.exp(-0.5 * (math.log(radius / pred_radius) / config.size_sigma) ** 2)
-        fits.append((fit, k))
+        if math.isfinite(fit):  # (a prediction of NaN: no blob fits it)
+            fits.append((fit, k))
     fits.sort(key=lambda fk: -fk[0])  # stable: of equal fits, the first contour
     return [contours[k] for _, k in fits]
 

@@ -264,9 +264,10 @@ class BallPipeline:
     ) -> OdmResult:
         """ODM on `hue` near the track's prediction, its detection scored (`ScoredOdm`)."""
         centre, radius = self._predicted_image()
-        on_this_frame = searched is not None and searched.frame == self._frame
-        chosen = searched.acd.chosen if searched is not None and on_this_frame else None
-        expected = Expected(centre, radius, coasting=self._missed > 0)
+        chosen = None
+        if searched is not None and searched.frame == self._frame:
+            chosen = searched.acd.chosen
+        expected = Expected(centre, radius, coasting=self.tracker.active and self._missed > 0)
         return self._odm.detect(image, hue, s_floor, expected, chosen)
 
     def _start_candidate(

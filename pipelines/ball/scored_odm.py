@@ -3,8 +3,9 @@
 Paper 1's ODM thresholds every frame on the found hue interval and takes the ball's centroid.
 With the default ACD mode, the blob ODM chose is also scored, P(ball), by the network that
 chose the colour (`pipelines.ball.acd.ballness`), for the start rules and the viewer; and where
-that blob is no ball while the track coasts, the whole frame's best blobs are scored instead
-(`ScoredOdm.detect`). `BallPipeline` owns the track; this owns what one frame's ODM reports.
+that blob is no ball while the track coasts or no track runs, the whole frame's best blobs are
+scored instead (`ScoredOdm._whole_frame`). `BallPipeline` owns the track; this, what one
+frame's ODM reports.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from tracklens.pipelines.ball.odm import (
     detect_ball,
 )
 
-# a coasting track's rescue scores this many of the whole frame's blobs (`_whole_frame`)
+# the rescue scores this many of the whole frame's blobs (`_whole_frame`)
 _RESCUE_BLOBS = 4
 
 
@@ -38,8 +39,8 @@ class Expected:
 
 
 class ScoredOdm:
-    """One frame's ODM on a colour, its detection scored (with a scorer) and, while a track
-    coasts on a blob no ball, rescued from the whole frame."""
+    """One frame's ODM on a colour, its detection scored (with a scorer) and, where it is no
+    ball while a track coasts or none runs, rescued from the whole frame."""
 
     def __init__(self, config: BallPipelineConfig, scorer: BallnessScorer | None) -> None:
         self.config = config
@@ -59,47 +60,56 @@ class ScoredOdm:
         odm_config = self.config.odm
         if s_floor is not None and s_floor < odm_config.s_min:
             odm_config = replace(odm_config, s_min=s_floor)
-        odm = self._scored(
+        found = detect_ball(
             image,
-            detect_ball(
-                image,
-                hue,
-                odm_config,
-                background=self.config.background,
-                predicted_px=expected.centre_px,
-                predicted_radius_px=expected.radius_px,
-            ),
+            hue,
+            odm_config,
+            background=self.config.background,
+            predicted_px=expected.centre_px,
+            predicted_radius_px=expected.radius_px,
         )
-        coasting = expected.centre_px is not None and expected.coasting
-        if coasting and self.config.coast_whole_frame and self.doubtful(odm.detection):
-            odm = self._whole_frame(image, hue, odm_config, odm)
-        return _vouched(odm, chosen)
+        odm = _vouched(self._scored(image, found), chosen)
+        if self._rescuable(odm, odm_config, expected):
+            odm = _vouched(self._whole_frame(image, hue, odm_config, odm), chosen)
+        return odm
 
-    def doubtful(self, det: Detection | None) -> bool:
-        """Whether a scored detection is too unlike a ball to restart a track on."""
-        floor = self.config.restart_min_confidence
-        return det is not None and det.confidence is not None and det.confidence < floor
+    def _rescuable(self, odm: OdmResult, odm_config: OdmConfig, expected: Expected) -> bool:
+        """Whether ODM's blob is to be weighed against the whole frame's (`_whole_frame`): a
+        blob of the default mode scored under `restart_min_confidence`, where no track expects
+        the ball or the track coasts."""
+        det = odm.detection
+        doubtful = det is not None and det.confidence is not None and not self._credible(det)
+        unsure = expected.centre_px is None or expected.coasting
+        default = odm_config.mode == "default"  # literal: every pixel, no blob to choose
+        return self.config.whole_frame_rescue and default and unsure and doubtful
+
+    def _credible(self, det: Detection) -> bool:
+        """Whether a scored detection is ball enough to restart a track on."""
+        return det.confidence is not None and det.confidence >= self.config.restart_min_confidence
 
     def _whole_frame(
         self, image: np.ndarray, hue: HueInterval, odm_config: OdmConfig, near: OdmResult
     ) -> OdmResult:
-        """Beyond the paper: a coasting track's window holds only a blob no ball (a speck of its
-        hue), which stands in the way of ODM's own fallback to the whole frame. So the whole
-        frame's best few blobs by shape (without the track's place or size: the size may be
-        what went wrong, ranged off the ground while the ball flew) are scored, and the most
-        ball-like is taken if it is a ball (P(ball) at least `restart_min_confidence`, above
-        the window's). On ball2 at 1280x720: a ball thrown back into view far from the coasting
-        prediction; a crisp speck outscores a shaded ball by shape alone."""
+        """Beyond the paper: ODM's blob is no ball (a speck of the ball's hue) where a coasting
+        track's window holds nothing better, which stands in the way of ODM's own fallback to
+        the whole frame, or where with no track a crisp speck outscores a shaded, noisy ball by
+        shape alone. So the whole frame's best few blobs by shape (without the track's place or
+        size: the size may be what went wrong, ranged off the ground while the ball flew) are
+        scored, and the most ball-like is taken if it is a ball (P(ball) at least
+        `restart_min_confidence`, above ODM's blob's). On ball2 at 1280x720: a ball thrown back
+        into view far from the coasting prediction; darkened and noisy, a lost ball the search
+        had just found again on the same frame."""
         mask, found = ball_candidates(
             image, hue, odm_config, background=self.config.background, count=_RESCUE_BLOBS
         )
+        kept = near.detection
+        assert kept is not None and kept.confidence is not None  # `_rescuable` said so
         scored = [self._score(image, d) for d in found]
         best = max(scored, key=lambda d: d.confidence or 0.0, default=None)
-        kept = near.detection
-        if best is None or self.doubtful(best) or kept is None or kept.confidence is None:
+        if best is None or not self._credible(best):
             return near
-        better = best.confidence is not None and best.confidence > kept.confidence
-        return OdmResult(mask, best) if better else near
+        assert best.confidence is not None  # `_credible` said so
+        return OdmResult(mask, best) if best.confidence > kept.confidence else near
 
     def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
         """The ODM's detection with its P(ball), for the start rules and the viewer.
@@ -112,6 +122,7 @@ class ScoredOdm:
         return odm if det is None else replace(odm, detection=self._score(image, det))
 
     def _score(self, image: np.ndarray, det: Detection) -> Detection:
+        """`det` with the network's P(ball) for its pixels (unchanged without a scorer)."""
         if self.scorer is None:
             return det
         p, _, _ = blob_confidence(self.scorer, image, det.contour)
