@@ -10,10 +10,10 @@ Gaussian noise of that many grey levels after it (the sensor's noise, no darker 
 room); `--lamp` draws a white disc of that share of the frame in its top left corner (a lamp
 in view, as bright in a dark room as in a lit one); `--saturation` scales every pixel's S
 before the gain (a paler ball, a washed-out camera); `--ball-hue` turns the hue of the labelled
-ball's disc by that many OpenCV hues, first, and `--ball-saturation` scales its S (a ball of
-another colour in the same hand: -35 makes ball2's yellow-green ball orange, the skin's hue,
-and its S of 94 is the skin's, 104; a real orange ball is more saturated); `--hd` writes the copy at
-1280x720, each
+ball's own pixels by that many OpenCV hues (not the fingers round it: `recoloured`), first,
+and `--ball-saturation` scales its S (a ball of another colour in the same hand: -35 makes
+ball2's yellow-green ball orange, the skin's hue, and its S of 94 is the skin's, 104; a real
+orange ball is more saturated); `--hd` writes the copy at 1280x720, each
 frame scaled by 2 and its middle 720 rows kept (another camera's size and framing; the labels
 mapped the same way, a ball whose centre leaves the frame counted as hidden). The copy goes
 through `tracklens eval-video` (which scales the camera config to the copy's size) and its
@@ -33,6 +33,7 @@ import numpy as np
 from tracklens.app.eval.ballness_data import Circle, read_video_labels
 from tracklens.app.eval.video import eval_video
 from tracklens.drivers.video import video_size
+from tracklens.pipelines.ball.acd.hues import circular_median_hue, hue_offsets
 from tracklens.pipelines.ball.exposure import exposed
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,7 +78,7 @@ def darkened(
     ball_saturation: float = 1.0,
 ) -> float:
     """`video` with its ball's hue turned by `ball_hue` and its S scaled by `ball_saturation`
-    in the disc of each frame's label in `balls`, every pixel's S scaled by `saturation`, then
+    (`recoloured`, at each frame's label in `balls`), every pixel's S scaled by `saturation`, then
     every pixel by `gain`, `noise` grey levels of Gaussian noise added and a white disc of
     `lamp` times its area drawn (at `HD`'s size where `hd`), written to `out`; the last frame's
     median V."""
@@ -134,20 +135,20 @@ BALL_S = 40  # the ball's own hue: the circular median of its disc's pixels at t
 
 def recoloured(image: np.ndarray, ball: Circle, shift: int, saturation: float) -> np.ndarray:
     """`image` with the ball's pixels turned by `shift` hues, their S scaled by `saturation`:
-    the pixels in `ball`'s disc grown by `BALL_DISC`, within `BALL_HUES` of the ball's own hue
-    (the fingers round a held ball keep theirs, as they would round a ball of another colour)."""
+    the pixels in `ball`'s disc grown by `BALL_DISC` within `BALL_HUES` of the ball's own hue
+    (the circular median of its disc's pixels at S `BALL_S` and above), so that the fingers
+    round a held ball keep theirs, as round a ball of another colour. A ball with no such
+    pixel (grey) has its whole grown disc turned."""
     hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
     hue, sat = hsv[..., 0], hsv[..., 1]
     disc = np.zeros(image.shape[:2], np.uint8)
     cv2.circle(disc, (round(ball.u), round(ball.v)), round(ball.r), 255, -1)
     own = hue[(disc > 0) & (sat >= BALL_S)]
-    if own.size == 0:
-        return image
-    angle = own.astype(np.float64) * (2.0 * np.pi / 180.0)
-    centre = np.arctan2(np.sin(angle).mean(), np.cos(angle).mean()) * 180.0 / (2.0 * np.pi)
     cv2.circle(disc, (round(ball.u), round(ball.v)), round(BALL_DISC * ball.r), 255, -1)
-    off = (hue.astype(np.int32) - round(centre) + 90) % 180 - 90
-    inside = (disc > 0) & (np.abs(off) <= BALL_HUES)
+    inside = disc > 0
+    if own.size:
+        off = hue_offsets(hue.astype(np.int32), round(circular_median_hue(own)))
+        inside &= np.abs(off) <= BALL_HUES
     hue[inside] = ((hue[inside].astype(np.int32) + shift) % 180).astype(np.uint8)
     sat[inside] = np.clip(np.rint(sat[inside] * saturation), 0, 255).astype(np.uint8)
     return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
@@ -167,7 +168,7 @@ def main() -> None:
     parser.add_argument("--saturation", type=float, default=1.0, help="S scale (default 1)")
     parser.add_argument("--hd", action="store_true", help="the copy at 1280x720 (its middle)")
     parser.add_argument(
-        "--ball-hue", type=int, default=0, help="OpenCV hues the ball's disc turns (default 0)"
+        "--ball-hue", type=int, default=0, help="OpenCV hues the ball's own pixels turn (default 0)"
     )
     parser.add_argument(
         "--ball-saturation", type=float, default=1.0, help="the ball's S scale (default 1)"

@@ -31,7 +31,7 @@ from tracklens.app.eval.ballness_data import (
 )
 from tracklens.pipelines.ball.acd import AcdConfig, detect_colour, hue_distance
 from tracklens.pipelines.ball.acd.ballness import BallnessScorer, scorer_for
-from tracklens.pipelines.ball.acd.hues import HUE_MAX, circular_mean_hue, hue_offsets
+from tracklens.pipelines.ball.acd.hues import circular_median_hue
 from tracklens.pipelines.ball.background import background_mask
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,8 +50,7 @@ def ball_hue(image: np.ndarray, frame: LabelledFrame, config: AcdConfig) -> floa
     hues = hsv[..., 0][keep].astype(np.float64)
     if hues.size < 5:
         return None
-    mean = circular_mean_hue(hues)
-    return float((mean + np.median(hue_offsets(hues, mean))) % HUE_MAX)
+    return circular_median_hue(hues)
 
 
 def score(

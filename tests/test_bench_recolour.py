@@ -38,3 +38,42 @@ def test_saturation_scales_the_ball_only() -> None:
     out = cv2.cvtColor(recoloured(image, Circle(60.0, 60.0, 30.0), 0, 0.5), cv2.COLOR_BGR2HSV)
     assert abs(int(np.median(out[50:70, 50:70, 1])) - 75) <= 3  # 150 x 0.5
     assert abs(int(np.median(out[40:80, 92:95, 1])) - 120) <= 3  # the finger's own
+
+
+def test_a_finger_across_the_disc_keeps_its_hue() -> None:
+    """A finger over about 40 % of the labelled disc: the ball's own hue is its pixels' circular
+    median, which the finger does not move (their mean it would, to 31), so it is not turned."""
+    hsv = np.zeros((120, 120, 3), np.uint8)
+    hsv[...] = (0, 10, 230)
+    cv2.circle(hsv, (60, 60), 30, (45, 150, 180), -1)
+    hsv[30:90, 60:80] = (10, 120, 170)  # over the disc's middle: about 40 % of it
+    image = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+    out = cv2.cvtColor(recoloured(image, Circle(60.0, 60.0, 30.0), -35, 1.0), cv2.COLOR_BGR2HSV)
+    assert abs(int(np.median(out[50:70, 40:55, 0])) - 10) <= 1  # the ball: 45 - 35
+    assert abs(int(np.median(out[40:80, 65:75, 0])) - 10) <= 1  # the finger: its own 10
+
+
+def test_a_red_ball_across_hue_zero_turns_whole() -> None:
+    """Hues on both sides of 0/180 are one colour: all of the ball turns."""
+    hsv = np.zeros((120, 120, 3), np.uint8)
+    hsv[...] = (0, 10, 230)
+    cv2.circle(hsv, (60, 60), 30, (176, 180, 180), -1)
+    right = np.zeros((120, 120), bool)
+    right[:, 60:] = True
+    hsv[right & (hsv[..., 0] == 176)] = (3, 180, 180)  # its right half just past 0
+    image = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+    out = cv2.cvtColor(recoloured(image, Circle(60.0, 60.0, 30.0), 60, 1.0), cv2.COLOR_BGR2HSV)
+    assert abs(int(np.median(out[50:70, 35:50, 0])) - 56) <= 1  # 176 + 60 - 180
+    assert abs(int(np.median(out[50:70, 65:80, 0])) - 63) <= 1  # 3 + 60
+
+
+def test_a_grey_ball_is_turned_whole() -> None:
+    """No pixel of the disc has S for a hue of its own: the whole grown disc turns, as a ball
+    made of another colour would."""
+    hsv = np.zeros((120, 120, 3), np.uint8)
+    hsv[...] = (0, 10, 230)
+    cv2.circle(hsv, (60, 60), 30, (45, 20, 180), -1)
+    image = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+    out = cv2.cvtColor(recoloured(image, Circle(60.0, 60.0, 30.0), 0, 4.0), cv2.COLOR_BGR2HSV)
+    assert int(np.median(out[50:70, 50:70, 1])) >= 70  # 20 x 4
+    assert out is not image

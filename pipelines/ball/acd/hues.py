@@ -54,6 +54,13 @@ def circular_mean_hue(hues: np.ndarray) -> float:
     return (mean * HUE_MAX / (2.0 * math.pi)) % HUE_MAX
 
 
+def circular_median_hue(hues: np.ndarray) -> float:
+    """The median of `hues` round their circular mean, 0 to 180: a minority of another colour
+    (a finger by a ball) moves it less than the mean."""
+    mean = circular_mean_hue(hues)
+    return float((mean + np.median(hue_offsets(hues.astype(np.float64), mean))) % HUE_MAX)
+
+
 def same_colour(a: HueInterval | None, b: HueInterval | None) -> bool:
     """Whether two intervals are one colour: the centre of each within the other (a search
     re-refining the ball's interval moves its bounds by a few hues, not its colour)."""
