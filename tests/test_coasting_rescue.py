@@ -67,28 +67,32 @@ def _wall(
     return image
 
 
-def _last_detection(ball_disc, whole_frame_rescue: bool):
-    """Ten frames of the ball, three of none (the track coasts), then a speck where the track
-    expects the ball and the ball far from it: the last frame's state and detection."""
+def _last_detection(ball_disc, whole_frame_rescue: bool, after: int = 1):
+    """Ten frames of the ball, three of none (the track coasts), then `after` frames of a speck
+    where the track expects the ball and the ball far from it: the first of those frames'
+    state and detection, and the events of all of them."""
     world = load_world(ROOT / "configs" / "ball2.toml")
     config = replace(load_pipeline_config(None, world), whole_frame_rescue=whole_frame_rescue)
     pipeline = BallPipeline(config, world.camera)
-    frames = (
-        [_wall(ball_disc, FIRST_SEEN)] * 10
-        + [_wall(ball_disc)] * 3
-        + [_wall(ball_disc, AWAY, speck_at=FIRST_SEEN)]
-    )
-    result = None
+    frames = [_wall(ball_disc, FIRST_SEEN)] * 10 + [_wall(ball_disc)] * 3
+    frames += [_wall(ball_disc, AWAY, speck_at=FIRST_SEEN)] * after
+    events: list[str] = []
+    first = None
     for k, frame in enumerate(frames):
         result = pipeline.on_frame(k * 33_333_333, frame)
         if k == 9:
             assert result.state is TrackState.TRACKING
-    assert result is not None and result.odm is not None
-    return result.state, result.odm.detection
+        if k >= 13:
+            events += result.events
+            first = first or result
+    assert first is not None and first.odm is not None
+    return first.state, first.odm.detection, events
 
 
 def test_a_coasting_track_finds_the_ball_away_from_its_window(ball_disc) -> None:
-    state, det = _last_detection(ball_disc, whole_frame_rescue=True)
+    state, det, events = _last_detection(ball_disc, whole_frame_rescue=True, after=2)
+    told = [e for e in events if e.startswith("ODM's blob no ball (P(ball) 0.2")]
+    assert len(told) == 1, events  # once for the streak of two frames
     assert state is TrackState.COASTING  # three frames of nothing, and a far jump
     assert det is not None and det.confidence is not None and det.confidence >= 0.5
     assert math.hypot(det.u - AWAY[0], det.v - AWAY[1]) < 20.0  # the ball's radius: 33 px
@@ -96,7 +100,8 @@ def test_a_coasting_track_finds_the_ball_away_from_its_window(ball_disc) -> None
 
 
 def test_without_the_rescue_the_window_keeps_its_speck(ball_disc) -> None:
-    _, det = _last_detection(ball_disc, whole_frame_rescue=False)
+    _, det, events = _last_detection(ball_disc, whole_frame_rescue=False)
+    assert not any(e.startswith("ODM's blob no ball") for e in events)
     assert det is not None and math.hypot(det.u - FIRST_SEEN[0], det.v - FIRST_SEEN[1]) < 2.0
     assert det.confidence is not None and det.confidence < 0.5
 
@@ -173,7 +178,9 @@ def _near(centre: tuple[float, float], at: tuple[int, int]) -> bool:
 
 @pytest.mark.usefixtures("fixed_scores")
 def test_a_coasting_tracks_speck_gives_way_to_the_ball() -> None:
-    assert _near(_centre(_odm(), COASTING), BALL_AT)
+    odm = _odm().detect(_scene(), RED, None, COASTING)
+    assert odm.detection is not None and _near((odm.detection.u, odm.detection.v), BALL_AT)
+    assert odm.passed_over == SPECK_P  # the viewer's event names what was passed over
 
 
 @pytest.mark.usefixtures("fixed_scores")

@@ -58,6 +58,9 @@ class Detection:
 class OdmResult:
     mask: np.ndarray = field(repr=False)  # uint8 0/1, the hue-thresholded, denoised image
     detection: Detection | None
+    # beyond ODM: the P(ball) of the blob ODM chose, where a scorer took a more ball-like one
+    # from the whole frame instead (`pipelines.ball.scored_odm`); None: ODM's own
+    passed_over: float | None = None
 
 
 @dataclass(frozen=True)

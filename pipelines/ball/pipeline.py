@@ -106,6 +106,7 @@ class BallPipeline:
         self._search_scorer = scorer_for(config.acd.model) if own else self.scorer
         self._odm = ScoredOdm(config, self.scorer)
         self._no_ball_told = False
+        self._passed_over_told = False
         self._underexposed = False  # the last frame was brought up (`pipelines.ball.exposure`)
 
     def on_odometry(self, reading: OdometryReading) -> None:
@@ -134,6 +135,7 @@ class BallPipeline:
             return self._result(stamp_ns, acd, None, None, None, events, None)
 
         odm = self._detect(image, self.hue, self.s_floor, searched)
+        self._tell_passed_over(odm, events)
         det = odm.detection
         self._last_detection_area = None if det is None else det.area_px
         position = None if det is None else self._locate(det)
@@ -238,6 +240,20 @@ class BallPipeline:
         elif not brightened and self._underexposed:
             events.append(f"exposure normal again (brightest pixels at {seen.level})")
         self._underexposed = brightened
+
+    def _tell_passed_over(self, odm: OdmResult, events: list[str]) -> None:
+        """Once per streak of frames whose ODM blob was passed over for a more ball-like one
+        of the whole frame (`ScoredOdm`): both confidences."""
+        det = odm.detection
+        if odm.passed_over is None or det is None or det.confidence is None:
+            self._passed_over_told = False
+            return
+        if not self._passed_over_told:
+            events.append(
+                f"ODM's blob no ball (P(ball) {odm.passed_over:.2f}): the whole frame's most"
+                f" ball-like taken, P {det.confidence:.2f} at ({det.u:.0f}, {det.v:.0f})"
+            )
+        self._passed_over_told = True
 
     def _tell_no_ball(self, acd: AcdResult, events: list[str]) -> None:
         """Once per streak of sweeps that found no candidate confident enough: "no ball"."""

@@ -109,7 +109,9 @@ class ScoredOdm:
         if best is None or not self._credible(best):
             return near
         assert best.confidence is not None  # `_credible` said so
-        return OdmResult(mask, best) if best.confidence > kept.confidence else near
+        if best.confidence <= kept.confidence:
+            return near
+        return OdmResult(mask, best, passed_over=kept.confidence)
 
     def _scored(self, image: np.ndarray, odm: OdmResult) -> OdmResult:
         """The ODM's detection with its P(ball), for the start rules and the viewer.
