@@ -13,7 +13,9 @@ from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball.acd import HueInterval
 from tracklens.pipelines.ball.odm import (
+    REFERENCE_WIDTH_PX,
     OdmConfig,
+    at_frame_size,
     detect_ball,
     fit_circle,
     fit_outer_circle,
@@ -254,3 +256,25 @@ def test_the_window_and_distance_weight_scale_with_the_frame(scale: int) -> None
     )
     assert res.detection is not None
     assert math.dist((res.detection.u, res.detection.v), (350 * scale, 180 * scale)) < 2 * scale
+
+
+def test_pixel_settings_scale_with_the_frame() -> None:
+    """Lengths by the widths' ratio, areas by its square; a 640 px frame keeps them."""
+    config = OdmConfig()
+    assert at_frame_size(config, REFERENCE_WIDTH_PX) is config
+    wide = at_frame_size(config, 2 * REFERENCE_WIDTH_PX)
+    assert wide.roi_half_px == 2 * config.roi_half_px
+    assert wide.distance_sigma_px == 2 * config.distance_sigma_px
+    assert wide.min_area_px == 4 * config.min_area_px
+    assert wide.evidence_area_px == 4 * config.evidence_area_px
+
+
+def test_a_speck_of_a_640_px_frame_is_noise_at_twice_the_width() -> None:
+    """A blob of 20 pixels is above the smallest blob of a 640 px frame (12) and under that of a
+    1280 px one (48): the same scene at twice the resolution draws noise 4 times as large."""
+    hue = HueInterval(50, 70)
+    for width, found in ((640, True), (1280, False)):
+        image = np.full((width * 3 // 4, width, 3), 225, np.uint8)
+        image[100:104, 100:105] = (40, 180, 40)  # 20 pixels of the ball's colour
+        det = detect_ball(image, hue, OdmConfig(open_ksize=0), background=()).detection
+        assert (det is not None) is found, width

@@ -37,9 +37,12 @@ from tracklens.pipelines.ranges import ranged
 CENTRES = ("fit", "enclosing", "moments")  # OdmConfig.centre's choices
 _CIRCLE_FIT_MIN_POINTS = 6  # fewer outline points: the enclosing circle instead of a fit
 _FIT_ROUNDS = 5  # fit_outer_circle's refits at most
-# OdmConfig's window and distance weight are in pixels of a frame this wide; a wider frame sees
-# the same motion as more pixels (ball2 at 1280x720, both at 640 px: 689/753 frames within one
-# radius, a thrown ball leaving the window; both scaled: 737/753).
+# OdmConfig's pixel settings are of a frame this wide; a wider frame sees the same scene in more
+# pixels. The window and distance weight scale with the width (ball2 at 1280x720, both at
+# 640 px: 689/753 frames within one radius, a thrown ball leaving the window; both scaled:
+# 737/753), the smallest blob and the roundness evidence with the area (session 17: with the
+# whole-frame rescue, 741 -> 742; darkened x0.6 740 -> 746; darkened, pale and noisy 722 -> 749,
+# fewer specks of noise; the RoboCup-only network 564 -> 636 and 494 -> 571).
 REFERENCE_WIDTH_PX = 640
 
 
@@ -75,8 +78,8 @@ class OdmConfig:
     # simulator centroids (< 1 px) nor ball2's (24/24, errors within 0.3 px)
     blur_ksize: int = ranged(1, ge=0, le=99)
     open_ksize: int = ranged(3, ge=0, le=99)  # the paper's "removing noise": an opening (0: none)
-    min_area_px: float = 12.0  # default mode: smaller blobs are ignored
-    evidence_area_px: float = 50.0  # roundness prior, as in AcdConfig
+    min_area_px: float = 12.0  # default mode: smaller blobs are ignored (px^2, 640 px wide)
+    evidence_area_px: float = 50.0  # roundness prior, as in AcdConfig (px^2, as min_area_px)
     prior_roundness: float = ranged(0.4, ge=0, le=1)
     # with predicted_px: process only this square around it (0: never); px at REFERENCE_WIDTH_PX
     roi_half_px: int = 96
@@ -152,17 +155,11 @@ def detect_ball(
 ) -> OdmResult:
     """Threshold on `interval`, denoise, and measure the ball (literal: the moment centroid).
     `predicted_px` and `predicted_radius_px`: where a track expects the ball, and how large.
-    The window and the distance weight scale with the frame's width (`REFERENCE_WIDTH_PX`)."""
+    Its pixel settings scale with the frame's size (`at_frame_size`)."""
     if config.mode not in ("default", "literal"):
         raise ValueError(f"unknown ODM mode {config.mode!r} (default or literal)")
     h, w = image_bgr.shape[:2]
-    if w != REFERENCE_WIDTH_PX:
-        scale = w / REFERENCE_WIDTH_PX
-        config = replace(
-            config,
-            roi_half_px=round(config.roi_half_px * scale),
-            distance_sigma_px=config.distance_sigma_px * scale,
-        )
+    config = at_frame_size(config, w)
     if predicted_px is not None and config.roi_half_px > 0:
         u, v = predicted_px
         if math.isfinite(u) and math.isfinite(v):
@@ -185,6 +182,21 @@ def detect_ball(
                     return result
     return _detect(
         image_bgr, interval, config, background, predicted_px, predicted_radius_px, (0, 0, w, h)
+    )
+
+
+def at_frame_size(config: OdmConfig, width_px: int) -> OdmConfig:
+    """`config`'s pixel settings, given for a `REFERENCE_WIDTH_PX` frame, for one `width_px`
+    wide: lengths by the widths' ratio, areas by its square."""
+    if width_px == REFERENCE_WIDTH_PX:
+        return config
+    scale = width_px / REFERENCE_WIDTH_PX
+    return replace(
+        config,
+        roi_half_px=round(config.roi_half_px * scale),
+        distance_sigma_px=config.distance_sigma_px * scale,
+        min_area_px=config.min_area_px * scale * scale,
+        evidence_area_px=config.evidence_area_px * scale * scale,
     )
 
 
@@ -240,6 +252,7 @@ def ball_candidates(
     prediction (its dark part joined, no fragment grown), best first: for a scorer to choose
     among."""
     h, w = image_bgr.shape[:2]
+    config = at_frame_size(config, w)
     hsv, mask = _masked(image_bgr, interval, config, background, (0, 0, w, h))
     found: list[Detection] = []
     for contour in _ranked_blobs(mask, config, None):
