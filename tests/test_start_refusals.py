@@ -14,7 +14,7 @@ from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball import pipeline as pipeline_module
 from tracklens.pipelines.ball import scored_odm
 from tracklens.pipelines.ball.pipeline import BallPipeline
-from tracklens.pipelines.ball.result import RefusalReason, TrackState
+from tracklens.pipelines.ball.result import RefusalReason, StartRefused, TrackState
 from tracklens.pipelines.ball.start_gate import RefusalStreaks
 
 from tests.scenes import LEVEL_CAMERA, WALL_CONFIG, ball_on_wall
@@ -257,3 +257,20 @@ def test_refusals_count_in_streaks_of_one_reason() -> None:
     assert streaks.counted(confidence, 10) == 2
     streaks.end()
     assert streaks.counted(confidence, 11) == 1
+
+
+def test_a_confident_detection_refused_for_another_reason_says_so() -> None:
+    """A ball cut by the border is refused however confident: the text does not claim its
+    confidence fell short."""
+    cut = StartRefused(
+        reason=RefusalReason.CLIPPED,
+        radius_px=38.0,
+        expected_px=None,
+        range_m=None,
+        confidence=0.93,
+        threshold=0.84,
+        streak=1,
+    )
+    assert "confidence 0.93 >= 0.84" in cut.text()
+    low = replace(cut, reason=RefusalReason.CONFIDENCE, confidence=0.2)
+    assert "confidence 0.20 < 0.84" in low.text()

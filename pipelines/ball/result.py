@@ -52,8 +52,9 @@ class StartRefused:
             parts.append(f"expected {self.expected_px:.1f} px")
         if self.range_m is not None:
             parts.append(f"range {self.range_m:.2f} m")
-        if self.confidence is not None:
-            parts.append(f"confidence {self.confidence:.2f} < {self.threshold:.2f}")
+        if self.confidence is not None:  # (another reason may refuse a confident detection)
+            below = "<" if self.confidence < self.threshold else ">="
+            parts.append(f"confidence {self.confidence:.2f} {below} {self.threshold:.2f}")
         return f"track start refused: {self.reason} ({', '.join(parts)})"
 
 
