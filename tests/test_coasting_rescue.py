@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from tracklens.app.config import load_pipeline_config, load_world
 from tracklens.app.eval.ballness_data import read_video_labels
+from tracklens.app.outputs.tracks_csv import COLUMNS, row
 from tracklens.pipelines.ball import scored_odm
 from tracklens.pipelines.ball.acd import Candidate, HueInterval
 from tracklens.pipelines.ball.acd.ballness import scorer_for
@@ -86,11 +87,16 @@ def _last_detection(ball_disc, whole_frame_rescue: bool, after: int = 1):
             events += result.events
             first = first or result
     assert first is not None and first.odm is not None
+    cells = dict(zip(COLUMNS, row(first), strict=True))  # what `--tracks-out` writes of it
+    passed_over = first.odm.passed_over
+    assert cells["passed_over"] == ("" if passed_over is None else f"{passed_over:.3f}")
+    assert cells["confidence"] != "" or first.odm.detection is None
     return first.state, first.odm.detection, events
 
 
 def test_a_coasting_track_finds_the_ball_away_from_its_window(ball_disc) -> None:
     state, det, events = _last_detection(ball_disc, whole_frame_rescue=True, after=2)
+    assert det is not None and det.confidence is not None
     told = [e for e in events if e.startswith("ODM's blob no ball (P(ball) 0.2")]
     assert len(told) == 1, events  # once for the streak of two frames
     assert state is TrackState.COASTING  # three frames of nothing, and a far jump

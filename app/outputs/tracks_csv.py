@@ -13,7 +13,7 @@ COLUMNS = (
     "track_x", "track_y", "track_vx", "track_vy", "cov_xx", "cov_xy", "cov_yy",
     "innov_x", "innov_y", "hue_lo", "hue_hi", "state",
     "truth_x_m", "truth_y_m", "truth_visible", "range_source", "ball_z_m", "start_refused",
-    "clipped",
+    "clipped", "confidence", "passed_over",
 )  # fmt: skip
 
 
@@ -49,6 +49,8 @@ def row(result: BallFrameResult, truth: tuple[float, float, float] | None = None
         _num(result.ball_height_m),
         "" if result.refusal is None else result.refusal.reason.value,
         "" if det is None else ("1" if result.clipped else "0"),
+        _num(None if det is None else det.confidence, 3),
+        _num(None if result.odm is None else result.odm.passed_over, 3),
     ]
 
 
