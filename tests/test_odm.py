@@ -12,13 +12,12 @@ import pytest
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball.acd import HueInterval
+from tracklens.pipelines.ball.circle_fit import fit_circle, fit_outer_circle
 from tracklens.pipelines.ball.odm import (
     REFERENCE_WIDTH_PX,
     OdmConfig,
     at_frame_size,
     detect_ball,
-    fit_circle,
-    fit_outer_circle,
 )
 from tracklens.pipelines.ball.ranging import locate_ball
 

@@ -16,8 +16,8 @@ made by one threshold (no copy when the whole frame was processed).
   shaded underside falls below the V bound, and the lit cap's centroid sits 4-9 px above the
   centre (bench/dim_light.py). The blob grows into the connected pixels of its hue and S down to
   `dark_v_min` (the dark part), and the centre and radius are a least-squares circle fitted to
-  that blob's outermost contour points (`OdmConfig.centre`; bench/dim_light.py and
-  bench/ball2_track.py compare the choices). A tracked ball's blob may be a fragment (the
+  that blob's outermost contour points (`circle_fit.py`, `OdmConfig.centre`; bench/dim_light.py
+  and bench/ball2_track.py compare the choices). A tracked ball's blob may be a fragment (the
   saturated cap of a pale ball, out of the interval's S or hues elsewhere): it grows into the
   connected pixels of nearby hues and lower S, and the grown blob is taken when it is round and
   at least twice the fragment's radius (`_whole_ball`).
@@ -32,11 +32,10 @@ import cv2
 import numpy as np
 from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness, overlaps
 from tracklens.pipelines.ball.background import boxes_for
+from tracklens.pipelines.ball.circle_fit import CIRCLE_FIT_MIN_POINTS, fit_outer_circle
 from tracklens.pipelines.ranges import ranged
 
 CENTRES = ("fit", "enclosing", "moments")  # OdmConfig.centre's choices
-_CIRCLE_FIT_MIN_POINTS = 6  # fewer outline points: the enclosing circle instead of a fit
-_FIT_ROUNDS = 5  # fit_outer_circle's refits at most
 # OdmConfig's pixel settings are of a frame this wide; a wider frame sees the same scene in more
 # pixels. The window and distance weight scale with the width (ball2 at 1280x720, both at
 # 640 px: 689/753 frames within one radius, a thrown ball leaving the window; both scaled:
@@ -384,7 +383,7 @@ def _measure_blob(
     outlines, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     outline = max(outlines, key=len).reshape(-1, 2)
     (cx, cy), r = cv2.minEnclosingCircle(outline)
-    if config.centre == "fit" and len(outline) >= _CIRCLE_FIT_MIN_POINTS:
+    if config.centre == "fit" and len(outline) >= CIRCLE_FIT_MIN_POINTS:
         cx, cy, r = fit_outer_circle(outline, config.fit_trim_px)
     elif config.centre == "moments":
         cx, cy = mo["m10"] / mo["m00"], mo["m01"] / mo["m00"]
@@ -439,7 +438,7 @@ def _whole_ball(
         return det
     outline = max(outlines, key=len)
     pix, fill, solidity, _, _ = blob_roundness(outline)
-    if len(outline) < _CIRCLE_FIT_MIN_POINTS or fill * solidity < 0.6:
+    if len(outline) < CIRCLE_FIT_MIN_POINTS or fill * solidity < 0.6:
         return det  # it leaked into something that is no ball
     points = outline.reshape(-1, 2)
     cx, cy, r = fit_outer_circle(points, config.fit_trim_px)
@@ -477,46 +476,6 @@ def _connected_to(seed: np.ndarray, mask: np.ndarray) -> np.ndarray:
     _, labels = cv2.connectedComponents(cv2.bitwise_or(mask, seed), connectivity=8)
     touching = np.unique(labels[seed > 0])
     return np.where(np.isin(labels, touching[touching > 0]), 255, 0).astype(np.uint8)
-
-
-def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
-    """The least-squares circle (Kasa's algebraic fit) through (N, 2) points: (cx, cy, r).
-
-    Solves x^2 + y^2 = 2 cx x + 2 cy y + c in the least-squares sense (its 3x3 normal
-    equations, on coordinates centred for conditioning), r^2 = c + cx^2 + cy^2.
-    """
-    p = points.astype(np.float64)
-    mean = p.mean(axis=0)
-    q = p - mean
-    a = np.column_stack([2.0 * q, np.ones(len(q))])
-    try:
-        cx, cy, c = np.linalg.solve(a.T @ a, a.T @ (q * q).sum(axis=1))
-    except np.linalg.LinAlgError:  # collinear points: no circle
-        return float(mean[0]), float(mean[1]), 0.0
-    return (
-        float(cx + mean[0]),
-        float(cy + mean[1]),
-        math.sqrt(max(float(c + cx * cx + cy * cy), 0.0)),
-    )
-
-
-def fit_outer_circle(points: np.ndarray, trim_px: float) -> tuple[float, float, float]:
-    """The least-squares circle through the outermost of (N, 2) outline points: (cx, cy, r).
-
-    Whatever the mask misses of a ball (its dark side, a washed-out highlight, an occluder's
-    edge) lies inside the ball's silhouette, so the outline points more than trim_px inside the
-    fitted circle are dropped and the circle fitted again, until the kept points stay the same
-    (at most _FIT_ROUNDS times: on a blob that is no circle it would creep on).
-    """
-    kept = np.ones(len(points), bool)
-    cx, cy, r = fit_circle(points)
-    for _ in range(_FIT_ROUNDS):
-        inside = np.hypot(points[:, 0] - cx, points[:, 1] - cy) < r - trim_px
-        if inside.sum() > len(points) - _CIRCLE_FIT_MIN_POINTS or np.array_equal(~inside, kept):
-            break
-        kept = ~inside
-        cx, cy, r = fit_circle(points[kept])
-    return cx, cy, r
 
 
 def _radius_sigma(outline: np.ndarray, cx: float, cy: float, r: float, config: OdmConfig) -> float:
