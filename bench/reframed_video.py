@@ -1,0 +1,121 @@
+"""The labelled hand-held video at a lower frame rate, or with the ball farther off.
+
+Run: `.venv/bin/python -m bench.reframed_video [--stride 2] [--shrink 0.5] [--config TOML]`
+(defaults: ball2.mp4 of the shared data, its labels, configs/ball2.toml, the shipped network).
+`--stride N` keeps every Nth frame and writes the copy at 1/N of the frame rate (a slower
+camera: the ball moves N times as far between frames). `--shrink F` scales every frame by F and
+lays it in the middle of a frame of the original size, filled with the mean colour of the
+scaled frame's edges (the same scene seen from farther off: the ball F times as small, the wall
+round it). The labels are mapped the same way. The copy goes through `tracklens eval-video`
+and its figures are printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tracklens.app.eval.ballness_data import Circle, read_video_labels
+from tracklens.app.eval.video import eval_video
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data" / "ball_videos"
+
+
+def shrunk(image: np.ndarray, factor: float) -> np.ndarray:
+    """`image` scaled by `factor` (< 1) in the middle of a frame of its size, the rest filled
+    with the mean colour of the scaled image's edges."""
+    h, w = image.shape[:2]
+    small = cv2.resize(image, (round(w * factor), round(h * factor)), interpolation=cv2.INTER_AREA)
+    edges = np.concatenate([small[0], small[-1], small[:, 0], small[:, -1]])
+    out = np.empty_like(image)
+    out[:] = np.rint(edges.mean(axis=0)).astype(np.uint8)
+    x0, y0 = shrink_offset(w, h, factor)
+    out[y0 : y0 + small.shape[0], x0 : x0 + small.shape[1]] = small
+    return out
+
+
+def shrink_offset(width: int, height: int, factor: float) -> tuple[int, int]:
+    """The top left pixel of the scaled image in `shrunk`'s frame."""
+    return (width - round(width * factor)) // 2, (height - round(height * factor)) // 2
+
+
+def shrunk_ball(ball: Circle, width: int, height: int, factor: float) -> Circle:
+    """A label mapped as `shrunk` maps its frame (pixel centres: u + 0.5 scales)."""
+    x0, y0 = shrink_offset(width, height, factor)
+    return Circle(
+        (ball.u + 0.5) * factor - 0.5 + x0, (ball.v + 0.5) * factor - 0.5 + y0, ball.r * factor
+    )
+
+
+def reframed(
+    video: Path,
+    balls: dict[int, Circle | None],
+    stride: int,
+    shrink: float,
+    out: Path,
+    out_labels: Path,
+) -> None:
+    """`video` with every `stride`th frame kept (at 1/`stride` of its frame rate), each
+    `shrunk` by `shrink` (1: as it is), written to `out`; its labels to `out_labels`."""
+    cap = cv2.VideoCapture(str(video))
+    if not cap.isOpened():
+        raise SystemExit(f"{video}: not a readable video")
+    size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+    fps = cap.get(cv2.CAP_PROP_FPS) / stride
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+    with out_labels.open("w", newline="") as f:
+        rows = csv.writer(f)
+        rows.writerow(["frame", "u", "v", "radius_px", "visible"])
+        index = -1
+        while True:
+            ok, image = cap.read()
+            if not ok:
+                break
+            index += 1
+            if index % stride:
+                continue
+            writer.write(image if shrink == 1.0 else shrunk(image, shrink))
+            if index not in balls:
+                continue
+            ball = balls[index]
+            if ball is None:
+                rows.writerow([index // stride, "", "", "", 0])
+                continue
+            if shrink != 1.0:
+                ball = shrunk_ball(ball, size[0], size[1], shrink)
+            rows.writerow([index // stride, f"{ball.u:.1f}", f"{ball.v:.1f}", f"{ball.r:.1f}", 1])
+    cap.release()
+    writer.release()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--video", type=Path, default=DATA / "ball2.mp4")
+    parser.add_argument("--labels", type=Path, default=DATA / "ball2.labels.csv")
+    parser.add_argument("--camera-config", type=Path, default=ROOT / "configs" / "ball2.toml")
+    parser.add_argument("--stride", type=int, default=1, help="keep every Nth frame (default 1)")
+    parser.add_argument("--shrink", type=float, default=1.0, help="frame scale, <= 1 (default 1)")
+    parser.add_argument(
+        "--config", type=Path, help="pipeline TOML, as for run (another network: [ball.acd] model)"
+    )
+    args = parser.parse_args()
+    if args.stride < 1 or not 0.0 < args.shrink <= 1.0:
+        raise SystemExit("--stride must be 1 or more, --shrink in (0, 1]")
+    with tempfile.TemporaryDirectory(prefix="tracklens-reframed-") as tmp:
+        copy, labels = Path(tmp) / "copy.mp4", Path(tmp) / "copy.labels.csv"
+        reframed(args.video, read_video_labels(args.labels), args.stride, args.shrink, copy, labels)
+        s, _ = eval_video(copy, labels, args.camera_config, args.config)
+    print(f"stride {args.stride}, shrink {args.shrink:g}:")
+    print(
+        f"within one radius {s.hits}/{s.visible} ({s.hit_rate:.1%}), the ball's size {s.sized}, "
+        f"a track running {s.tracked}/{s.visible}, false {s.false}/{s.hidden}"
+    )
+
+
+if __name__ == "__main__":
+    main()
