@@ -1,12 +1,15 @@
-"""The labelled hand-held video at a lower frame rate, or with the ball farther off.
+"""The labelled hand-held video at a lower frame rate, with the ball farther off, or turned.
 
-Run: `.venv/bin/python -m bench.reframed_video [--stride 2] [--shrink 0.5] [--config TOML]`
+Run: `.venv/bin/python -m bench.reframed_video [--stride 2] [--shrink 0.5] [--turn 90]
+[--config TOML]`
 (defaults: ball2.mp4 of the shared data, its labels, configs/ball2.toml, the shipped network).
 `--stride N` keeps every Nth frame and writes the copy at 1/N of the frame rate (a slower
 camera: the ball moves N times as far between frames). `--shrink F` scales every frame by F and
 lays it in the middle of a frame of the original size, filled with the mean colour of the
 scaled frame's edges (the same scene seen from farther off: the ball F times as small, the wall
-round it). The labels are mapped the same way. The copy goes through `tracklens eval-video`
+round it). `--turn 90|180|270` turns every frame clockwise by that many degrees (a camera
+rolled on its mount, or held upright: 90 and 270 make a 480x640 video). The labels are mapped
+the same way. The copy goes through `tracklens eval-video`
 and its figures are printed.
 """
 
@@ -52,6 +55,22 @@ def shrunk_ball(ball: Circle, width: int, height: int, factor: float) -> Circle:
     )
 
 
+TURNS = {90: cv2.ROTATE_90_CLOCKWISE, 180: cv2.ROTATE_180, 270: cv2.ROTATE_90_COUNTERCLOCKWISE}
+
+
+def turned_ball(ball: Circle, width: int, height: int, degrees: int) -> Circle:
+    """A label of a `width` x `height` frame, mapped as `cv2.rotate` turns the frame clockwise
+    by `degrees` (pixel centres: the last column is width - 1)."""
+    u, v = ball.u, ball.v
+    if degrees == 90:
+        return Circle(height - 1 - v, u, ball.r)
+    if degrees == 180:
+        return Circle(width - 1 - u, height - 1 - v, ball.r)
+    if degrees == 270:
+        return Circle(v, width - 1 - u, ball.r)
+    return ball
+
+
 def reframed(
     video: Path,
     balls: dict[int, Circle | None],
@@ -59,15 +78,18 @@ def reframed(
     shrink: float,
     out: Path,
     out_labels: Path,
+    turn: int = 0,
 ) -> None:
     """`video` with every `stride`th frame kept (at 1/`stride` of its frame rate), each
-    `shrunk` by `shrink` (1: as it is), written to `out`; its labels to `out_labels`."""
+    `shrunk` by `shrink` (1: as it is), then turned clockwise by `turn` degrees, written to
+    `out`; its labels to `out_labels`."""
     cap = cv2.VideoCapture(str(video))
     if not cap.isOpened():
         raise SystemExit(f"{video}: not a readable video")
     size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
     fps = cap.get(cv2.CAP_PROP_FPS) / stride
-    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+    out_size = size[::-1] if turn in (90, 270) else size
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, out_size)
     with out_labels.open("w", newline="") as f:
         rows = csv.writer(f)
         rows.writerow(["frame", "u", "v", "radius_px", "visible"])
@@ -79,7 +101,9 @@ def reframed(
             index += 1
             if index % stride:
                 continue
-            writer.write(image if shrink == 1.0 else shrunk(image, shrink))
+            if shrink != 1.0:
+                image = shrunk(image, shrink)
+            writer.write(cv2.rotate(image, TURNS[turn]) if turn else image)
             if index not in balls:
                 continue
             ball = balls[index]
@@ -88,6 +112,7 @@ def reframed(
                 continue
             if shrink != 1.0:
                 ball = shrunk_ball(ball, size[0], size[1], shrink)
+            ball = turned_ball(ball, size[0], size[1], turn)
             rows.writerow([index // stride, f"{ball.u:.1f}", f"{ball.v:.1f}", f"{ball.r:.1f}", 1])
     cap.release()
     writer.release()
@@ -101,6 +126,9 @@ def main() -> None:
     parser.add_argument("--stride", type=int, default=1, help="keep every Nth frame (default 1)")
     parser.add_argument("--shrink", type=float, default=1.0, help="frame scale, <= 1 (default 1)")
     parser.add_argument(
+        "--turn", type=int, default=0, choices=(0, *TURNS), help="degrees clockwise (default 0)"
+    )
+    parser.add_argument(
         "--config", type=Path, help="pipeline TOML, as for run (another network: [ball.acd] model)"
     )
     args = parser.parse_args()
@@ -108,9 +136,10 @@ def main() -> None:
         raise SystemExit("--stride must be 1 or more, --shrink in (0, 1]")
     with tempfile.TemporaryDirectory(prefix="tracklens-reframed-") as tmp:
         copy, labels = Path(tmp) / "copy.mp4", Path(tmp) / "copy.labels.csv"
-        reframed(args.video, read_video_labels(args.labels), args.stride, args.shrink, copy, labels)
+        balls = read_video_labels(args.labels)
+        reframed(args.video, balls, args.stride, args.shrink, copy, labels, args.turn)
         s, _ = eval_video(copy, labels, args.camera_config, args.config)
-    print(f"stride {args.stride}, shrink {args.shrink:g}:")
+    print(f"stride {args.stride}, shrink {args.shrink:g}, turned {args.turn} degrees:")
     print(
         f"within one radius {s.hits}/{s.visible} ({s.hit_rate:.1%}), the ball's size {s.sized}, "
         f"a track running {s.tracked}/{s.visible}, false {s.false}/{s.hidden}"

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 from tracklens.app.eval.ballness_data import Circle, read_video_labels
 
-from bench.reframed_video import reframed, shrunk, shrunk_ball
+from bench.reframed_video import TURNS, reframed, shrunk, shrunk_ball, turned_ball
 
 
 def _frame(ball: Circle, size: tuple[int, int] = (640, 480)) -> np.ndarray:
@@ -61,3 +61,12 @@ def test_every_other_frame_with_its_label(tmp_path: Path) -> None:
         assert label is not None and label == balls[2 * n]
         u, _, _ = _red_centre(image)
         assert abs(u - label.u) < 2.0
+
+
+def test_a_turned_label_sits_on_the_turned_ball() -> None:
+    ball = Circle(500.0, 100.0, 30.0)
+    image = _frame(ball)
+    for degrees, code in TURNS.items():
+        u, v, _ = _red_centre(cv2.rotate(image, code))
+        mapped = turned_ball(ball, 640, 480, degrees)
+        assert abs(u - mapped.u) < 1.0 and abs(v - mapped.v) < 1.0, degrees
