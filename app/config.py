@@ -48,9 +48,15 @@ class ConfigError(Exception):
 class WorldConfig:
     """What `--camera-config` describes."""
 
-    camera: PinholeCamera
+    camera: PinholeCamera  # of the upright image: the frames turned back by `turn_deg`
     ball_radius_m: float = ranged(0.11, gt=0)
     background: tuple[str, ...] = ("green", "white")
+    # [camera] turn_deg: how far clockwise the camera's frames are turned from upright (a
+    # camera mounted upside down: 180); they are turned back before the pipeline sees them
+    turn_deg: int = 0
+
+
+TURNS_DEG = (0, 90, 180, 270)  # WorldConfig.turn_deg's choices
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,10 +104,17 @@ def read_toml(path: Path) -> dict[str, object]:
 
 
 def load_world(path: Path) -> WorldConfig:
-    """Parse a camera config: [camera] (all keys required), [ball] radius_m, [background] colors."""
+    """Parse a camera config: [camera] (all keys required but turn_deg), [ball] radius_m,
+    [background] colors."""
     data = read_toml(path)
     _reject_unknown(data, {"camera", "ball", "background"}, path, "")
-    camera = _build(PinholeCamera, _table(data, "camera", path, required=True), path, "camera")
+    table = dict(_table(data, "camera", path, required=True))
+    turn = _coerce(table.pop("turn_deg", 0), int, path, "camera.turn_deg")
+    if turn not in TURNS_DEG:
+        raise ConfigError(
+            f"{path}: camera.turn_deg must be one of {', '.join(map(str, TURNS_DEG))}, got {turn}"
+        )
+    camera = _build(PinholeCamera, table, path, "camera")
     ball = _table(data, "ball", path)
     _reject_unknown(ball, {"radius_m"}, path, "ball.")
     background = _table(data, "background", path)
@@ -111,7 +124,7 @@ def load_world(path: Path) -> WorldConfig:
     colours = _coerce(
         background.get("colors", ["green", "white"]), tuple[str, ...], path, "background.colors"
     )
-    return WorldConfig(camera, radius, colours)
+    return WorldConfig(camera, radius, colours, turn)
 
 
 def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineConfig:

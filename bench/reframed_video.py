@@ -8,7 +8,8 @@ camera: the ball moves N times as far between frames). `--shrink F` scales every
 lays it in the middle of a frame of the original size, filled with the mean colour of the
 scaled frame's edges (the same scene seen from farther off: the ball F times as small, the wall
 round it). `--turn 90|180|270` turns every frame clockwise by that many degrees (a camera
-rolled on its mount, or held upright: 90 and 270 make a 480x640 video). The labels are mapped
+rolled on its mount, or held upright: 90 and 270 make a 480x640 video); with `--told` the camera
+config says so (`[camera] turn_deg`), and the run turns the frames back. The labels are mapped
 the same way. The copy goes through `tracklens eval-video`
 and its figures are printed.
 """
@@ -128,6 +129,7 @@ def main() -> None:
     parser.add_argument(
         "--turn", type=int, default=0, choices=(0, *TURNS), help="degrees clockwise (default 0)"
     )
+    parser.add_argument("--told", action="store_true", help="the camera config says --turn")
     parser.add_argument(
         "--config", type=Path, help="pipeline TOML, as for run (another network: [ball.acd] model)"
     )
@@ -138,8 +140,17 @@ def main() -> None:
         copy, labels = Path(tmp) / "copy.mp4", Path(tmp) / "copy.labels.csv"
         balls = read_video_labels(args.labels)
         reframed(args.video, balls, args.stride, args.shrink, copy, labels, args.turn)
-        s, _ = eval_video(copy, labels, args.camera_config, args.config)
-    print(f"stride {args.stride}, shrink {args.shrink:g}, turned {args.turn} degrees:")
+        camera = args.camera_config
+        if args.told:
+            camera = Path(tmp) / "turned.toml"
+            text = args.camera_config.read_text()
+            if "[camera]\n" not in text:
+                raise SystemExit(f"{args.camera_config}: no [camera] table to add turn_deg to")
+            told_text = text.replace("[camera]\n", f"[camera]\nturn_deg = {args.turn}\n", 1)
+            camera.write_text(told_text)
+        s, _ = eval_video(copy, labels, camera, args.config)
+    told = " (the camera config says so)" if args.told else ""
+    print(f"stride {args.stride}, shrink {args.shrink:g}, turned {args.turn} degrees{told}:")
     print(
         f"within one radius {s.hits}/{s.visible} ({s.hit_rate:.1%}), the ball's size {s.sized}, "
         f"a track running {s.tracked}/{s.visible}, false {s.false}/{s.hidden}"

@@ -14,7 +14,9 @@ a strip between seams) lies within one radius of the centre too, but does not ra
 The figures above are the detector's (ODM found a blob). The tracker's are beside them: a
 detection counts as measured only on a frame whose state is tracking, the track having taken
 it as its measurement; a coasting track found a blob but did not use it (cut by the border, no
-range, outside the gate).
+range, outside the gate). The labels are of the frames as the video holds them; with a camera
+config of a camera mounted turned (`[camera] turn_deg`) they are turned upright as the run
+turns its frames.
 """
 
 from __future__ import annotations
@@ -25,7 +27,10 @@ import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from tracklens.app.config import load_world
 from tracklens.app.eval.ballness_data import Circle, read_video_labels
+from tracklens.app.sources.upright import upright_point
+from tracklens.drivers.video import video_size
 
 TRACKING_STATES = ("tracking", "coasting")
 
@@ -127,6 +132,22 @@ def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoSco
     )
 
 
+def upright_labels(
+    labels: dict[int, Circle | None], video: Path, turn_deg: int
+) -> dict[int, Circle | None]:
+    """`labels` of `video`'s frames as sent, where the run sees them: turned back upright
+    (`[camera] turn_deg`, `upright_frames`)."""
+    if not turn_deg:
+        return labels
+    size = video_size(video)
+    if size is None:
+        raise ValueError(f"{video}: not a readable video")
+    return {
+        frame: None if c is None else Circle(*upright_point(c.u, c.v, *size, turn_deg), c.r)
+        for frame, c in labels.items()
+    }
+
+
 def eval_video(
     video: Path, labels: Path, camera_config: Path | None, config: Path | None
 ) -> tuple[VideoScore, Path]:
@@ -134,6 +155,8 @@ def eval_video(
     from tracklens.app.cli import main as cli_main
 
     truth = read_video_labels(labels)
+    if camera_config is not None:
+        truth = upright_labels(truth, video, load_world(camera_config).turn_deg)
     out = Path(tempfile.mkdtemp(prefix="tracklens-eval-video-")) / "tracks.csv"
     args = ["run", "--source", f"video:{video}", "--no-rerun", "--tracks-out", str(out)]
     if camera_config is not None:

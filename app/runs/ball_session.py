@@ -35,6 +35,7 @@ from tracklens.app.sources.registry import (
 from tracklens.app.sources.request import OpenedSource, SourceRequest, image_limits
 from tracklens.app.sources.robot_camera import with_robot_camera
 from tracklens.app.sources.spec import SourceKind, SourceSpec
+from tracklens.app.sources.upright import turned_size, upright_frames
 from tracklens.app.sources.zenoh import robot_ros
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints.recorder import Recorder
@@ -78,7 +79,7 @@ def prepare_ball_run(
         sim = _simulator(options, spec)
         world = _world_for(options, spec, sim, entry.assumes_robot_camera)
         config = load_pipeline_config(options.config, world)
-        limits = image_limits({"ball": (world.camera.width, world.camera.height)})
+        limits = image_limits({"ball": _sent_size(world)})
         request = SourceRequest(spec, options, health, limits, "ball", simulator=sim)
         source = open_source(request)
     except (ConfigError, VideoOpenError, ValueError) as e:
@@ -92,7 +93,7 @@ def prepare_ball_run(
                 world = _fitted_to_video(world, spec, options.camera_info or origin)
         except (ConfigError, ValueError) as e:
             raise UserError(str(e)) from None
-        limits.update(image_limits({"ball": (world.camera.width, world.camera.height)}))
+        limits.update(image_limits({"ball": _sent_size(world)}))
         live = is_live(options, spec)  # newest frame wins: the search runs off the loop too
         pipeline = BallPipeline(config, world.camera, search_elsewhere=live)
         if shared is None:
@@ -112,6 +113,8 @@ def prepare_ball_run(
             else TracksWriter(tracks_out, disk_reporter(health, tracks_out))
         )
         messages = source.messages if team is None else team.messages(source)  # the team link first
+        if world.turn_deg:
+            messages = upright_frames(messages, world.turn_deg)
         make_run = BallRun if team is None else team.make_run
         commands = source.commands if steers else None
         ball_run = make_run(
@@ -156,6 +159,11 @@ def _world_for(
         world = WorldConfig(pinhole_from_sim(DEFAULT_CAMERA), BALL_RADIUS_M)
     else:
         world = load_world(HAND_HELD_CAMERA)
+    if world.turn_deg and sim is not None:
+        raise ConfigError(
+            f"{options.camera_config}: camera.turn_deg is for a camera mounted turned; the"
+            " simulator's frames are upright (leave it out, or 0)"
+        )
     unknown = [c for c in world.background if c not in BACKGROUND_COLOURS]
     if unknown:
         raise ConfigError(
@@ -163,6 +171,11 @@ def _world_for(
             f" (known: {', '.join(BACKGROUND_COLOURS)})"
         )
     return world
+
+
+def _sent_size(world: WorldConfig) -> tuple[int, int]:
+    """The (width, height) of the frames as the camera sends them (before `upright_frames`)."""
+    return turned_size(world.camera.width, world.camera.height, world.turn_deg)
 
 
 def _camera_origin(options: RunOptions, spec: SourceSpec) -> str:
@@ -178,6 +191,8 @@ def _fitted_to_video(world: WorldConfig, spec: SourceSpec, origin: Path | str) -
     wrong size is refused, as its ranges would steer a robot."""
     size = video_size(Path(spec.target))
     camera = world.camera
+    if size is not None:
+        size = turned_size(*size, world.turn_deg)  # the frames' size once turned upright
     if size is None or size == (camera.width, camera.height):
         return world
     resized = camera.resized(*size)
@@ -205,6 +220,11 @@ def _robot_world(
     (`base`: where the camera it replaces came from)."""
     if not describes_camera and options.camera_info is None:
         return world
+    if world.turn_deg:  # the robot's intrinsics are of the frames as sent, not upright
+        raise ConfigError(
+            f"{base}: camera.turn_deg with a camera that --camera-info, the robot or the"
+            " recording describes is not supported: give the upright camera in --camera-config"
+        )
     recording = None if source.recording is None else read_recording(source.recording)
     return with_robot_camera(
         world,

@@ -1,0 +1,106 @@
+"""A camera mounted turned (`[camera] turn_deg`): its frames are turned back upright before the
+pipeline, whose scorer learned the world upright (`app/sources/upright.py`)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from tracklens.app.cli import main
+from tracklens.app.config import ConfigError, load_world
+from tracklens.app.eval.ballness_data import read_video_labels
+from tracklens.app.sources.upright import turned_size, upright_image, upright_point
+
+from bench.reframed_video import TURNS, turned_ball
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _camera_config(tmp_path: Path, turn: object) -> Path:
+    text = (REPO / "configs" / "ball2.toml").read_text()
+    path = tmp_path / "turned.toml"
+    path.write_text(text.replace("[camera]\n", f"[camera]\nturn_deg = {turn}\n"))
+    return path
+
+
+@pytest.mark.parametrize("turn", sorted(TURNS))
+def test_a_turned_frame_and_its_pixels_come_back_upright(turn: int) -> None:
+    image = np.zeros((48, 64, 3), np.uint8)
+    image[5, 40] = (255, 255, 255)  # (u, v) = (40, 5)
+    sent = cv2.rotate(image, TURNS[turn])  # what a camera mounted turned `turn` sends
+    assert np.array_equal(upright_image(sent, turn), image)
+    ys, xs = np.nonzero(sent[..., 0])
+    height, width = sent.shape[:2]
+    assert upright_point(float(xs[0]), float(ys[0]), width, height, turn) == (40.0, 5.0)
+    assert turned_size(width, height, turn) == (64, 48)
+
+
+def test_turn_deg_in_the_camera_config(tmp_path: Path) -> None:
+    assert load_world(_camera_config(tmp_path, 180)).turn_deg == 180
+    assert load_world(REPO / "configs" / "ball2.toml").turn_deg == 0
+    with pytest.raises(ConfigError, match=r"camera\.turn_deg must be one of 0, 90, 180, 270"):
+        load_world(_camera_config(tmp_path, 45))
+    with pytest.raises(ConfigError, match=r"camera\.turn_deg"):
+        load_world(_camera_config(tmp_path, '"upside down"'))
+
+
+def test_the_simulator_is_not_turned(tmp_path: Path, capsys) -> None:
+    config = _camera_config(tmp_path, 90)
+    assert main(["run", "--camera-config", str(config), "--no-rerun", "--frames", "1"]) == 2
+    assert "the simulator's frames are upright" in capsys.readouterr().err
+
+
+def _turned_copy(shared_data, tmp_path: Path, turn: int) -> tuple[Path, Path]:
+    """Frames 40-139 of ball2, turned clockwise by `turn`, and their labels turned alike."""
+    video = shared_data("ball_videos/ball2.mp4")
+    labels = read_video_labels(shared_data("ball_videos/ball2.labels.csv"))
+    cap = cv2.VideoCapture(str(video))
+    out, out_labels = tmp_path / "turned.mp4", tmp_path / "turned.labels.csv"
+    writer = None
+    rows = ["frame,u,v,radius_px,visible"]
+    for index in range(140):
+        ok, image = cap.read()
+        assert ok, f"{video}: ended at frame {index}"
+        if index < 40:
+            continue
+        sent = cv2.rotate(image, TURNS[turn])
+        if writer is None:
+            size = (sent.shape[1], sent.shape[0])
+            writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), 24.0, size)
+        writer.write(sent)
+        ball = labels.get(index)
+        if ball is None:
+            rows.append(f"{index - 40},,,,0")
+        else:
+            b = turned_ball(ball, image.shape[1], image.shape[0], turn)
+            rows.append(f"{index - 40},{b.u},{b.v},{b.r},1")
+    assert writer is not None
+    writer.release()
+    out_labels.write_text("\n".join(rows) + "\n")
+    return out, out_labels
+
+
+@pytest.mark.slow
+def test_a_camera_turned_upside_down_is_tracked_once_the_config_says_so(
+    shared_data, tmp_path: Path
+) -> None:
+    """ball2 turned 180 degrees: the scorer, trained upright, refuses the ball on these frames;
+    with turn_deg = 180 the run turns them back and tracks it, scored against labels of the
+    frames as the video holds them."""
+    video, labels = _turned_copy(shared_data, tmp_path, 180)
+
+    def hits(camera_config: Path) -> int:
+        out = tmp_path / camera_config.stem
+        args = ["eval-video", str(video), "--labels", str(labels), "--out", str(out)]
+        assert main([*args, "--camera-config", str(camera_config)]) == 0
+        return int(json.loads((out / "video.json").read_text())["hits"])
+
+    upright = REPO / "configs" / "ball2.toml"
+    told = hits(_camera_config(tmp_path, 180))
+    untold = hits(upright)
+    print(f"\nball2 frames 40-139 turned 180: {told} hits told, {untold} not")
+    assert told >= 85
+    assert told >= untold + 30
