@@ -102,6 +102,7 @@ def _command(args: argparse.Namespace) -> int:
 
 
 def _eval_command(args: argparse.Namespace) -> int:
+    from tracklens.app.config import ConfigError
     from tracklens.app.eval import commands
 
     if args.command in ("eval", "eval-images", "bench") and args.out is not None:
@@ -120,7 +121,7 @@ def _eval_command(args: argparse.Namespace) -> int:
                 args.data, args.out, args.folds, args.epochs, args.robocup_only, args.pasted
             )
         return commands.bench_command(args.frames, args.scenario, args.out)
-    except ValueError as e:
+    except (ConfigError, ValueError) as e:
         raise UserError(str(e)) from None
 
 

@@ -104,3 +104,16 @@ def test_a_camera_turned_upside_down_is_tracked_once_the_config_says_so(
     print(f"\nball2 frames 40-139 turned 180: {told} hits told, {untold} not")
     assert told >= 85
     assert told >= untold + 30
+
+
+def test_eval_video_names_a_bad_camera_config(tmp_path: Path, capsys) -> None:
+    """The camera config is read before the run (for its turn): its mistakes are the user's."""
+    video, labels = tmp_path / "v.mp4", tmp_path / "l.csv"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 24.0, (64, 48))
+    writer.write(np.zeros((48, 64, 3), np.uint8))
+    writer.release()
+    labels.write_text("frame,u,v,radius_px,visible\n0,,,,0\n")
+    config = _camera_config(tmp_path, 45)
+    args = ["eval-video", str(video), "--labels", str(labels), "--camera-config", str(config)]
+    assert main(args) == 2
+    assert "camera.turn_deg must be one of" in capsys.readouterr().err
