@@ -117,3 +117,19 @@ def test_eval_video_names_a_bad_camera_config(tmp_path: Path, capsys) -> None:
     args = ["eval-video", str(video), "--labels", str(labels), "--camera-config", str(config)]
     assert main(args) == 2
     assert "camera.turn_deg must be one of" in capsys.readouterr().err
+
+
+def test_a_camera_the_robot_describes_is_not_turned(tmp_path: Path, capsys) -> None:
+    """--camera-info's intrinsics are of the frames as sent: turning them is refused, named."""
+    from tests.test_camera_geometry import YAML_TEXT
+
+    video = tmp_path / "v.mp4"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 24.0, (640, 480))
+    writer.write(np.zeros((480, 640, 3), np.uint8))
+    writer.release()
+    (tmp_path / "ball.yaml").write_text(YAML_TEXT)
+    args = ["run", "--source", f"video:{video}", "--no-rerun", "--frames", "1"]
+    args += ["--camera-config", str(_camera_config(tmp_path, 180))]
+    assert main([*args, "--camera-info", str(tmp_path / "ball.yaml")]) == 2
+    assert "camera.turn_deg with a camera that --camera-info" in capsys.readouterr().err
+    assert main(args) == 0  # the same run, told only the turn
