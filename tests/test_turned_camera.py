@@ -17,6 +17,13 @@ from tracklens.app.sources.upright import turned_size, upright_image, upright_po
 from bench.reframed_video import TURNS, turned_ball
 
 REPO = Path(__file__).resolve().parents[1]
+# a plain pinhole's calibration, as `camera_calibration` writes it (flow style)
+CAMERA_INFO_YAML = """image_width: 640
+image_height: 480
+camera_matrix: {rows: 3, cols: 3, data: [377.0, 0.0, 320.0, 0.0, 377.0, 240.0, 0.0, 0.0, 1.0]}
+distortion_model: plumb_bob
+distortion_coefficients: {rows: 1, cols: 5, data: [0.0, 0.0, 0.0, 0.0, 0.0]}
+"""
 
 
 def _camera_config(tmp_path: Path, turn: object) -> Path:
@@ -121,13 +128,11 @@ def test_eval_video_names_a_bad_camera_config(tmp_path: Path, capsys) -> None:
 
 def test_a_camera_the_robot_describes_is_not_turned(tmp_path: Path, capsys) -> None:
     """--camera-info's intrinsics are of the frames as sent: turning them is refused, named."""
-    from tests.test_camera_geometry import YAML_TEXT
-
     video = tmp_path / "v.mp4"
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 24.0, (640, 480))
     writer.write(np.zeros((480, 640, 3), np.uint8))
     writer.release()
-    (tmp_path / "ball.yaml").write_text(YAML_TEXT)
+    (tmp_path / "ball.yaml").write_text(CAMERA_INFO_YAML)
     args = ["run", "--source", f"video:{video}", "--no-rerun", "--frames", "1"]
     args += ["--camera-config", str(_camera_config(tmp_path, 180))]
     assert main([*args, "--camera-info", str(tmp_path / "ball.yaml")]) == 2
