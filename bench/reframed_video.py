@@ -1,13 +1,16 @@
 """The labelled hand-held video at a lower frame rate, with the ball farther off, or turned.
 
-Run: `.venv/bin/python -m bench.reframed_video [--stride 2] [--shrink 0.5] [--turn 90]
-[--config TOML]`
+Run: `.venv/bin/python -m bench.reframed_video [--stride 2] [--shrink 0.5] [--roll 10]
+[--turn 90] [--config TOML]`
 (defaults: ball2.mp4 of the shared data, its labels, configs/ball2.toml, the shipped network).
 `--stride N` keeps every Nth frame and writes the copy at 1/N of the frame rate (a slower
 camera: the ball moves N times as far between frames). `--shrink F` scales every frame by F and
 lays it in the middle of a frame of the original size, filled with the mean colour of the
 scaled frame's edges (the same scene seen from farther off: the ball F times as small, the wall
-round it). `--turn 90|180|270` turns every frame clockwise by that many degrees (a camera
+round it). `--roll D` turns every frame by D degrees
+anticlockwise about its centre, the corners filled as for `--shrink` (a camera held tilted;
+a ball whose centre leaves the frame is labelled hidden).
+`--turn 90|180|270` turns every frame clockwise by that many degrees (a camera
 rolled on its mount, or held upright: 90 and 270 make a 480x640 video); with `--told` the camera
 config says so (`[camera] turn_deg`), and the run turns the frames back. The labels are mapped
 the same way. The copy goes through `tracklens eval-video`
@@ -56,6 +59,28 @@ def shrunk_ball(ball: Circle, width: int, height: int, factor: float) -> Circle:
     )
 
 
+def roll_matrix(width: int, height: int, degrees: float) -> np.ndarray:
+    """The 2x3 map of `rolled`: `degrees` anticlockwise about the frame's centre."""
+    return cv2.getRotationMatrix2D(((width - 1) / 2, (height - 1) / 2), degrees, 1.0)
+
+
+def rolled(image: np.ndarray, degrees: float) -> np.ndarray:
+    """`image` turned `degrees` anticlockwise about its centre, the corners the mean colour of
+    its edges."""
+    h, w = image.shape[:2]
+    edges = np.concatenate([image[0], image[-1], image[:, 0], image[:, -1]])
+    fill = tuple(float(c) for c in edges.mean(axis=0))
+    return cv2.warpAffine(
+        image, roll_matrix(w, h, degrees), (w, h), borderMode=cv2.BORDER_CONSTANT, borderValue=fill
+    )
+
+
+def rolled_ball(ball: Circle, width: int, height: int, degrees: float) -> Circle:
+    """A label mapped as `rolled` maps its frame."""
+    u, v = roll_matrix(width, height, degrees) @ np.array([ball.u, ball.v, 1.0])
+    return Circle(float(u), float(v), ball.r)
+
+
 TURNS = {90: cv2.ROTATE_90_CLOCKWISE, 180: cv2.ROTATE_180, 270: cv2.ROTATE_90_COUNTERCLOCKWISE}
 
 
@@ -80,10 +105,11 @@ def reframed(
     out: Path,
     out_labels: Path,
     turn: int = 0,
+    roll: float = 0.0,
 ) -> None:
     """`video` with every `stride`th frame kept (at 1/`stride` of its frame rate), each
-    `shrunk` by `shrink` (1: as it is), then turned clockwise by `turn` degrees, written to
-    `out`; its labels to `out_labels`."""
+    `shrunk` by `shrink` (1: as it is), `rolled` by `roll` degrees, then turned clockwise by
+    `turn` degrees, written to `out`; its labels to `out_labels`."""
     cap = cv2.VideoCapture(str(video))
     if not cap.isOpened():
         raise SystemExit(f"{video}: not a readable video")
@@ -104,6 +130,8 @@ def reframed(
                 continue
             if shrink != 1.0:
                 image = shrunk(image, shrink)
+            if roll:
+                image = rolled(image, roll)
             writer.write(cv2.rotate(image, TURNS[turn]) if turn else image)
             if index not in balls:
                 continue
@@ -113,6 +141,11 @@ def reframed(
                 continue
             if shrink != 1.0:
                 ball = shrunk_ball(ball, size[0], size[1], shrink)
+            if roll:
+                ball = rolled_ball(ball, size[0], size[1], roll)
+                if not (0 <= ball.u < size[0] and 0 <= ball.v < size[1]):  # rolled out of view
+                    rows.writerow([index // stride, "", "", "", 0])
+                    continue
             ball = turned_ball(ball, size[0], size[1], turn)
             rows.writerow([index // stride, f"{ball.u:.1f}", f"{ball.v:.1f}", f"{ball.r:.1f}", 1])
     cap.release()
@@ -129,6 +162,7 @@ def main() -> None:
     parser.add_argument(
         "--turn", type=int, default=0, choices=(0, *TURNS), help="degrees clockwise (default 0)"
     )
+    parser.add_argument("--roll", type=float, default=0.0, help="degrees anticlockwise")
     parser.add_argument("--told", action="store_true", help="the camera config says --turn")
     parser.add_argument(
         "--config", type=Path, help="pipeline TOML, as for run (another network: [ball.acd] model)"
@@ -139,7 +173,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="tracklens-reframed-") as tmp:
         copy, labels = Path(tmp) / "copy.mp4", Path(tmp) / "copy.labels.csv"
         balls = read_video_labels(args.labels)
-        reframed(args.video, balls, args.stride, args.shrink, copy, labels, args.turn)
+        reframed(args.video, balls, args.stride, args.shrink, copy, labels, args.turn, args.roll)
         camera = args.camera_config
         if args.told:
             camera = Path(tmp) / "turned.toml"
@@ -150,7 +184,10 @@ def main() -> None:
             camera.write_text(told_text)
         s, _ = eval_video(copy, labels, camera, args.config)
     told = " (the camera config says so)" if args.told else ""
-    print(f"stride {args.stride}, shrink {args.shrink:g}, turned {args.turn} degrees{told}:")
+    print(
+        f"stride {args.stride}, shrink {args.shrink:g}, rolled {args.roll:g} degrees,"
+        f" turned {args.turn} degrees{told}:"
+    )
     print(
         f"within one radius {s.hits}/{s.visible} ({s.hit_rate:.1%}), the ball's size {s.sized}, "
         f"a track running {s.tracked}/{s.visible}, false {s.false}/{s.hidden}"

@@ -9,7 +9,15 @@ import cv2
 import numpy as np
 from tracklens.app.eval.ballness_data import Circle, read_video_labels
 
-from bench.reframed_video import TURNS, reframed, shrunk, shrunk_ball, turned_ball
+from bench.reframed_video import (
+    TURNS,
+    reframed,
+    rolled,
+    rolled_ball,
+    shrunk,
+    shrunk_ball,
+    turned_ball,
+)
 
 
 def _frame(ball: Circle, size: tuple[int, int] = (640, 480)) -> np.ndarray:
@@ -70,3 +78,16 @@ def test_a_turned_label_sits_on_the_turned_ball() -> None:
         u, v, _ = _red_centre(cv2.rotate(image, code))
         mapped = turned_ball(ball, 640, 480, degrees)
         assert abs(u - mapped.u) < 1.0 and abs(v - mapped.v) < 1.0, degrees
+
+
+def test_a_rolled_label_sits_on_the_rolled_ball() -> None:
+    ball = Circle(500.0, 100.0, 30.0)
+    out = rolled(_frame(ball), 30.0)
+    u, v, r = _red_centre(out)
+    mapped = rolled_ball(ball, 640, 480, 30.0)
+    assert abs(u - mapped.u) < 1.0 and abs(v - mapped.v) < 1.0
+    assert abs(r - 30.0) < 1.0
+    # anticlockwise as seen: about the centre (319.5, 239.5), v pointing down
+    dx, dy, a = ball.u - 319.5, ball.v - 239.5, np.radians(30.0)
+    assert abs(mapped.u - (319.5 + dx * np.cos(a) + dy * np.sin(a))) < 1e-6
+    assert abs(mapped.v - (239.5 - dx * np.sin(a) + dy * np.cos(a))) < 1e-6
