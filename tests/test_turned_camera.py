@@ -4,6 +4,7 @@ pipeline, whose scorer learned the world upright (`app/sources/upright.py`)."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -13,14 +14,16 @@ from tracklens.app.cli import main
 from tracklens.app.config import ConfigError, load_world
 from tracklens.app.eval.ballness_data import read_video_labels
 from tracklens.app.sources.upright import turned_size, upright_image, upright_point
+from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 from bench.reframed_video import TURNS, turned_ball
 
 REPO = Path(__file__).resolve().parents[1]
-# a plain pinhole's calibration, as `camera_calibration` writes it (flow style)
-CAMERA_INFO_YAML = """image_width: 640
-image_height: 480
-camera_matrix: {rows: 3, cols: 3, data: [377.0, 0.0, 320.0, 0.0, 377.0, 240.0, 0.0, 0.0, 1.0]}
+# a plain pinhole's calibration of a 640x480 camera on its side, as `camera_calibration` writes
+# it (flow style): the frames as sent are 480x640
+SENT_CAMERA_INFO_YAML = """image_width: 480
+image_height: 640
+camera_matrix: {rows: 3, cols: 3, data: [377.0, 0.0, 240.0, 0.0, 377.0, 320.0, 0.0, 0.0, 1.0]}
 distortion_model: plumb_bob
 distortion_coefficients: {rows: 1, cols: 5, data: [0.0, 0.0, 0.0, 0.0, 0.0]}
 """
@@ -126,15 +129,53 @@ def test_eval_video_names_a_bad_camera_config(tmp_path: Path, capsys) -> None:
     assert "camera.turn_deg must be one of" in capsys.readouterr().err
 
 
-def test_a_camera_the_robot_describes_is_not_turned(tmp_path: Path, capsys) -> None:
-    """--camera-info's intrinsics are of the frames as sent: turning them is refused, named."""
+def test_a_camera_the_robot_describes_is_turned_too(tmp_path: Path, capsys) -> None:
+    """--camera-info describes the frames as sent (480x640, a 640x480 camera on its side): the
+    run turns that camera upright with its frames (not left at 480x640 and then scaled to fit
+    the upright frames, with a note that says so)."""
     video = tmp_path / "v.mp4"
-    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 24.0, (640, 480))
-    writer.write(np.zeros((480, 640, 3), np.uint8))
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 24.0, (480, 640))
+    writer.write(np.zeros((640, 480, 3), np.uint8))
     writer.release()
-    (tmp_path / "ball.yaml").write_text(CAMERA_INFO_YAML)
+    (tmp_path / "ball.yaml").write_text(SENT_CAMERA_INFO_YAML)
     args = ["run", "--source", f"video:{video}", "--no-rerun", "--frames", "1"]
-    args += ["--camera-config", str(_camera_config(tmp_path, 180))]
-    assert main([*args, "--camera-info", str(tmp_path / "ball.yaml")]) == 2
-    assert "camera.turn_deg with a camera that --camera-info" in capsys.readouterr().err
-    assert main(args) == 0  # the same run, told only the turn
+    args += ["--camera-config", str(_camera_config(tmp_path, 90))]
+    assert main([*args, "--camera-info", str(tmp_path / "ball.yaml")]) == 0
+    assert "its camera scaled" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("model", "d"),
+    [
+        ("none", ()),
+        ("plumb_bob", (-0.2, 0.05, 0.01, -0.02, 0.01)),
+        ("rational_polynomial", (-0.2, 0.05, 0.01, -0.02, 0.01, 0.0, 0.01, 0.0)),
+        ("equidistant", (-0.02, 0.01, 0.0, 0.0)),
+    ],
+)
+@pytest.mark.parametrize("turn", [90, 180, 270])
+def test_a_turned_camera_sees_the_ray_through_the_turned_pixel(
+    model: str, d: tuple[float, ...], turn: int
+) -> None:
+    """`PinholeCamera.turned`: the pixel of a ray, turned with the image, is the turned
+    camera's pixel of the turned ray; a turned camera whose tangential coefficients were left
+    as they were misses it."""
+    camera = PinholeCamera(640, 480, 400.0, 380.0, 310.0, 250.0, 0.8, 20.0, model, d)
+    turned = camera.turned(turn)
+    naive = replace(turned, distortion=d)
+    worst = worst_naive = 0.0
+    for x, y in ((0.3, -0.2), (-0.5, 0.4), (0.1, 0.6)):
+        u, v = camera.distort(x, y)
+        width, height = camera.width, camera.height
+        for _ in range(turn // 90):  # the pixel, and the ray, a quarter turn on each time
+            u, v, width, height = height - 1 - v, u, height, width
+            x, y = -y, x
+        got, got_naive = turned.undistort(u, v), naive.undistort(u, v)
+        worst = max(worst, abs(got[0] - x), abs(got[1] - y))
+        worst_naive = max(worst_naive, abs(got_naive[0] - x), abs(got_naive[1] - y))
+    assert worst < 1e-9
+    assert (turned.width, turned.height) == turned_size(640, 480, turn)
+    assert (turned.mount_height_m, turned.pitch_deg) == (0.8, 20.0)
+    if model in ("plumb_bob", "rational_polynomial") and turn != 180:
+        assert worst_naive > 1e-4
+    assert camera.turned(turn).turned(-turn % 360) == camera

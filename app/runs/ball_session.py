@@ -220,14 +220,13 @@ def _robot_world(
     (`base`: where the camera it replaces came from)."""
     if not describes_camera and options.camera_info is None:
         return world
-    if world.turn_deg:  # the robot's intrinsics are of the frames as sent, not upright
-        raise ConfigError(
-            f"{base}: camera.turn_deg with a camera that --camera-info, the robot or the"
-            " recording describes is not supported: give the upright camera in --camera-config"
-        )
     recording = None if source.recording is None else read_recording(source.recording)
-    return with_robot_camera(
-        world,
+    # The robot describes its frames as sent: the config's upright camera is turned to them
+    # for the robot's values to replace its own, and the result turned back upright.
+    turn = world.turn_deg
+    sent = replace(world, camera=world.camera.turned(turn))
+    described = with_robot_camera(
+        sent,
         base,
         yaml_path=options.camera_info,
         recording=recording,
@@ -235,3 +234,4 @@ def _robot_world(
         topics=robot_ros(options).topics,
         health=health,
     )
+    return replace(described, camera=described.camera.turned(-turn % 360))

@@ -80,6 +80,29 @@ class PinholeCamera:
             cy=(self.cy + 0.5) * s - 0.5 + (height - self.height * s) / 2.0,
         )
 
+    def turned(self, turn_deg: int) -> PinholeCamera:
+        """The same camera, its image turned clockwise by `turn_deg` (0, 90, 180 or 270; a
+        camera rolled about its optical axis): a pixel (u, v) of a W x H image lands on
+        (H - 1 - v, u) a quarter turn on, normalised coordinates (x, y) on (-y, x). Height
+        and pitch stay (the optical axis does not move); the tangential coefficients p1, p2
+        turn with the axes ((p2, -p1) a quarter turn on), the radial ones stay."""
+        camera = self
+        for _ in range((turn_deg // 90) % 4):
+            d = list(camera.distortion)
+            if camera.distortion_model in ("plumb_bob", "rational_polynomial"):
+                d[2], d[3] = d[3], -d[2]
+            camera = replace(
+                camera,
+                width=camera.height,
+                height=camera.width,
+                fx=camera.fy,
+                fy=camera.fx,
+                cx=camera.height - 1 - camera.cy,
+                cy=camera.cx,
+                distortion=tuple(d),
+            )
+        return camera
+
     @cached_property
     def camera_matrix(self) -> np.ndarray:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
