@@ -10,10 +10,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 from tracklens.app.cli import main
 from tracklens.app.config import ConfigError, load_world
 from tracklens.app.eval.ballness_data import read_video_labels
+from tracklens.app.sources.robot_camera import Geometry, camera_from
 from tracklens.app.sources.upright import turned_size, upright_image, upright_point
+from tracklens.drivers.ros2.camera_info import CameraCalibration, Transform, camera_mount
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 from bench.reframed_video import TURNS, turned_ball
@@ -179,3 +182,34 @@ def test_a_turned_camera_sees_the_ray_through_the_turned_pixel(
     if model in ("plumb_bob", "rational_polynomial") and turn != 180:
         assert worst_naive > 1e-4
     assert camera.turned(turn).turned(-turn % 360) == camera
+
+
+def _rolled_mount(turn: int, pitch_deg: float = 20.0) -> list[Transform]:
+    """/tf_static of a camera 0.8 m up, pitched down, whose frames come turned by `turn`."""
+    p = np.radians(pitch_deg)
+    z = np.array([np.cos(p), 0.0, -np.sin(p)])  # the optical axis, forward and down
+    x = np.array([0.0, -1.0, 0.0])  # the image's right, upright: the robot's right
+    y = np.cross(z, x)  # the image's down
+    phi = np.radians(-turn)  # the image's axes turned about the optical axis
+    x, y = np.cos(phi) * x + np.sin(phi) * y, -np.sin(phi) * x + np.cos(phi) * y
+    rotation = Rotation.from_matrix(np.column_stack([x, y, z])).as_quat()
+    return [Transform("base_link", "cam_optical", (0.0, 0.0, 0.8), tuple(rotation))]
+
+
+@pytest.mark.parametrize("turn", [0, 90, 180, 270])
+def test_the_mount_s_roll_says_how_the_frames_are_turned(turn: int) -> None:
+    """The mount's roll is the turn, negated; a roll near a quarter turn that the config does not
+    say is named with the turn_deg that turns it back, and once said is no longer noted."""
+    mount = camera_mount(_rolled_mount(turn), "cam_optical")
+    assert abs((mount.roll_deg + turn + 180.0) % 360.0 - 180.0) < 1e-6
+    assert abs(mount.pitch_deg - 20.0) < 1e-6 and abs(mount.height_m - 0.8) < 1e-9
+    calibration = CameraCalibration(
+        640, 480, (377.0, 0.0, 320.0, 0.0, 377.0, 240.0, 0.0, 0.0, 1.0), (), "", "cam_optical"
+    )
+    geometry = Geometry(calibration, "test", _rolled_mount(turn), "test")
+    base = load_world(REPO / "configs" / "ball2.toml").camera
+    _, unsaid = camera_from(base, geometry, "ball2.toml", 0)
+    _, said = camera_from(base, geometry, "ball2.toml", turn)
+    assert ("roll" in unsaid) is (turn != 0)
+    assert (f"turn_deg = {turn} in --camera-config" in unsaid) is (turn != 0)
+    assert "roll" not in said and "turn_deg" not in said

@@ -64,9 +64,11 @@ class Geometry:
 
 
 def camera_from(
-    base: PinholeCamera, geometry: Geometry, base_source: str
+    base: PinholeCamera, geometry: Geometry, base_source: str, turn_deg: int = 0
 ) -> tuple[PinholeCamera, str]:
-    """``base`` with what ``geometry`` knows put in; the note saying where each part came from."""
+    """``base`` with what ``geometry`` knows put in; the note saying where each part came from.
+    `turn_deg`: the turn the camera config says its frames have (the mount's roll, less it, is
+    what the model ignores)."""
     camera, cal = base, geometry.calibration
     notes = []
     if cal is not None:
@@ -108,10 +110,16 @@ def camera_from(
             f"height {mount.height_m:.3f} m and pitch {mount.pitch_deg:.1f} deg from"
             f" {geometry.transforms_source} ({' -> '.join(mount.chain)})"
         )
-        if abs(mount.yaw_deg) > 1.0 or abs(mount.roll_deg) > 1.0:
+        roll = (mount.roll_deg + turn_deg + 180.0) % 360.0 - 180.0  # beyond the config's turn
+        if abs(mount.yaw_deg) > 1.0 or abs(roll) > 1.0:
             notes.append(
-                f"yaw {mount.yaw_deg:.1f} and roll {mount.roll_deg:.1f} deg ignored (the model"
-                " has neither)"
+                f"yaw {mount.yaw_deg:.1f} and roll {roll:.1f} deg ignored (the model has neither)"
+            )
+        quarter = round(-mount.roll_deg / 90.0) % 4 * 90
+        if abs(roll) > 45.0 and abs((mount.roll_deg + quarter + 180.0) % 360.0 - 180.0) < 15.0:
+            notes.append(
+                f"the frames are turned: [camera] turn_deg = {quarter} in --camera-config"
+                " turns them back upright"
             )
     else:
         notes.append(f"height and pitch from {base_source}")
@@ -193,7 +201,7 @@ def with_robot_camera(
             raise UserError(str(e)) from None
         geometry.calibration_source = str(yaml_path)
     try:
-        camera, note = camera_from(world.camera, geometry, base_source)
+        camera, note = camera_from(world.camera, geometry, base_source, world.turn_deg)
     except ValueError as e:  # a model PinholeCamera refuses (coefficients of the wrong count)
         raise UserError(f"camera: {e}") from None
     health.note("camera", note)

@@ -182,7 +182,9 @@ def encode_tf(transforms: Iterable[Transform], stamp_ns: int) -> bytes:
 @dataclass(frozen=True)
 class Mount:
     """Where a camera's optical frame (x right, y down, z forward) sits on the robot: height
-    above ``base_link``, pitch down, yaw left and roll of its optical axis, in degrees."""
+    above ``base_link``, pitch down, yaw left and roll about its optical axis, in degrees. The
+    roll is the angle from the image's down to the world's, towards the image's right: a
+    camera whose frames are turned clockwise by T (`[camera] turn_deg`) has roll -T."""
 
     height_m: float
     pitch_deg: float
@@ -207,8 +209,8 @@ def camera_mount(transforms: Iterable[Transform], frame: str, base: str = BASE_F
         rotation = r * rotation
         chain.append(edge.parent)
     axes = rotation.as_matrix()  # columns: the optical x, y, z axes in base
-    z_axis, x_axis = axes[:, 2], axes[:, 0]
+    x_axis, y_axis, z_axis = axes[:, 0], axes[:, 1], axes[:, 2]
     pitch = math.degrees(math.asin(max(-1.0, min(1.0, -z_axis[2]))))
     yaw = math.degrees(math.atan2(z_axis[1], z_axis[0]))
-    roll = math.degrees(math.asin(max(-1.0, min(1.0, -x_axis[2]))))
+    roll = math.degrees(math.atan2(-x_axis[2], -y_axis[2]))  # world down in image (x, y)
     return Mount(float(translation[2]), pitch, yaw, roll, tuple(reversed(chain)))
