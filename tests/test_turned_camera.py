@@ -14,9 +14,11 @@ from scipy.spatial.transform import Rotation
 from tracklens.app.cli import main
 from tracklens.app.config import ConfigError, load_world
 from tracklens.app.eval.ballness_data import read_video_labels
-from tracklens.app.sources.robot_camera import Geometry, camera_from
+from tracklens.app.health import Health
+from tracklens.app.sources.robot_camera import Geometry, camera_from, with_robot_camera
 from tracklens.app.sources.upright import turned_size, upright_image, upright_point
 from tracklens.drivers.ros2.camera_info import CameraCalibration, Transform, camera_mount
+from tracklens.drivers.ros2.topics import TopicNames
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 from bench.reframed_video import TURNS, turned_ball
@@ -147,6 +149,29 @@ def test_a_camera_the_robot_describes_is_turned_too(tmp_path: Path, capsys) -> N
     assert "its camera scaled" not in capsys.readouterr().err
 
 
+def test_the_robot_s_calibration_of_the_sent_frames_is_turned_upright(tmp_path: Path) -> None:
+    """An off-centre principal point and tangential distortion, of frames sent a quarter turn
+    clockwise, land where the upright image has them (worked by hand: the upright pixel of a
+    sent (u, v) is (v, 479 - u), so fx and fy swap, cx = 322, cy = 479 - 236, and (p1, p2) =
+    (-p2, p1) as sent)."""
+    (tmp_path / "ball.yaml").write_text(
+        SENT_CAMERA_INFO_YAML.replace(
+            "377.0, 0.0, 240.0, 0.0, 377.0, 320.0", "377.0, 0.0, 236.0, 0.0, 380.0, 322.0"
+        ).replace("[0.0, 0.0, 0.0, 0.0, 0.0]", "[-0.1, 0.02, 0.003, -0.004, 0.0]")
+    )
+    world = load_world(_camera_config(tmp_path, 90))
+    kw = {"recording": None, "live": None, "topics": TopicNames(), "health": Health()}
+    upright = with_robot_camera(world, "turned.toml", yaml_path=tmp_path / "ball.yaml", **kw)
+    c = upright.camera
+    assert (c.width, c.height, c.fx, c.fy, c.cx, c.cy) == (640, 480, 380.0, 377.0, 322.0, 243.0)
+    assert c.distortion_model == "plumb_bob"
+    assert c.distortion == pytest.approx((-0.1, 0.02, 0.004, 0.003, 0.0))
+    assert (c.mount_height_m, c.pitch_deg) == (world.camera.mount_height_m, world.camera.pitch_deg)
+    # told nothing, the config's upright camera comes back as it was (turned to the sent frames
+    # for the robot's values, and back)
+    assert with_robot_camera(world, "turned.toml", yaml_path=None, **kw).camera == world.camera
+
+
 @pytest.mark.parametrize(
     ("model", "d"),
     [
@@ -179,7 +204,7 @@ def test_a_turned_camera_sees_the_ray_through_the_turned_pixel(
     assert worst < 1e-9
     assert (turned.width, turned.height) == turned_size(640, 480, turn)
     assert (turned.mount_height_m, turned.pitch_deg) == (0.8, 20.0)
-    if model in ("plumb_bob", "rational_polynomial") and turn != 180:
+    if model in ("plumb_bob", "rational_polynomial"):
         assert worst_naive > 1e-4
     assert camera.turned(turn).turned(-turn % 360) == camera
 

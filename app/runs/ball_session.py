@@ -199,8 +199,9 @@ def _fitted_to_video(world: WorldConfig, spec: SourceSpec, origin: Path | str) -
     scale = resized.fx / camera.fx
     covered = (round(camera.width * scale), round(camera.height * scale))
     crop = "" if covered == size else f", cropped from {covered[0]}x{covered[1]} about the middle"
+    upright = " upright" if world.turn_deg else ""
     print(
-        f"tracklens: note: {spec} is {size[0]}x{size[1]}, {origin} says {camera.width}x"
+        f"tracklens: note: {spec} is {size[0]}x{size[1]}{upright}, {origin} says {camera.width}x"
         f"{camera.height}: its camera scaled x{scale:.2f}{crop}; ranges assume the same lens."
         " Pass a --camera-config of this size for its own",
         file=sys.stderr,
@@ -221,12 +222,8 @@ def _robot_world(
     if not describes_camera and options.camera_info is None:
         return world
     recording = None if source.recording is None else read_recording(source.recording)
-    # The robot describes its frames as sent: the config's upright camera is turned to them
-    # for the robot's values to replace its own, and the result turned back upright.
-    turn = world.turn_deg
-    sent = replace(world, camera=world.camera.turned(turn))
-    described = with_robot_camera(
-        sent,
+    return with_robot_camera(
+        world,
         base,
         yaml_path=options.camera_info,
         recording=recording,
@@ -234,4 +231,3 @@ def _robot_world(
         topics=robot_ros(options).topics,
         health=health,
     )
-    return replace(described, camera=described.camera.turned(-turn % 360))

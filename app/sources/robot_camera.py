@@ -187,7 +187,9 @@ def with_robot_camera(
     health: Health,
 ) -> WorldConfig:
     """``world`` with the camera the robot (or ``--camera-info``) describes; noted in
-    ``health``."""
+    ``health``. The robot describes its frames as sent: a camera turned on its mount
+    (``world.turn_deg``) has the config's upright camera turned to them for the robot's values
+    to replace its own, and the result turned back upright."""
     if recording is not None:
         geometry = recorded_geometry(recording, topics, "the recording")
     elif live is not None and hasattr(live, "link"):
@@ -200,9 +202,10 @@ def with_robot_camera(
         except ValueError as e:
             raise UserError(str(e)) from None
         geometry.calibration_source = str(yaml_path)
+    turn = world.turn_deg
     try:
-        camera, note = camera_from(world.camera, geometry, base_source, world.turn_deg)
+        camera, note = camera_from(world.camera.turned(turn), geometry, base_source, turn)
     except ValueError as e:  # a model PinholeCamera refuses (coefficients of the wrong count)
         raise UserError(f"camera: {e}") from None
     health.note("camera", note)
-    return dataclasses.replace(world, camera=camera)
+    return dataclasses.replace(world, camera=camera.turned(-turn % 360))
