@@ -65,6 +65,16 @@ def hd_labels(labels: Path, size: tuple[int, int], out: Path) -> None:
             writer.writerow([row["frame"], f"{u:.1f}", f"{v:.1f}", f"{r:.1f}", int(inside)])
 
 
+def opened_video(video: Path) -> tuple[cv2.VideoCapture, tuple[int, int], float]:
+    """`video` opened: its capture, (width, height) and frame rate; SystemExit naming it where
+    it cannot be read."""
+    cap = cv2.VideoCapture(str(video))
+    if not cap.isOpened():
+        raise SystemExit(f"{video}: not a readable video")
+    size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+    return cap, size, cap.get(cv2.CAP_PROP_FPS)
+
+
 def darkened(
     video: Path,
     gain: float,
@@ -82,13 +92,9 @@ def darkened(
     every pixel by `gain`, `noise` grey levels of Gaussian noise added and a white disc of
     `lamp` times its area drawn (at `HD`'s size where `hd`), written to `out`; the last frame's
     median V."""
-    cap = cv2.VideoCapture(str(video))
-    if not cap.isOpened():
-        raise SystemExit(f"{video}: not a readable video")
-    source = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+    cap, source, fps = opened_video(video)
     scale, top = hd_crop(source)
     size = HD if hd else source
-    fps = cap.get(cv2.CAP_PROP_FPS)
     writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
     rng = np.random.default_rng(0)
     frame = None

@@ -28,6 +28,9 @@ import cv2
 import numpy as np
 from tracklens.app.eval.ballness_data import Circle, read_video_labels
 from tracklens.app.eval.video import eval_video
+from tracklens.app.sources.upright import turned_size, upright_point
+
+from bench.darkened_video import opened_video
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "ball_videos"
@@ -38,12 +41,16 @@ def shrunk(image: np.ndarray, factor: float) -> np.ndarray:
     with the mean colour of the scaled image's edges."""
     h, w = image.shape[:2]
     small = cv2.resize(image, (round(w * factor), round(h * factor)), interpolation=cv2.INTER_AREA)
-    edges = np.concatenate([small[0], small[-1], small[:, 0], small[:, -1]])
     out = np.empty_like(image)
-    out[:] = np.rint(edges.mean(axis=0)).astype(np.uint8)
+    out[:] = np.rint(edge_colour(small)).astype(np.uint8)
     x0, y0 = shrink_offset(w, h, factor)
     out[y0 : y0 + small.shape[0], x0 : x0 + small.shape[1]] = small
     return out
+
+
+def edge_colour(image: np.ndarray) -> np.ndarray:
+    """The mean BGR of the image's outermost rows and columns (the wall round the scene)."""
+    return np.concatenate([image[0], image[-1], image[:, 0], image[:, -1]]).mean(axis=0)
 
 
 def shrink_offset(width: int, height: int, factor: float) -> tuple[int, int]:
@@ -68,8 +75,7 @@ def rolled(image: np.ndarray, degrees: float) -> np.ndarray:
     """`image` turned `degrees` anticlockwise about its centre, the corners the mean colour of
     its edges."""
     h, w = image.shape[:2]
-    edges = np.concatenate([image[0], image[-1], image[:, 0], image[:, -1]])
-    fill = tuple(float(c) for c in edges.mean(axis=0))
+    fill = tuple(float(c) for c in edge_colour(image))
     return cv2.warpAffine(
         image, roll_matrix(w, h, degrees), (w, h), borderMode=cv2.BORDER_CONSTANT, borderValue=fill
     )
@@ -86,15 +92,8 @@ TURNS = {90: cv2.ROTATE_90_CLOCKWISE, 180: cv2.ROTATE_180, 270: cv2.ROTATE_90_CO
 
 def turned_ball(ball: Circle, width: int, height: int, degrees: int) -> Circle:
     """A label of a `width` x `height` frame, mapped as `cv2.rotate` turns the frame clockwise
-    by `degrees` (pixel centres: the last column is width - 1)."""
-    u, v = ball.u, ball.v
-    if degrees == 90:
-        return Circle(height - 1 - v, u, ball.r)
-    if degrees == 180:
-        return Circle(width - 1 - u, height - 1 - v, ball.r)
-    if degrees == 270:
-        return Circle(v, width - 1 - u, ball.r)
-    return ball
+    by `degrees`: where a frame sent turned by -`degrees` has it once upright."""
+    return Circle(*upright_point(ball.u, ball.v, width, height, -degrees % 360), ball.r)
 
 
 def reframed(
@@ -110,13 +109,9 @@ def reframed(
     """`video` with every `stride`th frame kept (at 1/`stride` of its frame rate), each
     `shrunk` by `shrink` (1: as it is), `rolled` by `roll` degrees, then turned clockwise by
     `turn` degrees, written to `out`; its labels to `out_labels`."""
-    cap = cv2.VideoCapture(str(video))
-    if not cap.isOpened():
-        raise SystemExit(f"{video}: not a readable video")
-    size = (int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)))
-    fps = cap.get(cv2.CAP_PROP_FPS) / stride
-    out_size = size[::-1] if turn in (90, 270) else size
-    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, out_size)
+    cap, size, fps = opened_video(video)
+    out_size = turned_size(*size, turn)
+    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps / stride, out_size)
     with out_labels.open("w", newline="") as f:
         rows = csv.writer(f)
         rows.writerow(["frame", "u", "v", "radius_px", "visible"])
