@@ -110,13 +110,13 @@ def camera_from(
             f"height {mount.height_m:.3f} m and pitch {mount.pitch_deg:.1f} deg from"
             f" {geometry.transforms_source} ({' -> '.join(mount.chain)})"
         )
-        roll = (mount.roll_deg + turn_deg + 180.0) % 360.0 - 180.0  # beyond the config's turn
+        roll = _wrapped_deg(mount.roll_deg + turn_deg)  # beyond the config's turn
         if abs(mount.yaw_deg) > 1.0 or abs(roll) > 1.0:
             notes.append(
                 f"yaw {mount.yaw_deg:.1f} and roll {roll:.1f} deg ignored (the model has neither)"
             )
         quarter = round(-mount.roll_deg / 90.0) % 4 * 90
-        if abs(roll) > 45.0 and abs((mount.roll_deg + quarter + 180.0) % 360.0 - 180.0) < 15.0:
+        if abs(roll) > 45.0 and abs(_wrapped_deg(mount.roll_deg + quarter)) < 15.0:
             notes.append(
                 f"the frames are turned: [camera] turn_deg = {quarter} in --camera-config"
                 " turns them back upright"
@@ -125,6 +125,11 @@ def camera_from(
         notes.append(f"height and pitch from {base_source}")
     notes += geometry.problems
     return camera, "; ".join(notes)
+
+
+def _wrapped_deg(angle: float) -> float:
+    """`angle` in degrees, wrapped to [-180, 180)."""
+    return (angle + 180.0) % 360.0 - 180.0
 
 
 def recorded_geometry(raws: Iterable[RawMessage], topics: TopicNames, where: str) -> Geometry:
