@@ -18,7 +18,7 @@ class Progress:
     def __init__(
         self,
         label: str,
-        out: TextIO = sys.stderr,
+        out: TextIO | None = None,
         *,
         every_s: float = 0.5,
         log_every_s: float = 5.0,
@@ -26,9 +26,9 @@ class Progress:
     ) -> None:
         self.label = label
         self.total = total
-        self.out = out
+        self.out = sys.stderr if out is None else out  # the stream of now, not of the import
         self.counts: Counter[str] = Counter()
-        self._tty = out.isatty()
+        self._tty = self.out.isatty()
         self._every_s = every_s if self._tty else log_every_s
         self._start = time.monotonic()
         self._drawn = self._start
