@@ -54,6 +54,8 @@ class WorldConfig:
     # [camera] turn_deg: how far clockwise the camera's frames are turned from upright (a
     # camera mounted upside down: 180); they are turned back before the pipeline sees them
     turn_deg: int = 0
+    # turn_deg = "auto": the turn is the robot's, from its /tf_static mount (`robot_camera`)
+    turn_from_mount: bool = False
 
 
 TURNS_DEG = (0, 90, 180, 270)  # WorldConfig.turn_deg's choices
@@ -109,10 +111,14 @@ def load_world(path: Path) -> WorldConfig:
     data = read_toml(path)
     _reject_unknown(data, {"camera", "ball", "background"}, path, "")
     table = dict(_table(data, "camera", path, required=True))
-    turn = _coerce(table.pop("turn_deg", 0), int, path, "camera.turn_deg")
-    if turn not in TURNS_DEG:
+    turn_value = table.pop("turn_deg", 0)
+    from_mount = turn_value == "auto"
+    turn = 0 if from_mount or isinstance(turn_value, str) else turn_value
+    turn = _coerce(turn, int, path, "camera.turn_deg")
+    if turn not in TURNS_DEG or (isinstance(turn_value, str) and not from_mount):
         raise ConfigError(
-            f"{path}: camera.turn_deg must be one of {', '.join(map(str, TURNS_DEG))}, got {turn}"
+            f"{path}: camera.turn_deg must be one of {', '.join(map(str, TURNS_DEG))} or"
+            f' "auto", got {turn_value!r}'
         )
     camera = _build(PinholeCamera, table, path, "camera")
     ball = _table(data, "ball", path)
@@ -124,7 +130,7 @@ def load_world(path: Path) -> WorldConfig:
     colours = _coerce(
         background.get("colors", ["green", "white"]), tuple[str, ...], path, "background.colors"
     )
-    return WorldConfig(camera, radius, colours, turn)
+    return WorldConfig(camera, radius, colours, turn, from_mount)
 
 
 def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineConfig:

@@ -3,6 +3,7 @@ pipeline, whose scorer learned the world upright (`app/sources/upright.py`)."""
 
 from __future__ import annotations
 
+import csv
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -17,8 +18,16 @@ from tracklens.app.eval.ballness_data import read_video_labels
 from tracklens.app.health import Health
 from tracklens.app.sources.robot_camera import Geometry, camera_from, with_robot_camera
 from tracklens.app.sources.upright import turned_size, upright_image, upright_point
-from tracklens.drivers.ros2.camera_info import CameraCalibration, Transform, camera_mount
-from tracklens.drivers.ros2.topics import TopicNames
+from tracklens.drivers.ros2.camera_info import (
+    CAMERA_INFO,
+    TF_MESSAGE,
+    CameraCalibration,
+    Transform,
+    camera_mount,
+    encode_camera_info,
+    encode_tf,
+)
+from tracklens.drivers.ros2.topics import RawMessage, TopicNames
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
 
 from bench.reframed_video import TURNS, turned_ball
@@ -236,5 +245,126 @@ def test_the_mount_s_roll_says_how_the_frames_are_turned(turn: int) -> None:
     _, unsaid = camera_from(base, geometry, "ball2.toml", 0)
     _, said = camera_from(base, geometry, "ball2.toml", turn)
     assert ("roll" in unsaid) is (turn != 0)
-    assert (f"turn_deg = {turn} in --camera-config" in unsaid) is (turn != 0)
+    assert (f'turn_deg = {turn} (or "auto") in' in unsaid) is (turn != 0)
     assert "roll" not in said and "turn_deg" not in said
+
+
+def _mount_recording(roll_turn: int) -> list[RawMessage]:
+    """camera_info of a 640x480 camera's frames as sent, mounted turned by `roll_turn`, and its
+    /tf_static: what a robot's recording holds."""
+    width, height = turned_size(640, 480, roll_turn % 360)
+    k = (377.0, 0.0, (width - 1) / 2, 0.0, 377.0, (height - 1) / 2, 0.0, 0.0, 1.0)
+    calibration = CameraCalibration(width, height, k, (), "", "cam_optical")
+    return [
+        RawMessage("/tf_static", TF_MESSAGE, 1, encode_tf(_rolled_mount(roll_turn), 1)),
+        RawMessage("camera/camera_info", CAMERA_INFO, 2, encode_camera_info(calibration, 2)),
+    ]
+
+
+@pytest.mark.parametrize("turn", [0, 90, 180, 270])
+def test_turn_deg_auto_is_the_turn_of_the_robot_s_mount(tmp_path: Path, turn: int) -> None:
+    """turn_deg = "auto": the turn is read off /tf_static's roll, and the camera comes out as
+    if the config had said it (the note says where the turn came from, and suggests nothing)."""
+    auto = load_world(_camera_config(tmp_path, '"auto"'))
+    assert (auto.turn_deg, auto.turn_from_mount) == (0, True)
+    said = load_world(_camera_config(tmp_path, turn))
+    kw = {"yaml_path": None, "live": None, "topics": TopicNames()}
+    health = Health()
+    sent = _mount_recording(turn)
+    got = with_robot_camera(auto, "a.toml", recording=sent, health=health, **kw)
+    want = with_robot_camera(said, "a.toml", recording=sent, health=Health(), **kw)
+    assert got.turn_deg == turn
+    assert got.camera == want.camera
+    assert (got.camera.width, got.camera.height) == (640, 480)
+    assert f"turn_deg {turn} from the mount's roll" in health.notes["camera"]
+    assert "in --camera-config" not in health.notes["camera"]
+
+
+def test_turn_deg_auto_leaves_a_roll_that_is_no_quarter_turn_upright(tmp_path: Path) -> None:
+    auto = load_world(_camera_config(tmp_path, '"auto"'))
+    kw = {"yaml_path": None, "live": None, "topics": TopicNames()}
+    health = Health()
+    got = with_robot_camera(auto, "a.toml", recording=_mount_recording(45), health=health, **kw)
+    assert got.turn_deg == 0
+    assert "is no quarter turn, so the frames are upright" in health.notes["camera"]
+    health = Health()
+    no_tf = _mount_recording(180)[1:]  # camera_info, and no /tf_static
+    got = with_robot_camera(auto, "a.toml", recording=no_tf, health=health, **kw)
+    assert got.turn_deg == 0
+    assert "no /tf_static mount of the camera" in health.notes["camera"]
+
+
+def test_turn_deg_auto_without_a_robot_says_the_frames_are_upright(tmp_path: Path, capsys) -> None:
+    video = tmp_path / "v.mp4"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 24.0, (640, 480))
+    writer.write(np.zeros((480, 640, 3), np.uint8))
+    writer.release()
+    config = _camera_config(tmp_path, '"auto"')
+    args = ["run", "--source", f"video:{video}", "--no-rerun", "--frames", "1"]
+    assert main([*args, "--camera-config", str(config)]) == 0
+    assert 'camera.turn_deg = "auto"' in capsys.readouterr().err
+    with pytest.raises(ConfigError, match=r'camera\.turn_deg must be one of .* or "auto"'):
+        load_world(_camera_config(tmp_path, '"sideways"'))
+
+
+def _sim_recording(path: Path, turn: int) -> None:
+    """0.5 s of the simulator's exp1 as a robot whose camera is mounted turned by `turn` would
+    record it: the frames turned, camera_info of the frames as sent, /tf_static with the roll."""
+    from dataclasses import replace as replaced
+
+    from tracklens.drivers.messages import CameraFrame, Odometry
+    from tracklens.drivers.recording import McapRecorder
+    from tracklens.drivers.ros2.topics import Ros2Codec
+    from tracklens.drivers.sim import BallSimulator
+    from tracklens.drivers.sim.camera import DEFAULT_CAMERA as SIM
+
+    upright = PinholeCamera(SIM.width, SIM.height, SIM.fx, SIM.fy, SIM.cx, SIM.cy, 0.8, 40.0)
+    sent = upright.turned(turn)
+    k = (sent.fx, 0.0, sent.cx, 0.0, sent.fy, sent.cy, 0.0, 0.0, 1.0)
+    info = CameraCalibration(sent.width, sent.height, k, (), "", "cam_optical")
+    codec = Ros2Codec()
+    with McapRecorder(path) as recorder:
+        tf = encode_tf(_rolled_mount(turn, pitch_deg=SIM.pitch_deg), 1)
+        recorder.write(RawMessage("/tf_static", TF_MESSAGE, 1, tf))
+        recorder.write(
+            RawMessage("camera/camera_info", CAMERA_INFO, 2, encode_camera_info(info, 2))
+        )
+        for message in BallSimulator("exp1").stream(0.5):
+            if not isinstance(message, (CameraFrame, Odometry)):
+                continue  # the ground truth has no topic
+            if isinstance(message, CameraFrame) and turn:
+                turned = np.ascontiguousarray(cv2.rotate(message.image, TURNS[turn]))
+                message = replaced(message, image=turned)
+            for raw in codec.encode(message):
+                recorder.write(raw)
+
+
+def test_a_robot_s_recording_of_a_camera_upside_down_replays_as_upright(tmp_path: Path) -> None:
+    """turn_deg = "auto" on a recording whose /tf_static says the camera is upside down: the
+    run turns the frames back and finds the same ball, at the same pixel and range, as on the
+    same scene recorded upright."""
+    from tracklens.drivers.sim.camera import DEFAULT_CAMERA as SIM
+
+    config = tmp_path / "robot.toml"
+    config.write_text(
+        f'[camera]\nturn_deg = "auto"\nwidth = {SIM.width}\nheight = {SIM.height}\n'
+        f"fx = {SIM.fx}\nfy = {SIM.fy}\ncx = {SIM.cx}\ncy = {SIM.cy}\n"
+        "mount_height_m = 0.8\npitch_deg = 40.0\n"
+    )
+    tracks = {}
+    for turn in (0, 180):
+        _sim_recording(tmp_path / f"r{turn}.mcap", turn)
+        out = tmp_path / f"t{turn}.csv"
+        args = ["run", "--source", f"mcap:{tmp_path / f'r{turn}.mcap'}", "--no-rerun"]
+        assert main([*args, "--camera-config", str(config), "--tracks-out", str(out)]) == 0
+        with out.open() as f:
+            rows = list(csv.DictReader(f))
+        tracks[turn] = [
+            [float(r[k]) for k in ("u", "v", "radius_px", "x_m", "y_m")] for r in rows if r["u"]
+        ]
+    assert len(tracks[0]) >= 10 and len(tracks[180]) == len(tracks[0])
+    # the same pixels but for the frames' compression, which a turn changes a little
+    got, want = np.array(tracks[180]), np.array(tracks[0])
+    assert np.abs(got[:, :2] - want[:, :2]).max() < 0.5
+    assert np.abs(got[:, 2] / want[:, 2] - 1.0).max() < 0.02
+    assert np.hypot(*(got[:, 3:] - want[:, 3:]).T).max() < 0.01  # m: the same ground point

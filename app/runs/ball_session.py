@@ -159,7 +159,7 @@ def _world_for(
         world = WorldConfig(pinhole_from_sim(DEFAULT_CAMERA), BALL_RADIUS_M)
     else:
         world = load_world(HAND_HELD_CAMERA)
-    if world.turn_deg and sim is not None:
+    if (world.turn_deg or world.turn_from_mount) and sim is not None:
         raise ConfigError(
             f"{options.camera_config}: camera.turn_deg is for a camera mounted turned; the"
             " simulator's frames are upright (leave it out, or 0)"
@@ -220,6 +220,12 @@ def _robot_world(
     """The world with the camera that `--camera-info`, the robot or the recording describes
     (`base`: where the camera it replaces came from)."""
     if not describes_camera and options.camera_info is None:
+        if world.turn_from_mount:
+            print(
+                f'tracklens: note: {base} has camera.turn_deg = "auto", the turn of the robot\'s'
+                f" /tf_static mount, and {options.source} has none: its frames are upright",
+                file=sys.stderr,
+            )
         return world
     recording = None if source.recording is None else read_recording(source.recording)
     return with_robot_camera(

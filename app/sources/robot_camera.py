@@ -37,6 +37,7 @@ if TYPE_CHECKING:
 
 LIVE_TIMEOUT_S = 2.0  # how long a live run waits for camera_info (and /tf_static) at its start
 QUIET_WAIT_S = 0.25  # a wait longer than this is said on stderr
+QUARTER_TOLERANCE_DEG = 15.0  # a mount's roll this near a quarter turn is that turn
 
 
 @dataclass
@@ -115,16 +116,43 @@ def camera_from(
             notes.append(
                 f"yaw {mount.yaw_deg:.1f} and roll {roll:.1f} deg ignored (the model has neither)"
             )
-        quarter = round(-mount.roll_deg / 90.0) % 4 * 90
-        if abs(roll) > 45.0 and abs(_wrapped_deg(mount.roll_deg + quarter)) < 15.0:
+        quarter = quarter_turn(mount.roll_deg)
+        if abs(roll) > 45.0 and quarter is not None:
             notes.append(
-                f"the frames are turned: [camera] turn_deg = {quarter} in --camera-config"
-                " turns them back upright"
+                f'the frames are turned: [camera] turn_deg = {quarter} (or "auto") in'
+                " --camera-config turns them back upright"
             )
     else:
         notes.append(f"height and pitch from {base_source}")
     notes += geometry.problems
     return camera, "; ".join(notes)
+
+
+def quarter_turn(roll_deg: float) -> int | None:
+    """The turn_deg that brings a camera mounted at `roll_deg` upright (the roll is the turn,
+    negated), where the roll is within ``QUARTER_TOLERANCE_DEG`` of a quarter turn."""
+    turn = round(-roll_deg / 90.0) % 4 * 90
+    return turn if abs(_wrapped_deg(roll_deg + turn)) <= QUARTER_TOLERANCE_DEG else None
+
+
+def mount_turn(geometry: Geometry) -> tuple[int, str]:
+    """``turn_deg = "auto"``: the turn from the mount's roll in /tf_static, and the note that
+    says where it came from. No mount, or a roll far from any quarter turn: 0, and why."""
+    calibration = geometry.calibration
+    frame = "" if calibration is None else calibration.frame_id
+    if not geometry.transforms or not frame:
+        return 0, 'turn_deg "auto": no /tf_static mount of the camera, so the frames are upright'
+    try:
+        mount = camera_mount(geometry.transforms, frame)
+    except ValueError:  # camera_from notes the missing chain with the rest
+        return 0, f'turn_deg "auto": no mount of {frame} in /tf_static, so the frames are upright'
+    turn = quarter_turn(mount.roll_deg)
+    if turn is None:
+        return 0, (
+            f'turn_deg "auto": the mount\'s roll ({mount.roll_deg:.1f} deg) is no quarter turn,'
+            " so the frames are upright"
+        )
+    return turn, f"turn_deg {turn} from the mount's roll ({mount.roll_deg:.1f} deg)"
 
 
 def _wrapped_deg(angle: float) -> float:
@@ -207,10 +235,12 @@ def with_robot_camera(
         except ValueError as e:
             raise UserError(str(e)) from None
         geometry.calibration_source = str(yaml_path)
-    turn = world.turn_deg
+    turn, turn_note = world.turn_deg, ""
+    if world.turn_from_mount:
+        turn, turn_note = mount_turn(geometry)
     try:
         camera, note = camera_from(world.camera.turned(turn), geometry, base_source, turn)
     except ValueError as e:  # a model PinholeCamera refuses (coefficients of the wrong count)
         raise UserError(f"camera: {e}") from None
-    health.note("camera", note)
-    return dataclasses.replace(world, camera=camera.turned(-turn % 360))
+    health.note("camera", f"{turn_note}; {note}" if turn_note else note)
+    return dataclasses.replace(world, camera=camera.turned(-turn % 360), turn_deg=turn)
