@@ -71,8 +71,9 @@ def test_turn_deg_in_the_camera_config(tmp_path: Path) -> None:
         load_world(_camera_config(tmp_path, '"upside down"'))
 
 
-def test_the_simulator_is_not_turned(tmp_path: Path, capsys) -> None:
-    config = _camera_config(tmp_path, 90)
+@pytest.mark.parametrize("turn", [90, '"auto"'])
+def test_the_simulator_is_not_turned(tmp_path: Path, capsys, turn: object) -> None:
+    config = _camera_config(tmp_path, turn)
     assert main(["run", "--camera-config", str(config), "--no-rerun", "--frames", "1"]) == 2
     assert "the simulator's frames are upright" in capsys.readouterr().err
 
