@@ -17,7 +17,7 @@ from tracklens.pipelines.ball.acd import (
     hue_windows,
     same_colour,
 )
-from tracklens.pipelines.ball.acd.refine import refined_interval
+from tracklens.pipelines.ball.acd.refine import refined_interval, without_surround
 from tracklens.pipelines.ball.background import (
     BACKGROUND_COLOURS,
     background_mask,
@@ -254,6 +254,50 @@ def test_refined_interval_moves_onto_the_ball_from_a_crescent_of_it() -> None:
     refined = refined_interval(hsv, fg, crescent, AcdConfig(), 1.0)
     assert refined.contains(45) and not refined.contains(15)
     assert hue_distance(refined.centre, 45) <= 5.0
+
+
+def _ball_in_hand(hand_hue: int | None) -> tuple[np.ndarray, Candidate]:
+    """A yellow ball (hue 20-30 across its face) with, where `hand_hue` is given, a hand of
+    that hue (and one hue either side) all round it: the HSV image and the ball's blob."""
+    hsv = np.zeros((120, 160, 3), np.uint8)
+    hsv[..., 1:] = 200
+    yy, xx = np.mgrid[:120, :160]
+    r = np.hypot(xx - 80, yy - 60)
+    hsv[..., 0] = np.where(r <= 25, 20 + np.clip((xx - 55) // 5, 0, 10), 0).astype(np.uint8)
+    if hand_hue is not None:
+        hand = (r > 25) & (r <= 55)
+        hsv[..., 0][hand] = (hand_hue + (xx[hand] % 3) - 1).astype(np.uint8)
+    contour = cv2.ellipse2Poly((80, 60), (25, 25), 0, 0, 360, 10)
+    return hsv, Candidate(HueInterval(15, 34), contour, (80.0, 60.0), 25.0, 0, 0, 0)
+
+
+def test_the_refined_interval_leaves_out_the_hand_s_hues_round_the_ball() -> None:
+    """A ball of nearly the hand's hue: the interval about the ball reaches into the hand's
+    hues (17-19); they are commoner round the ball than on it, so they are left out. Alone
+    before the background (nothing round it), or with a hand of another hue, the ball keeps
+    the interval that it had."""
+    fg = np.full((120, 160), 255, np.uint8)
+    config = AcdConfig()
+    hsv, ball = _ball_in_hand(18)
+    in_hand = refined_interval(hsv, fg, ball, config, 1.0)
+    assert not any(in_hand.contains(h) for h in (17, 18, 19))
+    assert all(in_hand.contains(h) for h in range(20, 31))
+    hsv, ball = _ball_in_hand(None)
+    alone_fg = np.where(hsv[..., 0] > 0, 255, 0).astype(np.uint8)  # the rest is background
+    alone = refined_interval(hsv, alone_fg, ball, config, 1.0)
+    assert alone.contains(17) and alone.contains(18)
+    hsv, ball = _ball_in_hand(100)
+    assert refined_interval(hsv, fg, ball, config, 1.0) == alone
+
+
+def test_without_surround_trims_an_end_while_the_ring_holds_its_hue_more() -> None:
+    ball = np.repeat(np.arange(20, 31), 100)
+    ring = np.repeat(np.arange(14, 22), 200)  # a neighbour whose hues overlap the ball's edge
+    trimmed = without_surround(HueInterval(15, 34), ball, ring, 10)
+    assert (trimmed.lo, trimmed.hi) == (22, 34)  # 20 and 21: commoner in the ring
+    narrow = without_surround(HueInterval(15, 34), ball, np.repeat(np.arange(15, 35), 100), 16)
+    assert (narrow.hi - narrow.lo) % 180 + 1 == 16  # never under the minimum width
+    assert without_surround(HueInterval(15, 34), ball, ring[:100], 10) == HueInterval(15, 34)
 
 
 def test_consensus_over_frames() -> None:

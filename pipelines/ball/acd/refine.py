@@ -12,6 +12,8 @@ from tracklens.pipelines.ball.acd.result import Candidate
 from tracklens.pipelines.ball.background import foreground_mask
 
 PEAK_SMOOTHING = 5  # hues: the histogram's box filter before its peak is taken
+RING = (1.2, 2.0)  # radii of the blob's circle: round the ball, clear of its own blurred edge
+RING_MIN_SHARE = 0.25  # the ring's pixels, against the ball's, that make it a neighbour
 
 
 def refined_interval(
@@ -33,7 +35,39 @@ def refined_interval(
     hues = circle_pixels(hsv, fg, chosen, scale)[:, 0].astype(np.int32)
     peak = hue_peak(hues, iv.lo + width // 2, width)
     refined = None if peak is None else interval_about(hues, peak, width // 2, config, width)
-    return iv if refined is None else refined
+    if refined is None:
+        return iv
+    ring = circle_pixels(hsv, fg, chosen, scale, RING)[:, 0].astype(np.int32)
+    return without_surround(refined, hues, ring, config.refine_min_width)
+
+
+def without_surround(
+    iv: HueInterval, ball: np.ndarray, ring: np.ndarray, min_width: int
+) -> HueInterval:
+    """`iv` less the hues at either end that are commoner in the `ring` round the ball than on
+    the ball itself (each as a share of its own pixels), down to `min_width` hues.
+
+    A ball of nearly the hand's hue (a yellow ball, hue 25, in a hand of 8-16) has its interval
+    reach into the hand's hues, and ODM then takes ball and fingers as one blob. Only where
+    the ring holds a neighbour (``RING_MIN_SHARE`` of the ball's pixels): a ball alone before
+    the background has a few pixels of its own shaded rim there, which must not narrow it."""
+    if ring.size < RING_MIN_SHARE * ball.size or ball.size == 0:
+        return iv
+    width = (iv.hi - iv.lo) % HUE_MAX + 1
+    on_ball = _shares(ball, iv.lo, width)
+    round_ball = _shares(ring, iv.lo, width)
+    lo, hi = 0, width - 1
+    while hi - lo + 1 > min_width and round_ball[lo] > on_ball[lo]:
+        lo += 1
+    while hi - lo + 1 > min_width and round_ball[hi] > on_ball[hi]:
+        hi -= 1
+    return HueInterval((iv.lo + lo) % HUE_MAX, (iv.lo + hi) % HUE_MAX)
+
+
+def _shares(hues: np.ndarray, lo: int, width: int) -> np.ndarray:
+    """The share of `hues` at each hue of the interval starting at `lo`, `width` long."""
+    rel = (hues - lo) % HUE_MAX
+    return np.bincount(rel[rel < width], minlength=width)[:width] / hues.size
 
 
 def ball_s_floor(
@@ -62,15 +96,26 @@ def ball_s_floor(
     return int(np.clip(np.quantile(s, config.ball_s_quantile), floor, config.s_min))
 
 
-def circle_pixels(hsv: np.ndarray, fg: np.ndarray, chosen: Candidate, scale: float) -> np.ndarray:
-    """(N, 3) HSV of the foreground pixels inside the chosen blob's enclosing circle."""
+def circle_pixels(
+    hsv: np.ndarray,
+    fg: np.ndarray,
+    chosen: Candidate,
+    scale: float,
+    ring: tuple[float, float] | None = None,
+) -> np.ndarray:
+    """(N, 3) HSV of the foreground pixels inside the chosen blob's enclosing circle, or in the
+    `ring` between two multiples of its radius."""
     (u, v), r = chosen.centre, chosen.radius
-    cx, cy, cr = (u + 0.5) * scale - 0.5, (v + 0.5) * scale - 0.5, r * scale
+    inner, outer = (0.0, 1.0) if ring is None else ring
+    cx, cy, cr = (u + 0.5) * scale - 0.5, (v + 0.5) * scale - 0.5, r * scale * outer
     h, w = fg.shape
     x0, x1 = max(0, math.floor(cx - cr)), min(w, math.ceil(cx + cr) + 1)
     y0, y1 = max(0, math.floor(cy - cr)), min(h, math.ceil(cy + cr) + 1)
     disc = np.zeros((y1 - y0, x1 - x0), np.uint8)
-    cv2.circle(disc, (round(cx - x0), round(cy - y0)), max(1, round(cr)), 255, -1)
+    centre = (round(cx - x0), round(cy - y0))
+    cv2.circle(disc, centre, max(1, round(cr)), 255, -1)
+    if inner > 0.0:
+        cv2.circle(disc, centre, max(1, round(r * scale * inner)), 0, -1)
     cv2.bitwise_and(disc, fg[y0:y1, x0:x1], dst=disc)
     return hsv[y0:y1, x0:x1][disc > 0]
 
