@@ -20,7 +20,8 @@ def refined_interval(
     hsv: np.ndarray, fg: np.ndarray, chosen: Candidate, config: AcdConfig, scale: float
 ) -> HueInterval:
     """The chosen window re-centred on the most common hue inside the blob's enclosing circle,
-    and narrowed to the quantiles of the hues about it.
+    narrowed to the quantiles of the hues about it, less the hues at its ends that are commoner
+    round the circle than in it (`without_surround`).
 
     The circle, not the blob: the blob was traced in one window, so where the ball's hue sits
     near that window's edge it is the part of the ball inside the window (a shaded rim, a
