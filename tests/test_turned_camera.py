@@ -16,7 +16,12 @@ from tracklens.app.cli import main
 from tracklens.app.config import ConfigError, load_world
 from tracklens.app.eval.ballness_data import read_video_labels
 from tracklens.app.health import Health
-from tracklens.app.sources.robot_camera import Geometry, camera_from, with_robot_camera
+from tracklens.app.sources.robot_camera import (
+    Geometry,
+    camera_from,
+    robot_mount,
+    with_robot_camera,
+)
 from tracklens.app.sources.upright import turned_size, upright_image, upright_point
 from tracklens.drivers.ros2.camera_info import (
     CAMERA_INFO,
@@ -243,8 +248,9 @@ def test_the_mount_s_roll_says_how_the_frames_are_turned(turn: int) -> None:
     )
     geometry = Geometry(calibration, "test", _rolled_mount(turn), "test")
     base = load_world(REPO / "configs" / "ball2.toml").camera
-    _, unsaid = camera_from(base, geometry, "ball2.toml", 0)
-    _, said = camera_from(base, geometry, "ball2.toml", turn)
+    mount = robot_mount(geometry)
+    _, unsaid = camera_from(base, geometry, "ball2.toml", mount, 0)
+    _, said = camera_from(base, geometry, "ball2.toml", mount, turn)
     assert ("roll" in unsaid) is (turn != 0)
     assert (f'turn_deg = {turn} (or "auto") in' in unsaid) is (turn != 0)
     assert "roll" not in said and "turn_deg" not in said

@@ -22,6 +22,7 @@ from tracklens.drivers.ros2.camera_info import (
     CAMERA_INFO,
     TF_MESSAGE,
     CameraCalibration,
+    Mount,
     Transform,
     camera_mount,
     decode_camera_info,
@@ -64,12 +65,29 @@ class Geometry:
             self.problems.append(f"/{topic}: {e}")
 
 
+def robot_mount(geometry: Geometry) -> Mount | None:
+    """The mount in /tf_static of the frame camera_info names; None where the robot said
+    neither, or no chain of transforms links them (a problem, noted in ``geometry``)."""
+    cal = geometry.calibration
+    if not geometry.transforms or cal is None or not cal.frame_id:
+        return None
+    try:
+        return camera_mount(geometry.transforms, cal.frame_id)
+    except ValueError as e:
+        geometry.problems.append(str(e))
+        return None
+
+
 def camera_from(
-    base: PinholeCamera, geometry: Geometry, base_source: str, turn_deg: int = 0
+    base: PinholeCamera,
+    geometry: Geometry,
+    base_source: str,
+    mount: Mount | None,
+    turn_deg: int = 0,
 ) -> tuple[PinholeCamera, str]:
-    """``base`` with what ``geometry`` knows put in; the note saying where each part came from.
-    `turn_deg`: the turn the camera config says its frames have (the mount's roll, less it, is
-    what the model ignores)."""
+    """``base`` with what ``geometry`` and its `mount` (`robot_mount`) know put in; the note
+    saying where each part came from. `turn_deg`: the turn the camera config says its frames
+    have (the mount's roll, less it, is what the model ignores)."""
     camera, cal = base, geometry.calibration
     notes = []
     if cal is not None:
@@ -97,12 +115,6 @@ def camera_from(
             if not base.distorted
             else f"K and D ({base.distortion_model}) from {base_source}"
         )
-    mount = None
-    if geometry.transforms and cal is not None and cal.frame_id:
-        try:
-            mount = camera_mount(geometry.transforms, cal.frame_id)
-        except ValueError as e:
-            geometry.problems.append(str(e))
     if mount is not None:
         camera = dataclasses.replace(
             camera, mount_height_m=mount.height_m, pitch_deg=mount.pitch_deg
@@ -135,17 +147,11 @@ def quarter_turn(roll_deg: float) -> int | None:
     return turn if abs(_wrapped_deg(roll_deg + turn)) <= QUARTER_TOLERANCE_DEG else None
 
 
-def mount_turn(geometry: Geometry) -> tuple[int, str]:
+def mount_turn(mount: Mount | None) -> tuple[int, str]:
     """``turn_deg = "auto"``: the turn from the mount's roll in /tf_static, and the note that
     says where it came from. No mount, or a roll far from any quarter turn: 0, and why."""
-    calibration = geometry.calibration
-    frame = "" if calibration is None else calibration.frame_id
-    if not geometry.transforms or not frame:
+    if mount is None:
         return 0, 'turn_deg "auto": no /tf_static mount of the camera, so the frames are upright'
-    try:
-        mount = camera_mount(geometry.transforms, frame)
-    except ValueError:  # camera_from notes the missing chain with the rest
-        return 0, f'turn_deg "auto": no mount of {frame} in /tf_static, so the frames are upright'
     turn = quarter_turn(mount.roll_deg)
     if turn is None:
         return 0, (
@@ -235,11 +241,10 @@ def with_robot_camera(
         except ValueError as e:
             raise UserError(str(e)) from None
         geometry.calibration_source = str(yaml_path)
-    turn, turn_note = world.turn_deg, ""
-    if world.turn_from_mount:
-        turn, turn_note = mount_turn(geometry)
+    mount = robot_mount(geometry)
+    turn, turn_note = mount_turn(mount) if world.turn_from_mount else (world.turn_deg, "")
     try:
-        camera, note = camera_from(world.camera.turned(turn), geometry, base_source, turn)
+        camera, note = camera_from(world.camera.turned(turn), geometry, base_source, mount, turn)
     except ValueError as e:  # a model PinholeCamera refuses (coefficients of the wrong count)
         raise UserError(f"camera: {e}") from None
     health.note("camera", f"{turn_note}; {note}" if turn_note else note)
