@@ -105,7 +105,7 @@ def _eval_command(args: argparse.Namespace) -> int:
     from tracklens.app.config import ConfigError
     from tracklens.app.eval import commands
 
-    if args.command in ("eval", "eval-images", "bench") and args.out is not None:
+    if args.command in ("eval", "eval-images", "eval-video", "bench") and args.out is not None:
         check_output_folder(args.out, "--out")
     try:
         if args.command == "eval":

@@ -202,7 +202,11 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--camera-config", type=Path, help="the camera's TOML (as for run)")
     video.add_argument("--config", type=Path, help="pipeline tuning TOML (as for run)")
     video.add_argument(
-        "--out", type=Path, default=Path("out/eval-video"), help="where video.json goes"
+        "--out",
+        type=Path,
+        default=Path("out/eval-video"),
+        help="the folder for video.json (the figures), tracks.csv (the run's rows), frames.jsonl"
+        " (each labelled frame's verdict) and misses.png (the misses and false detections)",
     )
     train = commands.add_parser(
         "train", help="train the learned ball scorer on ../shared/data (needs the train extra)"

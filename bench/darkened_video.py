@@ -204,7 +204,7 @@ def main() -> None:
                 read_video_labels(args.labels) if recolour else None,
                 args.ball_saturation,
             )
-            score, _ = eval_video(copy, labels, args.camera_config, args.config)
+            score = eval_video(copy, labels, args.camera_config, args.config).score
             rows.append((gain, median_v, score))
     print("| gain | median V (last frame) | within one radius | a track running | false |")
     print("| --- | --- | --- | --- | --- |")

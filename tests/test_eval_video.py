@@ -7,10 +7,13 @@ import csv
 import json
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 from tracklens.app.cli import main
 from tracklens.app.eval.ballness_data import Circle, read_video_labels
-from tracklens.app.eval.video import score_tracks
+from tracklens.app.eval.image_views import TILE
+from tracklens.app.eval.video import frame_verdicts, score_tracks, score_verdicts, verdict_line
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "ball_videos"
 REPO = Path(__file__).resolve().parents[1]
@@ -135,3 +138,78 @@ def test_ball2_scored_by_one_command(tmp_path, capsys) -> None:
     assert report["hit_rate"] >= 0.85
     assert report["tracked_rate"] >= 0.9
     assert report["false_rate"] <= 0.3
+    lines = [json.loads(line) for line in (tmp_path / "frames.jsonl").read_text().splitlines()]
+    assert len(lines) == report["visible"] + report["hidden"]
+    assert sum(line["verdict"] == "false" for line in lines) == report["false"]
+    assert (tmp_path / "misses.png").is_file()
+
+
+def test_each_labelled_frame_has_a_verdict_in_eval_images_words(tmp_path) -> None:
+    labels = {0: Circle(100, 100, 10), 1: Circle(100, 100, 10), 2: None, 3: None}
+    path = tmp_path / "t.csv"
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", "detected", "u", "v", "radius_px", "state", "confidence", "clipped"])
+        w.writerows(
+            [
+                (0, "1", "104", "100", "9.5", "tracking", "0.97", "0"),
+                (1, "1", "150", "100", "9.0", "coasting", "0.40", "0"),  # 50 px off: a miss
+                (2, "1", "3", "100", "", "tracking", "", "1"),  # no radius, no score
+                (3, "0", "", "", "", "searching", "", ""),
+                (7, "0", "", "", "", "searching", "", ""),  # no label row
+            ]
+        )
+    verdicts, unlabelled = frame_verdicts(labels, path)
+    assert [v.verdict for v in verdicts] == ["hit", "miss", "false", "no ball"]
+    assert unlabelled == 1
+    assert score_verdicts(verdicts, unlabelled) == score_tracks(labels, path)
+    lines = [verdict_line(v) for v in verdicts]
+    assert lines[0] == {
+        "frame": 0,
+        "verdict": "hit",
+        "state": "tracking",
+        "label": [100, 100, 10],
+        "detection": [104, 100, 9.5],
+        "confidence": 0.97,
+        "clipped": False,
+    }
+    assert lines[2]["detection"] == [3, 100, None] and lines[2]["clipped"] is True
+    assert lines[3]["detection"] is None and lines[3]["label"] is None
+    json.dumps(lines)  # every line is JSON as it stands
+
+
+def _disc_video(path: Path, centres: list[tuple[int, int]]) -> Path:
+    """An orange disc (radius 30) on a grey wall, one frame per centre."""
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))
+    for u, v in centres:
+        image = np.full((480, 640, 3), 170, np.uint8)
+        cv2.circle(image, (u, v), 30, (20, 110, 230), -1)
+        writer.write(image)
+    writer.release()
+    return path
+
+
+def test_eval_video_writes_its_rows_each_frame_s_verdict_and_a_sheet_of_misses(
+    tmp_path, capsys
+) -> None:
+    centres = [(200 + 10 * i, 240) for i in range(12)]
+    video = _disc_video(tmp_path / "v.avi", centres)
+    labels = tmp_path / "v.labels.csv"
+    rows = ["frame,u,v,radius_px,visible"]
+    rows += [f"{i},{u},{v},30,1" for i, (u, v) in enumerate(centres[:10])]
+    rows += ["10,600,40,20,1", "11,600,40,20,1"]  # labelled where there is no ball: misses
+    labels.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    args = ["eval-video", str(video), "--labels", str(labels), "--out", str(out)]
+    args += ["--camera-config", str(REPO / "configs" / "ball2.toml")]
+    assert main(args) == 0
+    report = json.loads((out / "video.json").read_text())
+    lines = [json.loads(line) for line in (out / "frames.jsonl").read_text().splitlines()]
+    assert [line["frame"] for line in lines] == list(range(12))
+    assert sum(line["verdict"] == "hit" for line in lines) == report["hits"]
+    assert [line["verdict"] for line in lines[10:]] == ["miss", "miss"]
+    with (out / "tracks.csv").open(newline="") as f:
+        assert len(list(csv.DictReader(f))) == 12  # the run's own rows, kept beside the figures
+    sheet = cv2.imread(str(out / "misses.png"))
+    assert sheet is not None and sheet.shape[0] >= TILE
+    assert "misses.png shows" in capsys.readouterr().out

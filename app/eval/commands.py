@@ -61,18 +61,33 @@ def eval_images_command(folder: Path, out: Path) -> int:
 def eval_video_command(
     video: Path, labels: Path, camera_config: Path | None, config: Path | None, out: Path
 ) -> int:
-    from tracklens.app.eval.video import eval_video
+    from tracklens.app.eval.video import eval_video, verdict_line
+    from tracklens.app.eval.video_views import bad_streaks, contact_sheet
 
     if not video.is_file():
         raise UserError(f"{video}: no such video file")
     if not labels.is_file():
         raise UserError(f"{labels}: no such labels file")
-    score, tracks = eval_video(video, labels, camera_config, config)
-    print(f"{video.name}: {score.summary()}")
     out.mkdir(parents=True, exist_ok=True)
+    run = eval_video(video, labels, camera_config, config, out / "tracks.csv")
+    print(f"{video.name}: {run.score.summary()}")
     path = out / "video.json"
-    path.write_text(json.dumps({"video": str(video), **score.as_dict()}, indent=1) + "\n")
-    print(f"tracklens: wrote {path} (the run's rows: {tracks})")
+    path.write_text(json.dumps({"video": str(video), **run.score.as_dict()}, indent=1) + "\n")
+    frames = out / "frames.jsonl"
+    frames.write_text("".join(json.dumps(verdict_line(v)) + "\n" for v in run.verdicts))
+    written = [path, run.tracks, frames]
+    sheet = out / "misses.png"
+    sheet.unlink(missing_ok=True)  # an earlier run's would be taken for this one's
+    streaks = bad_streaks(run.verdicts)
+    shown = contact_sheet(video, streaks, run.turn_deg, sheet)
+    if shown:
+        written.append(sheet)
+    print(f"tracklens: wrote {', '.join(str(p) for p in written)}")
+    if shown:
+        print(
+            f"tracklens: {sheet.name} shows {shown} of the run's {len(streaks)} streaks of"
+            " misses and false detections (consecutive frames), the longest, at their first frame"
+        )
     return 0
 
 

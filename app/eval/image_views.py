@@ -18,7 +18,7 @@ CANDIDATE_RGB = (255, 200, 0)
 CHOSEN_RGB = (255, 40, 40)
 
 
-def _panel(image: np.ndarray, centre: tuple[float, float], half: int) -> np.ndarray:
+def zoom_panel(image: np.ndarray, centre: tuple[float, float], half: int) -> np.ndarray:
     """A TILE x TILE zoom of `image` round `centre`, the border repeated outside it."""
     u, v = centre
     to_image = np.array([[2 * half / TILE, 0, u - half], [0, 2 * half / TILE, v - half]])
@@ -53,7 +53,7 @@ def _tile(r: ImageOutcome) -> np.ndarray:
     else:
         assert r.chosen is not None and r.chosen_radius is not None
         focus, half = r.chosen, int(max(24, 6 * r.chosen_radius))
-    tile = np.hstack([whole, _panel(image, focus, half)])
+    tile = np.hstack([whole, zoom_panel(image, focus, half)])
     confidence = "" if r.confidence is None else f" p={r.confidence:.2f}"
     text = f"{r.verdict}{confidence} {r.session}/{r.name}"[:52]
     cv2.rectangle(tile, (0, 0), (tile.shape[1], 16), (0, 0, 0), -1)

@@ -17,6 +17,10 @@ it as its measurement; a coasting track found a blob but did not use it (cut by 
 range, outside the gate). The labels are of the frames as the video holds them; with a camera
 config of a camera mounted turned (`[camera] turn_deg`) they are turned upright as the run
 turns its frames.
+
+Each labelled frame's verdict (`FrameVerdict`: hit, miss, false, or no ball) is kept as well, for
+`frames.jsonl` and the contact sheet of misses (`video_views.py`); the figures are counted from
+those verdicts.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from __future__ import annotations
 import csv
 import math
 import tempfile
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -91,45 +96,123 @@ class VideoScore:
         }
 
 
-def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoScore:
-    """Score a `--tracks-out` CSV against video labels."""
-    visible = hits = tracked = hidden = false = unlabelled = sized = measured_hits = 0
-    measured_false = false_clipped = 0
+@dataclass(frozen=True)
+class FrameVerdict:
+    """One labelled frame of the run: its label, the run's detection, and what that counts as."""
+
+    frame: int
+    label: Circle | None  # None: the label says the ball is not in view
+    detection: Circle | None  # the run's blob; its radius NaN where the row gives none
+    state: str  # the track's (searching, tracking, coasting, lost)
+    confidence: float | None  # the blob's P(ball), where the run scored it
+    clipped: bool  # the detection cut by the image border
+
+    @property
+    def hit(self) -> bool:
+        """The detection within one labelled radius of the label's centre."""
+        if self.label is None or self.detection is None:
+            return False
+        d = math.hypot(self.detection.u - self.label.u, self.detection.v - self.label.v)
+        return d <= self.label.r
+
+    @property
+    def sized(self) -> bool:
+        """A hit whose radius is within a factor 2 of the label's."""
+        if not self.hit:
+            return False
+        assert self.label is not None and self.detection is not None
+        return 0.5 <= self.detection.r / self.label.r <= 2.0
+
+    @property
+    def measured(self) -> bool:
+        """The track took the detection as its measurement (state tracking)."""
+        return self.detection is not None and self.state == "tracking"
+
+    @property
+    def verdict(self) -> str:
+        """hit, miss (the ball, and no detection on it), false (a detection, no ball), or no
+        ball (none there, none detected): `eval-images`' words."""
+        if self.label is None:
+            return "false" if self.detection is not None else "no ball"
+        return "hit" if self.hit else "miss"
+
+
+def _number(text: str | None) -> float | None:
+    return float(text) if text else None
+
+
+def frame_verdicts(
+    labels: dict[int, Circle | None], tracks_csv: Path
+) -> tuple[list[FrameVerdict], int]:
+    """Each labelled frame's verdict from a `--tracks-out` CSV, in its order, and how many of
+    its rows have no label."""
+    verdicts: list[FrameVerdict] = []
+    unlabelled = 0
     with tracks_csv.open(newline="") as f:
         for row in csv.DictReader(f):
             frame = int(row["frame"])
             if frame not in labels:
                 unlabelled += 1
                 continue
-            ball = labels[frame]
-            detected = row["detected"] == "1" and row["u"] != ""
-            measured = detected and row["state"] == "tracking"
-            if ball is None:
-                hidden += 1
-                false += int(detected)
-                measured_false += int(measured)
-                false_clipped += int(detected and row.get("clipped") == "1")
-                continue
-            visible += 1
-            tracked += int(row["state"] in TRACKING_STATES)
-            if detected:
-                d = math.hypot(float(row["u"]) - ball.u, float(row["v"]) - ball.v)
-                hits += int(d <= ball.r)
-                measured_hits += int(measured and d <= ball.r)
-                radius = row.get("radius_px") or ""
-                sized += int(d <= ball.r and radius != "" and 0.5 <= float(radius) / ball.r <= 2.0)
+            detection = None
+            if row["detected"] == "1" and row["u"] != "":
+                radius = _number(row.get("radius_px"))
+                r = math.nan if radius is None else radius
+                detection = Circle(float(row["u"]), float(row["v"]), r)
+            verdicts.append(
+                FrameVerdict(
+                    frame,
+                    labels[frame],
+                    detection,
+                    row["state"],
+                    _number(row.get("confidence")),
+                    row.get("clipped") == "1",
+                )
+            )
+    return verdicts, unlabelled
+
+
+def score_verdicts(verdicts: Sequence[FrameVerdict], unlabelled: int = 0) -> VideoScore:
+    """The run's figures from its frames' verdicts."""
+    shown = [v for v in verdicts if v.label is not None]
+    hidden = [v for v in verdicts if v.label is None]
+    false = [v for v in hidden if v.detection is not None]
     return VideoScore(
-        visible,
-        hits,
-        tracked,
-        hidden,
-        false,
-        unlabelled,
-        sized,
-        measured_hits,
-        measured_false,
-        false_clipped,
+        visible=len(shown),
+        hits=sum(v.hit for v in shown),
+        tracked=sum(v.state in TRACKING_STATES for v in shown),
+        hidden=len(hidden),
+        false=len(false),
+        unlabelled=unlabelled,
+        sized=sum(v.sized for v in shown),
+        measured_hits=sum(v.hit and v.measured for v in shown),
+        measured_false=sum(v.measured for v in false),
+        false_clipped=sum(v.clipped for v in false),
     )
+
+
+def score_tracks(labels: dict[int, Circle | None], tracks_csv: Path) -> VideoScore:
+    """Score a `--tracks-out` CSV against video labels."""
+    return score_verdicts(*frame_verdicts(labels, tracks_csv))
+
+
+def verdict_line(v: FrameVerdict) -> dict:
+    """One JSON line of `frames.jsonl`."""
+
+    def circle(c: Circle | None) -> list[float | None] | None:
+        if c is None:
+            return None
+        return [round(c.u, 2), round(c.v, 2), round(c.r, 2) if math.isfinite(c.r) else None]
+
+    return {
+        "frame": v.frame,
+        "verdict": v.verdict,
+        "state": v.state,
+        "label": circle(v.label),
+        "detection": circle(v.detection),
+        "confidence": None if v.confidence is None else round(v.confidence, 4),
+        "clipped": v.clipped,
+    }
 
 
 def upright_labels(
@@ -148,22 +231,39 @@ def upright_labels(
     }
 
 
+@dataclass(frozen=True)
+class VideoRun:
+    """A labelled video's run: its figures, each labelled frame's verdict, and its rows."""
+
+    score: VideoScore
+    verdicts: list[FrameVerdict]
+    tracks: Path  # the run's `--tracks-out` CSV
+    turn_deg: int  # the frames were turned back upright by this (`[camera] turn_deg`)
+
+
 def eval_video(
-    video: Path, labels: Path, camera_config: Path | None, config: Path | None
-) -> tuple[VideoScore, Path]:
-    """Run the ball pipeline on `video` through `tracklens run`; its score and the CSV kept."""
+    video: Path,
+    labels: Path,
+    camera_config: Path | None,
+    config: Path | None,
+    tracks: Path | None = None,
+) -> VideoRun:
+    """Run the ball pipeline on `video` through `tracklens run`, its rows written to `tracks`
+    (None: a temporary folder's), and score it."""
     from tracklens.app.cli import main as cli_main
 
     truth = read_video_labels(labels)
-    if camera_config is not None:
-        truth = upright_labels(truth, video, load_world(camera_config).turn_deg)
-    out = Path(tempfile.mkdtemp(prefix="tracklens-eval-video-")) / "tracks.csv"
-    args = ["run", "--source", f"video:{video}", "--no-rerun", "--tracks-out", str(out)]
+    turn_deg = 0 if camera_config is None else load_world(camera_config).turn_deg
+    truth = upright_labels(truth, video, turn_deg)
+    if tracks is None:
+        tracks = Path(tempfile.mkdtemp(prefix="tracklens-eval-video-")) / "tracks.csv"
+    args = ["run", "--source", f"video:{video}", "--no-rerun", "--tracks-out", str(tracks)]
     if camera_config is not None:
         args += ["--camera-config", str(camera_config)]
     if config is not None:
         args += ["--config", str(config)]
     code = cli_main(args)
-    if code != 0 or not out.is_file():
+    if code != 0 or not tracks.is_file():
         raise ValueError(f"{video}: the run failed (exit {code})")
-    return score_tracks(truth, out), out
+    verdicts, unlabelled = frame_verdicts(truth, tracks)
+    return VideoRun(score_verdicts(verdicts, unlabelled), verdicts, tracks, turn_deg)
