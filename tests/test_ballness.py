@@ -26,12 +26,7 @@ from tracklens.pipelines.ball.acd.ballness import (
     blob_confidence,
     default_scorer,
 )
-from tracklens.pipelines.ball.acd.patches import (
-    OFF_IMAGE,
-    PATCH_CHANNELS,
-    candidate_patch,
-    relative_size,
-)
+from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS, candidate_patch, relative_size
 
 FIELD = ("green", "white")
 
@@ -68,20 +63,10 @@ def test_the_background_channel_marks_the_field_round_the_ball_not_the_ball() ->
     assert (none[:4] == patch[:4]).all()
 
 
-def test_a_patch_off_the_image_repeats_the_border_and_marks_it() -> None:
+def test_a_patch_off_the_image_repeats_the_border() -> None:
     patch = candidate_patch(_disk_image(), (0.0, 0.0), 10.0, 20, 1.6, FIELD)
     assert np.isfinite(patch).all()
     assert patch[2, 0, 0] == patch[2, 0, 1] == pytest.approx(200 / 255 - 0.5, abs=0.02)
-    # The circle at the image's corner: the patch's upper and left halves lie off the image.
-    off = patch[4] == OFF_IMAGE
-    assert off[:10].all() and off[:, :10].all()
-    assert not off[10:, 10:].any()  # on the image: the wall, marked as a known colour or not
-    whole = candidate_patch(_disk_image(), (80.0, 60.0), 20.5, 20, 1.6, FIELD)
-    assert not (whole[4] == OFF_IMAGE).any()
-    # A circle whose patch crosses the right border by a quarter of its width.
-    right = candidate_patch(_disk_image(), (160 - 8.0, 60.0), 10.0, 20, 1.6, FIELD)
-    columns = (right[4] == OFF_IMAGE).all(axis=0)
-    assert columns.sum() == 5 and columns[-5:].all()
 
 
 def test_the_shipped_network_loads_with_its_metadata() -> None:

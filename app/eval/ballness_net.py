@@ -15,7 +15,7 @@ import math
 import numpy as np
 import torch
 from torch import nn
-from tracklens.pipelines.ball.acd.patches import OFF_IMAGE, PATCH_CHANNELS
+from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS
 
 
 class BallnessNet(nn.Module):
@@ -82,9 +82,5 @@ def augment(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
     flip = torch.from_numpy(rng.random(n) < 0.5)
     out[flip] = out[flip].flip(3)
     blank = torch.from_numpy(rng.random(n) < BACKGROUND_DROPOUT)
-    # Blanked, the channel keeps its off-image mark (`patches.OFF_IMAGE`, 128/255 - 0.5 from the
-    # cache): a room of other colours has image borders too.
-    channel = out[blank, 4]
-    off_image = (channel - OFF_IMAGE).abs() < 0.25
-    out[blank, 4] = torch.where(off_image, channel, torch.full_like(channel, -0.5))
+    out[blank, 4] = -0.5
     return out

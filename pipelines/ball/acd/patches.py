@@ -16,10 +16,6 @@ ball lies on the field or before a wall, a ceiling lamp (the RoboCup images' wor
 does not. It is computed on the patch itself, so the sweep, the tracked blob and training see
 the same thing; with it one network ranked the ball first on 81 % of held-out days' RoboCup
 images instead of 74 % (two seeds; docs/RESULTS.md).
-Where the patch leaves the image it repeats the border pixels, a streak a network cannot tell
-from the scene; the background channel marks those pixels (`OFF_IMAGE`), so that a ball cut by
-the border is seen as cut. With the mark, the RoboCup balls cut by the border were hit on 27
-of 52 held-out days' images instead of 22 (docs/RESULTS.md, session 20).
 """
 
 from __future__ import annotations
@@ -33,7 +29,6 @@ from tracklens.pipelines.ball.acd.result import Candidate
 from tracklens.pipelines.ball.background import background_mask
 
 PATCH_CHANNELS = 5  # B, G, R, relative size, background
-OFF_IMAGE = 0.0  # the background channel off the image (0.5: a known colour, -0.5: not)
 
 
 def relative_size(radius: float, image_height: int) -> float:
@@ -52,8 +47,7 @@ def candidate_patch(
 ) -> np.ndarray:
     """(5, size, size) float32: BGR in [-0.5, 0.5], `relative_size`, and 0.5 on the pixels of
     the named `background` colours (-0.5 elsewhere), of the circle at `centre` (full-resolution
-    pixels). Outside the image the patch repeats the border pixels, and its background channel
-    is `OFF_IMAGE`."""
+    pixels). Outside the image the patch repeats the border pixels."""
     half = max(6.0, context * radius)
     u, v = centre
     # The affine map from the patch's pixel grid to the image's: patch pixel (i + 0.5) covers
@@ -70,18 +64,7 @@ def candidate_patch(
     out[3] = relative_size(radius, image_bgr.shape[0])
     known = background_mask(cv2.cvtColor(patch, cv2.COLOR_BGR2HSV), background)
     out[4] = known / 255.0 - 0.5
-    height, width = image_bgr.shape[:2]
-    out[4][~inside_image(to_image, size, width, height)] = OFF_IMAGE
     return out
-
-
-def inside_image(to_image: np.ndarray, size: int, width: int, height: int) -> np.ndarray:
-    """(size, size) bool: the patch pixels that `to_image` (patch pixel -> image pixel, as
-    `warpAffine` takes it inverted) puts on the image's pixels, not beyond its border."""
-    i = np.arange(size)
-    x = to_image[0, 0] * i + to_image[0, 2]
-    y = to_image[1, 1] * i + to_image[1, 2]
-    return np.outer((y >= -0.5) & (y < height - 0.5), (x >= -0.5) & (x < width - 0.5))
 
 
 def candidate_patches(
