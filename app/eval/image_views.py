@@ -66,14 +66,18 @@ def contact_sheet(results: Sequence[ImageOutcome], path: Path, columns: int = 3)
     bad = [r for r in results if r.verdict in ("miss", "false")]
     if not bad:
         return 0
-    tiles = [_tile(r) for r in bad]
+    write_grid([_tile(r) for r in bad], columns, path)
+    return len(bad)
+
+
+def write_grid(tiles: Sequence[np.ndarray], columns: int, path: Path) -> None:
+    """Write `tiles` (of one size) as a PNG, `columns` a row, the last row padded black."""
     blank = np.zeros_like(tiles[0])
     rows = [
         np.hstack([*tiles[i : i + columns], *[blank] * (columns - len(tiles[i : i + columns]))])
         for i in range(0, len(tiles), columns)
     ]
     cv2.imwrite(str(path), np.vstack(rows))
-    return len(bad)
 
 
 def write_rrd(per_mode: dict[str, list[ImageOutcome]], path: Path) -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 from tracklens.app.eval.ballness_data import Circle
-from tracklens.app.eval.image_views import TILE, zoom_panel
+from tracklens.app.eval.image_views import TILE, write_grid, zoom_panel
 from tracklens.app.eval.video import FrameVerdict
 from tracklens.app.sources.upright import upright_image
 
@@ -109,10 +109,5 @@ def contact_sheet(
         capture.release()
     if not tiles:
         raise ValueError(f"{video}: none of the frames to show could be read")
-    blank = np.zeros_like(tiles[0])
-    rows = [
-        np.hstack([*tiles[i : i + columns], *[blank] * (columns - len(tiles[i : i + columns]))])
-        for i in range(0, len(tiles), columns)
-    ]
-    cv2.imwrite(str(path), np.vstack(rows))
+    write_grid(tiles, columns, path)
     return len(tiles)
