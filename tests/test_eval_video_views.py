@@ -63,3 +63,12 @@ def test_the_sheet_shows_the_longest_streaks_turned_as_the_run_saw_them(tmp_path
     assert turned_sheet[TILE // 4, 10].mean() < 50  # upside down: black on top
     assert contact_sheet(video, bad_streaks([_verdict(0, "hit")]), 0, tmp_path / "none.png") == 0
     assert not (tmp_path / "none.png").exists()
+
+
+def test_a_detection_without_a_radius_is_drawn_small(tmp_path) -> None:
+    video = _video(tmp_path / "v.avi", 2)
+    unsized = FrameVerdict(1, None, Circle(320, 240, float("nan")), "coasting", None, False)
+    assert unsized.verdict == "false"
+    sheet = tmp_path / "sheet.png"
+    assert contact_sheet(video, bad_streaks([_verdict(0, "hit"), unsized]), 0, sheet) == 1
+    assert cv2.imread(str(sheet)) is not None

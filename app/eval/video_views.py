@@ -9,6 +9,7 @@ false detection.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,7 +54,9 @@ def bad_streaks(verdicts: Sequence[FrameVerdict]) -> list[Streak]:
 
 
 def _circle(image: np.ndarray, c: Circle, colour: tuple[int, int, int], thick: int) -> None:
-    cv2.circle(image, (round(c.u), round(c.v)), max(2, round(c.r)), colour, thick)
+    """`c` drawn, at 2 px where its radius is under that or unknown (a row without one)."""
+    radius = max(2, round(c.r)) if math.isfinite(c.r) else 2
+    cv2.circle(image, (round(c.u), round(c.v)), radius, colour, thick)
 
 
 def _tile(image: np.ndarray, s: Streak) -> np.ndarray:
