@@ -38,12 +38,16 @@ browser:
 	fi
 
 # The tests held to the wall clock (marked realtime: deadlines, live pacing, processes that meet)
-# run alone, after the rest have run on every core (a test file stays on one worker).
+# run after the rest have run on every core, two files at a time: one at a time they kept about
+# one core of two busy, and two at a time they keep their deadlines on 2 cores (a test file stays
+# on one worker).
+REALTIME_WORKERS := 2
+
 test: $(STAMP) typecheck browser
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not realtime"
-	$(BIN)/python -m pytest -q -m realtime
+	$(BIN)/python -m pytest -q -m realtime -n $(REALTIME_WORKERS) --dist loadfile
 	$(MAKE) --no-print-directory test-pythons
 
 # The suite's fast part (not slow, not realtime) on the other supported Pythons, each in its own
@@ -84,12 +88,12 @@ venv-deps-%:
 	fi
 
 # the quick loop while working: lint, types and the tests not marked slow (under a minute), the
-# ones held to the wall clock alone after the rest
+# ones held to the wall clock after the rest
 test-fast: $(STAMP) typecheck
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not slow and not realtime"
-	$(BIN)/python -m pytest -q -m "not slow and realtime"
+	$(BIN)/python -m pytest -q -m "not slow and realtime" -n $(REALTIME_WORKERS) --dist loadfile
 
 # The learned ball scorer from ../shared/data (CPU, about 24 minutes on 2 cores): writes
 # pipelines/ball/acd/ballness.onnx and .json. CI never trains.
