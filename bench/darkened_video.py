@@ -11,9 +11,10 @@ room); `--lamp` draws a white disc of that share of the frame in its top left co
 in view, as bright in a dark room as in a lit one); `--saturation` scales every pixel's S
 before the gain (a paler ball, a washed-out camera); `--ball-hue` turns the hue of the labelled
 ball's own pixels by that many OpenCV hues (not the fingers round it: `recoloured`), first,
-and `--ball-saturation` scales its S (a ball of another colour in the same hand: -35 makes
-ball2's yellow-green ball orange, the skin's hue, and its S of 94 is the skin's, 104; a real
-orange ball is more saturated); `--hd` writes the copy at 1280x720, each
+on every frame that shows it (the labelled ones, and the hidden ones beside them that still show
+part of it: `bridged`), and `--ball-saturation` scales its S (a ball of another colour in the
+same hand: -35 makes ball2's yellow-green ball orange, the skin's hue, and its S of 94 is the
+skin's, 104; a real orange ball is more saturated); `--hd` writes the copy at 1280x720, each
 frame scaled by 2 and its middle 720 rows kept (another camera's size and framing; the labels
 mapped the same way, a ball whose centre leaves the frame counted as hidden). The copy goes
 through `tracklens eval-video` (which scales the camera config to the copy's size) and its
@@ -24,8 +25,10 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import math
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -84,11 +87,11 @@ def darkened(
     hd: bool = False,
     saturation: float = 1.0,
     ball_hue: int = 0,
-    balls: dict[int, Circle | None] | None = None,
+    balls: dict[int, BallOnFrame] | None = None,
     ball_saturation: float = 1.0,
 ) -> float:
     """`video` with its ball's hue turned by `ball_hue` and its S scaled by `ball_saturation`
-    (`recoloured`, at each frame's label in `balls`), every pixel's S scaled by `saturation`, then
+    (`recoloured`, at each frame's circle in `balls`), every pixel's S scaled by `saturation`, then
     every pixel by `gain`, `noise` grey levels of Gaussian noise added and a white disc of
     `lamp` times its area drawn (at `HD`'s size where `hd`), written to `out`; the last frame's
     median V."""
@@ -96,6 +99,7 @@ def darkened(
     scale, top = hd_crop(source)
     size = HD if hd else source
     writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
+    hues = {} if balls is None else labelled_hues(video, balls)
     rng = np.random.default_rng(0)
     frame = None
     index = -1
@@ -105,8 +109,9 @@ def darkened(
             break
         index += 1
         ball = None if balls is None else balls.get(index)
-        if ball is not None:
-            image = recoloured(image, ball, ball_hue, ball_saturation)
+        hue = None if ball is None else hues.get(ball.hue_frame)
+        if ball is not None and (hue is not None or ball.hue_frame == index):
+            image = recoloured(image, ball.circle, ball_hue, ball_saturation, hue, ball.disc)
         if hd:
             image = cv2.resize(image, None, fx=scale, fy=scale, interpolation=cv2.INTER_LINEAR)
             image = image[top : top + HD[1], : HD[0]]
@@ -139,23 +144,109 @@ BALL_HUES = 25  # ... and in it only the pixels this near the ball's own hue: no
 BALL_S = 40  # the ball's own hue: the circular median of its disc's pixels at this S and above
 
 
-def recoloured(image: np.ndarray, ball: Circle, shift: int, saturation: float) -> np.ndarray:
-    """`image` with the ball's pixels turned by `shift` hues, their S scaled by `saturation`:
-    the pixels in `ball`'s disc grown by `BALL_DISC` within `BALL_HUES` of the ball's own hue
-    (the circular median of its disc's pixels at S `BALL_S` and above), so that the fingers
-    round a held ball keep theirs, as round a ball of another colour. A ball with no such
-    pixel (grey) has its whole grown disc turned."""
+BRIDGED_GAP = 6  # frames labelled hidden between two labelled ones, the ball's circle drawn across
+BRIDGED_REACH = 3  # ... and beyond the first and last of a run of labelled frames
+BRIDGED_DISC = 2.0  # a bridged circle is a guess: its disc is grown more (the ball moved on)
+
+
+@dataclass(frozen=True)
+class BallOnFrame:
+    """Where a copy recolours the ball on one frame: its circle, and the labelled frame whose
+    disc gives the ball's own hue (the frame itself, or the nearest labelled one where the
+    circle is bridged: a disc partly off the ball would give the hand's)."""
+
+    circle: Circle
+    hue_frame: int
+    disc: float = BALL_DISC
+
+
+def bridged(labels: dict[int, Circle | None]) -> dict[int, BallOnFrame]:
+    """The ball's circle on every frame a copy recolours: each labelled one, and the frames
+    labelled hidden that still show part of the ball (the border cut it, or motion blurred it:
+    ball2 647-649, 664-668). Between two labelled frames at most `BRIDGED_GAP` apart the circle is
+    interpolated; `BRIDGED_REACH` frames beyond a run's ends it moves on at the run's last
+    velocity. For recolouring only: the labels the copy is scored on stay as they are."""
+    seen = sorted(f for f, c in labels.items() if c is not None)
+    balls = {f: BallOnFrame(c, f) for f, c in labels.items() if c is not None}
+    for a, b in itertools.pairwise(seen):
+        ca, cb = labels[a], labels[b]
+        assert ca is not None and cb is not None
+        if 1 < b - a <= BRIDGED_GAP + 1:
+            for f in range(a + 1, b):
+                t = (f - a) / (b - a)
+                circle = Circle(
+                    ca.u + t * (cb.u - ca.u), ca.v + t * (cb.v - ca.v), ca.r + t * (cb.r - ca.r)
+                )
+                balls[f] = BallOnFrame(circle, a if t <= 0.5 else b, BRIDGED_DISC)
+    for end, step in [(f, 1) for f in seen] + [(f, -1) for f in seen]:
+        before = labels.get(end - step)
+        if labels.get(end + step) is not None or before is None:
+            continue  # not a run's end, or a run of one frame (no velocity)
+        here = labels[end]
+        assert here is not None
+        du, dv = here.u - before.u, here.v - before.v
+        for k in range(1, BRIDGED_REACH + 1):
+            f = end + k * step
+            if f in labels and f not in balls:
+                circle = Circle(here.u + k * du, here.v + k * dv, here.r)
+                balls[f] = BallOnFrame(circle, end, BRIDGED_DISC)
+    return balls
+
+
+def labelled_hues(video: Path, balls: dict[int, BallOnFrame]) -> dict[int, float]:
+    """The ball's own hue (`own_hue`) on each frame some frame of `balls` takes its hue from:
+    a first pass, since a circle bridged back from a run's start takes a later frame's."""
+    wanted = {b.hue_frame: balls[b.hue_frame].circle for b in balls.values()}
+    cap, _, _ = opened_video(video)
+    hues: dict[int, float] = {}
+    index = -1
+    while wanted.keys() - hues.keys():
+        ok, image = cap.read()
+        if not ok:
+            break
+        index += 1
+        if index in wanted and (hue := own_hue(image, wanted[index])) is not None:
+            hues[index] = hue
+        elif index in wanted:
+            wanted.pop(index)  # a grey ball: its own frame turns its whole disc, no other does
+    cap.release()
+    return hues
+
+
+def own_hue(image: np.ndarray, ball: Circle) -> float | None:
+    """The ball's own hue: the circular median of its disc's pixels at S `BALL_S` and above
+    (None: no such pixel, a grey ball)."""
     hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
-    hue, sat = hsv[..., 0], hsv[..., 1]
     disc = np.zeros(image.shape[:2], np.uint8)
     cv2.circle(disc, (round(ball.u), round(ball.v)), round(ball.r), 255, -1)
-    own = hue[(disc > 0) & (sat >= BALL_S)]
-    cv2.circle(disc, (round(ball.u), round(ball.v)), round(BALL_DISC * ball.r), 255, -1)
+    own = hsv[..., 0][(disc > 0) & (hsv[..., 1] >= BALL_S)]
+    return round(circular_median_hue(own)) if own.size else None
+
+
+def recoloured(
+    image: np.ndarray,
+    ball: Circle,
+    shift: int,
+    saturation: float,
+    hue: float | None = None,
+    disc_scale: float = BALL_DISC,
+) -> np.ndarray:
+    """`image` with the ball's pixels turned by `shift` hues, their S scaled by `saturation`:
+    the pixels in `ball`'s disc grown by `disc_scale` within `BALL_HUES` of the ball's own hue
+    (`hue`, else `own_hue` of this disc), so that the fingers round a held ball keep theirs, as
+    round a ball of another colour. A ball with no such pixel (grey) has its whole grown disc
+    turned."""
+    if hue is None:
+        hue = own_hue(image, ball)
+    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+    hues, sat = hsv[..., 0], hsv[..., 1]
+    disc = np.zeros(image.shape[:2], np.uint8)
+    cv2.circle(disc, (round(ball.u), round(ball.v)), round(disc_scale * ball.r), 255, -1)
     inside = disc > 0
-    if own.size:
-        off = hue_offsets(hue.astype(np.int32), round(circular_median_hue(own)))
+    if hue is not None:
+        off = hue_offsets(hues.astype(np.int32), round(hue))
         inside &= np.abs(off) <= BALL_HUES
-    hue[inside] = ((hue[inside].astype(np.int32) + shift) % 180).astype(np.uint8)
+    hues[inside] = ((hues[inside].astype(np.int32) + shift) % 180).astype(np.uint8)
     sat[inside] = np.clip(np.rint(sat[inside] * saturation), 0, 255).astype(np.uint8)
     return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
 
@@ -201,7 +292,7 @@ def main() -> None:
                 args.hd,
                 args.saturation,
                 args.ball_hue,
-                read_video_labels(args.labels) if recolour else None,
+                bridged(read_video_labels(args.labels)) if recolour else None,
                 args.ball_saturation,
             )
             score = eval_video(copy, labels, args.camera_config, args.config).score

@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 from tracklens.app.eval.ballness_data import Circle
 
-from bench.darkened_video import recoloured
+from bench.darkened_video import BRIDGED_REACH, bridged, recoloured
 
 
 def _hsv_image(size: int = 120) -> np.ndarray:
@@ -77,3 +77,35 @@ def test_a_grey_ball_is_turned_whole() -> None:
     out = cv2.cvtColor(recoloured(image, Circle(60.0, 60.0, 30.0), 0, 4.0), cv2.COLOR_BGR2HSV)
     assert int(np.median(out[50:70, 50:70, 1])) >= 70  # 20 x 4
     assert out is not image
+
+
+def test_the_ball_is_bridged_over_short_hidden_gaps_and_past_a_runs_ends() -> None:
+    """Frames labelled hidden that still show the ball (cut by the border, blurred) are
+    recoloured too: across a gap of 3 frames the circle is interpolated, beyond a run's last
+    frame it moves on at the run's velocity, and a long gap's middle stays untouched."""
+    labels: dict[int, Circle | None] = {f: None for f in range(40)}
+    for f in (0, 1, 2, 6, 7, 8):
+        labels[f] = Circle(10.0 * f, 100.0, 20.0)
+    balls = bridged(labels)
+    assert balls[4].circle == Circle(40.0, 100.0, 20.0)  # halfway from frame 2 to frame 6
+    assert (balls[3].hue_frame, balls[5].hue_frame) == (2, 6)  # the nearest labelled frame's hue
+    assert balls[7].circle == labels[7] and balls[7].hue_frame == 7
+    assert balls[8 + BRIDGED_REACH].circle == Circle(80.0 + 10.0 * BRIDGED_REACH, 100.0, 20.0)
+    assert balls[8 + BRIDGED_REACH].hue_frame == 8
+    assert 8 + BRIDGED_REACH + 1 not in balls and 30 not in balls
+    assert balls[4].disc > balls[7].disc  # a guessed circle's disc is grown more
+
+
+def test_a_bridged_frame_turns_the_hue_it_is_given() -> None:
+    """A disc bridged onto the hand, the ball at its edge: the hand's pixels are its median, so
+    the neighbouring frame's ball hue is what picks the pixels that turn."""
+    hsv = np.zeros((120, 120, 3), np.uint8)
+    hsv[...] = (10, 120, 170)  # the hand fills the frame
+    cv2.circle(hsv, (100, 60), 15, (45, 150, 180), -1)  # the ball at the disc's edge
+    image = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+    guessed = Circle(60.0, 60.0, 30.0)
+    own = cv2.cvtColor(recoloured(image, guessed, -35, 1.0, None, 1.6), cv2.COLOR_BGR2HSV)
+    given = cv2.cvtColor(recoloured(image, guessed, -35, 1.0, 45, 1.6), cv2.COLOR_BGR2HSV)
+    assert abs(int(np.median(own[40:80, 40:80, 0])) - 155) <= 1  # the hand turned: 10 - 35
+    assert abs(int(np.median(given[40:80, 40:80, 0])) - 10) <= 1  # the hand kept
+    assert abs(int(np.median(given[55:65, 95:105, 0])) - 10) <= 1  # the ball turned: 45 - 35
