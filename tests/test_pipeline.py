@@ -140,12 +140,17 @@ def test_no_track_on_the_colour_in_use_searches_again_sooner(wrong_colour: bool)
     assert due.index(True) + 1 == (8 if wrong_colour else 40)
 
 
+@pytest.mark.parametrize("seen_by_re_run", [10.0, 0.1])
 @pytest.mark.parametrize("shift", [5, 40])
-def test_a_re_run_moves_the_tracked_colour_only_to_a_neighbouring_one(shift: int) -> None:
-    """While tracking, a re-run whose winner is the tracked ball, seen more wholly than the
-    colour in use sees it, moves the colour: light drifts a hue by a few (5). A colour far
-    from the one in use (40) at the ball's place is another thing there, a hand holding the
-    ball: the colour stays."""
+def test_a_re_run_moves_the_tracked_colour_only_to_a_neighbouring_one(
+    shift: int, seen_by_re_run: float
+) -> None:
+    """While tracking, a re-run whose winner is the tracked ball moves the colour to the one it
+    refined on that ball: light drifts a hue by a few (5), and a first interval refined as the
+    ball entered the frame may hold only part of it. That holds whether the re-run's blob is
+    larger than what the colour in use sees of the ball or smaller (`seen_by_re_run`: its
+    pixel area scaled). A colour far from the one in use (40) at the ball's place is another
+    thing there, a hand holding the ball: the colour stays."""
     sim = BallSimulator("exp1")
     config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
     pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
@@ -159,9 +164,8 @@ def test_a_re_run_moves_the_tracked_colour_only_to_a_neighbouring_one(shift: int
     acd = pipeline.colour_search(frames[30].image)
     assert acd.chosen is not None
     moved = HueInterval((in_use.lo + shift) % 180, (in_use.hi + shift) % 180)
-    # the winner covers more than the colour in use sees of it, so a switch is worth making
-    whole = dataclasses.replace(acd.chosen, pixel_area=10.0 * acd.chosen.pixel_area)
-    acd = dataclasses.replace(acd, chosen=whole, refined=moved)
+    scaled = dataclasses.replace(acd.chosen, pixel_area=seen_by_re_run * acd.chosen.pixel_area)
+    acd = dataclasses.replace(acd, chosen=scaled, refined=moved)
     result = pipeline.on_frame(frames[30].stamp_ns, frames[30].image, SearchedColour(30, acd))
     assert pipeline.hue == (moved if shift == 5 else in_use)
     assert any(e.startswith("colour now") for e in result.events) is (shift == 5)

@@ -26,8 +26,6 @@ class BallPipelineConfig:
     # evidence x colour contrast: a whole ball on the simulated field scores about 0.8, the best
     # blob of a view without a ball 0.99 and more.
     acd_switch_score: float = 0.9
-    # ... and only if the colour in use sees less of the ball
-    acd_keep_coverage: float = ranged(0.7, ge=0, le=1)
     # farther, a ball is a few pixels: anything of its hue could be it
     max_range_m: float = ranged(11.0, gt=0)
     max_missed_frames: int = 30  # coast this long (1 s at 30 fps) before the ball is lost

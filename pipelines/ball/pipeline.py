@@ -95,7 +95,6 @@ class BallPipeline:
         self._was_lost = False
         self._lost_hue: HueInterval | None = None  # the colour in use when the track was lost
         self._lost_s_floor: int | None = None
-        self._last_detection_area: float | None = None
         self._height = config.ball_radius_m  # the tracked ball centre's last measured height
         self._range_source: RangeSource | None = None  # the range the track last used
         streaks = RefusalStreaks(config.max_missed_frames)
@@ -137,7 +136,6 @@ class BallPipeline:
         odm = self._detect(image, self.hue, self.s_floor, searched)
         self._tell_passed_over(odm, events)
         det = odm.detection
-        self._last_detection_area = None if det is None else det.area_px
         position = None if det is None else self._locate(det)
         far = position is not None and too_far(position, self.config.max_range_m)
         if self.tracker.active and far:
@@ -315,7 +313,6 @@ class BallPipeline:
             restarts = self._gate.reason(lost_det, lost_position, threshold) is None
         if not restarts:
             return odm, position, refusal
-        self._last_detection_area = lost_det.area_px
         self.hue, self.s_floor = self._lost_hue, self._lost_s_floor
         events.append(f"colour back to hue {self.hue}, the lost track's")
         return lost_odm, lost_position, None
@@ -371,9 +368,13 @@ class BallPipeline:
         re-run must find a whole, round blob; while tracking it must be the tracked ball, of a
         colour that overlaps the one in use (light drifts a ball's hue by a few; a blob of
         another colour where the ball is, is what holds it: ball2 with its colour washed out,
-        the hand, hue 3-18, took over from the ball's 30-48 for 236 frames), and the colour in
-        use must be failing it (its mask covers under `acd_keep_coverage` of the blob ACD
-        found): a colour that still sees the whole ball is kept.
+        the hand, hue 3-18, took over from the ball's 30-48 for 236 frames). Such a re-run
+        then gives the ball's colour anew, as the paper's does: its interval, refined on a whole
+        ball, replaces the one refined as the track started. On ball2 recoloured yellow, the
+        first search took 15-28 as the ball entered the frame: into the hand's hues, so ODM
+        often framed ball and fingers as one blob, while re-runs on the ball found 16-34. A
+        colour in use that still covered 70 % of the re-run's blob used to be kept (within
+        one radius: 513 of 841 frames then, 767 now, network trained on RoboCup alone).
         """
         chosen = acd.chosen
         if chosen is None or chosen.score > self.config.acd_switch_score:
@@ -387,10 +388,7 @@ class BallPipeline:
         predicted, _ = self._predicted_image()
         if predicted is None:
             return False
-        if float(np.hypot(*np.subtract(chosen.centre, predicted))) > 2.0 * chosen.radius + 5.0:
-            return False
-        seen = self._last_detection_area
-        return seen is None or seen < self.config.acd_keep_coverage * chosen.pixel_area
+        return float(np.hypot(*np.subtract(chosen.centre, predicted))) <= 2.0 * chosen.radius + 5.0
 
     def _predicted_image(self) -> tuple[tuple[float, float] | None, float | None]:
         """Where the track predicts the ball in the image, and how large (`measurement`)."""
