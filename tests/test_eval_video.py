@@ -4,6 +4,7 @@ false detections on frames without the ball, frames with a track running)."""
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 from pathlib import Path
 
@@ -13,7 +14,14 @@ import pytest
 from tracklens.app.cli import main
 from tracklens.app.eval.ballness_data import Circle, read_video_labels
 from tracklens.app.eval.image_views import TILE
-from tracklens.app.eval.video import frame_verdicts, score_tracks, score_verdicts, verdict_line
+from tracklens.app.eval.video import (
+    ColourSpan,
+    colour_spans,
+    frame_verdicts,
+    score_tracks,
+    score_verdicts,
+    verdict_line,
+)
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "ball_videos"
 REPO = Path(__file__).resolve().parents[1]
@@ -172,10 +180,41 @@ def test_each_labelled_frame_has_a_verdict_in_eval_images_words(tmp_path) -> Non
         "detection": [104, 100, 9.5],
         "confidence": 0.97,
         "clipped": False,
+        "colour": "",
     }
     assert lines[2]["detection"] == [3, 100, None] and lines[2]["clipped"] is True
     assert lines[3]["detection"] is None and lines[3]["label"] is None
     json.dumps(lines)  # every line is JSON as it stands
+
+
+def test_the_colours_in_use_span_by_span(tmp_path) -> None:
+    """Which colour the run tracked in from which frame, and how those frames went: a search
+    that takes the hand's hue after a loss shows as a span of misses in the hand's colour."""
+    labels = {f: Circle(100, 100, 10) for f in range(6)} | {6: None}
+    path = tmp_path / "t.csv"
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", "detected", "u", "v", "state", "hue_lo", "hue_hi"])
+        w.writerows(
+            [
+                (0, "0", "", "", "searching", "", ""),
+                (1, "1", "101", "100", "tracking", "29", "48"),
+                (2, "1", "99", "100", "tracking", "29", "48"),
+                (3, "1", "160", "130", "tracking", "13", "25"),  # the hand
+                (4, "1", "170", "140", "tracking", "13", "25"),
+                (5, "1", "100", "100", "tracking", "29", "48"),  # the ball's colour back
+                (6, "1", "10", "10", "tracking", "29", "48"),  # no ball labelled: false
+            ]
+        )
+    verdicts, _ = frame_verdicts(labels, path)
+    assert verdict_line(verdicts[3])["colour"] == "13-25"
+    assert colour_spans(verdicts) == [
+        ColourSpan("", 0, 0, hits=0, misses=1, false=0),
+        ColourSpan("29-48", 1, 2, hits=2, misses=0, false=0),
+        ColourSpan("13-25", 3, 4, hits=0, misses=2, false=0),
+        ColourSpan("29-48", 5, 6, hits=1, misses=0, false=1),
+    ]
+    assert colour_spans(verdicts)[2].describe() == "13-25 on frames 3-4 (0 hits, 2 misses, 0 false)"
 
 
 def _disc_video(path: Path, centres: list[tuple[int, int]]) -> Path:
@@ -208,8 +247,13 @@ def test_eval_video_writes_its_rows_each_frame_s_verdict_and_a_sheet_of_misses(
     assert [line["frame"] for line in lines] == list(range(12))
     assert sum(line["verdict"] == "hit" for line in lines) == report["hits"]
     assert [line["verdict"] for line in lines[10:]] == ["miss", "miss"]
+    spans = report["colours"]  # the colours in use, span by span, over every labelled frame
+    assert spans[0]["first"] == 0 and spans[-1]["last"] == 11
+    assert all(a["last"] + 1 == b["first"] for a, b in itertools.pairwise(spans))
+    assert sum(span["hits"] for span in spans) == report["hits"]
+    assert sum(span["misses"] for span in spans) == 12 - report["hits"]
+    assert "colours in use:" in capsys.readouterr().out
     with (out / "tracks.csv").open(newline="") as f:
         assert len(list(csv.DictReader(f))) == 12  # the run's own rows, kept beside the figures
     sheet = cv2.imread(str(out / "misses.png"))
     assert sheet is not None and sheet.shape[0] >= TILE
-    assert "misses.png shows" in capsys.readouterr().out

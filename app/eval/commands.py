@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from tracklens.app.errors import UserError
@@ -61,7 +61,7 @@ def eval_images_command(folder: Path, out: Path) -> int:
 def eval_video_command(
     video: Path, labels: Path, camera_config: Path | None, config: Path | None, out: Path
 ) -> int:
-    from tracklens.app.eval.video import eval_video, verdict_line
+    from tracklens.app.eval.video import colour_spans, eval_video, verdict_line
     from tracklens.app.eval.video_views import bad_streaks, contact_sheet
 
     if not video.is_file():
@@ -71,8 +71,13 @@ def eval_video_command(
     out.mkdir(parents=True, exist_ok=True)
     run = eval_video(video, labels, camera_config, config, out / "tracks.csv")
     print(f"{video.name}: {run.score.summary()}")
+    spans = colour_spans(run.verdicts)
+    print(f"tracklens: colours in use: {'; '.join(s.describe() for s in spans)}")
     path = out / "video.json"
-    path.write_text(json.dumps({"video": str(video), **run.score.as_dict()}, indent=1) + "\n")
+    colours = {"colours": [asdict(s) for s in spans]}
+    path.write_text(
+        json.dumps({"video": str(video), **run.score.as_dict(), **colours}, indent=1) + "\n"
+    )
     frames = out / "frames.jsonl"
     frames.write_text("".join(json.dumps(verdict_line(v)) + "\n" for v in run.verdicts))
     written = [path, run.tracks, frames]

@@ -26,8 +26,10 @@ those verdicts.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import tempfile
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -106,6 +108,7 @@ class FrameVerdict:
     state: str  # the track's (searching, tracking, coasting, lost)
     confidence: float | None  # the blob's P(ball), where the run scored it
     clipped: bool  # the detection cut by the image border
+    colour: str = ""  # the hue interval in use ("29-48"), "" before the search found one
 
     @property
     def hit(self) -> bool:
@@ -141,6 +144,11 @@ def _number(text: str | None) -> float | None:
     return float(text) if text else None
 
 
+def _colour(row: dict[str, str]) -> str:
+    lo, hi = row.get("hue_lo", ""), row.get("hue_hi", "")
+    return f"{lo}-{hi}" if lo and hi else ""
+
+
 def frame_verdicts(
     labels: dict[int, Circle | None], tracks_csv: Path
 ) -> tuple[list[FrameVerdict], int]:
@@ -167,6 +175,7 @@ def frame_verdicts(
                     row["state"],
                     _number(row.get("confidence")),
                     row.get("clipped") == "1",
+                    _colour(row),
                 )
             )
     return verdicts, unlabelled
@@ -212,7 +221,40 @@ def verdict_line(v: FrameVerdict) -> dict:
         "detection": circle(v.detection),
         "confidence": None if v.confidence is None else round(v.confidence, 4),
         "clipped": v.clipped,
+        "colour": v.colour,
     }
+
+
+@dataclass(frozen=True)
+class ColourSpan:
+    """Consecutive labelled frames a run tracked in one colour, and what they counted as: when
+    a run follows the hand, which search changed the colour, and when, is the first thing to
+    read."""
+
+    colour: str  # "" before the search found one
+    first: int  # frame
+    last: int
+    hits: int
+    misses: int
+    false: int
+
+    def describe(self) -> str:
+        colour = self.colour or "none yet"
+        return (
+            f"{colour} on frames {self.first}-{self.last} ({self.hits} hits, {self.misses}"
+            f" misses, {self.false} false)"
+        )
+
+
+def colour_spans(verdicts: Sequence[FrameVerdict]) -> list[ColourSpan]:
+    """The run's colours in use, span by span, in frame order."""
+    spans = []
+    for colour, group in itertools.groupby(verdicts, key=lambda v: v.colour):
+        frames = list(group)
+        words = Counter(v.verdict for v in frames)
+        first, last = frames[0].frame, frames[-1].frame
+        spans.append(ColourSpan(colour, first, last, words["hit"], words["miss"], words["false"]))
+    return spans
 
 
 def upright_labels(
