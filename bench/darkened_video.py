@@ -2,8 +2,9 @@
 
 Run: `.venv/bin/python -m bench.darkened_video [--gains 0.5,0.55,0.6,0.7,1.0] [--noise 2]
 [--lamp 0.003] [--saturation 0.6] [--ball-hue -35]
-[--config TOML] [--hd]` (defaults: ball2.mp4 of the shared data, its labels,
-configs/ball2.toml, the shipped network; `--config` as for `tracklens run`). Each
+[--config TOML] [--hd] [--keep DIR]` (defaults: ball2.mp4 of the shared data, its labels,
+configs/ball2.toml, the shipped network; `--config` as for `tracklens run`; `--keep` keeps the
+copies, to look at with `tracklens eval-video COPY --labels ... --out ...`). Each
 gain scales every pixel of every frame (a darker exposure: the wall drops out of the "white"
 background colour below V 120, the ball towards the sweep's V bound of 50); `--noise` adds
 Gaussian noise of that many grey levels after it (the sensor's noise, no darker in a darker
@@ -24,6 +25,7 @@ figures are printed, one line a gain.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import itertools
 import math
@@ -251,7 +253,7 @@ def recoloured(
     return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--video", type=Path, default=DATA / "ball2.mp4")
     parser.add_argument("--labels", type=Path, default=DATA / "ball2.labels.csv")
@@ -270,19 +272,33 @@ def main() -> None:
     parser.add_argument(
         "--ball-saturation", type=float, default=1.0, help="the ball's S scale (default 1)"
     )
-    args = parser.parse_args()
+    parser.add_argument(
+        "--keep",
+        type=Path,
+        metavar="DIR",
+        help="write the copies (and --hd's labels) into DIR and keep them, to look at with"
+        " eval-video --out (default: a temporary folder, removed)",
+    )
+    args = parser.parse_args(argv)
     rows = []
     recolour = args.ball_hue != 0 or args.ball_saturation != 1.0
-    with tempfile.TemporaryDirectory(prefix="tracklens-dark-") as tmp:
+    with contextlib.ExitStack() as stack:
+        if args.keep is None:
+            folder = Path(
+                stack.enter_context(tempfile.TemporaryDirectory(prefix="tracklens-dark-"))
+            )
+        else:
+            folder = args.keep
+            folder.mkdir(parents=True, exist_ok=True)
         labels = args.labels
         if args.hd:
             size = video_size(args.video)
             if size is None:
                 raise SystemExit(f"{args.video}: not a readable video")
-            labels = Path(tmp) / "hd.labels.csv"
+            labels = folder / f"{args.video.stem}-hd.labels.csv"
             hd_labels(args.labels, size, labels)
         for gain in (float(g) for g in args.gains.split(",")):
-            copy = Path(tmp) / f"{args.video.stem}-x{gain:g}.mp4"
+            copy = folder / f"{args.video.stem}-x{gain:g}.mp4"
             median_v = darkened(
                 args.video,
                 gain,
@@ -297,6 +313,8 @@ def main() -> None:
             )
             score = eval_video(copy, labels, args.camera_config, args.config).score
             rows.append((gain, median_v, score))
+            if args.keep is not None:
+                print(f"kept {copy} (labels: {labels})")
     print("| gain | median V (last frame) | within one radius | a track running | false |")
     print("| --- | --- | --- | --- | --- |")
     for gain, median_v, s in rows:

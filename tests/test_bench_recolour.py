@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 from tracklens.app.eval.ballness_data import Circle
 
-from bench.darkened_video import BRIDGED_REACH, bridged, recoloured
+from bench.darkened_video import BRIDGED_REACH, bridged, main, recoloured
 
 
 def _hsv_image(size: int = 120) -> np.ndarray:
@@ -109,3 +109,34 @@ def test_a_bridged_frame_turns_the_hue_it_is_given() -> None:
     assert abs(int(np.median(own[40:80, 40:80, 0])) - 155) <= 1  # the hand turned: 10 - 35
     assert abs(int(np.median(given[40:80, 40:80, 0])) - 10) <= 1  # the hand kept
     assert abs(int(np.median(given[55:65, 95:105, 0])) - 10) <= 1  # the ball turned: 45 - 35
+
+
+def test_the_bench_keeps_its_copies_where_asked(tmp_path, capsys) -> None:
+    """`--keep DIR`: the recoloured, darkened copy is written there and kept (every frame of
+    the video, at its size, the ball's hue turned), so that `eval-video --out` can draw its
+    misses."""
+    video = tmp_path / "v.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))
+    for i in range(8):
+        image = np.full((480, 640, 3), 170, np.uint8)
+        cv2.circle(image, (200 + 10 * i, 240), 30, (40, 180, 120), -1)
+        writer.write(image)
+    writer.release()
+    labels = tmp_path / "v.labels.csv"
+    rows = "".join(f"{i},{200 + 10 * i},240,30,1\n" for i in range(8))
+    labels.write_text("frame,u,v,radius_px,visible\n" + rows)
+    kept = tmp_path / "kept"
+    argv = ["--video", str(video), "--labels", str(labels), "--gains", "0.8"]
+    main([*argv, "--ball-hue", "-20", "--keep", str(kept)])
+    copy = kept / "v-x0.8.mp4"
+    cap = cv2.VideoCapture(str(copy))
+    frames = []
+    while (frame := cap.read())[0]:
+        frames.append(frame[1])
+    assert len(frames) == 8 and frames[0].shape == (480, 640, 3)
+    ball = np.full((1, 1, 3), (40, 180, 120), np.uint8)
+    ball_hue = int(cv2.cvtColor(ball, cv2.COLOR_BGR2HSV)[0, 0, 0])
+    copy_hue = int(cv2.cvtColor(frames[3], cv2.COLOR_BGR2HSV)[240, 230, 0])  # its centre
+    assert abs(copy_hue - (ball_hue - 20)) <= 2
+    out = capsys.readouterr().out
+    assert f"kept {copy}" in out and "| 0.8 |" in out
