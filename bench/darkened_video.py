@@ -201,16 +201,13 @@ def labelled_hues(video: Path, balls: dict[int, BallOnFrame]) -> dict[int, float
     wanted = {b.hue_frame: balls[b.hue_frame].circle for b in balls.values()}
     cap, _, _ = opened_video(video)
     hues: dict[int, float] = {}
-    index = -1
-    while wanted.keys() - hues.keys():
+    for index in range(max(wanted, default=-1) + 1):
         ok, image = cap.read()
         if not ok:
             break
-        index += 1
+        # a grey ball has none: its own frame turns its whole disc, no bridged one does
         if index in wanted and (hue := own_hue(image, wanted[index])) is not None:
             hues[index] = hue
-        elif index in wanted:
-            wanted.pop(index)  # a grey ball: its own frame turns its whole disc, no other does
     cap.release()
     return hues
 
@@ -282,6 +279,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     rows = []
     recolour = args.ball_hue != 0 or args.ball_saturation != 1.0
+    balls = bridged(read_video_labels(args.labels)) if recolour else None
     with contextlib.ExitStack() as stack:
         if args.keep is None:
             folder = Path(
@@ -308,7 +306,7 @@ def main(argv: list[str] | None = None) -> None:
                 args.hd,
                 args.saturation,
                 args.ball_hue,
-                bridged(read_video_labels(args.labels)) if recolour else None,
+                balls,
                 args.ball_saturation,
             )
             score = eval_video(copy, labels, args.camera_config, args.config).score
