@@ -141,16 +141,21 @@ def test_no_track_on_the_colour_in_use_searches_again_sooner(wrong_colour: bool)
 
 
 @pytest.mark.parametrize("seen_by_re_run", [10.0, 0.1])
-@pytest.mark.parametrize("shift", [5, 40])
+@pytest.mark.parametrize(
+    ("shift", "moves", "told"), [(0.25, True, False), (0.75, True, True), (3.0, False, False)]
+)
 def test_a_re_run_moves_the_tracked_colour_only_to_a_neighbouring_one(
-    shift: int, seen_by_re_run: float
+    shift: float, moves: bool, told: bool, seen_by_re_run: float
 ) -> None:
     """While tracking, a re-run whose winner is the tracked ball moves the colour to the one it
-    refined on that ball: light drifts a hue by a few (5), and a first interval refined as the
-    ball entered the frame may hold only part of it. That holds whether the re-run's blob is
-    larger than what the colour in use sees of the ball or smaller (`seen_by_re_run`: its
-    pixel area scaled). A colour far from the one in use (40) at the ball's place is another
-    thing there, a hand holding the ball: the colour stays."""
+    refined on that ball (`shift`: by this fraction of the interval's width): light drifts a
+    hue by a few, and a first interval refined as the ball entered the frame may hold only
+    part of it. That holds whether the re-run's blob is larger than what the colour in use
+    sees of the ball or smaller (`seen_by_re_run`: its pixel area scaled). A move is told in
+    the events once the new centre leaves the colour last told (more than half a width); a
+    drift within it is the same colour, refined again. A colour that no longer overlaps the
+    one in use at the ball's place is another thing there, a hand holding the ball: the
+    colour stays."""
     sim = BallSimulator("exp1")
     config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
     pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
@@ -163,12 +168,41 @@ def test_a_re_run_moves_the_tracked_colour_only_to_a_neighbouring_one(
     in_use = pipeline.hue
     acd = pipeline.colour_search(frames[30].image)
     assert acd.chosen is not None
-    moved = HueInterval((in_use.lo + shift) % 180, (in_use.hi + shift) % 180)
+    hues = round(shift * ((in_use.hi - in_use.lo) % 180 + 1))
+    moved = HueInterval((in_use.lo + hues) % 180, (in_use.hi + hues) % 180)
     scaled = dataclasses.replace(acd.chosen, pixel_area=seen_by_re_run * acd.chosen.pixel_area)
     acd = dataclasses.replace(acd, chosen=scaled, refined=moved)
     result = pipeline.on_frame(frames[30].stamp_ns, frames[30].image, SearchedColour(30, acd))
-    assert pipeline.hue == (moved if shift == 5 else in_use)
-    assert any(e.startswith("colour now") for e in result.events) is (shift == 5)
+    assert pipeline.hue == (moved if moves else in_use)
+    assert any(e.startswith("colour now") for e in result.events) is told
+
+
+def test_a_colour_drifting_re_run_by_re_run_is_told_once_it_leaves_the_last_told() -> None:
+    """Re-runs moving the colour by 0.2, 0.4, 0.8 and 0.9 of its width from the one found:
+    the first two are that colour still (their centres within it, its centre within them);
+    the third is told, and the fourth is the colour of that third."""
+    sim = BallSimulator("exp1")
+    config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
+    pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
+    frames = [m for m in sim.stream(duration_s=1.5) if isinstance(m, CameraFrame)]
+    first = pipeline.colour_search(frames[0].image)
+    pipeline.on_frame(frames[0].stamp_ns, frames[0].image, SearchedColour(0, first))
+    for frame in frames[1:30]:
+        pipeline.on_frame(frame.stamp_ns, frame.image)
+    assert pipeline.state is TrackState.TRACKING and pipeline.hue is not None
+    found = pipeline.hue
+    width = (found.hi - found.lo) % 180 + 1
+    told = []
+    for n, (frame, shift) in enumerate(zip(frames[30:34], (0.2, 0.4, 0.8, 0.9), strict=True)):
+        acd = pipeline.colour_search(frame.image)
+        assert acd.chosen is not None
+        hues = round(shift * width)
+        moved = HueInterval((found.lo + hues) % 180, (found.hi + hues) % 180)
+        refined = dataclasses.replace(acd, refined=moved)
+        result = pipeline.on_frame(frame.stamp_ns, frame.image, SearchedColour(30 + n, refined))
+        assert pipeline.hue == moved
+        told.append(any(e.startswith("colour now") for e in result.events))
+    assert told == [False, False, True, False]
 
 
 @pytest.mark.parametrize(("width", "height", "rows"), [(1280, 960, 0), (1280, 720, 120)])

@@ -84,6 +84,7 @@ class BallPipeline:
         self.search_elsewhere = search_elsewhere
         self.tracker = make_tracker(config.tracker)
         self.hue: HueInterval | None = config.known_hue
+        self._told_hue = self.hue  # the colour the events last named
         # the S floor ODM thresholds the colour in use at: a pale ball's own pixels' S, measured
         # by the search that found the colour (AcdResult.s_floor; None: ODM's own s_min)
         self.s_floor: int | None = None
@@ -219,8 +220,13 @@ class BallPipeline:
         pale = "" if acd.s_floor is None else f" (S from {acd.s_floor}: a grey scene)"
         if self.hue is None:
             events.append(f"colour found: hue {found}{pale}")
-        elif found != self.hue:
+            self._told_hue = found
+        elif not same_colour(found, self._told_hue):
+            # Told once it is another colour than the one last told: each re-run refines the
+            # ball's interval anew, and its bounds drift by a hue or two (ball2: 30-48, 33-48,
+            # 30-48, 31-48, 34-48, one event each every 150 frames when told at each change).
             events.append(f"colour now hue {found}{pale}")
+            self._told_hue = found
         elif (acd.s_floor is None) != (self.s_floor is None):  # the floor alone, once per change
             floor = "the paper's" if acd.s_floor is None else f"{acd.s_floor}: a grey scene"
             events.append(f"colour hue {found} now from S {floor}")
@@ -314,6 +320,7 @@ class BallPipeline:
         if not restarts:
             return odm, position, refusal
         self.hue, self.s_floor = self._lost_hue, self._lost_s_floor
+        self._told_hue = self.hue
         events.append(f"colour back to hue {self.hue}, the lost track's")
         return lost_odm, lost_position, None
 
