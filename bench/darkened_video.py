@@ -273,8 +273,9 @@ def main(argv: list[str] | None = None) -> None:
         "--keep",
         type=Path,
         metavar="DIR",
-        help="write the copies (and --hd's labels) into DIR and keep them, to look at with"
-        " eval-video --out (default: a temporary folder, removed)",
+        help="write the copies, each run's rows (NAME.tracks.csv) and --hd's labels into DIR"
+        " and keep them, to look at with eval-video --out (default: a temporary folder,"
+        " removed)",
     )
     args = parser.parse_args(argv)
     rows = []
@@ -309,10 +310,11 @@ def main(argv: list[str] | None = None) -> None:
                 balls,
                 args.ball_saturation,
             )
-            score = eval_video(copy, labels, args.camera_config, args.config).score
+            tracks = copy.with_suffix(".tracks.csv")
+            score = eval_video(copy, labels, args.camera_config, args.config, tracks).score
             rows.append((gain, median_v, score))
             if args.keep is not None:
-                print(f"kept {copy} (labels: {labels})")
+                print(f"kept {copy} (labels: {labels}; the run's rows: {tracks})")
     print("| gain | median V (last frame) | within one radius | a track running | false |")
     print("| --- | --- | --- | --- | --- |")
     for gain, median_v, s in rows:

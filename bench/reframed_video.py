@@ -177,7 +177,7 @@ def main() -> None:
                 raise SystemExit(f"{args.camera_config}: no [camera] table to add turn_deg to")
             told_text = text.replace("[camera]\n", f"[camera]\nturn_deg = {args.turn}\n", 1)
             camera.write_text(told_text)
-        s = eval_video(copy, labels, camera, args.config).score
+        s = eval_video(copy, labels, camera, args.config, Path(tmp) / "tracks.csv").score
     told = " (the camera config says so)" if args.told else ""
     print(
         f"stride {args.stride}, shrink {args.shrink:g}, rolled {args.roll:g} degrees,"

@@ -114,7 +114,7 @@ def test_a_bridged_frame_turns_the_hue_it_is_given() -> None:
 def test_the_bench_keeps_its_copies_where_asked(tmp_path, capsys) -> None:
     """`--keep DIR`: the recoloured, darkened copy is written there and kept (every frame of
     the video, at its size, the ball's hue turned), so that `eval-video --out` can draw its
-    misses."""
+    misses, with the run's rows beside it."""
     video = tmp_path / "v.avi"
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))
     for i in range(8):
@@ -140,3 +140,5 @@ def test_the_bench_keeps_its_copies_where_asked(tmp_path, capsys) -> None:
     assert abs(copy_hue - (ball_hue - 20)) <= 2
     out = capsys.readouterr().out
     assert f"kept {copy}" in out and "| 0.8 |" in out
+    rows = (kept / "v-x0.8.tracks.csv").read_text().splitlines()
+    assert len(rows) == 1 + len(frames)  # the run's rows beside the copy, a header and a frame each

@@ -28,7 +28,6 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-import tempfile
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -288,17 +287,15 @@ def eval_video(
     labels: Path,
     camera_config: Path | None,
     config: Path | None,
-    tracks: Path | None = None,
+    tracks: Path,
 ) -> VideoRun:
-    """Run the ball pipeline on `video` through `tracklens run`, its rows written to `tracks`
-    (None: a temporary folder's), and score it."""
+    """Run the ball pipeline on `video` through `tracklens run`, its rows written to `tracks`,
+    and score it."""
     from tracklens.app.cli import main as cli_main
 
     truth = read_video_labels(labels)
     turn_deg = 0 if camera_config is None else load_world(camera_config).turn_deg
     truth = upright_labels(truth, video, turn_deg)
-    if tracks is None:
-        tracks = Path(tempfile.mkdtemp(prefix="tracklens-eval-video-")) / "tracks.csv"
     args = ["run", "--source", f"video:{video}", "--no-rerun", "--tracks-out", str(tracks)]
     if camera_config is not None:
         args += ["--camera-config", str(camera_config)]
