@@ -11,12 +11,13 @@ Skipped, with the reason, when the data folder is absent (a user's clone does no
 from __future__ import annotations
 
 import csv
+import dataclasses
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-from tracklens.app.eval.images import find_labelled_images, outcomes, summarise
+from tracklens.app.eval.images import ball_boxes, find_labelled_images, outcomes, summarise
 from tracklens.app.eval.metrics import point_in_box
 from tracklens.pipelines.ball.acd import AcdConfig, consensus, detect_colour
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
@@ -81,6 +82,32 @@ def test_robocup_default_beats_literal(robocup) -> None:
     assert default["odd"] >= 17  # the images the contrast cue was not tuned on
     assert default["hits"] >= literal["hits"] + 30
     assert default["wrong"] <= 31
+
+
+# Balls of radius 3-5 px far off on the carpet, on two days: the half-scale sweep blurs them
+# into the field's green, and none of its blobs reaches the threshold.
+FAR_BALLS = (
+    "robocup_ml/20230709/r6/cam0_20230709_102647.jpg",
+    "robocup_ml/20260502/r5/cam0_20260502_133604.jpg",
+)
+
+
+@pytest.mark.parametrize("relative", FAR_BALLS)
+def test_a_far_ball_the_half_scale_sweep_misses_is_found_among_the_full_scale_small_blobs(
+    shared_data, relative: str
+) -> None:
+    """Without the full-scale pass (`small_radius_px = 0`) the image says "no ball"; with it
+    the choice is a small blob in the ball's box, at `small_confidence` or more."""
+    path = shared_data(relative)
+    image = cv2.imread(str(path))
+    height, width = image.shape[:2]
+    (box,) = ball_boxes(path.with_suffix(".txt"), width, height)
+    config = AcdConfig()
+    assert detect_colour(image, dataclasses.replace(config, small_radius_px=0.0)).chosen is None
+    found = detect_colour(image, config)
+    assert found.chosen is not None and point_in_box(found.chosen.centre, box)
+    assert found.chosen.radius <= config.small_radius_px
+    assert found.chosen.confidence >= config.small_confidence == found.threshold
 
 
 def _labels() -> list[dict[str, str]]:

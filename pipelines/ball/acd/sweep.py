@@ -107,10 +107,15 @@ def detect_colour(
         if found.chosen is not None:
             return found
         # No ball at the paper's S floor: in a grey scene, a paler one (masks.py).
-        if sweep.frame.grey_floor >= sweep.frame.s_floor:
-            return found
-        pale = sweep_candidates(image_bgr, config, camera, ball_radius_m, sweep.frame.grey_floor)
-        return _learned(image_bgr, config, pale, scorer)
+        if sweep.frame.grey_floor < sweep.frame.s_floor:
+            floor = sweep.frame.grey_floor
+            pale = _learned(
+                image_bgr, config, sweep_candidates(image_bgr, config, s_floor=floor), scorer
+            )
+            if pale.chosen is not None:
+                return pale
+            found = pale
+        return _small_ball(image_bgr, config, scorer, found)
     tables, frame, scale, scores = sweep.tables, sweep.frame, sweep.scale, sweep.scores
     candidates, alias = sweep.candidates, sweep.alias
     literal = config.mode == "literal"
@@ -165,13 +170,35 @@ def scored_blobs(
     return blobs
 
 
-def _learned(
-    image_bgr: np.ndarray, config: AcdConfig, sweep: Sweep, scorer: BallnessScorer
+def _small_ball(
+    image_bgr: np.ndarray, config: AcdConfig, scorer: BallnessScorer, no_ball: AcdResult
 ) -> AcdResult:
-    """Default mode: the most confident blob wins if it reaches the calibrated threshold, else
-    the frame says "no ball" (chosen None)."""
+    """Beyond the paper: where the sweep found no ball, the small blobs of a sweep at full
+    scale (``small_radius_px``), the most confident the ball at ``small_confidence``; else
+    `no_ball`, the sweep's own answer."""
+    if config.small_radius_px <= 0.0:
+        return no_ball
+    full = replace(config, work_scale=1.0)
+    sweep = sweep_candidates(image_bgr, full)
+    small = [c for c in sweep.candidates if c.radius <= config.small_radius_px]
+    found = _learned(
+        image_bgr, full, replace(sweep, candidates=small), scorer, config.small_confidence
+    )
+    return found if found.chosen is not None else no_ball
+
+
+def _learned(
+    image_bgr: np.ndarray,
+    config: AcdConfig,
+    sweep: Sweep,
+    scorer: BallnessScorer,
+    threshold: float | None = None,
+) -> AcdResult:
+    """Default mode: the most confident blob wins if it reaches the threshold (None: the
+    network's calibrated one), else the frame says "no ball" (chosen None)."""
     blobs = scored_blobs(image_bgr, config, sweep, scorer)
     meta = scorer.meta
+    threshold = meta.threshold if threshold is None else threshold
     tables, scores = sweep.tables, sweep.scores
     index = {iv: i for i, iv in enumerate(tables.intervals)}
     scores[:] = np.inf
@@ -179,9 +206,9 @@ def _learned(
         i = index[c.interval]
         scores[i] = min(scores[i], c.score)
     best = blobs[0] if blobs else None
-    chosen = best if best is not None and best.confidence >= meta.threshold else None
+    chosen = best if best is not None and best.confidence >= threshold else None
     return _result(
-        image_bgr, config, sweep, blobs[: config.max_candidates], chosen, True, meta.threshold
+        image_bgr, config, sweep, blobs[: config.max_candidates], chosen, True, threshold
     )
 
 
