@@ -22,7 +22,7 @@ import math
 import time
 import zipfile
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -296,13 +296,28 @@ def predict(net, images: Sequence[ImageBlobs]) -> list[np.ndarray]:
     return out
 
 
+@dataclass(frozen=True)
+class Fold:
+    """One fold of `cross_validate`: its network, the days it was tested and calibrated on,
+    and its threshold."""
+
+    net: object  # torch.nn.Module
+    test_groups: frozenset[str]
+    calib_groups: frozenset[str]
+    threshold: float
+
+
 def cross_validate(
-    images: list[ImageBlobs], config: TrainConfig, frames: Frames = ()
+    images: list[ImageBlobs],
+    config: TrainConfig,
+    frames: Frames = (),
+    on_fold: Callable[[Fold], None] | None = None,
 ) -> tuple[dict[str, Counts], list[float], list[np.ndarray]]:
     """Per group: its figures under a network that never saw its fold's days (at a threshold
     calibrated on a held-back fifth of the other days); the folds' thresholds; and every
     image's out-of-fold confidences (for the shipped network's threshold). `frames` are the
-    RoboCup images themselves, pasted into each other within each fold's training days."""
+    RoboCup images themselves, pasted into each other within each fold's training days.
+    `on_fold` is handed each fold as it is done (`bench.small_ball_pass` scores with it)."""
     per_group: dict[str, Counts] = {}
     thresholds = []
     held_out: dict[int, np.ndarray] = {}
@@ -316,6 +331,8 @@ def cross_validate(
         net = train_ensemble(fit, config, config.seed + k)
         threshold = calibrate(calib, predict(net, calib))
         thresholds.append(threshold)
+        if on_fold is not None:
+            on_fold(Fold(net, frozenset(test_groups), frozenset(calib_groups), threshold))
         test_index = [n for n, i in enumerate(images) if i.group in test_groups]
         for n, conf in zip(test_index, predict(net, [images[n] for n in test_index]), strict=True):
             held_out[n] = conf
