@@ -138,8 +138,9 @@ def main(argv: list[str] | None = None) -> int:
         rows = [counts(test, fold.threshold, t) for t in (2.0, own, shipped)]
         total += np.array(rows)
         cells = [f"{h}/{w} hits, {f}/{n} false" for h, w, f, n in rows]
+        told = "none, no pass" if own > 1.0 else f"{own:.2f}"
         print(
-            f"| {k} | {fold.threshold:.2f} | {own:.2f} ({len(calib)} images) | "
+            f"| {k} | {fold.threshold:.2f} | {told} ({len(calib)} RoboCup images) | "
             + " | ".join(cells)
             + " |"
         )
