@@ -8,6 +8,8 @@ result. Literal mode scores each window's contours by the paper's relative error
 contrast too (`contrast.py`), keeping the ``max_candidates`` best, and re-centres the chosen
 interval on the ball's hues (`refine.py`). Default mode works on an image downscaled by
 ``work_scale`` for speed; contours are converted back to full-resolution pixels at the end.
+Where it finds no ball there, it looks once more at full scale, at the small blobs only: a far
+ball a few pixels across is blurred into its surroundings at the half scale (`_small_ball`).
 """
 
 from __future__ import annotations
