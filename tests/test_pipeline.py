@@ -140,6 +140,26 @@ def test_no_track_on_the_colour_in_use_searches_again_sooner(wrong_colour: bool)
     assert due.index(True) + 1 == (8 if wrong_colour else 40)
 
 
+def _tracking_exp1() -> tuple[BallPipeline, list[CameraFrame]]:
+    """A pipeline tracking exp1's ball after its first search and 30 frames, and the frames."""
+    sim = BallSimulator("exp1")
+    config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
+    pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
+    frames = [m for m in sim.stream(duration_s=1.5) if isinstance(m, CameraFrame)]
+    first = pipeline.colour_search(frames[0].image)
+    pipeline.on_frame(frames[0].stamp_ns, frames[0].image, SearchedColour(0, first))
+    for frame in frames[1:30]:
+        pipeline.on_frame(frame.stamp_ns, frame.image)
+    assert pipeline.state is TrackState.TRACKING
+    return pipeline, frames
+
+
+def _shifted(interval: HueInterval, fraction: float) -> HueInterval:
+    """`interval` moved up the hue circle by `fraction` of its width."""
+    hues = round(fraction * ((interval.hi - interval.lo) % 180 + 1))
+    return HueInterval((interval.lo + hues) % 180, (interval.hi + hues) % 180)
+
+
 @pytest.mark.parametrize("seen_by_re_run", [10.0, 0.1])
 @pytest.mark.parametrize(
     ("shift", "moves", "told"), [(0.25, True, False), (0.75, True, True), (3.0, False, False)]
@@ -156,20 +176,12 @@ def test_a_re_run_moves_the_tracked_colour_only_to_a_neighbouring_one(
     drift within it is the same colour, refined again. A colour that no longer overlaps the
     one in use at the ball's place is another thing there, a hand holding the ball: the
     colour stays."""
-    sim = BallSimulator("exp1")
-    config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
-    pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
-    frames = [m for m in sim.stream(duration_s=1.5) if isinstance(m, CameraFrame)]
-    first = pipeline.colour_search(frames[0].image)
-    pipeline.on_frame(frames[0].stamp_ns, frames[0].image, SearchedColour(0, first))
-    for frame in frames[1:30]:
-        pipeline.on_frame(frame.stamp_ns, frame.image)
-    assert pipeline.state is TrackState.TRACKING and pipeline.hue is not None
+    pipeline, frames = _tracking_exp1()
+    assert pipeline.hue is not None
     in_use = pipeline.hue
     acd = pipeline.colour_search(frames[30].image)
     assert acd.chosen is not None
-    hues = round(shift * ((in_use.hi - in_use.lo) % 180 + 1))
-    moved = HueInterval((in_use.lo + hues) % 180, (in_use.hi + hues) % 180)
+    moved = _shifted(in_use, shift)
     scaled = dataclasses.replace(acd.chosen, pixel_area=seen_by_re_run * acd.chosen.pixel_area)
     acd = dataclasses.replace(acd, chosen=scaled, refined=moved)
     result = pipeline.on_frame(frames[30].stamp_ns, frames[30].image, SearchedColour(30, acd))
@@ -181,23 +193,14 @@ def test_a_colour_drifting_re_run_by_re_run_is_told_once_it_leaves_the_last_told
     """Re-runs moving the colour by 0.2, 0.4, 0.8 and 0.9 of its width from the one found:
     the first two are that colour still (their centres within it, its centre within them);
     the third is told, and the fourth is the colour of that third."""
-    sim = BallSimulator("exp1")
-    config = BallPipelineConfig(ball_radius_m=sim.ball_radius_m)
-    pipeline = BallPipeline(config, pinhole_from_sim(sim.camera), search_elsewhere=True)
-    frames = [m for m in sim.stream(duration_s=1.5) if isinstance(m, CameraFrame)]
-    first = pipeline.colour_search(frames[0].image)
-    pipeline.on_frame(frames[0].stamp_ns, frames[0].image, SearchedColour(0, first))
-    for frame in frames[1:30]:
-        pipeline.on_frame(frame.stamp_ns, frame.image)
-    assert pipeline.state is TrackState.TRACKING and pipeline.hue is not None
+    pipeline, frames = _tracking_exp1()
+    assert pipeline.hue is not None
     found = pipeline.hue
-    width = (found.hi - found.lo) % 180 + 1
     told = []
     for n, (frame, shift) in enumerate(zip(frames[30:34], (0.2, 0.4, 0.8, 0.9), strict=True)):
         acd = pipeline.colour_search(frame.image)
         assert acd.chosen is not None
-        hues = round(shift * width)
-        moved = HueInterval((found.lo + hues) % 180, (found.hi + hues) % 180)
+        moved = _shifted(found, shift)
         refined = dataclasses.replace(acd, refined=moved)
         result = pipeline.on_frame(frame.stamp_ns, frame.image, SearchedColour(30 + n, refined))
         assert pipeline.hue == moved
