@@ -4,7 +4,7 @@
 
 Where the half-scale sweep's blobs all score under the threshold, `detect_colour` sweeps again
 at full scale and scores the blobs of radius ``small_radius_px`` or less, taking the most
-confident at ``small_confidence`` or more (`pipelines.ball.acd.sweep._small_ball`). This trains
+confident at ``small_confidence`` or more (`pipelines.ball.acd.sweep.small_ball`). This trains
 the three folds of `tracklens train` (about 16 minutes; it needs torch, as training does) and,
 with each fold's network, runs that pass on the RoboCup images of the days it never saw:
 
@@ -36,8 +36,8 @@ from tracklens.app.eval.ballness_train import (
     predict,
 )
 from tracklens.pipelines.ball.acd import AcdConfig
-from tracklens.pipelines.ball.acd.patches import candidate_patches
-from tracklens.pipelines.ball.acd.sweep import distinct_blobs, sweep_candidates
+from tracklens.pipelines.ball.acd.ballness import BallnessMeta
+from tracklens.pipelines.ball.acd.sweep import small_ball
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 
@@ -80,28 +80,40 @@ def calibrated(choices: list[Choice], threshold: float) -> float:
     return best_t
 
 
-def choice(net, blobs: ImageBlobs, frame: LabelledFrame, image: np.ndarray) -> Choice:
-    """Both passes' choices on one image under `net`."""
-    import torch
+class FoldScorer:
+    """A fold's torch network behind `BallnessScorer`'s interface, so that the pass is scored
+    by the pipeline's own code (`small_ball`)."""
 
-    (conf,) = predict(net, [blobs])
+    def __init__(self, net) -> None:
+        self.net = net
+        background = AcdConfig().background
+        self.meta = BallnessMeta(PATCH_SIZE, CONTEXT, 0.0, background, 0.0)
+
+    def confidences(self, patches: np.ndarray) -> np.ndarray:
+        import torch
+
+        if len(patches) == 0:
+            return np.zeros(0)
+        with torch.no_grad():
+            logits = self.net(torch.from_numpy(np.ascontiguousarray(patches, np.float32)))
+        return torch.sigmoid(logits.squeeze(1)).numpy().astype(np.float64)
+
+
+# the pass with every small blob eligible: its most confident is chosen, whatever its confidence
+EVERY_SMALL_BLOB = replace(AcdConfig(), small_confidence=0.0)
+
+
+def choice(
+    scorer: FoldScorer, blobs: ImageBlobs, frame: LabelledFrame, image: np.ndarray
+) -> Choice:
+    """Both passes' choices on one image under a fold's network."""
+    (conf,) = predict(scorer.net, [blobs])
     j = int(np.argmax(conf)) if len(conf) else -1
     first, first_hit = (float(conf[j]), bool(blobs.hit[j])) if j >= 0 else (0.0, False)
-    config = AcdConfig()
-    full = replace(config, work_scale=1.0)
-    small = [
-        c for c in sweep_candidates(image, full).candidates if c.radius <= config.small_radius_px
-    ]
-    found = distinct_blobs(small)[: config.max_scored]
-    best, best_hit = 0.0, False
-    if found:
-        patches = candidate_patches(image, found, PATCH_SIZE, CONTEXT, config.background)
-        with torch.no_grad():
-            logits = net(torch.from_numpy(np.ascontiguousarray(patches, np.float32)))
-        p = torch.sigmoid(logits.squeeze(1)).numpy()
-        k = int(np.argmax(p))
-        best, best_hit = float(p[k]), is_hit(found[k].centre, frame)
-    return Choice(bool(frame.balls), first, first_hit, best, best_hit)
+    best = small_ball(image, EVERY_SMALL_BLOB, scorer).chosen
+    if best is None:
+        return Choice(bool(frame.balls), first, first_hit, 0.0, False)
+    return Choice(bool(frame.balls), first, first_hit, best.confidence, is_hit(best.centre, frame))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -118,11 +130,12 @@ def main(argv: list[str] | None = None) -> int:
 
     def on_fold(fold: Fold) -> None:
         calib, test = [], []
+        scorer = FoldScorer(fold.net)
         for (frame, image), blobs in zip(frames, images, strict=False):
             if frame.group in fold.calib_groups:
-                calib.append(choice(fold.net, blobs, frame, image))
+                calib.append(choice(scorer, blobs, frame, image))
             elif frame.group in fold.test_groups:
-                test.append(choice(fold.net, blobs, frame, image))
+                test.append(choice(scorer, blobs, frame, image))
         folds.append((fold, calib, test))
 
     cross_validate(images, config, frames, on_fold)

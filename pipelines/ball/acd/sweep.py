@@ -9,7 +9,7 @@ contrast too (`contrast.py`), keeping the ``max_candidates`` best, and re-centre
 interval on the ball's hues (`refine.py`). Default mode works on an image downscaled by
 ``work_scale`` for speed; contours are converted back to full-resolution pixels at the end.
 Where it finds no ball there, it looks once more at full scale, at the small blobs only: a far
-ball a few pixels across is blurred into its surroundings at the half scale (`_small_ball`).
+ball a few pixels across is blurred into its surroundings at the half scale (`small_ball`).
 """
 
 from __future__ import annotations
@@ -117,7 +117,11 @@ def detect_colour(
             if pale.chosen is not None:
                 return pale
             found = pale
-        return _small_ball(image_bgr, config, scorer, found)
+        if config.small_radius_px > 0.0:
+            small = small_ball(image_bgr, config, scorer)
+            if small.chosen is not None:
+                return small
+        return found
     tables, frame, scale, scores = sweep.tables, sweep.frame, sweep.scale, sweep.scores
     candidates, alias = sweep.candidates, sweep.alias
     literal = config.mode == "literal"
@@ -172,21 +176,16 @@ def scored_blobs(
     return blobs
 
 
-def _small_ball(
-    image_bgr: np.ndarray, config: AcdConfig, scorer: BallnessScorer, no_ball: AcdResult
-) -> AcdResult:
-    """Beyond the paper: where the sweep found no ball, the small blobs of a sweep at full
-    scale (``small_radius_px``), the most confident the ball at ``small_confidence``; else
-    `no_ball`, the sweep's own answer."""
-    if config.small_radius_px <= 0.0:
-        return no_ball
+def small_ball(image_bgr: np.ndarray, config: AcdConfig, scorer: BallnessScorer) -> AcdResult:
+    """Beyond the paper, where the sweep found no ball: the blobs of radius ``small_radius_px``
+    or less of a sweep at full scale, scored; the most confident is chosen at
+    ``small_confidence`` or more."""
     full = replace(config, work_scale=1.0)
     sweep = sweep_candidates(image_bgr, full)
     small = [c for c in sweep.candidates if c.radius <= config.small_radius_px]
-    found = _learned(
+    return _learned(
         image_bgr, full, replace(sweep, candidates=small), scorer, config.small_confidence
     )
-    return found if found.chosen is not None else no_ball
 
 
 def _learned(
