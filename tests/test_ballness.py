@@ -27,6 +27,7 @@ from tracklens.pipelines.ball.acd.ballness import (
     default_scorer,
 )
 from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS, candidate_patch, relative_size
+from tracklens.pipelines.ball.acd.sweep import small_threshold
 
 FIELD = ("green", "white")
 
@@ -92,6 +93,23 @@ def test_a_network_without_a_reacquire_threshold_restarts_at_its_threshold(tmp_p
     (tmp_path / "old.json").write_text(json.dumps({**meta, "threshold": 0.7}))
     loaded = BallnessScorer.load(tmp_path / "old.onnx").meta
     assert loaded.threshold == loaded.reacquire_threshold == 0.7
+
+
+def test_a_network_without_a_small_ball_threshold_has_no_small_ball_pass(tmp_path) -> None:
+    """Weights trained before the small-ball pass was calibrated: the pass is off, unless the
+    config sets its threshold; the shipped network has one, and the config's wins over it."""
+    shutil.copy(DEFAULT_MODEL, tmp_path / "old.onnx")
+    meta = json.loads(DEFAULT_MODEL.with_suffix(".json").read_text())
+    calibrated = meta.pop("small_threshold")
+    (tmp_path / "old.json").write_text(json.dumps(meta))
+    old = BallnessScorer.load(tmp_path / "old.onnx")
+    shipped = BallnessScorer.load(DEFAULT_MODEL)
+    assert old.meta.small_threshold is None
+    assert small_threshold(AcdConfig(), old) is None
+    assert small_threshold(AcdConfig(small_confidence=0.9), old) == 0.9
+    assert small_threshold(AcdConfig(), shipped) == calibrated is not None
+    assert small_threshold(AcdConfig(small_confidence=0.9), shipped) == 0.9
+    assert small_threshold(AcdConfig(small_radius_px=0.0, small_confidence=0.9), shipped) is None
 
 
 def test_a_broken_model_file_is_a_clear_error(tmp_path) -> None:

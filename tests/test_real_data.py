@@ -20,6 +20,7 @@ import pytest
 from tracklens.app.eval.images import ball_boxes, find_labelled_images, outcomes, summarise
 from tracklens.app.eval.metrics import point_in_box
 from tracklens.pipelines.ball.acd import AcdConfig, consensus, detect_colour
+from tracklens.pipelines.ball.acd.ballness import default_scorer
 from tracklens.pipelines.ball.odm import OdmConfig, detect_ball
 
 pytestmark = pytest.mark.slow  # the detectors over the shared real recordings
@@ -97,7 +98,7 @@ def test_a_far_ball_the_half_scale_sweep_misses_is_found_among_the_full_scale_sm
     shared_data, relative: str
 ) -> None:
     """Without the full-scale pass (`small_radius_px = 0`) the image says "no ball"; with it
-    the choice is a small blob in the ball's box, at `small_confidence` or more."""
+    the choice is a small blob in the ball's box, at the network's ``small_threshold`` or more."""
     path = shared_data(relative)
     image = cv2.imread(str(path))
     height, width = image.shape[:2]
@@ -107,7 +108,8 @@ def test_a_far_ball_the_half_scale_sweep_misses_is_found_among_the_full_scale_sm
     found = detect_colour(image, config)
     assert found.chosen is not None and point_in_box(found.chosen.centre, box)
     assert found.chosen.radius <= config.small_radius_px
-    assert found.chosen.confidence >= config.small_confidence == found.threshold
+    shipped = default_scorer().meta.small_threshold
+    assert shipped is not None and found.chosen.confidence >= shipped == found.threshold
 
 
 def _labels() -> list[dict[str, str]]:

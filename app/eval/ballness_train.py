@@ -23,7 +23,7 @@ import time
 import zipfile
 from collections import defaultdict
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +37,14 @@ from tracklens.app.eval.ballness_data import (
 )
 from tracklens.app.eval.ballness_paste import pasted_images
 from tracklens.app.eval.ballness_reacquire import of_ball_colour
+from tracklens.app.eval.ballness_small import (
+    NO_PASS,
+    Choice,
+    TorchScorer,
+    calibrated,
+    choice,
+    counts,
+)
 from tracklens.pipelines.ball.acd import AcdConfig
 from tracklens.pipelines.ball.acd.ballness import DEFAULT_MODEL, BallnessMeta, BallnessScorer
 from tracklens.pipelines.ball.acd.patches import PATCH_CHANNELS
@@ -351,6 +359,30 @@ def cross_validate(
     return per_group, thresholds, [held_out[n] for n in range(len(images))]
 
 
+def check_robocup_order(frames: Frames, images: Sequence[ImageBlobs], cache: Path) -> None:
+    """`images` must begin with the RoboCup `frames`' own, in their order (`small_choices`
+    pairs them): a cache collected from other data is refused."""
+    for (frame, _), i in zip(frames, images, strict=False):
+        if (frame.name, frame.group) != (i.name, i.group):
+            raise SystemExit(f"{cache}: not in robocup_ml's order; remove it")
+
+
+def small_choices(
+    net, frames: Frames, images: Sequence[ImageBlobs], groups: frozenset[str]
+) -> list[Choice]:
+    """Both passes' choices (`ballness_small`) under `net` on the RoboCup `frames` of `groups`
+    (`images` begins with theirs, in the same order)."""
+    meta = BallnessMeta(PATCH_SIZE, CONTEXT, 0.0, AcdConfig().background, 0.0)
+    scorer = TorchScorer(net, meta)
+    pairs = zip(frames, images, strict=False)
+    mine = [(f, image, i) for (f, image), i in pairs if f.group in groups]
+    confidences = predict(net, [i for _, _, i in mine])
+    return [
+        choice(scorer, conf, i.hit, f, image)
+        for (f, image, i), conf in zip(mine, confidences, strict=True)
+    ]
+
+
 def export(net, path: Path, meta: BallnessMeta, report: dict) -> None:
     """The network as ONNX (batch axis free), its metadata beside it, checked through cv2.dnn."""
     import torch
@@ -375,6 +407,7 @@ def export(net, path: Path, meta: BallnessMeta, report: dict) -> None:
         "context": meta.context,
         "threshold": meta.threshold,
         "reacquire_threshold": meta.reacquire_threshold,
+        "small_threshold": meta.small_threshold,
         "background": list(meta.background),
         **report,
     }
@@ -400,6 +433,16 @@ def by_source(
         c = count([images[n] for n in mine], [confidences[n] for n in mine], threshold)
         out[source] = c.__dict__
     return out
+
+
+def small_pass_report(choices: Sequence[Choice], threshold: float, small: float) -> dict:
+    """The RoboCup days' hits and false detections out of fold at `threshold`, without the
+    small-ball pass and with it at `small`."""
+    return {
+        "small_threshold": None if small > 1.0 else small,
+        "without": asdict(counts(choices, threshold, NO_PASS)),
+        "with": asdict(counts(choices, threshold, small)),
+    }
 
 
 CURVE_THRESHOLDS = (0.5, 0.7, 0.8, 0.85, 0.9, 0.93, 0.95, 0.97, 0.99)
@@ -444,8 +487,15 @@ def train_command(config: TrainConfig) -> int:
         images = [i for i in images if is_robocup_day(i.group)]
     blobs = sum(len(i.labels) for i in images)
     print(f"{len(images)} images, {blobs} blobs ({time.monotonic() - t0:.0f} s)")
-    frames = list(robocup_frames(config.data / "robocup_ml")) if config.pasted > 0 else []
-    per_group, thresholds, held_out = cross_validate(images, config, frames)
+    frames = list(robocup_frames(config.data / "robocup_ml"))
+    check_robocup_order(frames, images, config.cache)
+    choices: list[Choice] = []  # the small-ball pass's, each image under its fold's network
+
+    def on_fold(fold: Fold) -> None:
+        choices.extend(small_choices(fold.net, frames, images, fold.test_groups))
+
+    pasted_from = frames if config.pasted > 0 else []
+    per_group, thresholds, held_out = cross_validate(images, config, pasted_from, on_fold)
     print(format_counts(per_group))
     print("RoboCup, out of fold, at one threshold for every fold:")
     print(format_curve(images, held_out))
@@ -457,7 +507,9 @@ def train_command(config: TrainConfig) -> int:
     # ... and a lost track's, on the blobs of each day's ball colour (`ballness_reacquire`)
     of_colour = of_ball_colour(images, held_out, AcdConfig())
     reacquire = calibrate(*of_colour)
-    everything = with_pasted(images, frames, config, config.seed + 100)
+    # ... and the small-ball pass's, on the same images' choices (`ballness_small`)
+    small = calibrated(choices, threshold, FALSE_WEIGHT)
+    everything = with_pasted(images, pasted_from, config, config.seed + 100)
     net = train_ensemble(everything, config, config.seed)
     total = sum(robocup.values(), Counts())
     report = {
@@ -469,16 +521,21 @@ def train_command(config: TrainConfig) -> int:
         "pasted": config.pasted,
         "cross_day_at_shipped_threshold": by_source(images, held_out, threshold),
         "cross_day_of_ball_colour_at_reacquire_threshold": by_source(*of_colour, reacquire),
+        "cross_day_small_ball_pass": small_pass_report(choices, threshold, small),
         "licence": "trained on robocup_ml (Apache-2.0, Andre Pool) and ball2.mp4 (MIT, "
         "Florian Trautweiler); see ballness.LICENCE",
     }
-    meta = BallnessMeta(PATCH_SIZE, CONTEXT, threshold, AcdConfig().background, reacquire)
+    small_or_none = None if small > 1.0 else small
+    background = AcdConfig().background
+    meta = BallnessMeta(PATCH_SIZE, CONTEXT, threshold, background, reacquire, small_or_none)
     export(net, config.out, meta, report)
     print(f"at the shipped threshold, across days: {report['cross_day_at_shipped_threshold']}")
     at_reacquire = report["cross_day_of_ball_colour_at_reacquire_threshold"]
     print(f"of the ball's colour, at the reacquire threshold: {at_reacquire}")
+    print(f"RoboCup, the small-ball pass at its threshold: {report['cross_day_small_ball_pass']}")
+    told = "none, no pass" if small_or_none is None else f"{small:.2f}"
     print(
-        f"wrote {config.out} (threshold {threshold:.2f}, reacquire {reacquire:.2f}) in"
-        f" {time.monotonic() - t0:.0f} s"
+        f"wrote {config.out} (threshold {threshold:.2f}, reacquire {reacquire:.2f}, small {told})"
+        f" in {time.monotonic() - t0:.0f} s"
     )
     return 0

@@ -5,7 +5,9 @@ video of ``../shared/data``) reads a `patches.candidate_patch` and returns one l
 confidence is its sigmoid. ``threshold`` was calibrated on training days only: below it a
 candidate is not a ball, and a frame none of whose candidates reaches it says "no ball".
 ``reacquire_threshold``, calibrated the same way on the blobs of each day's ball colour alone,
-is the confidence a lost track needs to restart on its colour.
+is the confidence a lost track needs to restart on its colour; ``small_threshold``, calibrated
+on the choices of the full-scale small-ball pass (`app.eval.ballness_small`), the confidence a
+far ball needs there (None: no pass; a network trained before it was calibrated has none).
 The weights and their metadata ship beside this module (``ballness.onnx``, ``ballness.json``,
 the data's licences in ``ballness.LICENCE``).
 """
@@ -16,6 +18,7 @@ import json
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+from typing import Protocol
 
 import cv2
 import numpy as np
@@ -36,6 +39,17 @@ class BallnessMeta:
     # the confidence a lost track needs to restart on its colour (calibrated on the blobs of
     # the ball's colour only: `app.eval.ballness_reacquire`)
     reacquire_threshold: float
+    # the confidence the small-ball pass needs (`app.eval.ballness_small`; None: no pass)
+    small_threshold: float | None = None
+
+
+class PatchScorer(Protocol):
+    """What the sweep needs of a scorer: its metadata and P(ball) of candidate patches (the
+    shipped `BallnessScorer`, or a network being trained)."""
+
+    meta: BallnessMeta
+
+    def confidences(self, patches: np.ndarray) -> np.ndarray: ...
 
 
 class BallnessScorer:
@@ -59,6 +73,7 @@ class BallnessScorer:
                 tuple(str(name) for name in raw["background"]),
                 # a network trained before reacquisition was calibrated has only the one
                 float(raw.get("reacquire_threshold", raw["threshold"])),
+                None if raw.get("small_threshold") is None else float(raw["small_threshold"]),
             )
             return cls(onnx, meta)
         except (OSError, ValueError, KeyError, TypeError, cv2.error) as exc:

@@ -69,12 +69,12 @@ class AcdConfig:
     max_scored: int = 256
     # Default mode: where the sweep finds no ball, the blobs of this radius (full-resolution px)
     # or less of a sweep at full scale are scored too (0: not), and the most confident is the
-    # ball at `small_confidence` or more. A ball a few pixels across, far off, is blurred into
-    # its surroundings at the half scale (RoboCup: 33 of the 51 images whose ball no blob
-    # offered, balls of radius 4-7 px on the carpet); the threshold is the one calibrated for
-    # this pass on each fold's calibration days (0.99 on each; session 22, docs/RESULTS.md).
+    # ball at `small_confidence` or more (None: the network's calibrated ``small_threshold``,
+    # `app.eval.ballness_small`). A ball a few pixels across, far off, is blurred into its
+    # surroundings at the half scale (RoboCup: 33 of the 51 images whose ball no blob offered,
+    # balls of radius 4-7 px on the carpet).
     small_radius_px: float = ranged(10.0, ge=0)
-    small_confidence: float = ranged(0.99, ge=0, le=1)
+    small_confidence: float | None = ranged(None, ge=0, le=1)
     # ring width, a fraction of the blob's radius (at least 2 work px)
     ring_frac: float = ranged(0.5, gt=0)
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
-from tracklens.pipelines.ball.acd.ballness import BallnessScorer, default_scorer
+from tracklens.pipelines.ball.acd.ballness import PatchScorer, default_scorer
 from tracklens.pipelines.ball.acd.config import AcdConfig
 from tracklens.pipelines.ball.acd.contrast import colour_scored
 from tracklens.pipelines.ball.acd.default import default_candidates
@@ -94,7 +94,7 @@ def detect_colour(
     config: AcdConfig,
     camera: PinholeCamera | None = None,
     ball_radius_m: float | None = None,
-    scorer: BallnessScorer | None = None,
+    scorer: PatchScorer | None = None,
 ) -> AcdResult:
     """Sweep the hue circle and return the interval of the most ball-like blob.
 
@@ -117,8 +117,9 @@ def detect_colour(
             if pale.chosen is not None:
                 return pale
             found = pale
-        if config.small_radius_px > 0.0:
-            small = small_ball(image_bgr, config, scorer)
+        threshold = small_threshold(config, scorer)
+        if threshold is not None:
+            small = small_ball(image_bgr, config, scorer, threshold)
             if small.chosen is not None:
                 return small
         return found
@@ -154,7 +155,7 @@ def detect_colour(
 
 
 def scored_blobs(
-    image_bgr: np.ndarray, config: AcdConfig, sweep: Sweep, scorer: BallnessScorer
+    image_bgr: np.ndarray, config: AcdConfig, sweep: Sweep, scorer: PatchScorer
 ) -> list[Candidate]:
     """The sweep's distinct blobs (the ``max_scored`` best shapes), each with the network's
     confidence, most confident first (score = 1 - confidence); contours at full resolution."""
@@ -176,23 +177,33 @@ def scored_blobs(
     return blobs
 
 
-def small_ball(image_bgr: np.ndarray, config: AcdConfig, scorer: BallnessScorer) -> AcdResult:
+def small_ball(
+    image_bgr: np.ndarray, config: AcdConfig, scorer: PatchScorer, threshold: float
+) -> AcdResult:
     """Beyond the paper, where the sweep found no ball: the blobs of radius ``small_radius_px``
-    or less of a sweep at full scale, scored; the most confident is chosen at
-    ``small_confidence`` or more."""
+    or less of a sweep at full scale, scored; the most confident is chosen at `threshold` or
+    more."""
     full = replace(config, work_scale=1.0)
     sweep = sweep_candidates(image_bgr, full)
     small = [c for c in sweep.candidates if c.radius <= config.small_radius_px]
-    return _learned(
-        image_bgr, full, replace(sweep, candidates=small), scorer, config.small_confidence
-    )
+    return _learned(image_bgr, full, replace(sweep, candidates=small), scorer, threshold)
+
+
+def small_threshold(config: AcdConfig, scorer: PatchScorer) -> float | None:
+    """The small-ball pass's threshold: ``small_confidence`` where set, else the network's
+    calibrated one; None where the pass is off (``small_radius_px = 0``, or neither)."""
+    if config.small_radius_px <= 0.0:
+        return None
+    if config.small_confidence is not None:
+        return config.small_confidence
+    return scorer.meta.small_threshold
 
 
 def _learned(
     image_bgr: np.ndarray,
     config: AcdConfig,
     sweep: Sweep,
-    scorer: BallnessScorer,
+    scorer: PatchScorer,
     threshold: float | None = None,
 ) -> AcdResult:
     """Default mode: the most confident blob wins if it reaches the threshold (None: the
