@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from tracklens.app.eval.ballness_data import robocup_frames
-from tracklens.app.eval.ballness_small import NO_PASS, Choice, calibrated, counts
+from tracklens.app.eval.ballness_small import NO_PASS, Choice, as_written, calibrated, counts
 from tracklens.app.eval.ballness_train import (
     FALSE_WEIGHT,
     Fold,
@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = [counts(test, fold.threshold, t) for t in (NO_PASS, own, shipped_t)]
         total += np.array([[c.hits, c.with_ball, c.false, c.without_ball] for c in rows])
         cells = [f"{c.hits}/{c.with_ball} hits, {c.false}/{c.without_ball} false" for c in rows]
-        told = "none, no pass" if own > 1.0 else f"{own:.2f}"
+        told = "none, no pass" if as_written(own) is None else f"{own:.2f}"
         print(
             f"| {k} | {fold.threshold:.2f} | {told} ({len(calib)} RoboCup images) | "
             + " | ".join(cells)

@@ -71,6 +71,11 @@ def calibrated(choices: Sequence[Choice], threshold: float, false_weight: float)
     return best_t
 
 
+def as_written(threshold: float) -> float | None:
+    """A calibrated threshold as `ballness.json` holds it: None where the pass gains nothing."""
+    return None if threshold >= NO_PASS else threshold
+
+
 class TorchScorer:
     """A torch network as a `PatchScorer`, so that training scores the pass through the
     pipeline's own code (`small_ball`)."""

@@ -8,7 +8,8 @@
    trained or tuned on, are then scored image by image: the chosen blob is the most confident
    one if it reaches the threshold. These are the figures reported.
 3. The shipped network is trained on every day (and their pasted images), with the threshold
-   calibrated on every image's out-of-fold confidence.
+   calibrated on every image's out-of-fold confidence; so are a lost track's threshold
+   (`ballness_reacquire.py`) and the small-ball pass's (`ballness_small.py`).
 
 Training needs the optional ``train`` extra (torch, onnx); inference needs neither (OpenCV's
 dnn). Every patch's hue is rotated at random each epoch, so the network cannot learn the
@@ -41,6 +42,7 @@ from tracklens.app.eval.ballness_small import (
     NO_PASS,
     Choice,
     TorchScorer,
+    as_written,
     calibrated,
     choice,
     counts,
@@ -439,7 +441,7 @@ def small_pass_report(choices: Sequence[Choice], threshold: float, small: float)
     """The RoboCup days' hits and false detections out of fold at `threshold`, without the
     small-ball pass and with it at `small`."""
     return {
-        "small_threshold": None if small > 1.0 else small,
+        "small_threshold": as_written(small),
         "without": asdict(counts(choices, threshold, NO_PASS)),
         "with": asdict(counts(choices, threshold, small)),
     }
@@ -525,15 +527,14 @@ def train_command(config: TrainConfig) -> int:
         "licence": "trained on robocup_ml (Apache-2.0, Andre Pool) and ball2.mp4 (MIT, "
         "Florian Trautweiler); see ballness.LICENCE",
     }
-    small_or_none = None if small > 1.0 else small
     background = AcdConfig().background
-    meta = BallnessMeta(PATCH_SIZE, CONTEXT, threshold, background, reacquire, small_or_none)
+    meta = BallnessMeta(PATCH_SIZE, CONTEXT, threshold, background, reacquire, as_written(small))
     export(net, config.out, meta, report)
     print(f"at the shipped threshold, across days: {report['cross_day_at_shipped_threshold']}")
     at_reacquire = report["cross_day_of_ball_colour_at_reacquire_threshold"]
     print(f"of the ball's colour, at the reacquire threshold: {at_reacquire}")
     print(f"RoboCup, the small-ball pass at its threshold: {report['cross_day_small_ball_pass']}")
-    told = "none, no pass" if small_or_none is None else f"{small:.2f}"
+    told = "none, no pass" if meta.small_threshold is None else f"{small:.2f}"
     print(
         f"wrote {config.out} (threshold {threshold:.2f}, reacquire {reacquire:.2f}, small {told})"
         f" in {time.monotonic() - t0:.0f} s"
