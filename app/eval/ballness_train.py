@@ -59,6 +59,10 @@ RANDOM_NEGATIVES = 8  # ... and this many more drawn at random
 IMAGES_PER_BATCH = 12
 VIDEO_STRIDE = 3  # every third labelled frame of a video (neighbours are near copies)
 FALSE_WEIGHT = 2.0  # calibration: a false detection costs twice a missed ball
+# torch's threads while training: a seeded run gives the same weights only at the same thread
+# count (1, 2 and 4 threads gave three networks and three fold figures; docs/RESULTS.md), so
+# it is fixed rather than the machine's core count
+TORCH_THREADS = 2
 
 
 @dataclass(frozen=True)
@@ -228,6 +232,7 @@ def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> t
     from tracklens.app.eval.ballness_net import BallnessNet, augment
 
     torch.manual_seed(seed)
+    torch.set_num_threads(TORCH_THREADS)
     rng = np.random.default_rng(seed)
     net = BallnessNet()
     batches = epochs * max(1, len(images) // IMAGES_PER_BATCH)
