@@ -10,14 +10,8 @@ import cv2
 import numpy as np
 import pytest
 from tracklens.app.eval.ballness_data import Circle, ImageBlobs, LabelledFrame, label_candidate
-from tracklens.app.eval.ballness_train import (
-    Counts,
-    calibrate,
-    collect,
-    count,
-    format_curve,
-    split_groups,
-)
+from tracklens.app.eval.ballness_figures import Counts, count, format_curve
+from tracklens.app.eval.ballness_train import calibrate, collect, split_groups
 from tracklens.drivers.sim import render_still
 from tracklens.pipelines.ball.acd import AcdConfig, Candidate, HueInterval, detect_colour
 from tracklens.pipelines.ball.acd.ballness import (

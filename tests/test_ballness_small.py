@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from tracklens.app.eval.ballness_figures import small_pass_report
 from tracklens.app.eval.ballness_small import NO_PASS, Choice, PassCounts, calibrated, counts
-from tracklens.app.eval.ballness_train import small_pass_report
 
 CHOICES = [
     Choice(has_ball=True, first=0.97, first_hit=True, small=0.999, small_hit=False),  # found
