@@ -145,7 +145,7 @@ def test_eval_video_names_a_bad_camera_config(tmp_path: Path, capsys) -> None:
     labels.write_text("frame,u,v,radius_px,visible\n0,,,,0\n")
     config = _camera_config(tmp_path, 45)
     args = ["eval-video", str(video), "--labels", str(labels), "--camera-config", str(config)]
-    assert main(args) == 2
+    assert main([*args, "--out", str(tmp_path / "out")]) == 2
     assert "camera.turn_deg must be one of" in capsys.readouterr().err
 
 
