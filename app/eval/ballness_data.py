@@ -28,6 +28,8 @@ from tracklens.pipelines.ball.acd import AcdConfig, Candidate
 from tracklens.pipelines.ball.acd.patches import candidate_patches
 from tracklens.pipelines.ball.acd.sweep import distinct_blobs, sweep_candidates
 
+# the thresholds every calibration tries: 0.05 to 0.99, of two decimals
+THRESHOLDS = tuple(float(t) for t in np.round(np.linspace(0.05, 0.99, 95), 2))
 RADIUS_RANGE = (0.5, 1.7)  # a ball candidate's radius against the labelled ball's
 
 

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from tracklens.app.eval.ballness_data import LabelledFrame, is_hit
+from tracklens.app.eval.ballness_data import THRESHOLDS, LabelledFrame, is_hit
 from tracklens.pipelines.ball.acd import AcdConfig
 from tracklens.pipelines.ball.acd.ballness import BallnessMeta
 from tracklens.pipelines.ball.acd.sweep import small_ball
@@ -63,11 +63,11 @@ def calibrated(choices: Sequence[Choice], threshold: float, false_weight: float)
     """The pass's threshold of the best hit rate - `false_weight` x false rate on `choices` (of
     equal gains the highest; NO_PASS where nothing is gained)."""
     best, best_t = -np.inf, NO_PASS
-    for t in (NO_PASS, *np.round(np.linspace(0.99, 0.05, 95), 2)):
-        c = counts(choices, threshold, float(t))
+    for t in (NO_PASS, *reversed(THRESHOLDS)):
+        c = counts(choices, threshold, t)
         gain = c.hits / max(1, c.with_ball) - false_weight * c.false / max(1, c.without_ball)
         if gain > best + 1e-12:
-            best, best_t = gain, float(t)
+            best, best_t = gain, t
     return best_t
 
 

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 from tracklens.app.eval.ballness_data import (
+    THRESHOLDS,
     ImageBlobs,
     LabelledFrame,
     image_blobs,
@@ -154,11 +155,11 @@ def split_groups(images: Sequence[ImageBlobs], k: int, seed: int) -> list[set[st
 def calibrate(images: Sequence[ImageBlobs], confidences: Sequence[np.ndarray]) -> float:
     """The threshold that maximises hit rate - FALSE_WEIGHT x false rate on `images`."""
     best, best_t = -math.inf, 0.5
-    for t in np.round(np.linspace(0.05, 0.99, 95), 2):  # thresholds of two decimals
-        c = count(images, confidences, float(t))
+    for t in THRESHOLDS:
+        c = count(images, confidences, t)
         gain = c.hits / max(1, c.with_ball) - FALSE_WEIGHT * c.false / max(1, c.without_ball)
         if gain > best:
-            best, best_t = gain, float(t)
+            best, best_t = gain, t
     return best_t
 
 
