@@ -75,6 +75,26 @@ def test_without_a_part_length_the_file_is_one(tmp_path: Path) -> None:
     assert Recording(files[0]).frames_with("plot/value", "Scalars:scalars") == list(range(FRAMES))
 
 
+def test_an_earlier_run_s_parts_of_the_same_name_are_removed(tmp_path: Path) -> None:
+    """Left beside the new parts, `rerun run.rrd run.part*.rrd` would open them as a second
+    recording; another name's parts, and files that only look alike, stay."""
+    earlier = write_in_parts(tmp_path / "run.rrd", part_s=0.05)
+    assert len(earlier) >= 4
+    kept = [tmp_path / "other.part002.rrd", tmp_path / "run.part002.rrd.bak"]
+    for path in kept:
+        path.write_bytes(b"x")
+    rec = open_recording(
+        "tracklens-test", save=tmp_path / "run.rrd", connect=None,
+        blueprint=rrb.Blueprint(rrb.TimeSeriesView(origin="/plot")), properties={},
+        recording_name="again", part_s=None,
+    )  # fmt: skip
+    assert close_recording(rec)
+    assert sorted(tmp_path.glob("run.part*.rrd")) == []
+    assert all(p.is_file() for p in kept)
+    assert rec.parts is not None
+    assert f"removed {len(earlier) - 1} parts an earlier run" in rec.parts.written()
+
+
 @pytest.mark.parametrize("value", ["-1", "nan"])
 def test_a_part_length_must_be_a_length(value: str) -> None:
     options = run_options(build_parser().parse_args(["run", "--part-s", value]))

@@ -9,10 +9,13 @@ recording id, sent the default blueprint, name, properties and every static call
 opens alone; opened together (``rerun NAME.rrd NAME.part*.rrd``) the viewer merges them into
 one recording. A part that ended with the run or was closed is complete, so a crash loses at
 most the footer of the part being written. Replays are one file (their length is their input's).
+A run overwrites ``NAME.rrd``, so the parts an earlier run left under that name are removed as
+it starts: opened with the new ones, they would show as a second recording.
 """
 
 from __future__ import annotations
 
+import re
 import shlex
 import time
 from collections.abc import Callable
@@ -27,6 +30,15 @@ def part_path(first: Path, number: int) -> Path:
     if number == 1:
         return first
     return first.with_name(f"{first.stem}.part{number:03d}{first.suffix}")
+
+
+def earlier_parts(first: Path) -> list[Path]:
+    """The parts 2 and on that an earlier recording named `first` left (any number of digits)."""
+    pattern = re.compile(rf"{re.escape(first.stem)}\.part\d{{3,}}{re.escape(first.suffix)}")
+    folder = first.parent
+    return (
+        sorted(p for p in folder.iterdir() if pattern.fullmatch(p.name)) if folder.is_dir() else []
+    )
 
 
 class FileParts:
@@ -51,9 +63,13 @@ class FileParts:
         self._part_s = part_s
         self._clock = clock
         self._started = clock()
+        self.removed: list[Path] = []  # an earlier recording's parts, removed by `open`
 
     def open(self, rec: rr.RecordingStream) -> None:
-        """Start the first part."""
+        """Start the first part, once the parts of an earlier recording of its name are gone."""
+        for path in earlier_parts(self.paths[0]):
+            path.unlink(missing_ok=True)
+            self.removed.append(path)
         introduce(rec, rr.FileSink(self.paths[0]), self._intro, self._statics)
         self._started = self._clock()
 
@@ -73,6 +89,12 @@ class FileParts:
 
     def written(self) -> str:
         """The report's line: what was written and how to open it."""
+        line = self._written()
+        if self.removed:
+            line += f" (removed {len(self.removed)} parts an earlier run of that name left)"
+        return line
+
+    def _written(self) -> str:
         if len(self.paths) == 1:
             return f"wrote {self.paths[0]}; open it with: rerun {shlex.quote(str(self.paths[0]))}"
         first = self.paths[0]
