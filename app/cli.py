@@ -179,9 +179,10 @@ def _exit_if_stuck(code: int) -> None:
 
 def list_scenarios() -> int:
     from tracklens.drivers.sim import DEFAULT_SCENARIO, SCENARIOS
+    from tracklens.drivers.sim.team import DEFAULT_TEAM_SCENARIO, TEAM_SCENARIOS
 
     rows = [
-        (name, "ball", info.duration_s, info.description, name == DEFAULT_SCENARIO)
+        (name, "run --pipeline ball", info.duration_s, info.description, name == DEFAULT_SCENARIO)
         for name, info in SCENARIOS.items()
     ]
     try:
@@ -189,13 +190,23 @@ def list_scenarios() -> int:
     except ImportError:  # the indoor simulator is not installed in this tree
         FOLLOW_SCENARIOS, DEFAULT_FOLLOW_SCENARIO = {}, ""
     rows += [
-        (name, "follow", info.duration_s, info.description, name == DEFAULT_FOLLOW_SCENARIO)
+        (
+            name,
+            "run --pipeline follow",
+            info.duration_s,
+            info.description,
+            name == DEFAULT_FOLLOW_SCENARIO,
+        )
         for name, info in FOLLOW_SCENARIOS.items()
     ]
+    rows += [
+        (name, "sim-team", info.duration_s, info.description, name == DEFAULT_TEAM_SCENARIO)
+        for name, info in TEAM_SCENARIOS.items()
+    ]
     width = max(len(r[0]) for r in rows)
-    for name, pipeline, duration, description, default in rows:
+    for name, command, duration, description, default in rows:
         tag = " (default)" if default else ""
-        print(f"{name:<{width}}  --pipeline {pipeline:<6}  {duration:5.1f} s  {description}{tag}")
+        print(f"{name:<{width}}  {command:<21}  {duration:5.1f} s  {description}{tag}")
     return 0
 
 

@@ -35,8 +35,9 @@ def write_video(path: Path, size: tuple[int, int], frames: int = 5) -> Path:
 def test_scenarios_lists_the_papers_experiments(tmp_path: Path) -> None:
     result = run_tracklens("scenarios", cwd=tmp_path)
     assert result.returncode == 0
-    names = {line.split()[0] for line in result.stdout.splitlines()}
-    assert {"exp1", "exp2", "exp3", "range"} <= names
+    lines = {line.split()[0]: line for line in result.stdout.splitlines()}
+    assert {"exp1", "exp2", "exp3", "range"} <= lines.keys()
+    assert " sim-team " in lines["team"]  # the team's scenario is another command's
 
 
 @pytest.mark.slow
