@@ -10,7 +10,6 @@ Prints medians of CPU time (one OpenCV thread, as on a robot's loop), per mode.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
@@ -76,8 +75,8 @@ def main() -> int:
     parser.add_argument("--images", type=int, default=60)
     args = parser.parse_args()
     if not DATA.is_dir():
-        print(f"{DATA} is absent: nothing to measure", file=sys.stderr)
-        return 1
+        print(f"no real data at {DATA}: nothing to measure")  # `make bench` goes on
+        return 0
     cv2.setNumThreads(1)
     for mode, ms in full_search(args.images).items():
         print(f"full search, 608x800 RoboCup, ACD {mode:<8} {ms:6.1f} ms median")
