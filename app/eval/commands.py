@@ -108,13 +108,17 @@ def train_command(
         import torch  # noqa: F401
     except ImportError:
         raise UserError(
-            "training needs the train extra: .venv/bin/pip install -e '.[train]' (or make train)"
+            "training needs the train extra: make train, or"
+            " .venv/bin/pip install -c constraints.txt -e '.[train]'"
         ) from None
     from tracklens.app.eval.ballness_train import TrainConfig
     from tracklens.app.eval.ballness_train import train_command as train
 
     if not (data / "robocup_ml").is_dir():
-        raise UserError(f"{data}: no robocup_ml folder to train on")
+        raise UserError(
+            f"{data}: no robocup_ml folder to train on (--data names the folder that holds"
+            " robocup_ml/ and ball_videos/: ../shared/data beside the clone)"
+        )
     if not pasted >= 0:
         raise UserError(f"--pasted {pasted}: expected a number of images, 0 or more")
     config = TrainConfig(data, folds=folds, epochs=epochs, robocup_only=robocup_only, pasted=pasted)
