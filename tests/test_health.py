@@ -128,6 +128,9 @@ def scan(stamp: int, ranges) -> LaserScan:
         (Odometry(5, 0, 0, 0, 0, 0, 0), h.TIME_BACKWARDS),
         (scan(20, [math.inf] * 181), h.SCAN_NO_RETURNS),
         (scan(20, [math.nan] * 181), h.SCAN_NO_RETURNS),
+        (scan(20, [0.0] * 181), h.SCAN_NO_RETURNS),  # none is an echo: not "all clear"
+        (scan(20, [30.0] * 180 + [-1.0]), h.SCAN_NO_RETURNS),
+        (LaserScan(20, -1.0, 0.01, np.ones(181), 0.0), h.SCAN_NO_RETURNS),  # range_max 0
         (scan(20, [1.0] * 180), h.SCAN_WRONG_LENGTH),
         (scan(20, []), h.EMPTY_MESSAGE),
         (CameraFrame(20, "ball", np.zeros((0, 0, 3), np.uint8)), h.EMPTY_MESSAGE),

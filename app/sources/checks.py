@@ -30,6 +30,7 @@ from tracklens.drivers.messages import (
     Odometry,
     PanTiltState,
 )
+from tracklens.pipelines.follow.laser import echoes
 
 T = TypeVar("T")
 
@@ -92,8 +93,12 @@ class InputChecks:
             expected = self._scan_length.get(check_stream(message))
             if expected is not None and ranges.size != expected:
                 return h.SCAN_WRONG_LENGTH, f"{ranges.size} ranges, the laser gives {expected}"
-            if not np.isfinite(ranges).any():
-                return h.SCAN_NO_RETURNS, f"none of its {ranges.size} ranges is finite"
+            if not echoes(ranges, message.range_max).any():
+                # read as "all clear", a scan with no return would drive the robot blind
+                return h.SCAN_NO_RETURNS, (
+                    f"none of its {ranges.size} ranges is a return"
+                    f" (finite, > 0 and < range_max {message.range_max:g})"
+                )
         elif isinstance(message, CameraFrame):
             return self._image_problem(message)
         elif (

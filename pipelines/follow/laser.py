@@ -40,6 +40,14 @@ from tracklens.pipelines.follow.result import LaserSectors
 from tracklens.pipelines.ranges import ranged
 
 
+def echoes(ranges: np.ndarray, range_max: float) -> np.ndarray:
+    """Which ranges are returns: finite, more than 0 and less than range_max (the others are
+    no echo)."""
+    r = np.asarray(ranges, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(r) & (r > 0.0) & (r < range_max)
+
+
 @dataclass(frozen=True)
 class LaserReading:
     """A planar scan; ranges[i] is at angle_min + i * angle_increment (rad, left positive)."""
@@ -113,7 +121,7 @@ class SectorSplitter:
         at azimuth: with one camera left, where along its ray the target stands."""
         self._prepare(scan)
         r = np.asarray(scan.ranges, dtype=np.float64)
-        valid = np.isfinite(r) & (r > 0.0) & (r < scan.range_max)
+        valid = echoes(r, scan.range_max)
         x = self.config.x_m + np.where(valid, r, 0.0) * self._cos - origin[0]
         y = np.where(valid, r, 0.0) * self._sin - origin[1]
         dx, dy = math.cos(azimuth), math.sin(azimuth)
@@ -139,7 +147,7 @@ class SectorSplitter:
         """The sectors of a scan; target_xy (robot frame, m) masks out the target's returns."""
         self._prepare(scan)
         r = np.asarray(scan.ranges, dtype=np.float64)
-        valid = np.isfinite(r) & (r > 0.0) & (r < scan.range_max)
+        valid = echoes(r, scan.range_max)
         if target_xy is not None:
             tx, ty = target_xy[0] - self.config.x_m, target_xy[1]
             with np.errstate(invalid="ignore"):
