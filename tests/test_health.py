@@ -124,6 +124,8 @@ def scan(stamp: int, ranges) -> LaserScan:
     ("message", "kind"),
     [
         (Odometry(20, 0, 0, 0, 0, 0, math.inf), h.NON_FINITE),
+        (Odometry(20, 1e160, 0, 0, 0, 0, 0), h.OUT_OF_BOUNDS),  # finite, but overflows the KF
+        (Odometry(20, 0, 0, 0, 0, 0, 1e3), h.OUT_OF_BOUNDS),
         (Odometry(10, 0, 0, 0, 0, 0, 0), h.TIME_REPEATED),
         (Odometry(5, 0, 0, 0, 0, 0, 0), h.TIME_BACKWARDS),
         (scan(20, [math.inf] * 181), h.SCAN_NO_RETURNS),

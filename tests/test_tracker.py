@@ -8,6 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.stats import chi2
+from tracklens.pipelines.ball.gaze import GazeConfig, turn_rate
 from tracklens.pipelines.ball.tracker import (
     BallTracker,
     OdometryReading,
@@ -179,6 +180,22 @@ def test_gate_rejects_a_wild_measurement() -> None:
     innovation, used = tracker.update(np.array([5.0, 3.0]), np.eye(2) * 1e-4)
     assert not used and innovation.nis > TrackerConfig().gate_nis
     np.testing.assert_allclose(tracker.estimate().x[:2], [2.0, 0.0])
+
+
+def test_gate_rejects_a_measurement_whose_nis_is_nan() -> None:
+    """NaN > gate is False: a NaN measurement (or state) used to pass the gate."""
+    tracker = BallTracker(TrackerConfig())
+    tracker.start(0, np.array([2.0, 0.0]), np.eye(2) * 1e-4)
+    innovation, used = tracker.update(np.array([math.nan, 0.0]), np.eye(2) * 1e-4)
+    assert not used and math.isnan(innovation.nis)
+    np.testing.assert_allclose(tracker.estimate().x[:2], [2.0, 0.0])
+
+
+def test_a_non_finite_track_never_turns_the_robot() -> None:
+    config = GazeConfig()
+    assert turn_rate(math.nan, 1.0, config) == 0.0  # clipped, NaN was a full-rate turn
+    assert turn_rate(1.0, math.inf, config) == config.max_turn_rate  # a bearing of 90 degrees
+    assert turn_rate(1.0, 0.01, config) == 0.0  # inside the dead band
 
 
 def test_frames_between_odometry_are_predicted_at_the_robots_twist() -> None:

@@ -34,6 +34,22 @@ from tracklens.pipelines.follow.laser import echoes
 
 T = TypeVar("T")
 
+# Odometry no robot gives: finite, but its square overflows the tracker's covariance (1e160 m
+# raised OverflowError in the ball's run) or turns its state to NaN (1e100 m)
+MAX_ODOMETRY_M = 1e5
+MAX_ODOMETRY_SPEED = 100.0  # m/s, and rad/s
+MAX_ODOMETRY_THETA = 1e6  # rad: an unwrapped heading may grow, not this far
+
+
+def out_of_bounds(odometry: Odometry) -> bool:
+    """Whether finite odometry holds a value no robot gives (`MAX_ODOMETRY_M` and the others)."""
+    o = odometry
+    return (
+        max(abs(o.x), abs(o.y)) > MAX_ODOMETRY_M
+        or max(abs(o.vx), abs(o.vy), abs(o.omega)) > MAX_ODOMETRY_SPEED
+        or abs(o.theta) > MAX_ODOMETRY_THETA
+    )
+
 
 def check_stream(message: object) -> str:
     """The stream a message is checked on: a camera, a pan/tilt unit, or the message's type."""
@@ -86,6 +102,8 @@ class InputChecks:
             values = (message.x, message.y, message.theta, message.vx, message.vy, message.omega)
             if not all(math.isfinite(v) for v in values):
                 return h.NON_FINITE, f"odometry {values}"
+            if out_of_bounds(message):
+                return h.OUT_OF_BOUNDS, f"odometry {values}"
         elif isinstance(message, LaserScan):
             ranges = np.asarray(message.ranges)
             if ranges.size == 0:

@@ -21,7 +21,7 @@ class GazeConfig:
 def turn_rate(x_m: float, y_m: float, config: GazeConfig) -> float:
     """omega = clip(k * bearing) for a ball at (x, y) in the robot frame; 0 inside the band."""
     bearing = math.atan2(y_m, x_m)
-    if abs(bearing) < config.dead_band_rad:
+    if not abs(bearing) >= config.dead_band_rad:  # NaN too: clipped, it was a full-rate turn
         return 0.0
     limit = config.max_turn_rate
     return max(-limit, min(limit, config.gain_per_s * bearing))

@@ -191,7 +191,7 @@ class ImmTracker:
         y = z - (H @ imm.x)[:, 0]
         S = H @ imm.P @ H.T + R
         innovation = Innovation(y, S, float(y @ inverse_2x2(S) @ y))
-        if min(self._model_nis(kf, z, R) for kf in imm.filters) > self.config.gate_nis:
+        if not min(self._model_nis(kf, z, R) for kf in imm.filters) <= self.config.gate_nis:
             return innovation, False
         for kf in imm.filters:
             kf.R = R

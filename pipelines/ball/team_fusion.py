@@ -134,7 +134,7 @@ class TeamFusion:
         d = estimate.x[:2] - consensus.x[:2]
         S = estimate.P[:2, :2] + consensus.P[:2, :2]
         d2 = float(d @ np.linalg.solve(S, d))
-        if d2 > self.config.gate_d2:
+        if not d2 <= self.config.gate_d2:  # NaN too
             self.latest.pop(robot, None)
             self.poses.pop(robot, None)
             return Verdict.REJECTED, (

@@ -188,7 +188,7 @@ class BallTracker:
         S = H @ kf.P @ H.T + R
         nis = float(y @ inverse_2x2(S) @ y)
         innovation = Innovation(y, S, nis)
-        if nis > self.config.gate_nis:
+        if not nis <= self.config.gate_nis:  # a NaN NIS (a state gone NaN) fails it too
             return innovation, False
         kf.update(np.asarray(z, dtype=float).reshape(2, 1), R=R)
         return innovation, True
