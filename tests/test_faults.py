@@ -251,8 +251,18 @@ def drive_follow(world: FakeWorld, faults: list[Fault]) -> tuple[FollowRun, Faul
     return run, injector
 
 
+def test_the_follower_stops_the_robot_when_the_run_ends():
+    world = FakeWorld(n=40, visible=range(2, 40))
+    drive_follow(world, [])
+    assert world.velocity[-2].linear_x == 0.5  # following to the last frame
+    last = world.velocity[-1]
+    assert (last.linear_x, last.angular_z, last.reason) == (0.0, 0.0, "the run ended")
+
+
 def moving(world: FakeWorld, after_s: float, before_s: float) -> list[float]:
-    return [c.linear_x for c in world.velocity if after_s * 1e9 <= c.stamp_ns < before_s * 1e9]
+    """The steps' speeds in [after_s, before_s) (the stop at the run's end is not a step's)."""
+    steps = [c for c in world.velocity if c.reason != "the run ended"]
+    return [c.linear_x for c in steps if after_s * 1e9 <= c.stamp_ns < before_s * 1e9]
 
 
 @pytest.mark.parametrize("kind", ["drop", "no_returns", "short_scan", "nan"])

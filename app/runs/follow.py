@@ -211,6 +211,9 @@ class FollowRun:
         if self._frames:
             self._step()
         self._flush()
+        if self._moving:  # the last command would stand on a robot after the run
+            self._publish(VelocityCommand.stop(self._now_ns, "the run ended"))
+            self._moving = False
         if self.sink is not None:
             for text in self._pending_events:
                 frame = max(self.summary.frames - 1, 0)
