@@ -4,6 +4,7 @@ ends, the run is done, or SIGINT/SIGTERM arrives; and what a run and a prepared 
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import AsyncIterator
 from typing import Protocol, TypeVar
@@ -57,12 +58,19 @@ async def run(run: Run[S], messages: AsyncIterator[object]) -> S:
     """Drive the run until the source ends, --frames is reached, or SIGINT/SIGTERM arrives."""
     start = time.perf_counter()
     with stop_on_signals() as stop:
+        finishing = False
         try:
             async for message in messages:
                 if stop.is_set() or (run.done and isinstance(message, CameraFrame)):
                     break
                 run.handle(message)
+            finishing = True
             run.finish()
+        except BaseException:
+            if not finishing:  # an error (or a cancel) ends the run: the robot is stopped first
+                with contextlib.suppress(Exception):
+                    run.finish()
+            raise
         finally:
             run.summary.wall_s = time.perf_counter() - start
             run.summary.interrupted = stop.name
