@@ -113,11 +113,13 @@ class FakeFollower:
         self.calls: list[dict[str, bool]] = []
         self._laser_ns: int | None = None
         self._image_ns: int | None = None
-        limits = DriveLimits(True, 0.2, 0.2, 0.5)
+        self._pan_ns: dict[str, int | None] = {}  # each head's last working reading
+        limits = DriveLimits(True, 0.2, 0.2, 0.2, 0.5)
         self.driver = Driver(limits, SteeringConfig(), LaserConfig())
 
     def on_pan_tilt(self, reading: PanTiltReading) -> None:
         self.pan_readings.append(reading)
+        self._pan_ns[reading.camera_id] = reading.stamp_ns if reading.ok else None
 
     def on_laser(self, reading: LaserReading) -> None:
         self.laser_readings += 1
@@ -140,7 +142,10 @@ class FakeFollower:
         laser_age = None if self._laser_ns is None else (stamp_ns - self._laser_ns) * 1e-9
         camera_age = math.inf if self._image_ns is None else (stamp_ns - self._image_ns) * 1e-9
         sectors = LaserSectors(3.0, 3.0, 3.0, 1.0, 1.0)
-        drive = self.driver.step(DriveInputs(seen, 0.0, 2.0, sectors, laser_age, camera_age))
+        pans = [t for t in self._pan_ns.values() if t is not None]
+        pan_age = None if not pans else (stamp_ns - min(pans)) * 1e-9
+        inputs = DriveInputs(seen, 0.0, 2.0, sectors, laser_age, camera_age, pan_age)
+        drive = self.driver.step(inputs)
         if drive.stop is None:
             lin, ang = 0.5, 0.1
         elif drive.state is FollowState.WAITING:

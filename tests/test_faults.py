@@ -286,6 +286,19 @@ def test_the_laser_stops_or_goes_bad_the_follower_stops_then_resumes(kind):
     assert any("recovered: LaserScan is back" in e for e in run.summary.events)
 
 
+def test_pan_tilt_readings_stop_the_follower_stops_then_resumes():
+    """The steering angle is the heads' pan: frozen readings would steer a turned robot."""
+    world = FakeWorld(n=80, visible=range(2, 80))
+    run, injector = drive_follow(world, [Fault("drop", "pan_tilt/left", 1.0, 1.0)])
+    assert injector.applied["drop"] == 20
+    assert set(moving(world, 0.5, 1.0)) == {0.5}
+    stop = next(c for c in world.velocity if c.reason.startswith("stale input: pan/tilt"))
+    assert stop.stamp_ns == 24 * PERIOD_NS  # the last reading at 0.95 s, 250 ms old at 1.2 s
+    assert run.health.stale_stops == {"pan/tilt": 1}
+    assert run.health.recoveries == {"pan/tilt": 1}
+    assert set(moving(world, 2.05, 4.0)) == {0.5}
+
+
 def test_frames_and_laser_gone_for_2_s_frames_back_first_the_laser_stop_is_not_late():
     """As when a robot is killed and restarted: the loop's watchdog stops the follower for its
     cameras; when frames come back before a scan, that stop still stands: the laser's stop is

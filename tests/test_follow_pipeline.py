@@ -138,6 +138,29 @@ def test_stops_without_laser_and_on_a_stale_one():
     assert r.state is FollowState.STOPPED and r.linear == 0.0 and r.decisions == ()
 
 
+def test_stops_when_the_heads_readings_stop_but_not_for_a_failed_camera_s():
+    """The steering angle is the heads' pan: frames and scans going on do not make a frozen
+    pan reading fresh. A head that never sent one, or whose camera failed, is not waited for."""
+    p = FollowPipeline(KNOWN, CAMS)
+    images = {c.camera_id: frame_of(c, 0.0, (2.0, 0.0)) for c in CAMS}
+    p.on_laser(clear_scan(0))
+    assert p.on_frames(0, images).stop is None  # no reading yet: nothing to be stale
+    feed_pantilt(p, 100 * MS, (0.0, 0.0))
+    p.on_laser(clear_scan(250 * MS))
+    assert p.on_frames(250 * MS, images).stop is None
+    p.on_laser(clear_scan(350 * MS))
+    r = p.on_frames(350 * MS, images)
+    assert r.stop is not None and r.stop.kind is StopKind.STALE_PAN_TILT and r.stop.stale_input
+    assert r.linear == 0.0 and r.stop.overdue_s == pytest.approx(0.05)
+    assert "stop: stale input: pan/tilt reading 250 ms old (limit 200 ms)" in r.events
+    p.on_pan_tilt(PanTiltReading(400 * MS, "left", 0.0, 0.0))
+    p.on_pan_tilt(PanTiltReading(400 * MS, "right", math.nan, math.nan, ok=False))
+    p.on_laser(clear_scan(700 * MS))
+    images["right"] = None
+    p.on_pan_tilt(PanTiltReading(700 * MS, "left", 0.0, 0.0))
+    assert p.on_frames(700 * MS, images).stop is None  # the failed right head is not waited for
+
+
 def test_front_obstacle_rule_4_half_speed():
     p = FollowPipeline(KNOWN, CAMS)
     r = step(p, 0, (2.0, 0.0), laser=clear_scan(0, {0: 0.3, 5: 0.32}))

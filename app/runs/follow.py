@@ -56,7 +56,11 @@ from tracklens.pipelines.follow.laser import LaserReading
 from tracklens.pipelines.follow.result import FollowStepResult, StopKind
 
 # the health's name for each stale input the pipeline stops for
-STALE_STREAMS = {StopKind.STALE_LASER: "LaserScan", StopKind.STALE_CAMERAS: "camera frames"}
+STALE_STREAMS = {
+    StopKind.STALE_LASER: "LaserScan",
+    StopKind.STALE_CAMERAS: "camera frames",
+    StopKind.STALE_PAN_TILT: "pan/tilt",
+}
 
 
 class CommandPort(Protocol):

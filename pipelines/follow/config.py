@@ -61,6 +61,8 @@ class FollowConfig:
     # the stale limits (DESIGN.md: no command from data older than 200 ms)
     laser_timeout_s: float = ranged(0.2, gt=0)
     camera_timeout_s: float = ranged(0.2, gt=0)
+    # ... and of a head's pan/tilt reading, once it has sent one: the steering angle is its pan
+    pan_tilt_timeout_s: float = ranged(0.2, gt=0)
     still_linear: float = 0.02  # m/s: odometry below this (and ...) the robot is still
     still_angular: float = 0.02  # rad/s
     relearn_frames: int = 15  # learned colour: try the last region's box this many frames

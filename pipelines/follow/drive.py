@@ -44,6 +44,7 @@ class DriveLimits:
     require_laser: bool
     laser_timeout_s: float
     camera_timeout_s: float
+    pan_tilt_timeout_s: float
     avoid_speed_factor: float
 
 
@@ -57,6 +58,7 @@ class DriveInputs:
     sectors: LaserSectors | None
     laser_age_s: float | None  # the newest scan's age (None: no scan yet)
     camera_age_s: float  # the newest frame's age, either camera (inf: none yet)
+    pan_tilt_age_s: float | None = None  # the oldest working head's reading (None: none sent)
 
 
 @dataclass(frozen=True)
@@ -146,6 +148,14 @@ class Driver:
                 f"stale input: newest camera frame {_ms(i.camera_age_s)} old"
                 f" (limit {_ms(lim.camera_timeout_s)})",
                 i.camera_age_s - lim.camera_timeout_s,
+            )
+        if i.pan_tilt_age_s is not None and i.pan_tilt_age_s > lim.pan_tilt_timeout_s:
+            # the steering angle is the heads' pan: a frozen reading steers a turned robot
+            return Stop(
+                StopKind.STALE_PAN_TILT,
+                f"stale input: pan/tilt reading {_ms(i.pan_tilt_age_s)} old"
+                f" (limit {_ms(lim.pan_tilt_timeout_s)})",
+                i.pan_tilt_age_s - lim.pan_tilt_timeout_s,
             )
         return None
 

@@ -57,6 +57,7 @@ class FollowPipeline:
             config.require_laser,
             config.laser_timeout_s,
             config.camera_timeout_s,
+            config.pan_tilt_timeout_s,
             config.avoid_speed_factor,
         )
         self._driver = Driver(limits, config.steering, config.laser)
@@ -156,7 +157,13 @@ class FollowPipeline:
         )
         return self._driver.step(
             DriveInputs(
-                seen, pointing.steering_angle, distance, self.sectors, laser_age, camera_age
+                seen,
+                pointing.steering_angle,
+                distance,
+                self.sectors,
+                laser_age,
+                camera_age,
+                self.heads.reading_age_s(stamp_ns),
             )
         )
 

@@ -70,6 +70,12 @@ class Heads:
                 head.reading = reading
                 return
 
+    def reading_age_s(self, stamp_ns: int) -> float | None:
+        """The oldest reading's age among the heads that have sent one and work (a failed
+        camera's head is not steered by); None where none has."""
+        stamps = [h.reading.stamp_ns for h in self._heads if h.reading is not None and h.reading.ok]
+        return None if not stamps else max(0.0, (stamp_ns - min(stamps)) * 1e-9)
+
     def failed(self, camera_id: str) -> bool:
         """The camera says it has failed (its frames are not trusted)."""
         return any(

@@ -39,6 +39,7 @@ class StopKind(StrEnum):
     NO_LASER = "no laser scan yet"
     STALE_LASER = "stale laser scan"
     STALE_CAMERAS = "stale camera frames"
+    STALE_PAN_TILT = "stale pan/tilt readings"
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,7 @@ class Stop:
     @property
     def stale_input(self) -> bool:
         """An input the robot steers by came too late (a stale stop, counted in the health)."""
-        return self.kind in (StopKind.STALE_LASER, StopKind.STALE_CAMERAS)
+        return self.kind in (StopKind.STALE_LASER, StopKind.STALE_CAMERAS, StopKind.STALE_PAN_TILT)
 
 
 @dataclass(frozen=True)
