@@ -15,7 +15,7 @@ from tracklens.app import health as h
 from tracklens.app.cli import main
 from tracklens.app.health import Health, decode_fault_kind
 from tracklens.app.outputs.disk_guard import GuardedFile
-from tracklens.app.sources.checks import InputChecks
+from tracklens.app.sources.checks import LENGTH_VOTES, InputChecks
 from tracklens.app.sources.live import LinkEvent
 from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry, PanTiltState
 from tracklens.drivers.ros2 import codec
@@ -158,6 +158,26 @@ def test_each_bad_input_is_caught_named_and_the_good_ones_pass(message, kind):
     assert health.total_faults() == 1 and next(iter(health.faults))[1] == kind
     assert checks.admit(message) is None  # counted again, but not told twice
     assert health.total_faults() == 2
+
+
+def test_a_bad_first_scan_does_not_set_the_laser_s_length_for_good():
+    """A first scan of 1 range (a rogue publisher's) made every real scan the wrong length;
+    LENGTH_VOTES real scans in a row make theirs the laser's, and a lone odd one does not."""
+    health = Health()
+    checks = InputChecks(health)
+    first = scan(1, [1.0])
+    assert checks.admit(first) is first  # admitted: it sets the length
+    real = [scan(10 + k, [2.0] * 181) for k in range(LENGTH_VOTES)]
+    for message in real[:-1]:
+        assert not isinstance(checks.admit(message), LaserScan)
+    assert checks.admit(real[-1]) is real[-1]
+    assert [e.text for e in checks.events] == [
+        f"LaserScan: {LENGTH_VOTES} scans in a row of 181 ranges: now its length (was 1)"
+    ]
+    assert health.fault_count("LaserScan", h.SCAN_WRONG_LENGTH) == LENGTH_VOTES - 1
+    odd = [scan(100, [1.0]), scan(101, [2.0] * 181), scan(102, [1.0])]
+    admitted = [checks.admit(m) for m in odd]
+    assert admitted[1] is odd[1] and not isinstance(admitted[2], LaserScan)
 
 
 def test_a_failed_pan_tilt_camera_and_the_configured_size_are_not_faults_of_their_own():

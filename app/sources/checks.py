@@ -39,6 +39,10 @@ T = TypeVar("T")
 MAX_ODOMETRY_M = 1e5
 MAX_ODOMETRY_SPEED = 100.0  # m/s, and rad/s
 MAX_ODOMETRY_THETA = 1e6  # rad: an unwrapped heading may grow, not this far
+# Scans in a row of one other length that make it the laser's (5 s at 10 Hz): the first scan
+# sets the length, and a bad first one (a rogue publisher's, 1 range) refused every real scan
+# after it; a burst of cut scans (a second of them) is still refused
+LENGTH_VOTES = 50
 
 
 def out_of_bounds(odometry: Odometry) -> bool:
@@ -74,6 +78,7 @@ class InputChecks:
         self.events: list[LinkEvent] = []  # told by a check that let its message through
         self.newest_ns = 0  # the newest good stamp (where the run's summary goes on the timeline)
         self._scan_length: dict[str, int] = {}
+        self._other_length: dict[str, tuple[int, int]] = {}  # stream -> (length, scans in a row)
 
     def problem(self, message: Message) -> tuple[str, str] | None:
         """(fault kind, detail) of a bad message, or None; a good one sets its stream's state."""
@@ -108,9 +113,13 @@ class InputChecks:
             ranges = np.asarray(message.ranges)
             if ranges.size == 0:
                 return h.EMPTY_MESSAGE, "a scan with no ranges"
-            expected = self._scan_length.get(check_stream(message))
+            stream = check_stream(message)
+            expected = self._scan_length.get(stream)
             if expected is not None and ranges.size != expected:
-                return h.SCAN_WRONG_LENGTH, f"{ranges.size} ranges, the laser gives {expected}"
+                if not self._voted(stream, ranges.size, message.stamp_ns):
+                    return h.SCAN_WRONG_LENGTH, f"{ranges.size} ranges, the laser gives {expected}"
+            else:
+                self._other_length.pop(stream, None)
             if not echoes(ranges, message.range_max).any():
                 # read as "all clear", a scan with no return would drive the robot blind
                 return h.SCAN_NO_RETURNS, (
@@ -126,6 +135,21 @@ class InputChecks:
         ):
             return h.NON_FINITE, f"pan {message.pan}, tilt {message.tilt}"
         return None
+
+    def _voted(self, stream: str, length: int, stamp_ns: int) -> bool:
+        """Whether this scan of another length is the `LENGTH_VOTES`th in a row: its length is
+        the laser's from now on (said in an event)."""
+        other, run = self._other_length.get(stream, (length, 0))
+        run = run + 1 if other == length else 1
+        if run < LENGTH_VOTES:
+            self._other_length[stream] = (length, run)
+            return False
+        del self._other_length[stream]
+        old = self._scan_length[stream]
+        self._scan_length[stream] = length
+        text = f"{stream}: {run} scans in a row of {length} ranges: now its length (was {old})"
+        self.events.append(LinkEvent(stamp_ns, text, "WARN"))
+        return True
 
     def _image_problem(self, frame: CameraFrame) -> tuple[str, str] | None:
         image = frame.image
