@@ -3,6 +3,7 @@ a stale input stops the robot within 200 ms and it resumes when the input comes 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -297,6 +298,27 @@ def test_pan_tilt_readings_stop_the_follower_stops_then_resumes():
     assert run.health.stale_stops == {"pan/tilt": 1}
     assert run.health.recoveries == {"pan/tilt": 1}
     assert set(moving(world, 2.05, 4.0)) == {0.5}
+
+
+def test_after_the_robot_s_clock_is_reset_the_follower_follows_without_stuttering():
+    """The stamps jump back an hour at frame 40 (the robot restarted): once the checks re-base
+    the streams, the follower moves on; its watchdog used the highest stamp seen and stopped
+    it after every step, "no camera frame pair for 3599750 ms"."""
+    world = FakeWorld(n=80, visible=range(2, 80))
+    hour = 3600 * 10**9
+
+    def reset_at_40():
+        for m in world.stream():
+            late = m.stamp_ns < 40 * PERIOD_NS
+            yield dataclasses.replace(m, stamp_ns=m.stamp_ns + hour) if late else m
+
+    run = FollowRun(FakeFollower(), world, truth_type=FakeTruth)
+    for message in checked_sync(reset_at_40(), InputChecks(run.health)):
+        run.handle(message)
+    run.finish()
+    after = [c for c in world.velocity if 45 * PERIOD_NS <= c.stamp_ns < hour]
+    assert len(after) >= 30 and {c.linear_x for c in after[:-1]} == {0.5}
+    assert not any("no camera frame pair" in c.reason for c in world.velocity)
 
 
 def test_frames_and_laser_gone_for_2_s_frames_back_first_the_laser_stop_is_not_late():

@@ -197,7 +197,9 @@ class FollowRun:
             held = self._frames_stamp if self._frames else None  # the held frames' stamp
             if held is not None and stamp > held and not isinstance(message, CameraFrame):
                 self._step()  # the frame instant is over: step on what arrived
-            self._now_ns = max(self._now_ns, stamp)
+            # the newest message's stamp, not the highest seen: after a re-based clock (a robot
+            # restarted) the highest would call every frame pair an hour late
+            self._now_ns = stamp
         if isinstance(message, CameraFrame):
             self._on_frame(message)
         elif isinstance(message, PanTiltState):
