@@ -160,8 +160,8 @@ def test_velocity_commands_reach_the_base_and_move_it(fake: FakeBase, link: Base
 
 
 def test_the_bases_watchdog_stops_it_without_vel(fake: FakeBase, link: BaseLink) -> None:
+    sent = time.monotonic()  # before the send: the base's 200 ms start when it has the line
     link.send_velocity(VelocityCommand(0, 0.4, 0.0, 0.0))
-    sent = time.monotonic()
     while not isinstance(message := link.read_message(), BaseStopped):
         pass
     assert message.reason == "watchdog" and link.last_stopped == message

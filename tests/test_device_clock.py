@@ -32,3 +32,16 @@ def test_the_counter_wraps_and_steps_back_a_little():
     host.now_ns += 20_000_000
     assert clock.to_host_ns(10) - first == 20_000_000  # 990 -> 1010 across the wrap
     assert clock.to_host_ns(5) - first == 15_000_000  # a sample a little older
+
+
+def test_a_reset_counter_maps_afresh() -> None:
+    """The base restarted after 600 s: its counter is back at 0. Kept, the old offset stamped
+    every later sample 600 s in the past, and the robot stopped for stale odometry for good."""
+    host = Host()
+    clock = DeviceClock(host, wrap_ms=1 << 24)
+    host.now_ns = 10_000_000_000
+    assert clock.to_host_ns(600_000) == 10_000_000_000
+    host.now_ns = 12_000_000_000
+    assert clock.to_host_ns(5) == 12_000_000_000  # not 10 s - 600 s + 5 ms
+    host.now_ns = 12_020_000_000
+    assert clock.to_host_ns(25) == 12_020_000_000
