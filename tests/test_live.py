@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import asyncio
 import threading
+import time
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -70,6 +72,39 @@ def test_pushes_from_other_threads_arrive_and_ticks_carry_the_sensor_clock() -> 
     # the sensor clock advances with the wall clock from the last stamp heard
     assert 1_000_000_000 < ticks[0].stamp_ns < ticks[1].stamp_ns < ticks[2].stamp_ns
     assert ticks[2].stamp_ns - 1_000_000_000 < 1_000_000_000
+
+
+@dataclass(frozen=True)
+class Chatter:
+    """A message that is not a sensor's (as a team-mate's estimate), on another clock."""
+
+    stamp_ns: int
+
+
+def test_messages_that_are_no_sensor_s_neither_hold_the_ticks_off_nor_set_the_clock() -> None:
+    """A robot whose camera and odometry went silent while its team-mates talk on: the ticks
+    come anyway, on its own sensors' clock, so its watchdog can stop it."""
+
+    async def main() -> list:
+        loop = asyncio.get_running_loop()
+        inbox = LiveInbox(loop, tick_s=0.02)
+        inbox.push(odometry(1_000_000_000))
+
+        def talk() -> None:
+            for k in range(40):  # every 5 ms for 0.2 s, stamped an hour ahead
+                inbox.push(Chatter(3600 * 10**9 + k))
+                time.sleep(0.005)
+
+        t = threading.Thread(target=talk)
+        t.start()
+        got = await collect(inbox, 30)
+        t.join()
+        return got
+
+    got = asyncio.run(main())
+    ticks = [m for m in got if isinstance(m, Tick)]
+    assert len(ticks) >= 2, [type(m).__name__ for m in got]
+    assert all(1_000_000_000 < t.stamp_ns < 2_000_000_000 for t in ticks)  # not the chatter's
 
 
 def test_events_and_close() -> None:

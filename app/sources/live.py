@@ -6,9 +6,11 @@ frame is kept: a frame that waits is a frame too late, and each one replaced is 
 dropped. Every other stream keeps a short bounded queue (the oldest is dropped, and counted).
 What is waiting is handed on in stamp order, so odometry is applied before the frame it precedes.
 
-When nothing arrives, a `Tick` comes every `tick_s` carrying the sensors' clock as it must be
-now (the newest stamp plus the wall time since it arrived), so a run's watchdog can stop the
-robot when its inputs go stale even though no message says so.
+When no sensor message arrives, a `Tick` comes every `tick_s` carrying the sensors' clock as
+it must be now (the newest sensor stamp plus the wall time since it arrived), so a run's
+watchdog can stop the robot when its inputs go stale even though no message says so. Other
+messages (a team-mate's estimates, link events) neither hold the ticks off nor set the clock:
+a silent robot whose team-mates talk on still stops.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from collections.abc import AsyncIterator
 from dataclasses import dataclass
 
 from tracklens.app.sources.time_sanity import FUTURE_TOLERANCE_NS
-from tracklens.drivers.messages import CameraFrame
+from tracklens.drivers.messages import SENSOR_MESSAGES, CameraFrame
 
 QUEUE_LENGTH = 32
 TICK_S = 0.05
@@ -67,6 +69,7 @@ class LiveInbox:
         self._ready = asyncio.Event()
         self._closed = False
         self._clock_offset_ns: int | None = None  # sensor stamp minus monotonic at arrival
+        self._sensor_ns = time.monotonic_ns()  # when the last sensor message (or tick) came
         self.received: Counter[str] = Counter()
         self.dropped: Counter[str] = Counter()
 
@@ -93,9 +96,11 @@ class LiveInbox:
         stream = stream_of(message)
         if not isinstance(message, LinkEvent):
             self.received[stream] += 1
-        stamp = getattr(message, "stamp_ns", None)
-        if isinstance(stamp, int) and stamp - time.time_ns() <= FUTURE_TOLERANCE_NS:
-            self._clock_offset_ns = stamp - arrived_ns  # a stamp from the future moves nothing
+        if isinstance(message, SENSOR_MESSAGES):
+            self._sensor_ns = arrived_ns
+            stamp = message.stamp_ns
+            if stamp - time.time_ns() <= FUTURE_TOLERANCE_NS:
+                self._clock_offset_ns = stamp - arrived_ns  # a stamp from the future moves nothing
         if isinstance(message, CameraFrame):
             if message.camera_id in self._frames:
                 self.dropped[stream] += 1
@@ -129,6 +134,7 @@ class LiveInbox:
             try:
                 await asyncio.wait_for(self._ready.wait(), self._tick_s)
             except TimeoutError:
+                self._sensor_ns = time.monotonic_ns()
                 yield Tick(self.sensor_now_ns())
                 continue
             self._ready.clear()
@@ -136,3 +142,6 @@ class LiveInbox:
                 yield message
             if self._closed:
                 return
+            if time.monotonic_ns() - self._sensor_ns >= self._tick_s * 1e9:
+                self._sensor_ns = time.monotonic_ns()  # other messages kept coming: tick anyway
+                yield Tick(self.sensor_now_ns())
