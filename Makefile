@@ -95,7 +95,7 @@ test-fast: $(STAMP) typecheck
 	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not slow and not realtime"
 	$(BIN)/python -m pytest -q -m "not slow and realtime" -n $(REALTIME_WORKERS) --dist loadfile
 
-# The learned ball scorer from ../shared/data (CPU, about 23 minutes on 2 cores): writes
+# The learned ball scorer from ../shared/data (CPU, about 25 minutes on 2 cores): writes
 # pipelines/ball/acd/ballness.onnx and .json. CI never trains.
 train: $(STAMP)
 	$(BIN)/pip install --quiet -c constraints.txt -e '.[train]'
