@@ -11,15 +11,7 @@ import numpy as np
 import pytest
 from tracklens.app.eval.ballness_data import Circle, ImageBlobs, LabelledFrame, label_candidate
 from tracklens.app.eval.ballness_figures import Counts, count, format_curve
-from tracklens.app.eval.ballness_train import (
-    HARD_NEGATIVES,
-    NEGATIVES,
-    RANDOM_NEGATIVES,
-    _image_batch,
-    calibrate,
-    collect,
-    split_groups,
-)
+from tracklens.app.eval.ballness_train import calibrate, collect, split_groups
 from tracklens.drivers.sim import render_still
 from tracklens.pipelines.ball.acd import AcdConfig, Candidate, HueInterval, detect_colour
 from tracklens.pipelines.ball.acd.ballness import (
@@ -255,26 +247,3 @@ def test_a_truncated_blob_cache_is_collected_again(tmp_path, capsys) -> None:
     assert "unreadable" not in capsys.readouterr().out
     assert np.array_equal(again[0].labels, images[0].labels)
     assert list(tmp_path.glob("*.partial")) == []
-
-
-def test_each_training_batch_holds_the_non_balls_the_network_scored_highest() -> None:
-    """Beyond the best-shaped ones and a random draw: the non-balls whose remembered logit is
-    highest come back, so a confuser met once is met again; blobs never seen are not ranked."""
-    n = 60
-    labels = np.zeros(n, np.uint8)
-    labels[0] = 1
-    image = ImageBlobs(
-        "a", "g", True, np.zeros((n, 4, 4, 4), np.uint8), np.zeros(n, np.float32), labels,
-        np.zeros(n, bool),
-    )  # fmt: skip
-    memory = np.full(n, -np.inf, np.float32)
-    memory[[40, 50, 55, 30, 3]] = [5.0, 4.0, 3.0, 2.0, 9.0]  # 3 is among the best-shaped
-    rng = np.random.default_rng(0)
-    _, y, valid, (idx,) = _image_batch([image], rng, [memory])
-    hard = idx[1 + NEGATIVES : 1 + NEGATIVES + HARD_NEGATIVES]
-    assert list(hard) == [40, 50, 55, 30]
-    assert len(set(idx)) == len(idx)  # the random draw takes none of them again
-    assert y[0, 0] == 1.0 and valid[0].sum() == len(idx)
-    unseen = np.full(n, -np.inf, np.float32)
-    _, _, _, (first,) = _image_batch([image], rng, [unseen])
-    assert len(first) == 1 + NEGATIVES + RANDOM_NEGATIVES  # nothing remembered yet

@@ -63,10 +63,6 @@ CONTEXT = 1.6  # patch half-side / enclosing radius
 MAX_BALLS = 4  # per image and epoch: at most this many of its ball blobs ...
 NEGATIVES = 12  # ... its best-shaped non-balls ...
 RANDOM_NEGATIVES = 8  # ... and this many more drawn at random
-# ... and the non-balls the network scored highest when it last saw them (the same folds: a
-# false detection on 2 of 90 ball-less images at 0.9 instead of 7, 565 hits at <= 2 instead of
-# 545; the ball ranked first on 628 of 770 instead of 632; docs/RESULTS.md)
-HARD_NEGATIVES = 4
 IMAGES_PER_BATCH = 12
 VIDEO_STRIDE = 3  # every third labelled frame of a video (neighbours are near copies)
 FALSE_WEIGHT = 2.0  # calibration: a false detection costs twice a missed ball
@@ -199,9 +195,6 @@ def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> t
     (a softmax over its blobs and a "no ball" logit fixed at 0, whose target is its balls, or
     "no ball" where it has none): the detector picks the best blob of a frame, so the network
     is taught to rank the ball above that frame's other blobs, not only above blobs in general.
-    Each blob's logit is remembered from the last batch it was in, and each image's batch
-    holds the non-balls it scored highest (`HARD_NEGATIVES`): a confuser drawn at random once
-    is met again until it no longer wins.
     """
     import torch
     from tracklens.app.eval.ballness_net import BallnessNet, augment
@@ -215,21 +208,14 @@ def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> t
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=3e-3, total_steps=batches + 1)
     bce = torch.nn.BCEWithLogitsLoss(reduction="none")
     net.train()
-    remembered = [np.full(len(i.labels), -np.inf, np.float32) for i in images]
     for _ in range(epochs):
         order = rng.permutation(len(images))
         for s in range(0, len(order) - IMAGES_PER_BATCH + 1, IMAGES_PER_BATCH):
-            ids = order[s : s + IMAGES_PER_BATCH]
-            x, y, valid, chosen = _image_batch(
-                [images[k] for k in ids], rng, [remembered[k] for k in ids]
-            )
+            x, y, valid = _image_batch([images[k] for k in order[s : s + IMAGES_PER_BATCH]], rng)
             n, k = y.shape
             xb = augment(torch.from_numpy(x.reshape(n * k, *x.shape[2:])), rng)
             yb, vb = torch.from_numpy(y), torch.from_numpy(valid)
             logits = net(xb).reshape(n, k)
-            seen = logits.detach().numpy()
-            for row, (j, idx) in enumerate(zip(ids, chosen, strict=True)):
-                remembered[j][idx] = seen[row, : len(idx)]
             own = (bce(logits, yb) * vb).sum() / vb.sum()
             masked = logits.masked_fill(~vb, -1e4)
             with_none = torch.cat([masked, torch.zeros(n, 1)], dim=1)
@@ -246,31 +232,25 @@ def train_network(images: Sequence[ImageBlobs], epochs: int, seed: int):  # -> t
 
 
 def _image_batch(
-    images: Sequence[ImageBlobs], rng: np.random.Generator, remembered: Sequence[np.ndarray]
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray]]:
-    """(patches (n, K, C, S, S), labels (n, K), valid (n, K), each row's blob indices) of
-    `images`: each image's balls, its best-shaped non-balls, those of the rest with the highest
-    `remembered` logits and a random draw of the others, padded to K blobs."""
-    k = MAX_BALLS + NEGATIVES + RANDOM_NEGATIVES + HARD_NEGATIVES
-    chosen = []
+    images: Sequence[ImageBlobs], rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(patches (n, K, C, S, S), labels (n, K), valid (n, K)) of `images`: each image's balls,
+    its best-shaped non-balls and a random draw of the rest, padded to K blobs."""
+    k = MAX_BALLS + NEGATIVES + RANDOM_NEGATIVES
     size = images[0].patches.shape[-1]
     x = np.zeros((len(images), k, PATCH_CHANNELS, size, size), np.float32)
     y = np.zeros((len(images), k), np.float32)
     valid = np.zeros((len(images), k), bool)
-    for row, (i, memory) in enumerate(zip(images, remembered, strict=True)):
+    for row, i in enumerate(images):
         pos = np.flatnonzero(i.labels == 1)[:MAX_BALLS]
         neg = np.flatnonzero(i.labels == 0)
         rest = neg[NEGATIVES:]
-        known = rest[np.isfinite(memory[rest])]
-        hard = known[np.argsort(-memory[known], kind="stable")[:HARD_NEGATIVES]]
-        rest = np.setdiff1d(rest, hard)
         extra = rng.choice(rest, min(RANDOM_NEGATIVES, len(rest)), replace=False)
-        idx = np.concatenate([pos, neg[:NEGATIVES], hard, extra]).astype(int)
-        chosen.append(idx)
+        idx = np.concatenate([pos, neg[:NEGATIVES], extra]).astype(int)
         x[row, : len(idx)] = _as_float(i.patches[idx], i.size[idx])
         y[row, : len(pos)] = 1.0
         valid[row, : len(idx)] = True
-    return x, y, valid, chosen
+    return x, y, valid
 
 
 def _as_float(patches: np.ndarray, size: np.ndarray) -> np.ndarray:
