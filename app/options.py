@@ -145,6 +145,11 @@ def check_options(options: RunOptions) -> list[str]:
         raise UserError(f"--stdout and --save {out.save}: one recording output; pick one")
     if not out.part_s >= 0:  # NaN too
         raise UserError(f"--part-s {out.part_s:g}: a part's length in seconds, 0 for one file")
+    named = options.source.partition(":")[2]
+    if kind == "sim" and named and sim.scenario is not None and sim.scenario != named:
+        raise UserError(
+            f"--source {options.source} and --scenario {sim.scenario} name two scenarios; give one"
+        )
     warnings = []
     sim_ball = kind == "sim" and options.pipeline in ("ball", "both")
     for name in ("ball_hue", "ball_saturation", "light"):

@@ -50,6 +50,7 @@ def test_connect_with_no_url_is_the_local_viewer() -> None:
         (["--stdout", "--no-rerun"], "--stdout and --no-rerun"),
         (["--save", "-", "--no-rerun"], "--stdout and --no-rerun"),
         (["--stdout", "--save", "x.rrd"], "--save x.rrd"),
+        (["--source", "sim:exp2", "--scenario", "exp1"], "name two scenarios"),
     ],
 )
 def test_options_that_contradict_are_errors(argv: list[str], words: str) -> None:
