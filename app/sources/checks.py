@@ -83,7 +83,7 @@ class InputChecks:
     def problem(self, message: Message) -> tuple[str, str] | None:
         """(fault kind, detail) of a bad message, or None; a good one sets its stream's state."""
         stream = check_stream(message)
-        content = self._content_problem(message)
+        content = self._content_problem(message, stream)
         if content is not None:
             return content
         stamp = message.stamp_ns
@@ -102,7 +102,7 @@ class InputChecks:
             self._scan_length.setdefault(stream, len(message.ranges))
         return None
 
-    def _content_problem(self, message: Message) -> tuple[str, str] | None:
+    def _content_problem(self, message: Message, stream: str) -> tuple[str, str] | None:
         if isinstance(message, Odometry):
             values = (message.x, message.y, message.theta, message.vx, message.vy, message.omega)
             if not all(math.isfinite(v) for v in values):
@@ -113,7 +113,6 @@ class InputChecks:
             ranges = np.asarray(message.ranges)
             if ranges.size == 0:
                 return h.EMPTY_MESSAGE, "a scan with no ranges"
-            stream = check_stream(message)
             expected = self._scan_length.get(stream)
             if expected is not None and ranges.size != expected:
                 if not self._voted(stream, ranges.size, message.stamp_ns):
