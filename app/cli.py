@@ -13,8 +13,9 @@ import dataclasses
 import math
 import os
 import sys
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from tracklens.app.errors import UserError
 from tracklens.app.options import (
@@ -181,27 +182,19 @@ def list_scenarios() -> int:
     from tracklens.drivers.sim import DEFAULT_SCENARIO, SCENARIOS
     from tracklens.drivers.sim.team import DEFAULT_TEAM_SCENARIO, TEAM_SCENARIOS
 
-    rows = [
-        (name, "run --pipeline ball", info.duration_s, info.description, name == DEFAULT_SCENARIO)
-        for name, info in SCENARIOS.items()
-    ]
     try:
         from tracklens.drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FOLLOW_SCENARIOS
     except ImportError:  # the indoor simulator is not installed in this tree
         FOLLOW_SCENARIOS, DEFAULT_FOLLOW_SCENARIO = {}, ""
-    rows += [
-        (
-            name,
-            "run --pipeline follow",
-            info.duration_s,
-            info.description,
-            name == DEFAULT_FOLLOW_SCENARIO,
-        )
-        for name, info in FOLLOW_SCENARIOS.items()
+    kinds: list[tuple[Mapping[str, Any], str, str]] = [  # scenarios, the command, its default
+        (SCENARIOS, "run --pipeline ball", DEFAULT_SCENARIO),
+        (FOLLOW_SCENARIOS, "run --pipeline follow", DEFAULT_FOLLOW_SCENARIO),
+        (TEAM_SCENARIOS, "sim-team", DEFAULT_TEAM_SCENARIO),
     ]
-    rows += [
-        (name, "sim-team", info.duration_s, info.description, name == DEFAULT_TEAM_SCENARIO)
-        for name, info in TEAM_SCENARIOS.items()
+    rows = [
+        (name, command, info.duration_s, info.description, name == default)
+        for scenarios, command, default in kinds
+        for name, info in scenarios.items()
     ]
     width = max(len(r[0]) for r in rows)
     for name, command, duration, description, default in rows:

@@ -135,7 +135,7 @@ def check_options(options: RunOptions) -> list[str]:
     """UserError for options that contradict each other; the warning for each option this run
     ignores (the caller prints them once the run is ready, after any error of its own)."""
     out, sim = options.outputs, options.sim
-    kind = options.source.partition(":")[0]
+    kind, _, named = options.source.partition(":")
     stdout = out.stdout or out.save == STDOUT
     if out.headless and out.spawn:
         raise UserError("--headless and --spawn: --spawn opens a viewer window; drop one")
@@ -145,7 +145,6 @@ def check_options(options: RunOptions) -> list[str]:
         raise UserError(f"--stdout and --save {out.save}: one recording output; pick one")
     if not out.part_s >= 0:  # NaN too
         raise UserError(f"--part-s {out.part_s:g}: a part's length in seconds, 0 for one file")
-    named = options.source.partition(":")[2]
     if kind == "sim" and named and sim.scenario is not None and sim.scenario != named:
         raise UserError(
             f"--source {options.source} and --scenario {sim.scenario} name two scenarios; give one"
