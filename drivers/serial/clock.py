@@ -28,17 +28,16 @@ class DeviceClock:
         self._unwrapped_ms = 0
 
     def to_host_ns(self, device_ms: int) -> int:
-        if self._offset_ns is None:
-            self._unwrapped_ms = device_ms
-        else:
+        if self._offset_ns is not None:
             step = (device_ms - self._last_ms) % self._wrap_ms
             if step > self._wrap_ms // 2:  # a sample a little older than the last one
                 step -= self._wrap_ms
             if step < -RESET_MS:
-                self._offset_ns = None
-                self._unwrapped_ms = device_ms
+                self._offset_ns = None  # the device restarted: mapped afresh, as at first
             else:
                 self._unwrapped_ms += step
+        if self._offset_ns is None:
+            self._unwrapped_ms = device_ms
         self._last_ms = device_ms
         offset_ns = self._clock() - self._unwrapped_ms * 1_000_000
         if self._offset_ns is None or offset_ns < self._offset_ns:
