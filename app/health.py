@@ -41,6 +41,7 @@ SCAN_WRONG_LENGTH = "scan of the wrong length"
 UNKNOWN_TOPIC = "unknown topic"
 DISK_ERROR = "disk error"
 RECORDING_CUT = "recording cut short"
+PART_SKIPPED = "damaged part skipped"
 ROBOT_GONE = "robot gone"
 NEVER_HEARD = "never heard"  # a live stream the pipeline needs: not one sample all run
 

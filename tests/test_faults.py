@@ -174,6 +174,38 @@ def test_a_truncated_mcap_replays_its_readable_part_then_says_where_it_was_cut(
     assert health.fault_count(str(cut), h.RECORDING_CUT) == 1
 
 
+def test_a_damaged_chunk_in_a_replay_is_counted_and_told_and_the_replay_goes_on(tmp_path):
+    from mcap.reader import SeekingReader
+    from tracklens.drivers.messages import Odometry
+
+    codec = Ros2Codec()
+    odometry = [Odometry(1_000_000 * k, 0.01 * k, 0.0, 0.0, 0.1, 0.0, 0.0) for k in range(200)]
+    whole = tmp_path / "whole.mcap"
+    with McapRecorder(whole, chunk_size=4096) as recorder:
+        for m in odometry:
+            for raw in codec.encode(m):
+                recorder.write(raw)
+    with whole.open("rb") as f:
+        summary = SeekingReader(f).get_summary()
+    assert summary is not None
+    chunk = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)[1]
+    data = bytearray(whole.read_bytes())
+    data[chunk.chunk_start_offset + chunk.chunk_length // 2] ^= 0xFF
+    path = tmp_path / "damaged.mcap"
+    path.write_bytes(bytes(data))
+    health = Health()
+    replayed = list(recorded_messages(path, codec, health))
+    decoded_odometry = [m for m in replayed if isinstance(m, Odometry)]
+    assert 150 < len(decoded_odometry) < 200
+    assert decoded_odometry[-1].stamp_ns == odometry[-1].stamp_ns  # read on past the damage
+    assert health.fault_count("/odom", h.PART_SKIPPED) == 1
+    events = [m for m in replayed if not isinstance(m, Odometry)]
+    assert len(events) == 1 and events[0].level == "WARN"
+    assert events[0].text.startswith(f"damaged part skipped on /odom: {path}: the chunk at byte")
+    before = replayed[replayed.index(events[0]) - 1]
+    assert events[0].stamp_ns == before.stamp_ns  # told at the last good message's time
+
+
 def test_unknown_topics_and_a_wrong_type_on_a_topic_in_an_mcap_are_counted(tmp_path):
     codec = Ros2Codec()
     chatter = TYPESTORE.types["std_msgs/msg/String"](data="hello")

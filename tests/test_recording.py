@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
+from mcap.reader import SeekingReader, make_reader
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin
@@ -26,9 +26,11 @@ from tracklens.drivers.messages import (
 from tracklens.drivers.recording import (
     McapRecorder,
     RecordingError,
+    SkippedPart,
     read_recording,
     recording_summary,
 )
+from tracklens.drivers.recording.reader import MAX_CHUNK_BYTES
 from tracklens.drivers.ros2 import codec
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import ODOMETRY, TYPESTORE, msgdef
@@ -128,6 +130,118 @@ def test_truncated_mcap_yields_a_prefix_then_says_where_it_was_cut(sim_raws, rec
     summary = recording_summary(cut)
     assert not summary["complete"] and "truncated" in summary["problem"]
     assert summary["message_count"] == len(got)
+
+
+def chunked(path: Path, log_times: list[int]) -> list[RawMessage]:
+    """An MCAP of one 200-byte /odom message per log time, about four messages a chunk."""
+    raws = [RawMessage("/odom", ODOMETRY, 0, bytes([k % 251]) * 200) for k in range(len(log_times))]
+    with McapRecorder(path, chunk_size=800) as recorder:
+        for raw, t in zip(raws, log_times, strict=True):
+            recorder.write(raw, log_time_ns=t)
+    return raws
+
+
+def chunk_indexes(path: Path) -> list:
+    with path.open("rb") as f:
+        summary = SeekingReader(f).get_summary()
+    assert summary is not None and len(summary.chunk_indexes) >= 4
+    return sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+
+
+def damaged(path: Path, at: int, to: Path) -> Path:
+    """A copy of ``path`` with 8 bytes from byte ``at`` on inverted."""
+    data = bytearray(path.read_bytes())
+    data[at : at + 8] = bytes(b ^ 0xFF for b in data[at : at + 8])
+    to.write_bytes(bytes(data))
+    return to
+
+
+def test_overlapping_chunks_are_read_in_log_time_order_as_mcap_reads_them(tmp_path):
+    rng = np.random.default_rng(3)
+    path = tmp_path / "o.mcap"
+    chunked(path, [int(t) for t in rng.integers(0, 40, size=30)])  # chunks overlap in time
+    with path.open("rb") as f:
+        expected = [bytes(m.data) for _, _, m in SeekingReader(f).iter_messages()]
+    assert [r.data for r in read_recording(path)] == expected
+
+
+def test_a_damaged_chunk_is_skipped_and_told_and_the_chunks_after_it_are_read(tmp_path):
+    whole = tmp_path / "whole.mcap"
+    raws = chunked(whole, list(range(0, 4000, 100)))
+    second = chunk_indexes(whole)[1]
+    path = damaged(whole, second.chunk_start_offset + second.chunk_length // 2, tmp_path / "d.mcap")
+    got = list(read_recording(path))
+    skipped = [g for g in got if isinstance(g, SkippedPart)]
+    assert len(skipped) == 1 and skipped[0].stream == "/odom"
+    assert f"the chunk at byte {second.chunk_start_offset} (/odom) is damaged" in skipped[0].problem
+    assert "CRCValidationError" in skipped[0].problem
+    messages = [g for g in got if isinstance(g, RawMessage)]
+    lost = len(raws) - len(messages)
+    assert 1 <= lost <= 6 and got.index(skipped[0]) > 0  # the first chunk came before it
+    kept = [r.data for r in raws]
+    first_lost = kept.index(messages[got.index(skipped[0])].data) - lost
+    assert [m.data for m in messages] == kept[:first_lost] + kept[first_lost + lost :]
+
+
+def test_a_damaged_chunk_in_a_cut_file_is_skipped_before_the_cut_is_told(tmp_path):
+    whole = tmp_path / "whole.mcap"
+    raws = chunked(whole, list(range(0, 4000, 100)))
+    indexes = chunk_indexes(whole)
+    second = indexes[1]
+    data = damaged(whole, second.chunk_start_offset + second.chunk_length // 2, tmp_path / "x")
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data.read_bytes()[: indexes[-1].chunk_start_offset + 10])
+    got: list = []
+    with pytest.raises(RecordingError, match=r"cut\.mcap: truncated"):
+        got.extend(read_recording(cut))
+    skipped = [g for g in got if isinstance(g, SkippedPart)]
+    end = second.chunk_start_offset + second.chunk_length
+    assert [s.problem.split(" (")[0] for s in skipped] == [
+        f"{cut}: the chunk ending at byte {end} is damaged and was skipped, with its messages"
+    ]
+    messages = [g for g in got if isinstance(g, RawMessage)]
+    assert len(raws) - 10 < len(messages) < len(raws)  # the chunks after the damage were read
+
+
+def test_a_chunk_claiming_too_many_bytes_decompressed_is_skipped_unopened(tmp_path):
+    whole = tmp_path / "whole.mcap"
+    chunked(whole, list(range(0, 4000, 100)))
+    first = chunk_indexes(whole)[0]
+    data = bytearray(whole.read_bytes())
+    size_at = first.chunk_start_offset + 1 + 8 + 8 + 8  # opcode, length, start and end times
+    data[size_at : size_at + 8] = (MAX_CHUNK_BYTES + 1).to_bytes(8, "little")
+    path = tmp_path / "bomb.mcap"
+    path.write_bytes(bytes(data))
+    got = list(read_recording(path))
+    assert isinstance(got[0], SkippedPart)
+    assert f"claims {MAX_CHUNK_BYTES + 1} bytes decompressed" in got[0].problem
+    assert all(isinstance(g, RawMessage) for g in got[1:]) and len(got) > 30
+
+
+@pytest.mark.parametrize("cut", [False, True], ids=["indexed", "cut"])
+def test_a_message_on_a_channel_never_defined_is_skipped(tmp_path, cut):
+    from mcap.writer import Writer
+
+    path = tmp_path / "odd.mcap"
+    with path.open("wb") as f:
+        writer = Writer(f)
+        writer.start("ros2", "test")
+        schema = writer.register_schema(ODOMETRY, "ros2msg", b"")
+        odom = writer.register_channel("/odom", "cdr", schema)
+        for k, channel in enumerate([odom, 99, odom]):
+            writer.add_message(channel, log_time=k, data=bytes([k]), publish_time=k)
+        writer.finish()
+    if cut:
+        path.write_bytes(path.read_bytes()[:-30])
+    got: list = []
+    try:
+        got.extend(read_recording(path))
+    except RecordingError:
+        assert cut
+    assert [g.data for g in got if isinstance(g, RawMessage)] == [b"\x00", b"\x02"]
+    (skipped,) = [g for g in got if isinstance(g, SkippedPart)]
+    assert skipped.stream == str(path)
+    assert "is on channel 99, which the file never defines, and was skipped" in skipped.problem
 
 
 def test_unknown_topics_and_bytes_are_stored_as_given(tmp_path):
@@ -273,6 +387,27 @@ def test_ros1_bag_replays_as_cdr(tmp_path):
     assert recording_summary(tmp_path / "old.bag")["topics"] == {
         "/odom": {"type": "nav_msgs/msg/Odometry", "count": 3}
     }
+
+
+def test_a_ros1_message_that_does_not_convert_is_skipped_and_the_rest_replay(tmp_path):
+    bag = tmp_path / "odd.bag"
+    good = ros1_bag(tmp_path / "good.bag")
+    with AnyReader([good]) as reader:
+        rows = [(c.msgtype, t, bytes(d)) for c, t, d in reader.messages()]
+    store = get_typestore(Stores.ROS1_NOETIC)
+    with Writer1(bag) as writer:
+        connection = writer.add_connection("/odom", rows[0][0], typestore=store)
+        for k, (_, t, data) in enumerate(rows):
+            writer.write(connection, t, data[:7] if k == 1 else data)
+    got = list(read_recording(bag))
+    assert isinstance(got[1], SkippedPart) and got[1].stream == "/odom"
+    assert got[1].problem.startswith(
+        f"{bag}: /odom at 12000000006 ns is not a valid nav_msgs/msg/Odometry and was skipped"
+    )
+    assert [g.stamp_ns for g in got if isinstance(g, RawMessage)] == [
+        12_000_000_005,
+        12_000_000_007,
+    ]
 
 
 def test_ros1_bag_with_a_broken_index(tmp_path):

@@ -3,7 +3,7 @@ the robot's topics were heard live (app.sources.zenoh.decoded)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 from tracklens.app import health as h
@@ -14,7 +14,7 @@ from tracklens.app.sources.live import LinkEvent
 from tracklens.app.sources.request import OpenedSource, SourceRequest
 from tracklens.app.sources.spec import SourceKind, SourceSpec, replay
 from tracklens.app.sources.zenoh import decoded, robot_codec
-from tracklens.drivers.ros2.topics import Decoded, RawMessage, Ros2Codec
+from tracklens.drivers.ros2.topics import Decoded, Ros2Codec
 
 
 def parse_mcap(text: str, scenario: str) -> SourceSpec | None:
@@ -35,23 +35,26 @@ def check_recording(path: Path) -> dict:
 def recorded_messages(
     path: Path, codec: Ros2Codec, health: Health | None = None
 ) -> Iterator[Decoded | LinkEvent]:
-    """A recording's messages, decoded in log-time order (see `decoded`); a cut file ends the
-    replay with an event saying where."""
-    from tracklens.drivers.recording import RecordingError, read_recording
+    """A recording's messages, decoded in log-time order (see `decoded`); a damaged part is
+    counted and told, and the replay goes on after it; a cut file ends the replay with an event
+    saying where. Events take the last message's stamp (a damaged part's own times are not
+    to be trusted)."""
+    from tracklens.drivers.recording import RecordingError, SkippedPart, read_recording
 
     health = health or Health()
-    last = [0]
-
-    def stamped(raws: Iterable[RawMessage]) -> Iterator[RawMessage]:
-        for raw in raws:
-            last[0] = raw.stamp_ns
-            yield raw
-
+    last = 0
     try:
-        yield from decoded(stamped(read_recording(path)), codec, health)
+        for item in read_recording(path):
+            if isinstance(item, SkippedPart):
+                text = health.fault(item.stream, h.PART_SKIPPED, item.problem)
+                if text is not None:
+                    yield LinkEvent(last, text, "WARN")
+                continue
+            last = item.stamp_ns
+            yield from decoded((item,), codec, health)
     except RecordingError as e:
         health.fault(str(path), h.RECORDING_CUT, str(e))
-        yield LinkEvent(last[0], str(e), "ERROR")
+        yield LinkEvent(last, str(e), "ERROR")
 
 
 def open_mcap(request: SourceRequest) -> OpenedSource:

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 from tracklens.app.config import WorldConfig
 from tracklens.app.errors import UserError
 from tracklens.app.health import Health
-from tracklens.drivers.recording import RecordingError
+from tracklens.drivers.recording import RecordingError, SkippedPart
 from tracklens.drivers.ros2.camera_info import (
     CAMERA_INFO,
     TF_MESSAGE,
@@ -166,12 +166,16 @@ def _wrapped_deg(angle: float) -> float:
     return (angle + 180.0) % 360.0 - 180.0
 
 
-def recorded_geometry(raws: Iterable[RawMessage], topics: TopicNames, where: str) -> Geometry:
-    """camera_info and /tf_static from a recording's messages (stops once it has both)."""
+def recorded_geometry(
+    raws: Iterable[RawMessage | SkippedPart], topics: TopicNames, where: str
+) -> Geometry:
+    """camera_info and /tf_static from a recording's messages (stops once it has both; a part
+    skipped is the replay's to tell)."""
     geometry = Geometry()
     try:
         for raw in raws:
-            geometry.take(raw, topics, where)
+            if isinstance(raw, RawMessage):
+                geometry.take(raw, topics, where)
             if geometry.calibration is not None and geometry.transforms:
                 break
     except RecordingError:  # a cut file: what came before it counts; the replay tells the cut
@@ -220,7 +224,7 @@ def with_robot_camera(
     base_source: str,
     *,
     yaml_path: Path | None,
-    recording: Iterable[RawMessage] | None,
+    recording: Iterable[RawMessage | SkippedPart] | None,
     live: ZenohSource | None,
     topics: TopicNames,
     health: Health,

@@ -5,19 +5,27 @@ Order: log time. A truncated MCAP (a recorder killed before ``close()``) has no 
 front to back in the non-seeking stream mode, in file order (which is log-time order for
 McapRecorder's files), every complete record is yielded, then RecordingError says where it was cut.
 ROS 1 messages are converted to CDR (rosbags' ``ros1_to_cdr``) so they feed the same decoder.
+
+A part that cannot be read but can be stepped over (an MCAP chunk whose data is damaged, a ROS 1
+message that does not convert) is yielded as a SkippedPart, and the reading goes on after it.
 """
 
 from __future__ import annotations
 
+import heapq
+import io
 from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
+from mcap.data_stream import ReadDataStream
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Chunk, ChunkIndex, McapRecord, Message, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.summary import Summary
 from rosbags.highlevel import AnyReader
 from tracklens.drivers.ros2.topics import RawMessage
 from tracklens.drivers.ros2.types import TYPESTORE
@@ -25,15 +33,29 @@ from tracklens.drivers.ros2.types import TYPESTORE
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 ROSBAG1_MAGIC = b"#ROSBAG V2.0\n"
 SQLITE_MAGIC = b"SQLite format 3\x00"
+# A chunk claiming more than this once decompressed is refused unread (a decompression bomb);
+# recorders write chunks of a few hundred KB to a few MB.
+MAX_CHUNK_BYTES = 1 << 30
 
 
 class RecordingError(Exception):
     """A recording that cannot be read (or not to its end); the message names the file."""
 
 
-def read_recording(path: Path) -> Iterator[RawMessage]:
-    """The messages of the recording at ``path``, in log-time order. The path is checked now
-    (RecordingError if it is missing or not a recording); reading errors come while iterating.
+@dataclass(frozen=True)
+class SkippedPart:
+    """A part of a recording that could not be read, stepped over: an MCAP chunk or one ROS 1
+    message. ``stream``: its topic, or the recording's path where the part held several topics;
+    ``problem`` names the file, where in it, and what was wrong."""
+
+    stream: str
+    problem: str
+
+
+def read_recording(path: Path) -> Iterator[RawMessage | SkippedPart]:
+    """The messages of the recording at ``path``, in log-time order, and a SkippedPart for each
+    part stepped over. The path is checked now (RecordingError if it is missing or not a
+    recording); an error that ends the reading (a cut file) comes while iterating.
     ``stamp_ns`` is the MCAP publish time (McapRecorder stores the message's stamp there), else
     the log time. Topics and types are yielded as recorded, unknown ones included."""
     path = Path(path)
@@ -134,41 +156,113 @@ def _raw(schema: Schema | None, channel: Channel, message: Message) -> RawMessag
     return RawMessage(channel.topic, ros_type, stamp, bytes(message.data))
 
 
-def _read_mcap(path: Path) -> Iterator[RawMessage]:
+def _read_mcap(path: Path) -> Iterator[RawMessage | SkippedPart]:
     if _is_complete_mcap(path):
         with path.open("rb") as f:
             try:
-                reader = SeekingReader(f, validate_crcs=True)
-                summary = reader.get_summary()
+                summary = SeekingReader(f).get_summary()
             except Exception:  # a damaged summary: the stream mode below says what is wrong
                 summary = None
-            if summary is not None:
-                yield from _read_indexed(path, reader)
+            if summary is not None and summary.chunk_indexes:
+                yield from _read_indexed(path, f, summary)
                 return
     yield from _read_stream(path)
 
 
-def _read_indexed(path: Path, reader: SeekingReader) -> Iterator[RawMessage]:
-    messages = reader.iter_messages(log_time_order=True)
-    while True:
+def _read_indexed(path: Path, f: IO[bytes], summary: Summary) -> Iterator[RawMessage | SkippedPart]:
+    """Chunk by chunk, in log-time order: chunks are opened by their first message's time, and
+    a message is yielded once no chunk still to be opened can hold an earlier one (chunks may
+    overlap in time). A chunk that does not read is a SkippedPart; the chunks after it are read."""
+    size = path.stat().st_size
+    schemas, channels = dict(summary.schemas), dict(summary.channels)
+    pending: list[tuple[int, int, int, RawMessage]] = []  # (log time, chunk offset, k, message)
+    for index in sorted(
+        summary.chunk_indexes, key=lambda c: (c.message_start_time, c.chunk_start_offset)
+    ):
+        while pending and pending[0][0] < index.message_start_time:
+            yield heapq.heappop(pending)[3]
         try:
-            schema, channel, message = next(messages)
-        except StopIteration:
-            return
+            records = _chunk_records(_indexed_chunk(f, index, size))
         except Exception as exc:
-            raise RecordingError(f"{path}: damaged MCAP: {type(exc).__name__}: {exc}") from exc
-        if channel.message_encoding == "cdr":
-            yield _raw(schema, channel, message)
+            where = f"the chunk at byte {index.chunk_start_offset}"
+            yield _skipped_chunk(path, where, channels, index, exc)
+            continue
+        for k, record in enumerate(records):
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif isinstance(record, Message):
+                channel = channels.get(record.channel_id)
+                if channel is None:
+                    where = f"in the chunk at byte {index.chunk_start_offset}"
+                    yield _unknown_channel(path, record, where)
+                elif channel.message_encoding == "cdr":
+                    raw = _raw(schemas.get(channel.schema_id), channel, record)
+                    heapq.heappush(pending, (record.log_time, index.chunk_start_offset, k, raw))
+    while pending:
+        yield heapq.heappop(pending)[3]
 
 
-def _read_stream(path: Path) -> Iterator[RawMessage]:
-    """Front to back; every complete record, then RecordingError unless the footer was reached."""
+def _indexed_chunk(f: IO[bytes], index: ChunkIndex, size: int) -> Chunk:
+    """The chunk that ``index`` points at, read within the bytes the index gives it."""
+    if not 0 < index.chunk_length <= size - index.chunk_start_offset:
+        raise ValueError(f"its index gives {index.chunk_length} bytes, past the end of the file")
+    f.seek(index.chunk_start_offset)
+    record = io.BytesIO(f.read(index.chunk_length))
+    record.seek(1 + 8)  # the opcode and the record's length
+    return Chunk.read(ReadDataStream(record))
+
+
+def _chunk_records(chunk: Chunk) -> list[McapRecord]:
+    """The records a chunk holds, its CRC checked; ValueError for a chunk too large to open."""
+    if chunk.uncompressed_size > MAX_CHUNK_BYTES:
+        raise ValueError(
+            f"it claims {chunk.uncompressed_size} bytes decompressed (at most {MAX_CHUNK_BYTES})"
+        )
+    return breakup_chunk(chunk, validate_crc=True)
+
+
+def _unknown_channel(path: Path, message: Message, where: str) -> SkippedPart:
+    return SkippedPart(
+        str(path),
+        f"{path}: a message {where} is on channel {message.channel_id}, which the file never"
+        " defines, and was skipped",
+    )
+
+
+def _skipped_chunk(
+    path: Path,
+    where: str,
+    channels: dict[int, Channel],
+    index: ChunkIndex | None,
+    exc: Exception,
+) -> SkippedPart:
+    """A damaged chunk (``where`` in the file); the index, when the file has one, says its
+    topics."""
+    topics = sorted(
+        {channels[c].topic for c in index.message_index_offsets if c in channels}
+        if index is not None
+        else ()
+    )
+    held = f" ({', '.join(topics)})" if topics else ""
+    return SkippedPart(
+        topics[0] if len(topics) == 1 else str(path),
+        f"{path}: {where}{held} is damaged and was skipped, with its messages"
+        f" ({type(exc).__name__}: {exc})",
+    )
+
+
+def _read_stream(path: Path) -> Iterator[RawMessage | SkippedPart]:
+    """Front to back; every complete record (a damaged chunk skipped), then RecordingError
+    unless the footer was reached."""
     size = path.stat().st_size
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     count = 0
     with path.open("rb") as f:
-        records = StreamReader(f, validate_crcs=True).records
+        # the chunks are opened here, so that a damaged one is skipped and not the end
+        records = _stream_records(path, f, StreamReader(f, emit_chunks=True).records, channels)
         good_until = 0
         while True:
             try:
@@ -182,16 +276,17 @@ def _read_stream(path: Path) -> Iterator[RawMessage]:
                     f"({type(exc).__name__}: {exc})"
                 ) from exc
             good_until = f.tell()
-            if isinstance(record, Schema):
+            if isinstance(record, SkippedPart):
+                yield record
+            elif isinstance(record, Schema):
                 schemas[record.id] = record
             elif isinstance(record, Channel):
                 channels[record.id] = record
             elif isinstance(record, Message):
                 channel = channels.get(record.channel_id)
                 if channel is None:
-                    raise RecordingError(
-                        f"{path}: damaged MCAP: a message on unknown channel {record.channel_id}"
-                    )
+                    yield _unknown_channel(path, record, f"in the first {good_until} bytes")
+                    continue
                 count += 1
                 if channel.message_encoding == "cdr":
                     yield _raw(schemas.get(channel.schema_id), channel, record)
@@ -227,6 +322,8 @@ def _mcap_summary(path: Path) -> dict[str, Any]:
     problem = ""
     try:
         for raw in _read_stream(path):
+            if isinstance(raw, SkippedPart):
+                continue
             counts[raw.topic] += 1
             types[raw.topic] = raw.ros_type
             start = raw.stamp_ns if start is None else min(start, raw.stamp_ns)
@@ -235,6 +332,22 @@ def _mcap_summary(path: Path) -> dict[str, Any]:
         problem = str(exc)
     topics = {t: {"type": types[t], "count": counts[t]} for t in sorted(counts)}
     return _summary(path, "mcap", topics, start_ns=start, end_ns=end, problem=problem)
+
+
+def _stream_records(
+    path: Path, f: IO[bytes], records: Iterator[McapRecord], channels: dict[int, Channel]
+) -> Iterator[McapRecord | SkippedPart]:
+    """``records`` (read from ``f``) with each chunk opened into its records, or a SkippedPart
+    where it does not open."""
+    for record in records:
+        if not isinstance(record, Chunk):
+            yield record
+            continue
+        try:
+            yield from _chunk_records(record)
+        except Exception as exc:
+            where = f"the chunk ending at byte {f.tell()}"  # a stream has no index of starts
+            yield _skipped_chunk(path, where, channels, None, exc)
 
 
 # -- rosbags (ROS 2 bag folders, ROS 1 bags) -----------------------------------------------------
@@ -254,7 +367,7 @@ def _open_any(path: Path) -> Iterator[AnyReader]:
         reader.close()
 
 
-def _read_any(path: Path) -> Iterator[RawMessage]:
+def _read_any(path: Path) -> Iterator[RawMessage | SkippedPart]:
     with _open_any(path) as reader:
         messages = reader.messages()
         while True:
@@ -273,8 +386,10 @@ def _read_any(path: Path) -> Iterator[RawMessage]:
                     )
                     payload = store.ros1_to_cdr(data, connection.msgtype)
                 except Exception as exc:
-                    raise RecordingError(
-                        f"{path}: {connection.topic} at {timestamp} ns: not a valid "
-                        f"{connection.msgtype}: {exc}"
-                    ) from exc
+                    yield SkippedPart(
+                        connection.topic,
+                        f"{path}: {connection.topic} at {timestamp} ns is not a valid "
+                        f"{connection.msgtype} and was skipped ({type(exc).__name__}: {exc})",
+                    )
+                    continue
             yield RawMessage(connection.topic, connection.msgtype, timestamp, bytes(payload))
