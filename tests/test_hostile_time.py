@@ -18,7 +18,7 @@ from tracklens.app.sources.live import LinkEvent, Tick
 from tracklens.app.sources.registry import SOURCES
 from tracklens.app.sources.spec import SourceKind
 from tracklens.app.sources.time_sanity import Rebased, Refused, TimeSanity, for_source
-from tracklens.drivers.messages import CameraFrame, Odometry
+from tracklens.drivers.messages import CameraFrame, LaserScan, Odometry
 
 from tests.ball_runs import TimedPort, ball_run
 from tests.messages import odometry
@@ -57,6 +57,57 @@ def test_a_live_stamp_from_the_future_is_refused_and_the_real_ones_go_on():
     # within the tolerance is fine (clocks a little apart), beyond it is not
     assert checks.time.judge("LaserScan", now + 400_000_000) is None
     assert isinstance(checks.time.judge("LaserScan", now + 600_000_000), Refused)
+
+
+def scan(stamp_ns: int) -> LaserScan:
+    return LaserScan(stamp_ns, -1.0, 0.01, np.full(201, 2.0), 6.0)
+
+
+def test_a_scan_ahead_of_its_stream_within_the_tolerance_is_refused_and_blinds_nothing():
+    """Admitted, a scan stamped 400 ms ahead was the bar every real scan failed for 400 ms
+    (the laser blinded), and moved the run's clock 400 ms on (every stream aged by it)."""
+    rng = np.random.default_rng(5)
+    wall, mono = FakeClock(0), FakeClock(0)
+    health = Health()
+    checks = InputChecks(health, time=TimeSanity(live=True, wall_ns=wall, monotonic_ns=mono))
+    start = 1_700_000_000 * 10**9
+    stamps = [start + k * 40_000_000 for k in range(100)]  # 25 Hz for 4 s
+    admitted, refused = [], 0
+    for k, stamp in enumerate(stamps):
+        latency = int(rng.integers(5, 60)) * 1_000_000
+        if 50 <= k < 60:
+            latency += 300_000_000  # the loop stalled: ten scans judged 300 ms late
+        wall.ns = mono.ns = stamp + latency
+        if k == 30:  # a rogue publisher, within the 500 ms tolerance
+            rogue = checks.admit(scan(wall.ns + 400_000_000))
+            assert isinstance(rogue, LinkEvent) and "leads the local clock by" in rogue.text
+            assert checks.time.now_ns() < wall.ns  # the run's clock did not move on
+        verdict = checks.admit(scan(stamp))
+        if isinstance(verdict, LaserScan):
+            admitted.append(verdict.stamp_ns)
+        else:
+            refused += 1
+    assert admitted == stamps and refused == 0  # every real scan, stall and all
+    assert health.fault_count("LaserScan", h.TIME_FUTURE) == 1
+    assert health.fault_count("LaserScan", h.TIME_BACKWARDS) == 0
+
+
+def test_a_live_stream_whose_clock_steps_forward_is_rebased_onto_its_new_lead():
+    wall = FakeClock(0)
+    sanity = TimeSanity(live=True, wall_ns=wall)
+    start = 1_700_000_000 * 10**9
+    verdicts = []
+    for k in range(20):
+        step = 300_000_000 if k >= 8 else 0  # the robot's clock stepped 300 ms forward
+        wall.ns = start + k * 40_000_000 + 10_000_000
+        verdicts.append(sanity.judge("LaserScan", start + k * 40_000_000 + step))
+    assert verdicts[:8] == [None] * 8
+    assert all(isinstance(v, Refused) for v in verdicts[8:12])
+    rebased = verdicts[12]
+    assert isinstance(rebased, Rebased) and "lead the local clock by 300 ms more" in rebased.detail
+    assert verdicts[13:] == [None] * 7
+    rogue = sanity.judge("LaserScan", wall.ns + 300_000_000 + 150_000_000)
+    assert isinstance(rogue, Refused)  # the new lead is the bar now
 
 
 def test_a_recorded_source_keeps_its_own_clock():

@@ -7,6 +7,13 @@ whose stamps jump (a robot's clock reset, a replayed segment) is refused while i
 re-based, with an event, once `rebase_after` messages in a row agree on the new timeline, so
 no bad stamp is trusted for good. Recorded sources keep their own clock: no wall-clock check.
 
+A live stream's stamps also keep their lead over the local clock (stamp minus local time as it
+is judged: the clocks' offset less the latency). A stamp that leads by more than half the stale
+limit beyond the stream's own recent lead is refused, even within the tolerance: admitted, it
+would be the bar the next real stamps fail and would age every other stream by its lead. A
+stream whose clock stepped forward is re-based onto its new lead once `rebase_after` in a row
+agree on it.
+
 The live clock of a run (`now_ns`, what a `Tick` carries) is the newest admitted stamp plus the
 local time since it was admitted, so staleness is judged by local arrival time as well as by
 stamps: a refused stamp never moves it.
@@ -15,13 +22,19 @@ stamps: a refused stamp never moves it.
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from tracklens.app import health as h
 
 FUTURE_TOLERANCE_NS = 500_000_000  # a live stamp may be this far ahead of the local clock
 REBASE_AFTER = 5  # refused stamps in a row, moving forward together, that re-base a stream
+# A live stamp may lead the local clock by this much more than its stream's recent lead: a stamp
+# let through ages the other streams by less than half the stale limit.
+LEAD_JITTER_NS = h.STALE_NS // 2
+LEAD_WINDOW = 16  # admitted stamps whose greatest lead is the stream's recent lead
+LEAD_LEARNED = 4  # admitted stamps before a stream's lead is judged
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,6 +57,9 @@ class _StreamTime:
     last_ns: int
     candidate_ns: int | None = None  # the last refused stamp, while refused ones agree
     candidates: int = 0
+    leads: deque[int] = field(default_factory=lambda: deque(maxlen=LEAD_WINDOW))
+    lead_candidate_ns: int | None = None  # the last lead refused, while refused ones agree
+    lead_candidates: int = 0
 
 
 class TimeSanity:
@@ -72,23 +88,30 @@ class TimeSanity:
 
     def judge(self, stream: str, stamp_ns: int) -> Refused | Rebased | None:
         """None for a good stamp (the stream moves on to it); Refused, or Rebased (accepted)."""
+        state = self._streams.get(stream)
+        lead: int | None = None
+        lead_rebased: Rebased | None = None
         if self.live:
-            ahead = stamp_ns - self._wall_ns()
-            if ahead > self.future_tolerance_ns:
+            lead = stamp_ns - self._wall_ns()
+            if lead > self.future_tolerance_ns:
                 return Refused(
                     h.TIME_FUTURE,
-                    f"stamp {stamp_ns} ns is {_span(ahead)} ahead of the local clock"
+                    f"stamp {stamp_ns} ns is {_span(lead)} ahead of the local clock"
                     f" (tolerance {_span(self.future_tolerance_ns)})",
                 )
-        state = self._streams.get(stream)
+            if state is not None:
+                verdict = self._judge_lead(stream, state, stamp_ns, lead)
+                if isinstance(verdict, Refused):
+                    return verdict
+                lead_rebased = verdict
         if state is None:
-            self._streams[stream] = _StreamTime(stamp_ns)
-            self._admitted(stamp_ns)
+            state = self._streams[stream] = _StreamTime(stamp_ns)
+            self._admitted(state, stamp_ns, lead)
             return None
         if stamp_ns > state.last_ns:
             state.last_ns, state.candidate_ns, state.candidates = stamp_ns, None, 0
-            self._admitted(stamp_ns)
-            return None
+            self._admitted(state, stamp_ns, lead)
+            return lead_rebased
         kind = h.TIME_REPEATED if stamp_ns == state.last_ns else h.TIME_BACKWARDS
         step_ms = (stamp_ns - state.last_ns) / 1e6
         detail = f"stamp {stamp_ns} ns after {state.last_ns} ns ({step_ms:+.1f} ms)"
@@ -104,9 +127,9 @@ class TimeSanity:
         if state.candidates < self.rebase_after:
             return Refused(kind, detail)
         jump = stamp_ns - state.last_ns
-        self._streams[stream] = _StreamTime(stamp_ns)
+        state = self._streams[stream] = _StreamTime(stamp_ns)
         self._newest = None  # the run's clock follows the new timeline
-        self._admitted(stamp_ns)
+        self._admitted(state, stamp_ns, lead)
         return Rebased(
             f"{stream} re-based: its stamps jumped {_span(jump)} and {self.rebase_after}"
             " in a row agreed on the new timeline"
@@ -119,7 +142,37 @@ class TimeSanity:
         stamp, admitted = self._newest
         return stamp + (self._monotonic_ns() - admitted)
 
-    def _admitted(self, stamp_ns: int) -> None:
+    def _judge_lead(
+        self, stream: str, state: _StreamTime, stamp_ns: int, lead: int
+    ) -> Refused | Rebased | None:
+        """Refused for a stamp leading the local clock by more than LEAD_JITTER_NS beyond the
+        stream's recent lead; Rebased (its leads learned afresh) once refused ones agree."""
+        if len(state.leads) < LEAD_LEARNED or lead - max(state.leads) <= LEAD_JITTER_NS:
+            state.lead_candidate_ns, state.lead_candidates = None, 0
+            return None
+        step = lead - max(state.leads)
+        last = state.lead_candidate_ns
+        if last is not None and abs(lead - last) <= LEAD_JITTER_NS:
+            state.lead_candidates += 1
+        else:
+            state.lead_candidates = 1
+        state.lead_candidate_ns = lead
+        if state.lead_candidates < self.rebase_after:
+            return Refused(
+                h.TIME_FUTURE,
+                f"stamp {stamp_ns} ns leads the local clock by {_span(step)} more than"
+                f" {stream}'s stamps did (at most {_span(LEAD_JITTER_NS)} more)",
+            )
+        state.leads.clear()
+        state.lead_candidate_ns, state.lead_candidates = None, 0
+        return Rebased(
+            f"{stream} re-based: its stamps lead the local clock by {_span(step)} more, and"
+            f" {self.rebase_after} in a row agreed on it"
+        )
+
+    def _admitted(self, state: _StreamTime, stamp_ns: int, lead: int | None) -> None:
+        if lead is not None:
+            state.leads.append(lead)
         if self._newest is None or stamp_ns >= self._newest[0]:
             self._newest = (stamp_ns, self._monotonic_ns())
 
