@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+BALL_CAMERA = "ball"  # the ball tracker's camera_id; the follower's are "left" and "right"
+
 
 @dataclass(frozen=True, slots=True)
 class CameraFrame:

@@ -118,7 +118,7 @@ def test_a_video_with_a_camera_info_of_another_size_runs_with_that_camera_resize
 def test_a_camera_of_the_wrong_size_is_refused(tmp_path: Path) -> None:
     """A camera (here OpenCV reading a file as one) whose frames are not the config's size:
     its ranges would steer a robot, so the run stops and names the keys to set."""
-    write_video(tmp_path / "small.avi", (320, 240), frames=30)
+    write_video(tmp_path / "small.avi", (320, 240), frames=40)
     source = f"camera:{tmp_path / 'small.avi'}"
     result = run_tracklens("run", "--source", source, "--no-rerun", cwd=tmp_path)
     assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr

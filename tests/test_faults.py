@@ -7,6 +7,7 @@ import dataclasses
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from tracklens.app import health as h
 from tracklens.app.cli import main
@@ -15,6 +16,7 @@ from tracklens.app.runs.follow import FollowRun
 from tracklens.app.sources.checks import InputChecks, checked_sync
 from tracklens.app.sources.mcap import recorded_messages
 from tracklens.app.sources.zenoh import decoded
+from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.recording import McapRecorder
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import TYPESTORE
@@ -110,10 +112,12 @@ def test_bad_sensor_messages_are_dropped_told_and_counted(ball_messages):
     assert sum(e.startswith("non-finite values on Odometry") for e in events) == 2
     assert any(e == "non-finite values on Odometry: 10 so far" for e in events)
     assert any(
-        e.startswith("wrong size on frame/ball: 320x240, the camera gives 640x480") for e in events
-    )
+        e.startswith("frame skipped: wrong size on frame/ball: ")
+        and e.endswith("frame is 240x320x3 (height x width x channels), but the camera config"
+                       " says camera.width = 640, camera.height = 480 with 3 colour channels")
+        for e in events
+    )  # fmt: skip
     assert any(e.startswith("time went backwards on frame/ball: stamp") for e in events)
-    assert run.summary.skipped_frames == 0  # the checks caught them before the run did
 
 
 def encoded(messages, codec: Ros2Codec) -> list[RawMessage]:
@@ -148,6 +152,25 @@ def test_corrupt_empty_truncated_and_mistyped_samples_are_told_and_counted(ball_
     )
     frames = [m for m in out if type(m).__name__ == "CameraFrame"]
     assert len(frames) == sum(r.topic == image for r in raws) - 2
+
+
+def test_the_ball_run_takes_only_its_camera_and_skips_an_odd_first_frame(ball_messages):
+    """A frame of 2x2 before the camera's first ended the run (the size of the first frame was
+    taken as the camera's); a follower's camera on the robot was run as the ball camera."""
+    clean, _ = ball_run(Port())
+    for message in ball_messages[:60]:
+        clean.handle(message)
+    run, _ = ball_run(Port())
+    first = next(m for m in ball_messages if isinstance(m, CameraFrame))
+    run.handle(CameraFrame(first.stamp_ns - 1, "ball", np.zeros((2, 2, 3), np.uint8)))
+    for message in ball_messages[:60]:
+        run.handle(message)
+        if isinstance(message, CameraFrame):  # the follower's left camera, dark
+            run.handle(CameraFrame(message.stamp_ns, "left", np.zeros_like(message.image)))
+    assert run.summary.frames == clean.summary.frames > 10
+    assert run.summary.states == clean.summary.states
+    assert run.health.fault_count("frame/ball", h.WRONG_SIZE) == 1
+    assert any(e.startswith("frame skipped: wrong size on frame/ball") for e in run.summary.events)
 
 
 def record(path: Path, raws: list[RawMessage]) -> None:

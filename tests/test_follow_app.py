@@ -110,6 +110,21 @@ def test_no_frames_while_moving_is_a_stale_stop_between_steps():
     assert stale[0].stamp_ns - 19 * PERIOD_NS <= STALE_NS + PERIOD_NS
 
 
+def test_a_ball_camera_on_the_same_robot_is_not_a_followers_camera():
+    """A ball camera's frame, stamped between two frame pairs, stepped the held pair at once
+    (and it would have been a third image of the step)."""
+    world = FakeWorld()
+    follower = FakeFollower()
+    run = FollowRun(follower, world, truth_type=FakeTruth)
+    for message in world.stream():
+        run.handle(message)
+        if isinstance(message, CameraFrame) and message.camera_id == "left":
+            run.handle(CameraFrame(message.stamp_ns + 1, "ball", message.image))
+    run.finish()
+    assert run.summary.frames == 40
+    assert all(c == {"left": True, "right": True} for c in follower.calls)
+
+
 def test_a_failed_camera_steps_with_the_other_at_once():
     world = FakeWorld(failed="right", fail_at=10)
     run, follower = drive(world)

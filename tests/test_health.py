@@ -144,7 +144,7 @@ def scan(stamp: int, ranges) -> LaserScan:
 )
 def test_each_bad_input_is_caught_named_and_the_good_ones_pass(message, kind):
     health = Health()
-    checks = InputChecks(health)
+    checks = InputChecks(health, frame_sizes={"ball": (64, 48)})
     good = [
         Odometry(10, 0, 0, 0, 0, 0, 0),
         scan(10, [1.0] * 181),
@@ -178,6 +178,14 @@ def test_a_bad_first_scan_does_not_set_the_laser_s_length_for_good():
     odd = [scan(100, [1.0]), scan(101, [2.0] * 181), scan(102, [1.0])]
     admitted = [checks.admit(m) for m in odd]
     assert admitted[1] is odd[1] and not isinstance(admitted[2], LaserScan)
+
+
+def test_a_first_frame_sets_no_size_for_the_frames_after_it():
+    """A rogue first frame of 2x2 made every real frame "wrong size": the camera blinded."""
+    checks = InputChecks(Health())
+    frames = [CameraFrame(1, "ball", np.zeros((2, 2, 3), np.uint8))]
+    frames += [CameraFrame(t, "ball", np.zeros((48, 64, 3), np.uint8)) for t in (2, 3)]
+    assert [checks.admit(f) for f in frames] == frames  # the ball run checks its own camera
 
 
 def test_a_failed_pan_tilt_camera_and_the_configured_size_are_not_faults_of_their_own():

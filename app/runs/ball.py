@@ -20,6 +20,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
+from tracklens.app import health as h
 from tracklens.app.health import STALE_NS, Health
 from tracklens.app.outputs.rerun_sink import FrameSink
 from tracklens.app.outputs.tracks_csv import TracksWriter
@@ -28,16 +29,20 @@ from tracklens.app.runs.loop import SourceError
 from tracklens.app.sources.conversions import odometry_reading
 from tracklens.app.sources.live import LinkEvent
 from tracklens.blueprints.ball import EVENTS, BallFrame, BallTruthView
-from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
+from tracklens.drivers.messages import BALL_CAMERA, CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallTruth
 from tracklens.pipelines.ball.pipeline import BallPipeline, SearchedColour
 from tracklens.pipelines.ball.result import BallFrameResult
+
+# Frames of another size than the camera's, with none of its size before them, that end the
+# run as a misconfigured camera (fewer are skipped: a rogue or odd first frame is not the camera).
+WRONG_SIZE_FRAMES = 30
+CAMERA_STREAM = f"frame/{BALL_CAMERA}"  # the ball camera's stream, as the input checks name it
 
 
 @dataclass
 class BallSummary:
     frames: int = 0
-    skipped_frames: int = 0
     states: Counter = field(default_factory=Counter)
     detections: int = 0
     pipeline_s: float = 0.0
@@ -70,8 +75,6 @@ class BallSummary:
                 f"{len(ms)} colour searches off the control loop"
                 f" (median {ms[len(ms) // 2]:.0f} ms, longest {ms[-1]:.0f} ms)"
             )
-        if self.skipped_frames:
-            lines.append(f"{self.skipped_frames} frames skipped (wrong size)")
         if self.commands:
             lines.append(
                 f"{self.commands} velocity commands sent ({self.turning} turning,"
@@ -112,7 +115,6 @@ class BallRun:
         self._stale: str | None = None  # the input that is stale now (the robot is stopped)
         self._resume: list[str] = []  # the inputs whose stops have not been followed by a turn
         self._stopped_ns: int | None = None  # when the stop that stands now was sent
-        self._camera = "frame/ball"
         self._pending: _Pending | None = None
         self._odometry_ns: int | None = None
         self._frame_ns: int | None = None
@@ -190,12 +192,12 @@ class BallRun:
 
     def _watchdog(self, now_ns: int) -> None:
         """No camera frame for longer than the limit: a stop, whether it was turning or not."""
-        if self.commands is None or self._frame_ns is None or self._stale == self._camera:
+        if self.commands is None or self._frame_ns is None or self._stale == CAMERA_STREAM:
             return
         if now_ns - self._frame_ns > self.stale_ns:
             age = now_ns - self._frame_ns
             reason = f"stale input: no camera frame for {_ms(age)} (limit {_ms(self.stale_ns)})"
-            self._stale_stop(now_ns, self._camera, age, reason)
+            self._stale_stop(now_ns, CAMERA_STREAM, age, reason)
 
     def _stale_stop(self, stamp_ns: int, stream: str, age_ns: int, reason: str) -> None:
         """A stop for `stream` being `age_ns` old: told and counted once until it recovers. It
@@ -228,6 +230,8 @@ class BallRun:
         self.commands.command_velocity(command)
 
     def _on_frame(self, message: CameraFrame) -> None:
+        if message.camera_id != BALL_CAMERA:
+            return  # a follower's camera on the same robot: not the ball camera
         self._flush()
         camera = self.pipeline.camera
         if message.image.shape != (camera.height, camera.width, 3):
@@ -237,13 +241,14 @@ class BallRun:
                 f" config says camera.width = {camera.width}, camera.height = {camera.height}"
                 " with 3 colour channels"
             )
-            if self.summary.frames == 0:
+            told = self.health.fault(CAMERA_STREAM, h.WRONG_SIZE, text)
+            wrong = self.health.fault_count(CAMERA_STREAM, h.WRONG_SIZE)
+            if self.summary.frames == 0 and wrong >= WRONG_SIZE_FRAMES:
                 raise SourceError(text + "; pass --camera-config FILE.toml to match the source")
-            self.summary.skipped_frames += 1
-            self._event(message.stamp_ns, f"frame skipped: {text}", "WARN")
+            if told is not None:
+                self._event(message.stamp_ns, f"frame skipped: {told}", "WARN")
             return
-        self._camera = f"frame/{message.camera_id}"
-        if self._stale == self._camera:
+        if self._stale == CAMERA_STREAM:
             self._stale = None  # frames again; turning again is the recovery
         t0 = time.perf_counter()
         searched = self._searched(message.stamp_ns)

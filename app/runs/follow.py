@@ -236,6 +236,8 @@ class FollowRun:
         self.pipeline.on_pan_tilt(pan_tilt_reading(message))
 
     def _on_frame(self, message: CameraFrame) -> None:
+        if message.camera_id not in self.camera_ids:
+            return  # the ball camera on the same robot: not a follower's camera
         if self._frames and (
             message.stamp_ns != self._frames_stamp or message.camera_id in self._frames
         ):

@@ -5,10 +5,12 @@ camera, the odometry, the laser, a pan/tilt unit): the stamp must move forward (
 goes backwards or repeats is dropped) and, live, not be ahead of the local clock
 (`app.sources.time_sanity`; a live run's ticks are re-stamped from the admitted stamps); odometry
 must be finite, a scan must have at least one finite range and the length of the stream's
-first scan, an image must be non-empty BGR uint8 of its camera's size (the configured one,
-else the stream's first). A message that fails is replaced by the event that tells it (when
-Health says it is worth telling), else, live, by a tick (a stream refused over and over holds
-the inbox's ticks back, and the run's watchdog must still run), else by nothing.
+first scan, an image must be non-empty BGR uint8, and of its camera's size where the run
+configured one (a size learned from a first frame would let one rogue frame blind the camera:
+the ball run checks its frames against its camera itself). A message that fails is replaced by
+the event that tells it (when Health says it is worth telling), else, live, by a tick (a stream
+refused over and over holds the inbox's ticks back, and the run's watchdog must still run),
+else by nothing.
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ class InputChecks:
         time: TimeSanity | None = None,
     ) -> None:
         self.health = health
-        self._sizes = dict(frame_sizes or {})  # camera_id -> (width, height)
+        self._sizes = dict(frame_sizes or {})  # camera_id -> (width, height), as configured
         self.time = time or TimeSanity()
         self.events: list[LinkEvent] = []  # told by a check that let its message through
         self.newest_ns = 0  # the newest good stamp (where the run's summary goes on the timeline)
@@ -95,9 +97,6 @@ class InputChecks:
             if text is not None:
                 self.events.append(LinkEvent(stamp, text, "WARN"))
         self.newest_ns = max(self.newest_ns, stamp)
-        if isinstance(message, CameraFrame) and message.camera_id not in self._sizes:
-            height, width = message.image.shape[:2]
-            self._sizes[message.camera_id] = (width, height)
         if isinstance(message, LaserScan):
             self._scan_length.setdefault(stream, len(message.ranges))
         return None

@@ -6,7 +6,7 @@ import math
 from collections.abc import Iterator
 
 import numpy as np
-from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
+from tracklens.drivers.messages import BALL_CAMERA, CameraFrame, Odometry, VelocityCommand
 
 from .boxes import Box
 from .camera import DEFAULT_CAMERA, SimCamera
@@ -21,7 +21,7 @@ from .truth import BallTruth, make_truth
 BALL_RADIUS_M = 0.11
 ROBOT_SIZE = (0.5, 0.5, 0.78)  # black MSL robots (the camera, at 0.80 m, just sees over them)
 ODOM_PERIOD_NS = 30_000_000
-CAMERA_ID = "ball"
+CAMERA_ID = BALL_CAMERA
 START_NS = 1_700_000_000_000_000_000  # stamps are epoch-like nanoseconds, deterministic
 N_NOISE_FRAMES = 7
 _DIFF_H = 1e-3  # s, central differences for velocities
