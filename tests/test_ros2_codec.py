@@ -435,6 +435,24 @@ def test_codec_topics_and_round_trip(compressed_images):
     assert ros.subscriptions()[0] == (f"camera/image_raw{suffix}", image_type)
 
 
+def test_a_run_subscribes_to_its_own_cameras_only():
+    """A ball run decoded the follower's two cameras' JPEGs for nothing (and ran them)."""
+    import inspect
+
+    from tracklens.app.runs.follow import FollowRun
+    from tracklens.app.sources.ros_graph import RUN_CAMERAS
+
+    follow_cameras = inspect.signature(FollowRun).parameters["camera_ids"].default
+    assert {"ball": ("ball",), "follow": follow_cameras} == RUN_CAMERAS
+    topics = [topic for topic, _ in Ros2Codec().subscriptions(RUN_CAMERAS["ball"])]
+    assert [t for t in topics if "image" in t] == ["camera/image_raw/compressed"]
+    topics = [topic for topic, _ in Ros2Codec().subscriptions(RUN_CAMERAS["follow"])]
+    assert [t for t in topics if "image" in t] == [
+        "left/image_raw/compressed",
+        "right/image_raw/compressed",
+    ]
+
+
 def test_codec_decode_rules():
     ros = Ros2Codec()
     odom = ros.encode(Odometry(STAMP, 1, 2, 0, 0, 0, 0))[0]

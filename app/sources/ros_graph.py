@@ -5,12 +5,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tracklens.drivers.messages import BALL_CAMERA
 from tracklens.drivers.ros2.graph import RobotGraph
 from tracklens.drivers.ros2.topics import COMPRESSED_SUFFIX, TopicNames
 
 # what each pipeline cannot run without (TopicNames fields; cameras in either form)
 NEEDS = {"ball": ("camera", "odom"), "follow": ("left", "right", "scan")}
 CAMERAS = ("camera", "left", "right")
+# the camera_ids each pipeline's run takes frames of (the others are not subscribed to)
+RUN_CAMERAS = {"ball": (BALL_CAMERA,), "follow": ("left", "right")}
 
 
 def needed_topics(topics: TopicNames, pipeline: str) -> list[tuple[str, ...]]:

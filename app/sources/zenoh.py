@@ -22,7 +22,7 @@ from tracklens.app.options import RunOptions, ZenohOptions
 from tracklens.app.sources.decode_worker import DecodeWorker
 from tracklens.app.sources.live import LinkEvent, LiveInbox
 from tracklens.app.sources.request import OpenedSource, SourceRequest
-from tracklens.app.sources.ros_graph import graph_report, needed_topics
+from tracklens.app.sources.ros_graph import RUN_CAMERAS, graph_report, needed_topics
 from tracklens.app.sources.spec import SourceKind, SourceSpec
 from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_heard
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
@@ -85,8 +85,10 @@ class ZenohSource:
         *,
         ros: RosConfig | None = None,
         needed: list[tuple[str, ...]] | None = None,
+        cameras: tuple[str, ...] = RUN_CAMERAS["ball"],
     ) -> None:
         self.link = link
+        self.cameras = cameras  # the camera_ids subscribed to
         self.codec = codec
         self.health = health or Health()
         self.ros = ros or RosConfig()
@@ -141,7 +143,7 @@ class ZenohSource:
             inbox.event(text or f"robot {name} is gone (zenoh liveliness)", "WARN")
 
         self.decoder = DecodeWorker(on_raw)  # off zenoh's threads: a slow decode holds nothing
-        self.link.subscribe(self.codec.subscriptions(), self.decoder.submit)
+        self.link.subscribe(self.codec.subscriptions(self.cameras), self.decoder.submit)
         self.link.watch("robot", on_robot)
         self.link.announce("tracker")
         notice = WaitNotice(list(self.link.subscribed.values()), self.link.endpoints)
@@ -233,5 +235,6 @@ def open_zenoh(request: SourceRequest) -> OpenedSource:
     client = {"mode": "client"} if request.options.team is not None else {}
     link = open_link(request.options.zenoh, ros, link_name("tracker"), **client)
     needed = needed_topics(ros.topics, request.pipeline)
-    live = ZenohSource(link, codec, request.health, ros=ros, needed=needed)
+    cameras = RUN_CAMERAS[request.pipeline]
+    live = ZenohSource(link, codec, request.health, ros=ros, needed=needed, cameras=cameras)
     return OpenedSource(live.messages(), live=live, commands=ZenohCommands(link, codec), robot=live)

@@ -10,7 +10,7 @@ decodes to one message per camera.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -212,11 +212,12 @@ class Ros2Codec:
         except DecodeError as exc:
             raise DecodeError(f"topic {raw.topic!r}: {exc}") from exc
 
-    def subscriptions(self) -> list[tuple[str, str]]:
-        """(topic, ROS type) a tracklens run listens to: cameras, odometry, laser, pan/tilt."""
+    def subscriptions(self, cameras: Iterable[str] = CAMERA_IDS) -> list[tuple[str, str]]:
+        """(topic, ROS type) a tracklens run listens to: `cameras` (camera_ids), odometry, laser,
+        pan/tilt."""
         t = self.topics
-        cameras = [t.image_topic(camera_id) for camera_id in CAMERA_IDS]
-        return [*cameras, (t.odom, ODOMETRY), (t.scan, LASER_SCAN), (t.joint_states, JOINT_STATE)]
+        images = [t.image_topic(camera_id) for camera_id in cameras]
+        return [*images, (t.odom, ODOMETRY), (t.scan, LASER_SCAN), (t.joint_states, JOINT_STATE)]
 
     def publications(self) -> list[tuple[str, str]]:
         """(topic, ROS type) a tracklens run publishes: velocity and pan/tilt commands."""
