@@ -237,3 +237,57 @@ def test_a_robot_not_in_the_team_is_refused_and_an_outlier_is_rejected_and_dropp
     fusion.reference = None
     uncertain = _estimate(13, 8.0, -3.0, 5.0)
     assert fusion.receive("robot3", uncertain, pose, cov, 13)[0] is Verdict.ACCEPTED
+
+
+@pytest.mark.parametrize(
+    ("x", "P", "pose", "reason"),
+    [
+        # finite and positive definite, singular once turned into the field frame: the run died
+        (np.zeros(4), np.diag([3e38, 1e-45, 1.0, 1.0]), (0.0, 0.0, math.pi / 4), "variances"),
+        (np.zeros(4), np.eye(4) * 1e-12, POSE, "variances"),  # claims to know it to a micron
+        (np.array([5e3, 0.0, 0.0, 0.0]), np.eye(4), POSE, "beyond 1000 m"),
+        (np.array([1.0, 0.0, 400.0, 0.0]), np.eye(4), POSE, "100 m/s"),
+        (np.zeros(4), np.eye(4), (1e9, 0.0, 0.0), "pose (1e+09, 0) is beyond"),
+    ],
+)
+def test_an_estimate_beyond_a_ball_or_a_robot_is_rejected(x, P, pose, reason) -> None:
+    team = TeamFusion()
+    verdict, why = team.receive("r2", Estimate(10, x, P), pose, POSE_COV, 10)
+    assert verdict is Verdict.REJECTED and reason in why, why
+    assert team.fuse(10) is None
+
+
+def test_fusion_arithmetic_that_fails_is_a_rejection_not_the_run_s_end(monkeypatch) -> None:
+    team = TeamFusion()
+    team.reference = track(10, 2.0)
+
+    def singular(*_):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(np.linalg, "solve", singular)
+    verdict, reason = team.receive("r2", track(10, 2.0), POSE, POSE_COV, 10)
+    assert verdict is Verdict.REJECTED and "Singular matrix" in reason
+
+
+def test_an_estimate_from_the_future_is_rejected_and_the_real_ones_after_it_are_not() -> None:
+    """Kept, a 2037 estimate made every real one after it "not newer": the team-mate blinded."""
+    team = TeamFusion()
+    now = 10_000_000_000
+    verdict, reason = team.receive("r2", track(2_130_000_000 * 10**9), POSE, POSE_COV, now)
+    assert verdict is Verdict.REJECTED and "ahead (limit 500 ms)" in reason
+    assert team.receive("r2", track(now + 400_000_000), POSE, POSE_COV, now)[0] is Verdict.ACCEPTED
+    later = now + 500_000_000
+    assert team.receive("r2", track(later), POSE, POSE_COV, later)[0] is Verdict.ACCEPTED
+
+
+def test_without_members_the_team_is_bounded_and_forgets_a_silent_name() -> None:
+    team = TeamFusion(TeamFusionConfig(max_team=3))
+    now = 10_000_000_000
+    for name in ("a", "b", "c"):
+        assert team.receive(name, track(now), POSE, POSE_COV, now)[0] is Verdict.ACCEPTED
+    verdict, reason = team.receive("d", track(now), POSE, POSE_COV, now)
+    assert verdict is Verdict.REFUSED and "the team is full (3 team-mates)" in reason
+    assert team.receive("a", track(now + 1), POSE, POSE_COV, now)[0] is Verdict.ACCEPTED
+    later = now + 6_000_000_000  # a, b and c silent for 6 s: ten times the 0.5 s age limit
+    assert team.receive("d", track(later), POSE, POSE_COV, later)[0] is Verdict.ACCEPTED
+    assert set(team.latest) == {"d"}

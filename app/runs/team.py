@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from tracklens.app import health as h
 from tracklens.app.outputs.team_csv import TeamTracksWriter
 from tracklens.app.runs.ball import BallRun
 from tracklens.app.sources.conversions import odometry_reading
@@ -32,6 +33,8 @@ from tracklens.pipelines.ball.tracker import extrapolate
 
 OWN_STATES = (TrackState.TRACKING, TrackState.COASTING)
 TRUTHS_KEPT = 90
+VERDICTS_KEPT = 64  # robots whose last verdict is remembered (to warn once per change)
+WARNINGS_KEPT = 50  # warnings kept for the final report (all are events)
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +78,7 @@ class TeamSummary:
     team_errors: list[float] = field(default_factory=list)
     departures: list[tuple[str, int]] = field(default_factory=list)  # (robot, wall_ns)
     warnings: list[str] = field(default_factory=list)  # rejections and departures
+    warnings_not_kept: int = 0  # beyond WARNINGS_KEPT
 
     def bytes_per_s(self) -> float:
         first, last = self.first_stamp_ns, self.last_stamp_ns
@@ -161,9 +165,16 @@ class TeamBallRun(BallRun):
         verdict, reason = self.fusion.receive(
             heard.robot, Estimate(m.stamp_ns, m.x, m.P), m.pose, m.pose_cov, now
         )
-        previous = self._last_verdict.get(heard.robot)
-        self._last_verdict[heard.robot] = verdict
-        if verdict in (Verdict.REJECTED, Verdict.REFUSED) and previous is not verdict:
+        if verdict is Verdict.REFUSED:  # not of the team: counted, no state kept for its name
+            text = self.health.fault("team", h.NOT_OF_THE_TEAM, f"{heard.robot}: {reason}")
+            if text is not None:
+                self._event(now, text, "WARN")
+            return
+        previous = self._last_verdict.pop(heard.robot, None)
+        self._last_verdict[heard.robot] = verdict  # the newest last: the oldest is forgotten
+        if len(self._last_verdict) > VERDICTS_KEPT:
+            del self._last_verdict[next(iter(self._last_verdict))]
+        if verdict is Verdict.REJECTED and previous is not verdict:
             self._warn(now, f"team estimate from {heard.robot} rejected: {reason}")
         elif verdict in (Verdict.LATE, Verdict.DUPLICATE) and self.verdicts[verdict] == 1:
             self._event(now, f"team estimate from {heard.robot} ignored ({verdict}): {reason}")
@@ -178,7 +189,10 @@ class TeamBallRun(BallRun):
         self._warn(now, f"team-mate {member.robot} left: dropped from the fusion")
 
     def _warn(self, stamp_ns: int, text: str) -> None:
-        self.team.warnings.append(text)
+        if len(self.team.warnings) < WARNINGS_KEPT:
+            self.team.warnings.append(text)
+        else:
+            self.team.warnings_not_kept += 1
         self._event(stamp_ns, text, "WARN")
 
     # --- each frame -------------------------------------------------------------------------

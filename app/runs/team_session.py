@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import rerun.blueprint as rrb
+from tracklens.app import health as h
 from tracklens.app.errors import UserError
 from tracklens.app.options import RunOptions, ZenohOptions
 from tracklens.app.outputs.team_csv import TeamTracksWriter
@@ -55,7 +56,7 @@ class TeamMode:
         if source.robot is None:  # prepare_team_run takes zenoh only
             raise UserError("--team needs --source zenoh (the team talks on zenoh)")
         self.link = TeamLink(source.robot.link.session, self.robot, self.key)
-        return _team_messages(source.robot, source.messages, self.link)
+        return _team_messages(source.robot, source.messages, self.link, self.members)
 
     def make_run(self, *args: Any, **kwargs: Any) -> TeamBallRun:
         fusion = TeamFusion(TeamFusionConfig(members=self.members))
@@ -77,15 +78,24 @@ class TeamMode:
 
 
 async def _team_messages(
-    live: ZenohSource, messages: AsyncIterator[object], link: TeamLink
+    live: ZenohSource,
+    messages: AsyncIterator[object],
+    link: TeamLink,
+    members: tuple[str, ...] = (),
 ) -> AsyncIterator[object]:
-    """The run's messages, with the team's joined into the same inbox once it exists."""
+    """The run's messages, with the team's joined into the same inbox once it exists. With
+    `members`, another name's messages are counted and dropped here: a flood of them must not
+    push the team's own out of the inbox's queue."""
     first = await anext(messages)  # the live source's inbox is made as its stream begins
     inbox = live.inbox
     assert inbox is not None  # made as the source's stream began
 
     def on_estimate(robot: str, message: TeamBallMessage | TeamMessageError) -> None:
-        if isinstance(message, TeamMessageError):
+        if members and robot not in members:
+            text = live.health.fault("team", h.NOT_OF_THE_TEAM, f"{robot!r}, dropped")
+            if text is not None:
+                inbox.event(text, "WARN")
+        elif isinstance(message, TeamMessageError):
             inbox.push(TeamGarbled(robot, str(message)))
         else:
             inbox.push(TeamHeard(message.stamp_ns, robot, message))
@@ -141,6 +151,11 @@ class TeamSession:
                 )
         for text in team.warnings:
             print(f"tracklens: team {self.mode.robot}: {text}")
+        if team.warnings_not_kept:
+            print(
+                f"tracklens: team {self.mode.robot}: and {team.warnings_not_kept} more warnings"
+                " (in the recording's events)"
+            )
         for robot, wall_ns in team.departures:
             print(f"tracklens: team {self.mode.robot}: {robot} left at wall {wall_ns / 1e9:.3f} s")
         if self.mode.team_tracks is not None:

@@ -36,6 +36,12 @@ from tracklens.pipelines.ball.tracker import rotation
 Criterion = Literal["trace", "det"]
 _DR = np.array([[0.0, -1.0], [1.0, 0.0]])  # dR(theta)/dtheta = R(theta) @ _DR
 SYMMETRY_TOLERANCE = 1e-6  # relative to the largest entry
+# What a usable estimate can claim (a team-mate's is untrusted input): each variance (an
+# eigenvalue of P) within 0.1 mm^2 .. 1 km^2 (P = diag(3e38, 1e-45) went singular once turned into
+# the field frame), the ball within 1 km of the field's origin and slower than 100 m/s.
+VARIANCE_RANGE = (1e-8, 1e6)
+MAX_POSITION_M = 1e3
+MAX_SPEED_M_S = 100.0
 
 
 @dataclass(frozen=True)
@@ -58,7 +64,7 @@ class Fused:
 
 def covariance_fault(P: np.ndarray, dim: int = 4) -> str | None:
     """Why `P` is not a usable covariance (None when it is): shape, non-finite entries,
-    asymmetry, or not positive definite."""
+    asymmetry, not positive definite, or a variance outside VARIANCE_RANGE."""
     P = np.asarray(P, dtype=float)
     if P.shape != (dim, dim):
         return f"covariance has shape {P.shape}, not ({dim}, {dim})"
@@ -68,9 +74,16 @@ def covariance_fault(P: np.ndarray, dim: int = 4) -> str | None:
     asymmetry = float(np.max(np.abs(P - P.T)))
     if asymmetry > SYMMETRY_TOLERANCE * scale:
         return f"covariance is not symmetric (largest |P - P'| {asymmetry:.3g})"
-    smallest = float(np.linalg.eigvalsh(0.5 * (P + P.T))[0])
+    eigenvalues = np.linalg.eigvalsh(0.5 * (P + P.T))
+    smallest, largest = float(eigenvalues[0]), float(eigenvalues[-1])
     if smallest <= 0.0:
         return f"covariance is not positive definite (smallest eigenvalue {smallest:.3g})"
+    low, high = VARIANCE_RANGE
+    if smallest < low or largest > high:
+        return (
+            f"covariance's variances {smallest:.3g} .. {largest:.3g} are not within"
+            f" {low:g} .. {high:g}"
+        )
     return None
 
 
@@ -81,7 +94,22 @@ def estimate_fault(estimate: Estimate) -> str | None:
         return f"state has shape {x.shape}, not (4,)"
     if not np.all(np.isfinite(x)):
         return "state has non-finite entries"
+    if np.hypot(x[0], x[1]) > MAX_POSITION_M or np.hypot(x[2], x[3]) > MAX_SPEED_M_S:
+        return (
+            f"state {x.round(2).tolist()} is beyond {MAX_POSITION_M:g} m or {MAX_SPEED_M_S:g} m/s"
+        )
     return covariance_fault(estimate.P)
+
+
+def pose_fault(pose: tuple[float, float, float], pose_cov: np.ndarray) -> str | None:
+    """Why a robot's field pose (x, y, theta) and its covariance cannot be used (None when
+    they can)."""
+    if not all(math.isfinite(v) for v in pose):
+        return "pose has non-finite entries"
+    if math.hypot(pose[0], pose[1]) > MAX_POSITION_M:
+        return f"pose ({pose[0]:.3g}, {pose[1]:.3g}) is beyond {MAX_POSITION_M:g} m"
+    fault = covariance_fault(pose_cov, 3)
+    return None if fault is None else f"pose {fault}"
 
 
 def to_field(

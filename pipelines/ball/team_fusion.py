@@ -8,10 +8,14 @@ covariance is unusable: the reason is returned for an event). A team-mate that g
 takes no part in a fusion.
 
 Hostile team-mates: with `members` set, an estimate from any other robot name is refused (a
-liveliness token alone makes no one a member). An estimate that contradicts what this robot
-already believes (its own track, set as `reference` each frame, and the other team-mates'
-current estimates, fused) by more than the Mahalanobis gate on position is rejected, and the
-robot's kept estimate dropped, so an outlier takes no part in the fusion until it agrees again.
+liveliness token alone makes no one a member); without, a robot beyond `max_team` current
+team-mates is. An estimate stamped more than `max_lead_ns` ahead of this robot's clock is
+rejected (kept, it would make every real one after it a duplicate), and so is one whose state,
+pose or covariance is beyond what a ball or a robot can be (`team.estimate_fault`). An
+estimate that contradicts what this robot already believes (its own track, set as `reference`
+each frame, and the other team-mates' current estimates, fused) by more than the Mahalanobis
+gate on position is rejected, and the robot's kept estimate dropped, so an outlier takes no
+part in the fusion until it agrees again.
 """
 
 from __future__ import annotations
@@ -25,9 +29,9 @@ from tracklens.pipelines.ball.team import (
     Criterion,
     Estimate,
     Fused,
-    covariance_fault,
     covariance_intersection,
     estimate_fault,
+    pose_fault,
     predict,
     to_field,
 )
@@ -45,6 +49,8 @@ class Verdict(StrEnum):
 @dataclass(frozen=True)
 class TeamFusionConfig:
     max_age_ns: int = 500_000_000  # an estimate older than this is late (0.5 s)
+    max_lead_ns: int = 500_000_000  # one stamped further ahead of this robot's clock is rejected
+    max_team: int = 16  # team-mates at most, without `members` (an MSL team fields 5)
     accel_sigma: float = 1.0  # m/s^2, to bring team-mates' estimates to this robot's time
     criterion: Criterion = "trace"
     members: tuple[str, ...] = ()  # the team's robot names; empty: anyone who says so
@@ -85,11 +91,15 @@ class TeamFusion:
     ) -> tuple[Verdict, str]:
         """Take a team-mate's track (its robot frame) with its field pose and the pose's
         covariance; the verdict, with the reason when it is not accepted."""
-        verdict, reason = self._judge(robot, track, pose, pose_cov, now_ns)
+        try:
+            verdict, reason = self._judge(robot, track, pose, pose_cov, now_ns)
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:  # never the run's end
+            verdict, reason = Verdict.REJECTED, f"its numbers break the fusion ({e})"
         self.counts[verdict] += 1
         if verdict is Verdict.ACCEPTED:
             self.latest[robot] = to_field(track.stamp_ns, track.x, track.P, pose, pose_cov)
             self.poses[robot] = pose
+            self._forget_gone(now_ns)
         return verdict, reason
 
     def _judge(
@@ -105,22 +115,27 @@ class TeamFusion:
                 Verdict.REFUSED,
                 f"{robot!r} is not one of the team ({', '.join(self.config.members)})",
             )
+        full = len(self.current(now_ns)) >= self.config.max_team
+        if not self.config.members and robot not in self.latest and full:
+            return Verdict.REFUSED, f"the team is full ({self.config.max_team} team-mates)"
+        age = now_ns - track.stamp_ns
+        if -age > self.config.max_lead_ns:
+            limit = self.config.max_lead_ns / 1e6
+            return Verdict.REJECTED, f"stamped {-age / 1e6:.0f} ms ahead (limit {limit:.0f} ms)"
         kept = self.latest.get(robot)
         if kept is not None and track.stamp_ns <= kept.stamp_ns:
             return Verdict.DUPLICATE, f"not newer than the estimate kept ({kept.stamp_ns})"
-        age = now_ns - track.stamp_ns
         if age > self.config.max_age_ns:
             limit = self.config.max_age_ns / 1e6
             return Verdict.LATE, f"{age / 1e6:.0f} ms old (limit {limit:.0f} ms)"
-        fault = estimate_fault(track)
+        fault = estimate_fault(track) or pose_fault(pose, pose_cov)
         if fault is not None:
             return Verdict.REJECTED, fault
-        if not all(math.isfinite(v) for v in pose):
-            return Verdict.REJECTED, "pose has non-finite entries"
-        fault = covariance_fault(pose_cov, 3)
+        field_estimate = to_field(track.stamp_ns, track.x, track.P, pose, pose_cov)
+        fault = estimate_fault(field_estimate)
         if fault is not None:
-            return Verdict.REJECTED, f"pose {fault}"
-        return self._plausible(robot, to_field(track.stamp_ns, track.x, track.P, pose, pose_cov))
+            return Verdict.REJECTED, f"in the field frame: {fault}"
+        return self._plausible(robot, field_estimate)
 
     def _plausible(self, robot: str, estimate: Estimate) -> tuple[Verdict, str]:
         """Rejected when it contradicts the consensus of this robot and the other team-mates."""
@@ -142,6 +157,15 @@ class TeamFusion:
                 f" {len(others)}, Mahalanobis d^2 {d2:.1f} > {self.config.gate_d2:g}"
             )
         return Verdict.ACCEPTED, ""
+
+    def _forget_gone(self, now_ns: int) -> None:
+        """Without `members`, a team-mate silent for ten times `max_age_ns` is forgotten, so
+        names heard once (a spoofer's) do not stay in the team."""
+        if self.config.members:
+            return
+        limit = 10 * self.config.max_age_ns
+        for robot in [r for r, e in self.latest.items() if now_ns - e.stamp_ns > limit]:
+            self.leave(robot)
 
     def leave(self, robot: str) -> bool:
         """Forget a team-mate that went away; whether it was part of the team."""
