@@ -45,3 +45,18 @@ def test_a_reset_counter_maps_afresh() -> None:
     assert clock.to_host_ns(5) == 12_000_000_000  # not 10 s - 600 s + 5 ms
     host.now_ns = 12_020_000_000
     assert clock.to_host_ns(25) == 12_020_000_000
+
+
+def test_one_line_read_ahead_of_its_counter_does_not_age_every_later_stamp():
+    """A line whose counter read 500 ms ahead lowered the offset for good: every later stamp
+    was 500 ms old when read, and the ball run stopped for stale odometry until restarted."""
+    host = Host()
+    clock = DeviceClock(host, wrap_ms=1 << 24)
+    for k in range(5):
+        host.now_ns = 10_000_000_000 + k * 20_000_000
+        assert clock.to_host_ns(5000 + 20 * k) == host.now_ns
+    host.now_ns += 20_000_000
+    assert clock.to_host_ns(5600) == host.now_ns  # the glitch: 500 ms ahead of its neighbours
+    for k in range(6, 12):
+        host.now_ns = 10_000_000_000 + k * 20_000_000
+        assert clock.to_host_ns(5000 + 20 * k) == host.now_ns  # read at once: not 500 ms old

@@ -3,11 +3,19 @@ laser and a serial base, each a fake peer on a pty; the base receives the run's 
 
 from __future__ import annotations
 
+import asyncio
+import os
+import pty
+import time
+import tty
 from pathlib import Path
 
 import cv2
 import pytest
-from tracklens.drivers.messages import CameraFrame
+from tracklens.app.sources.devices import BaseCommands, DeviceSource
+from tracklens.drivers.devices import parse_device_spec
+from tracklens.drivers.messages import CameraFrame, Odometry, VelocityCommand
+from tracklens.drivers.serial.base import BaseLink, format_odometry
 from tracklens.drivers.sim import BallSimulator
 
 from tests.cli_tools import run_tracklens
@@ -67,3 +75,62 @@ def test_a_missing_device_is_a_clear_error(tmp_path: Path) -> None:
     )
     assert run.returncode == 2
     assert "/dev/ttyNOPE" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_commands_to_a_base_that_stops_reading_or_is_unplugged_never_hold_the_loop():
+    """The loop wrote each command itself: a base that stopped reading held it 1 s (the port's
+    write timeout), then the error ended the run; an unplugged one ended it at once."""
+    master, slave = pty.openpty()
+    tty.setraw(master)
+    tty.setraw(slave)
+    link = BaseLink(os.ttyname(slave))
+    faults: list[tuple[str, Exception]] = []
+    commands = BaseCommands(link, "base:pty", lambda name, e: faults.append((name, e)))
+    try:
+        slowest = 0.0
+        for k in range(3000):  # the pty's buffer fills, and nobody reads it
+            t0 = time.monotonic()
+            commands.command_velocity(VelocityCommand(k, 0.0, 0.0, 0.5))
+            slowest = max(slowest, time.monotonic() - t0)
+        assert slowest < 0.05
+        os.close(master)  # the cable pulled
+        deadline = time.monotonic() + 5.0
+        while not faults and time.monotonic() < deadline:
+            commands.command_velocity(VelocityCommand(0, 0.0, 0.0, 0.5))
+            time.sleep(0.05)
+        assert faults and faults[0][0] == "base:pty" and isinstance(faults[0][1], OSError)
+    finally:
+        commands.close()
+        link._closed = True  # its STOP has no one to go to
+        link.port.close()
+
+
+def test_garbled_lines_do_not_hold_back_the_good_ones():
+    """Each garbled line paused the base's reader 50 ms: 10 of them made odometry 0.5 s late."""
+
+    async def late_by() -> float:
+        source = DeviceSource(parse_device_spec("base:loop://"))
+        assert source.base is not None
+        try:
+            got: list[float] = []
+
+            async def first_odometry() -> None:
+                async for message in source.messages():
+                    if isinstance(message, Odometry):
+                        got.append(time.monotonic())
+                        return
+
+            task = asyncio.ensure_future(first_odometry())
+            await asyncio.sleep(0.1)
+            sent = time.monotonic()
+            odometry = format_odometry(Odometry(1_000_000, 0, 0, 0, 0, 0, 0))
+            source.base.port.write(b"ODO 1 2 3*00\n" * 10 + odometry)
+            await asyncio.wait_for(task, 5)
+            assert source.health.fault_count("base:loop://", "garbled base line") == 10
+            return got[0] - sent
+        finally:
+            source._running.clear()
+            source.base._closed = True  # no STOP echoed onto loop://
+            source.close()
+
+    assert asyncio.run(late_by()) < 0.2

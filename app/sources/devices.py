@@ -3,7 +3,8 @@
 Each device is read by its own thread with blocking, timed-out reads, and its messages go to the
 loop through the LiveInbox (the newest frame wins). A bad line or a silent device is an event
 naming the device and the fault, counted, and the thread carries on: the run's watchdog stops
-the robot when the inputs it steers by go stale.
+the robot when the inputs it steers by go stale. The base's commands are written by a thread of
+their own, so the loop never waits on its port.
 """
 
 from __future__ import annotations
@@ -42,7 +43,8 @@ def parse_devices(text: str, scenario: str) -> SourceSpec | None:
     return SourceSpec(SourceKind.DEVICES, text, text) if kind in DEVICE_WORDS and target else None
 
 
-FAULT_BACKOFF_S = 0.05
+FAULT_BACKOFF_S = 0.05  # after a device's read or I/O fault (not after a garbled line)
+CONTENT_FAULTS = (ScipError, BaseProtocolError)  # the device answered: no reason to wait
 FILE_FPS = 30.0  # a video file read as a camera, when the spec names no fps
 DEVICE_FAULTS = (TimeoutError, ScipError, BaseProtocolError, CameraReadError, OSError)
 FAULT_KINDS = (  # the first that matches names the fault in the health summary
@@ -73,6 +75,7 @@ class DeviceSource:
         self._threads: list[threading.Thread] = []
         self.heard: set[str] = set()  # the devices a message came from
         self.base: BaseLink | None = None
+        self.commands: BaseCommands | None = None  # the base's, when there is one
         try:
             if spec.camera is not None:
                 c = spec.camera
@@ -91,6 +94,8 @@ class DeviceSource:
                 self._readers.append((str(spec.laser), laser.read_scan))
             if spec.base is not None:
                 self.base = BaseLink(spec.base.url, baudrate=spec.base.baud)
+                self.commands = BaseCommands(self.base, str(spec.base), self.fault)
+                self._closers.append(self.commands.close)  # before the base's (its STOP)
                 self._add(str(spec.base), self.base.read_odometry, self.base.close)
         except (CameraOpenError, ConnectionError, TimeoutError, ScipError) as e:
             self.close()
@@ -124,10 +129,15 @@ class DeviceSource:
             except DEVICE_FAULTS as e:
                 if not self._running.is_set():
                     return
-                text = self.health.fault(name, fault_kind(e), str(e))
-                if text is not None:
-                    inbox.event(text, "WARN")
-                time.sleep(FAULT_BACKOFF_S)  # a device that fails at once is not spun on
+                self.fault(name, e)
+                if not isinstance(e, CONTENT_FAULTS):
+                    time.sleep(FAULT_BACKOFF_S)  # a device that fails at once is not spun on
+
+    def fault(self, name: str, error: Exception) -> None:
+        """Count a device's fault; an event when it is worth telling (from any thread)."""
+        text = self.health.fault(name, fault_kind(error), str(error))
+        if text is not None and self.inbox is not None:
+            self.inbox.event(text, "WARN")
 
     def never_heard(self) -> list[str]:
         """The devices not one message came from."""
@@ -162,16 +172,49 @@ def _paced(read: Callable[[], M], fps: float) -> Callable[[], M]:
 
 
 class BaseCommands:
-    """Velocity commands to the serial base; pan/tilt has no serial device here."""
+    """Velocity commands to the serial base, written by a thread of their own: a newer command
+    replaces one not yet written, and the loop never waits on the port (a base that stopped
+    reading held it for the port's 1 s write timeout, then the error ended the run). A write
+    that fails is a device fault, counted and told; the base's own watchdog stops it when no
+    command comes. Pan/tilt has no serial device here."""
 
-    def __init__(self, base: BaseLink) -> None:
+    def __init__(self, base: BaseLink, name: str, fault: Callable[[str, Exception], None]) -> None:
         self.base = base
+        self._name = name
+        self._fault = fault
+        self._pending: VelocityCommand | None = None
+        self._wake = threading.Condition()
+        self._closed = False
+        self._thread = threading.Thread(target=self._send, name=f"{name} commands", daemon=True)
+        self._thread.start()
 
     def command_velocity(self, command: VelocityCommand) -> None:
-        self.base.send_velocity(command)
+        with self._wake:
+            self._pending = command
+            self._wake.notify()
 
     def command_pan_tilt(self, command: PanTiltCommand) -> None:
         pass
+
+    def close(self) -> None:
+        """Stop writing (a command not yet written is dropped: the base's close sends STOP)."""
+        with self._wake:
+            self._closed = True
+            self._wake.notify()
+        self._thread.join(timeout=2.0)
+
+    def _send(self) -> None:
+        while True:
+            with self._wake:
+                while self._pending is None and not self._closed:
+                    self._wake.wait()
+                command, self._pending = self._pending, None
+                if self._closed or command is None:
+                    return
+            try:
+                self.base.send_velocity(command)
+            except OSError as e:  # pyserial's SerialException and SerialTimeoutException too
+                self._fault(self._name, e)
 
 
 def open_devices(request: SourceRequest) -> OpenedSource:
@@ -181,5 +224,4 @@ def open_devices(request: SourceRequest) -> OpenedSource:
         devices = DeviceSource(parse_device_spec(request.spec.target), health=request.health)
     except ValueError as e:
         raise UserError(str(e)) from None
-    commands = BaseCommands(devices.base) if devices.base is not None else None
-    return OpenedSource(devices.messages(), live=devices, commands=commands)
+    return OpenedSource(devices.messages(), live=devices, commands=devices.commands)
