@@ -92,12 +92,16 @@ def connect_endpoints(config: zenoh.Config) -> list[str]:
 
 
 def _stamp_of(sample: zenoh.Sample) -> int:
-    """The sample's source time: rmw_zenoh's attachment when it has one, else now."""
+    """The sample's source time: rmw_zenoh's attachment when it has one (and a time, not below
+    0), else now."""
     if sample.attachment is not None:
         try:
-            return parse_rmw_attachment(sample.attachment.to_bytes()).source_timestamp_ns
+            stamp = parse_rmw_attachment(sample.attachment.to_bytes()).source_timestamp_ns
         except ValueError:
             pass
+        else:
+            if stamp >= 0:
+                return stamp
     return time.time_ns()
 
 

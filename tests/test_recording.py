@@ -259,6 +259,29 @@ def test_unknown_topics_and_bytes_are_stored_as_given(tmp_path):
     assert Ros2Codec().decode(raws[0]) == []
 
 
+def test_a_stamp_mcap_cannot_store_is_refused_and_the_file_stays_whole(tmp_path, sim_raws):
+    """A stamp of -1 went into the open chunk (struct.error), broke it, and close() failed: the
+    whole recording was lost."""
+    path = tmp_path / "n.mcap"
+    recorder = McapRecorder(path)
+    assert recorder.write(sim_raws[0])
+    for stamp, log_time in ((-1, None), (5, -5), (2**64, None)):
+        with pytest.raises(ValueError, match="is not a time MCAP can store"):
+            recorder.write(dataclasses.replace(sim_raws[1], stamp_ns=stamp), log_time_ns=log_time)
+    assert recorder.write(sim_raws[2])
+    recorder.close()
+    assert recorder.refused == {"/" + sim_raws[1].topic.strip("/"): 3}
+    assert list(read_recording(path)) == absolute([sim_raws[0], sim_raws[2]])
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full")
+def test_a_disk_that_fills_as_the_file_is_closed_is_an_error_kept_not_raised(sim_raws):
+    recorder = McapRecorder(Path("/dev/full"))
+    assert recorder.write(sim_raws[0])  # buffered: nothing has reached the disk yet
+    recorder.close()
+    assert recorder.closed and recorder.error is not None and recorder.error.errno == 28
+
+
 def test_close_is_idempotent_and_later_writes_are_refused(tmp_path, sim_raws):
     path = tmp_path / "c.mcap"
     recorder = McapRecorder(path)

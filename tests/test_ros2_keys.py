@@ -155,3 +155,20 @@ def test_normalize_type():
     assert normalize_type("sensor_msgs/Image") == IMAGE
     assert normalize_type("sensor_msgs::msg::dds_::Image_") == IMAGE
     assert normalize_type(IMAGE) == IMAGE
+
+
+def test_a_sample_stamped_before_1970_takes_the_time_it_arrived():
+    """An attachment stamp of -1 became the MCAP log time, and one such sample lost a whole
+    `tracklens record` file."""
+    import time
+    from types import SimpleNamespace
+
+    from tracklens.drivers.zenoh_link import _stamp_of
+
+    def sample(stamp: int) -> SimpleNamespace:
+        data = rmw_attachment(1, stamp, bytes(16))
+        return SimpleNamespace(attachment=SimpleNamespace(to_bytes=lambda: data))
+
+    assert _stamp_of(sample(1_700_000_000_000_000_123)) == 1_700_000_000_000_000_123
+    before = time.time_ns()
+    assert before <= _stamp_of(sample(-1)) <= time.time_ns()

@@ -23,13 +23,23 @@ from tracklens.app.sources.spec import SourceKind
 from tracklens.app.sources.zenoh import link_name, open_link
 from tracklens.drivers.messages import SENSOR_MESSAGES
 from tracklens.drivers.recording import McapRecorder
+from tracklens.drivers.recording.recorder import absolute_topic
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import ZenohLink
 
 
 def write(recorder: McapRecorder, raw: RawMessage, progress: Progress) -> None:
-    """One message into the file; the first disk error is told on the progress stream."""
-    if recorder.write(raw):
+    """One message into the file; the first disk error, and the first message refused on each
+    topic (a stamp MCAP cannot store, another type on a topic), are told on the progress
+    stream."""
+    try:
+        written = recorder.write(raw)
+    except ValueError as e:  # a publisher's: refused and counted, the recording goes on
+        if recorder.refused[absolute_topic(raw.topic)] == 1:
+            progress.out.write(f"{progress.label}: refused: {e}\n")
+            progress.out.flush()
+        return
+    if written:
         progress.count(raw.topic)
     elif recorder.error is not None and recorder.lost == 1:
         progress.out.write(
@@ -113,17 +123,23 @@ def record_command(options: RecordOptions) -> int:
             work = record_zenoh(link, codec, recorder, progress, options.duration_s)
         interrupted = asyncio.run(work)
     finally:
-        recorder.close()
-        if link is not None:
-            link.close()
+        try:
+            recorder.close()
+        finally:
+            if link is not None:
+                link.close()
     progress.done()
     counts = ", ".join(f"{t} {n}" for t, n in sorted(recorder.counts().items())) or "nothing"
     print(f"tracklens: wrote {options.out}: {counts}")
+    refused = ", ".join(f"{t} {n}" for t, n in sorted(recorder.refused.items()))
+    if refused:
+        print(f"tracklens: refused (not recorded): {refused}")
     if recorder.error is not None:
         print(
             f"tracklens: disk error on {options.out}: {recorder.error}; {recorder.lost} messages"
             " not recorded; the file holds what came before (a truncated MCAP, replayable)"
         )
     if interrupted:
-        print(f"tracklens: stopped by {interrupted}; {options.out} closed cleanly")
+        closed = "closed cleanly" if recorder.error is None else "closed"
+        print(f"tracklens: stopped by {interrupted}; {options.out} {closed}")
     return 130 if interrupted == "SIGINT" else 0

@@ -64,11 +64,13 @@ class McapRecorder:
         self._size = 0
         self.error: OSError | None = None
         self.lost = 0  # messages not recorded for a disk error
+        self.refused: Counter[str] = Counter()  # messages refused (the ValueErrors), by topic
 
     def write(self, raw: RawMessage, log_time_ns: int | None = None) -> bool:
         """Append ``raw`` (log time: ``log_time_ns``, else its stamp; publish time: its stamp).
         Returns False, writing nothing, once the recorder is closed. A topic keeps the ROS type
-        of its first message: another type on it is a ValueError."""
+        of its first message: another type on it is a ValueError, and so is a stamp MCAP
+        cannot store (below 0 or from 2^64 on: one went into the chunk and broke the file)."""
         me = threading.get_ident()
         with self._cond:
             self._writing_thread = me  # first, so a close() from a signal handler defers
@@ -78,8 +80,11 @@ class McapRecorder:
                 return False
         raw = dataclasses.replace(raw, topic=absolute_topic(raw.topic))
         try:
-            channel_id = self._channel(raw)
             log_time = raw.stamp_ns if log_time_ns is None else log_time_ns
+            for stamp in (raw.stamp_ns, log_time):
+                if not 0 <= stamp < 2**64:
+                    raise ValueError(f"{raw.topic}: stamp {stamp} is not a time MCAP can store")
+            channel_id = self._channel(raw)
             self._writer.add_message(
                 channel_id,
                 log_time=log_time,
@@ -91,6 +96,9 @@ class McapRecorder:
         except OSError as exc:
             self._fail(exc)
             return False
+        except ValueError:
+            self.refused[raw.topic] += 1
+            raise
         finally:
             with self._cond:
                 self._writing_thread = None
@@ -157,9 +165,14 @@ class McapRecorder:
                 self._cond.wait()
         try:
             self._writer.finish()
+            self._file.flush()
+        except OSError as exc:  # the disk filled as the summary was written: the chunks stay
+            self.error = self.error or exc
         finally:
-            self._size = self._file.tell()
-            self._file.close()
+            with contextlib.suppress(OSError, ValueError):
+                self._size = self._file.tell()
+            with contextlib.suppress(OSError):
+                self._file.close()
 
     def __enter__(self) -> McapRecorder:
         return self
