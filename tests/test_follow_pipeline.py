@@ -140,11 +140,15 @@ def test_stops_without_laser_and_on_a_stale_one():
 
 def test_stops_when_the_heads_readings_stop_but_not_for_a_failed_camera_s():
     """The steering angle is the heads' pan: frames and scans going on do not make a frozen
-    pan reading fresh. A head that never sent one, or whose camera failed, is not waited for."""
+    pan reading fresh, and a head that never sent one is not looking ahead (its pan taken as 0
+    drove a robot whose heads were turned 35 degrees straight on). A head whose camera failed
+    is not waited for."""
     p = FollowPipeline(KNOWN, CAMS)
     images = {c.camera_id: frame_of(c, 0.0, (2.0, 0.0)) for c in CAMS}
     p.on_laser(clear_scan(0))
-    assert p.on_frames(0, images).stop is None  # no reading yet: nothing to be stale
+    r = p.on_frames(0, images)
+    assert r.stop is not None and r.stop.kind is StopKind.STALE_PAN_TILT and r.linear == 0.0
+    assert "stop: stale input: no pan/tilt reading yet" in r.events
     feed_pantilt(p, 100 * MS, (0.0, 0.0))
     p.on_laser(clear_scan(250 * MS))
     assert p.on_frames(250 * MS, images).stop is None

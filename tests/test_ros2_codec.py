@@ -340,8 +340,22 @@ def test_bad_joint_states_and_twist():
     )
     js.name = ["left_pan"]
     js.position = np.array([0.1])
-    with pytest.raises(DecodeError, match="'left' has no left_tilt joint"):
-        codec.decode_pan_tilt_commands(cdr(js, JOINT_STATE))
+    assert codec.decode_pan_tilt_states(cdr(js, JOINT_STATE)) == []  # no pair: no reading
+    # a robot's other joints on the topic ("lidar_pan" with no tilt refused every reading)
+    js.name = ["left_pan", "left_tilt", "lidar_pan", "wheel"]
+    js.position = np.array([0.1, 0.2, 0.3, 0.4])
+    assert codec.decode_pan_tilt_states(cdr(js, JOINT_STATE)) == [
+        PanTiltState(STAMP, "left", 0.1, 0.2)
+    ]
+    js.name = ["left_pan", "left_tilt", "left_pan"]
+    js.position = np.array([0.1, 0.2, 1.5])
+    with pytest.raises(DecodeError, match="joints named twice: left_pan"):
+        codec.decode_pan_tilt_states(cdr(js, JOINT_STATE))
+    js.name = [f"joint_{k}" for k in range(20_000)]
+    js.position = np.zeros(20_000)
+    with pytest.raises(DecodeError, match=r"bytes, more than a robot's joints \(65536 at most\)"):
+        codec.decode_pan_tilt_states(cdr(js, JOINT_STATE))
+    js.name = ["left_pan"]
     js.position = np.array([0.1, 0.2])
     with pytest.raises(DecodeError, match="1 names but 2 positions"):
         codec.decode_pan_tilt_states(cdr(js, JOINT_STATE))

@@ -26,6 +26,7 @@ from .types import COMPRESSED_IMAGE, IMAGE, JOINT_STATE, LASER_SCAN, ODOMETRY, T
 
 _NS = 1_000_000_000
 _INT32 = 2**31
+MAX_JOINT_STATE_BYTES = 64 * 1024  # a robot's joint_states, names and all: a few KB
 _T = TYPESTORE.types
 _Time = _T["builtin_interfaces/msg/Time"]
 _Header = _T["std_msgs/msg/Header"]
@@ -324,11 +325,21 @@ def _joint_state(stamp_ns: int, joints: list[tuple[str, float, float]]) -> bytes
 
 
 def _pan_tilt_pairs(data: bytes) -> tuple[int, dict[str, tuple[float, float]]]:
-    """stamp and {camera: (pan, tilt)} from a JointState; joints not named ``*_pan`` or
-    ``*_tilt`` are ignored (other joints may share the topic)."""
+    """stamp and {camera: (pan, tilt)} from a JointState: each camera with both a ``<camera>_pan``
+    and a ``<camera>_tilt`` joint. Other joints are ignored (a robot's other joints may share
+    the topic: a ``lidar_pan`` with no tilt refused every reading); a joint named twice, or a
+    message beyond MAX_JOINT_STATE_BYTES (200k joints held the decoder 1.2 s), is an error."""
+    if len(data) > MAX_JOINT_STATE_BYTES:
+        raise DecodeError(
+            f"{JOINT_STATE}: {len(data)} bytes, more than a robot's joints"
+            f" ({MAX_JOINT_STATE_BYTES} at most)"
+        )
     msg = _deserialize(data, JOINT_STATE)
     if len(msg.position) != len(msg.name):
         raise DecodeError(f"{JOINT_STATE}: {len(msg.name)} names but {len(msg.position)} positions")
+    if len(set(msg.name)) != len(msg.name):
+        twice = sorted({n for n in msg.name if list(msg.name).count(n) > 1})
+        raise DecodeError(f"{JOINT_STATE}: joints named twice: {', '.join(twice)}")
     pans: dict[str, float] = {}
     tilts: dict[str, float] = {}
     for name, position in zip(msg.name, msg.position, strict=True):
@@ -337,10 +348,8 @@ def _pan_tilt_pairs(data: bytes) -> tuple[int, dict[str, tuple[float, float]]]:
             pans[camera] = float(position)
         elif camera and axis == "tilt":
             tilts[camera] = float(position)
-    for camera in sorted(pans.keys() ^ tilts.keys()):
-        missing = "tilt" if camera in pans else "pan"
-        raise DecodeError(f"{JOINT_STATE}: camera {camera!r} has no {camera}_{missing} joint")
-    return _stamp_ns(msg.header, JOINT_STATE), {c: (pans[c], tilts[c]) for c in pans}
+    pairs = {c: (pans[c], tilts[c]) for c in sorted(pans.keys() & tilts.keys())}
+    return _stamp_ns(msg.header, JOINT_STATE), pairs
 
 
 def encode_pan_tilt_commands(stamp_ns: int, commands: Sequence[PanTiltCommand]) -> bytes:

@@ -58,7 +58,7 @@ class DriveInputs:
     sectors: LaserSectors | None
     laser_age_s: float | None  # the newest scan's age (None: no scan yet)
     camera_age_s: float  # the newest frame's age, either camera (inf: none yet)
-    pan_tilt_age_s: float | None = None  # the oldest working head's reading (None: none sent)
+    pan_tilt_age_s: float | None = None  # the oldest working head's reading (inf: none yet)
 
 
 @dataclass(frozen=True)
@@ -151,6 +151,8 @@ class Driver:
             )
         if i.pan_tilt_age_s is not None and i.pan_tilt_age_s > lim.pan_tilt_timeout_s:
             # the steering angle is the heads' pan: a frozen reading steers a turned robot
+            if math.isinf(i.pan_tilt_age_s):
+                return Stop(StopKind.STALE_PAN_TILT, "stale input: no pan/tilt reading yet")
             return Stop(
                 StopKind.STALE_PAN_TILT,
                 f"stale input: pan/tilt reading {_ms(i.pan_tilt_age_s)} old"

@@ -71,10 +71,15 @@ class Heads:
                 return
 
     def reading_age_s(self, stamp_ns: int) -> float | None:
-        """The oldest reading's age among the heads that have sent one and work (a failed
-        camera's head is not steered by); None where none has."""
-        stamps = [h.reading.stamp_ns for h in self._heads if h.reading is not None and h.reading.ok]
-        return None if not stamps else max(0.0, (stamp_ns - min(stamps)) * 1e-9)
+        """The oldest reading's age among the heads that work (a failed camera's head is not
+        steered by): infinite for a head that has sent none (its pan would be taken as 0, and
+        the robot steered as if it looked ahead); None where every head has failed."""
+        ages = [
+            math.inf if h.reading is None else max(0.0, (stamp_ns - h.reading.stamp_ns) * 1e-9)
+            for h in self._heads
+            if h.reading is None or h.reading.ok
+        ]
+        return max(ages) if ages else None
 
     def failed(self, camera_id: str) -> bool:
         """The camera says it has failed (its frames are not trusted)."""
