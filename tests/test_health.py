@@ -120,6 +120,9 @@ def scan(stamp: int, ranges) -> LaserScan:
     return LaserScan(stamp, -1.0, 0.01, np.asarray(ranges, dtype=float), 30.0)
 
 
+HEADS = {"left": (math.radians(-100), math.radians(100), math.radians(-25), math.radians(25))}
+
+
 @pytest.mark.parametrize(
     ("message", "kind"),
     [
@@ -140,11 +143,13 @@ def scan(stamp: int, ranges) -> LaserScan:
         (CameraFrame(20, "ball", np.zeros((48, 64, 3), np.float32)), h.WRONG_ENCODING),
         (CameraFrame(20, "ball", np.zeros((24, 64, 3), np.uint8)), h.WRONG_SIZE),
         (PanTiltState(20, "left", math.nan, 0.0), h.NON_FINITE),
+        (PanTiltState(20, "left", 100.0, 0.0), h.OUT_OF_BOUNDS),  # spun the follower at full rate
+        (PanTiltState(20, "left", 0.0, 1e300), h.OUT_OF_BOUNDS),
     ],
 )
 def test_each_bad_input_is_caught_named_and_the_good_ones_pass(message, kind):
     health = Health()
-    checks = InputChecks(health, frame_sizes={"ball": (64, 48)})
+    checks = InputChecks(health, frame_sizes={"ball": (64, 48)}, head_limits=HEADS)
     good = [
         Odometry(10, 0, 0, 0, 0, 0, 0),
         scan(10, [1.0] * 181),
@@ -178,6 +183,14 @@ def test_a_bad_first_scan_does_not_set_the_laser_s_length_for_good():
     odd = [scan(100, [1.0]), scan(101, [2.0] * 181), scan(102, [1.0])]
     admitted = [checks.admit(m) for m in odd]
     assert admitted[1] is odd[1] and not isinstance(admitted[2], LaserScan)
+
+
+def test_a_head_a_little_past_its_limits_still_reads():
+    checks = InputChecks(Health(), head_limits=HEADS)
+    past = PanTiltState(1, "left", math.radians(105.0), math.radians(-30.0))
+    assert checks.admit(past) is past  # within the 10 degree margin
+    other = PanTiltState(2, "top", 100.0, 0.0)
+    assert checks.admit(other) is other  # no limits configured for it
 
 
 def test_a_first_frame_sets_no_size_for_the_frames_after_it():

@@ -93,7 +93,8 @@ def prepare_follow_run(options: RunOptions, *, shared: RunRecording | None = Non
     source = open_source(request)
     own: RunRecording | None = None
     try:  # the source is open: whatever fails now closes it (and the recording) again
-        pipeline = FollowPipeline(config, follow_cameras_from_sim(sim.cameras))
+        cameras = follow_cameras_from_sim(sim.cameras)
+        pipeline = FollowPipeline(config, cameras)
         layouts = follow_layouts_from_sim(sim.cameras)
         laser = config.laser
         sectors = SectorLayout(
@@ -129,7 +130,8 @@ def prepare_follow_run(options: RunOptions, *, shared: RunRecording | None = Non
             health=health,
         )
         sizes = {c.camera_id: (c.width, c.height) for c in layouts}
-        checks = input_checks(spec, options, health, frame_sizes=sizes)
+        heads = {c.camera_id: (c.pan_min, c.pan_max, c.tilt_min, c.tilt_max) for c in cameras}
+        checks = input_checks(spec, options, health, frame_sizes=sizes, head_limits=heads)
         outputs = run_outputs(checks, own, tracks, source.live)
         return RunSession(spec, checked(source.messages, checks), follow_run, outputs)
     except BaseException:

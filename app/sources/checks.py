@@ -45,6 +45,9 @@ MAX_ODOMETRY_THETA = 1e6  # rad: an unwrapped heading may grow, not this far
 # sets the length, and a bad first one (a rogue publisher's, 1 range) refused every real scan
 # after it; a burst of cut scans (a second of them) is still refused
 LENGTH_VOTES = 50
+# A pan/tilt reading this far beyond its head's limits is no reading (a pan of 100 rad spun the
+# follower at its full turn rate); within it, a head that overshoots a little still counts.
+HEAD_MARGIN_RAD = math.radians(10.0)
 
 
 def out_of_bounds(odometry: Odometry) -> bool:
@@ -72,10 +75,13 @@ class InputChecks:
         health: Health,
         *,
         frame_sizes: Mapping[str, tuple[int, int]] | None = None,
+        head_limits: Mapping[str, tuple[float, float, float, float]] | None = None,
         time: TimeSanity | None = None,
     ) -> None:
         self.health = health
         self._sizes = dict(frame_sizes or {})  # camera_id -> (width, height), as configured
+        # camera_id -> (pan_min, pan_max, tilt_min, tilt_max), rad, as configured
+        self._head_limits = dict(head_limits or {})
         self.time = time or TimeSanity()
         self.events: list[LinkEvent] = []  # told by a check that let its message through
         self.newest_ns = 0  # the newest good stamp (where the run's summary goes on the timeline)
@@ -126,12 +132,25 @@ class InputChecks:
                 )
         elif isinstance(message, CameraFrame):
             return self._image_problem(message)
-        elif (
-            isinstance(message, PanTiltState)
-            and message.ok
-            and not (math.isfinite(message.pan) and math.isfinite(message.tilt))
-        ):
-            return h.NON_FINITE, f"pan {message.pan}, tilt {message.tilt}"
+        elif isinstance(message, PanTiltState) and message.ok:
+            return self._head_problem(message)
+        return None
+
+    def _head_problem(self, state: PanTiltState) -> tuple[str, str] | None:
+        pan, tilt = state.pan, state.tilt
+        if not (math.isfinite(pan) and math.isfinite(tilt)):
+            return h.NON_FINITE, f"pan {pan}, tilt {tilt}"
+        limits = self._head_limits.get(state.camera_id)
+        if limits is None:
+            return None
+        pan_min, pan_max, tilt_min, tilt_max = limits
+        m = HEAD_MARGIN_RAD
+        if not (pan_min - m <= pan <= pan_max + m and tilt_min - m <= tilt <= tilt_max + m):
+            return h.OUT_OF_BOUNDS, (
+                f"pan {math.degrees(pan):.1f} deg, tilt {math.degrees(tilt):.1f} deg: the head"
+                f" turns {math.degrees(pan_min):.0f}..{math.degrees(pan_max):.0f} and tilts"
+                f" {math.degrees(tilt_min):.0f}..{math.degrees(tilt_max):.0f}"
+            )
         return None
 
     def _voted(self, stream: str, length: int, stamp_ns: int) -> bool:

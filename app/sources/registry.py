@@ -99,8 +99,10 @@ def input_checks(
     options: RunOptions,
     health: Health,
     frame_sizes: dict[str, tuple[int, int]] | None = None,
+    head_limits: dict[str, tuple[float, float, float, float]] | None = None,
 ) -> InputChecks:
-    """The checks every message of this source passes before the run sees it; a live source's
-    stamps are judged against the local clock too (--clock-tolerance-ms)."""
+    """The checks every message of this source passes before the run sees it (frames of the
+    run's cameras' sizes, pan/tilt readings within its heads' limits); a live source's stamps
+    are judged against the local clock too (--clock-tolerance-ms)."""
     time = for_source(SOURCES[spec.kind].live, options.clock_tolerance_ms)
-    return InputChecks(health, frame_sizes=frame_sizes, time=time)
+    return InputChecks(health, frame_sizes=frame_sizes, head_limits=head_limits, time=time)
