@@ -148,6 +148,27 @@ def test_calibration_yaml(tmp_path):
         load_calibration_yaml(path)
 
 
+@pytest.mark.parametrize(
+    ("k", "d", "size", "problem"),
+    [  # each was taken, and the ball run died at its first detection
+        ((math.nan, 0, 320, 0, 320, 240, 0, 0, 1), (0.0,) * 5, (640, 480), "finite"),
+        ((math.inf, 0, 320, 0, 320, 240, 0, 0, 1), (0.0,) * 5, (640, 480), "finite"),
+        ((320, 0, 320, 0, 320, 240, 0, 0, 1), (math.nan, 0, 0, 0, 0), (640, 480), "finite"),
+        ((1e-12, 0, 320, 0, 1e-12, 240, 0, 0, 1), (0.0,) * 5, (640, 480), "fx, fy >= 1 px"),
+        ((320, 0, 320, 0, 320, 240, 0, 0, 1), (0.0,) * 5, (4_000_000_000, 480), "1..8192 px"),
+    ],
+)
+def test_a_calibration_no_camera_has_is_refused(k, d, size, problem):
+    with pytest.raises(ValueError, match=problem):
+        CameraCalibration(size[0], size[1], tuple(map(float, k)), d, "plumb_bob")
+
+
+@pytest.mark.parametrize("height", [math.nan, 0.0, -0.5, 1e4])
+def test_a_mount_no_camera_has_is_refused(height):
+    with pytest.raises(ValueError, match="not a camera above the ground"):
+        camera_mount(mount_transforms(height, 40.0), "ball_camera_optical")
+
+
 def test_the_mount_from_a_chain_of_static_transforms():
     mount = camera_mount(mount_transforms(0.8, 40.0), "ball_camera_optical")
     assert mount.height_m == pytest.approx(0.8)

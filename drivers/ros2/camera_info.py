@@ -20,6 +20,13 @@ CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 MODELS = ("plumb_bob", "rational_polynomial", "equidistant")
 BASE_FRAME = "base_link"
+# What a camera's numbers can be (a robot's camera_info is untrusted): K and D finite and within
+# +-1e6, a focal length of a pixel or more (fx = 1e-12 and NaN were taken, and the ball run died
+# at its first detection), sides up to 8192 px; a mount above the ground, below 100 m.
+MAX_VALUE = 1e6
+MIN_FOCAL_PX = 1.0
+MAX_SIDE_PX = 8192
+MAX_MOUNT_HEIGHT_M = 100.0
 
 
 @dataclass(frozen=True)
@@ -34,10 +41,19 @@ class CameraCalibration:
     frame_id: str = ""
 
     def __post_init__(self) -> None:
-        if len(self.k) != 9 or self.k[0] <= 0 or self.k[4] <= 0:
-            raise ValueError(f"camera K must be 9 numbers with fx, fy > 0, got {self.k}")
-        if self.width <= 0 or self.height <= 0:
-            raise ValueError(f"camera size must be positive, got {self.width}x{self.height}")
+        if not all(math.isfinite(v) and abs(v) <= MAX_VALUE for v in (*self.k, *self.d)):
+            raise ValueError(
+                f"camera K and D must be finite and within +-{MAX_VALUE:g},"
+                f" got K {self.k}, D {self.d}"
+            )
+        if len(self.k) != 9 or self.k[0] < MIN_FOCAL_PX or self.k[4] < MIN_FOCAL_PX:
+            raise ValueError(
+                f"camera K must be 9 numbers with fx, fy >= {MIN_FOCAL_PX:g} px, got {self.k}"
+            )
+        if not (0 < self.width <= MAX_SIDE_PX and 0 < self.height <= MAX_SIDE_PX):
+            raise ValueError(
+                f"camera size must be 1..{MAX_SIDE_PX} px a side, got {self.width}x{self.height}"
+            )
         if self.distortion_model not in MODELS and not (
             self.distortion_model in ("", "none") and not any(self.d)
         ):
@@ -213,4 +229,10 @@ def camera_mount(transforms: Iterable[Transform], frame: str, base: str = BASE_F
     pitch = math.degrees(math.asin(max(-1.0, min(1.0, -z_axis[2]))))
     yaw = math.degrees(math.atan2(z_axis[1], z_axis[0]))
     roll = math.degrees(math.atan2(-x_axis[2], -y_axis[2]))  # world down in image (x, y)
-    return Mount(float(translation[2]), pitch, yaw, roll, tuple(reversed(chain)))
+    height = float(translation[2])
+    if not (all(map(math.isfinite, (pitch, yaw, roll))) and 0 < height <= MAX_MOUNT_HEIGHT_M):
+        raise ValueError(
+            f"/tf_static puts {frame} {height:g} m above {base}, pitched {pitch:g} degrees:"
+            f" not a camera above the ground (0..{MAX_MOUNT_HEIGHT_M:g} m)"
+        )
+    return Mount(height, pitch, yaw, roll, tuple(reversed(chain)))
