@@ -525,3 +525,28 @@ def test_msgdef_parses_back_to_the_same_types(ros_type):
     store.register(types)
     assert store.fielddefs[ros_type] == TYPESTORE.fielddefs[ros_type]
     assert store.hash_rihs01(ros_type) == type_hash(ros_type)
+
+
+@pytest.mark.parametrize("orientation", [3, 6, 8])
+def test_a_jpeg_s_exif_orientation_does_not_turn_the_frame(orientation):
+    """OpenCV turned a frame by its EXIF orientation: 3 kept its size, so it passed every size
+    check with the ball's bearing flipped."""
+    import io
+
+    from PIL import Image as PilImage
+
+    image = np.zeros((48, 64, 3), np.uint8)
+    image[5:15, 5:15] = (0, 0, 255)  # red, top left
+    exif = PilImage.Exif()
+    exif[0x0112] = orientation
+    jpeg = io.BytesIO()
+    PilImage.fromarray(image[:, :, ::-1]).save(jpeg, "JPEG", exif=exif, quality=95)
+    T = TYPESTORE.types
+    stamp = T["builtin_interfaces/msg/Time"](sec=1, nanosec=0)
+    header = T["std_msgs/msg/Header"](stamp=stamp, frame_id="")
+    data = np.frombuffer(jpeg.getvalue(), np.uint8)
+    msg = T[COMPRESSED_IMAGE](header=header, format="jpeg", data=data)
+    frame = codec.decode_image(cdr(msg, COMPRESSED_IMAGE), COMPRESSED_IMAGE, "ball")
+    assert frame.image.shape == (48, 64, 3)
+    ys, xs = np.nonzero(frame.image[:, :, 2] > 128)
+    assert xs.mean() < 20 and ys.mean() < 20

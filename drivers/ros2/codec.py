@@ -184,7 +184,9 @@ def _compressed_to_bgr(msg: Any, limits: ImageLimits) -> np.ndarray:
         raise DecodeError(str(e)) from None
     _check_size(limits, width, height, COMPRESSED_IMAGE)
     try:
-        image = cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), cv2.IMREAD_COLOR)
+        # as sent: an EXIF orientation turned a frame 180 degrees (same size, bearings flipped)
+        flags = cv2.IMREAD_COLOR | cv2.IMREAD_IGNORE_ORIENTATION
+        image = cv2.imdecode(np.frombuffer(raw, dtype=np.uint8), flags)
     except cv2.error as e:
         raise DecodeError(
             f"{COMPRESSED_IMAGE}: {msg.format!r} data does not decode ({e})"
