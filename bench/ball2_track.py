@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 from tracklens.app.config import load_world
+from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.video import VideoFileSource
 from tracklens.pipelines.ball.acd import HueInterval
 from tracklens.pipelines.ball.config import BallPipelineConfig
@@ -74,6 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     refusals: Counter[str] = Counter()
     centre_err, radius_err = [], []
     for frame in VideoFileSource(args.video).frames():
+        if not isinstance(frame, CameraFrame):
+            continue  # a frame that does not decode
         r = pipeline.on_frame(frame.stamp_ns, frame.image)
         det = None if r.odm is None else r.odm.detection
         if r.refusal is not None:
