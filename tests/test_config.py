@@ -155,6 +155,9 @@ def test_follow_config_file_overrides_the_apps_defaults(tmp_path: Path) -> None:
         ("[follow]\nknown_hue_deg = [340.0, 10.0]\n", "give both or neither"),
         ("[follow.steering]\nmax_linear = 'fast'\n", "follow.steering.max_linear"),
         ("[chase]\n", "unknown key 'chase'"),
+        # each was taken: the front sector held no angle, the stop distance was never held
+        ("[follow.laser]\nfront_deg = [30.0, -30.0]\n", "front_deg must go from low to high"),
+        ("[follow.steering]\nfollow_m = 0.5\nstop_m = 0.8\n", "stop_m (0.8) must be less"),
     ],
 )
 def test_bad_follow_configs(tmp_path: Path, text: str, word: str) -> None:

@@ -72,6 +72,12 @@ class LaserConfig:
     target_radius_m: float = 0.5  # returns this close to the tracked target are the target
     turn_rate: float = ranged(1.0, gt=0)  # rad/s while a rule turns the robot
 
+    def __post_init__(self) -> None:
+        for name in ("front_deg", "left_deg", "right_deg"):
+            lo, hi = getattr(self, name)
+            if not lo < hi:  # [30, -30] held no angle: the front rule could never fire
+                raise ValueError(f"{name} must go from low to high degrees, got [{lo}, {hi}]")
+
 
 TURN_LEFT, STRAIGHT, TURN_RIGHT = 1, 0, -1
 

@@ -30,6 +30,12 @@ class SteeringConfig:
     follow_m: float = 1.2  # triangulated range at and beyond which the speed is full
     stop_m: float = 0.8  # ... and at which the robot stops
 
+    def __post_init__(self) -> None:
+        if not self.stop_m < self.follow_m:  # else full speed up to follow_m, then a hard stop
+            raise ValueError(
+                f"stop_m ({self.stop_m:g}) must be less than follow_m ({self.follow_m:g})"
+            )
+
 
 def distance_factor(distance_m: float | None, config: SteeringConfig) -> float:
     if distance_m is None:
