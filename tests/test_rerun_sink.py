@@ -271,3 +271,51 @@ def test_the_file_batches_a_live_run_s_rows_into_few_chunks(tmp_path):
     # rerun's 0.2 s default gives elapsed / 0.2 chunks (about 5 here)
     assert len(chunks) <= elapsed / FILE_FLUSH_TICK_S + 1.5, f"{len(chunks)} in {elapsed:.1f} s"
     assert sum(c.num_rows for c in chunks) == 30
+
+
+class StalledStream:
+    """A RecordingStream whose sink cannot write (a `--stdout` pipe nobody reads): its flush
+    times out while `stalled` is set, as rerun's does."""
+
+    def __init__(self) -> None:
+        self.stalled = threading.Event()
+        self.logged: list[str] = []
+
+    def set_time(self, *args, **kwargs) -> None:
+        pass
+
+    def log(self, entity: str, *args, **kwargs) -> None:
+        self.logged.append(entity)
+
+    def flush(self, timeout_sec: float = 1e38) -> None:
+        if self.stalled.is_set():
+            raise RuntimeError("Flush timed out - not all log messages were sent")
+
+    def disconnect(self) -> None:
+        pass
+
+
+def test_a_live_sink_whose_stream_cannot_write_drops_frames_until_it_can(monkeypatch):
+    """rerun buffered what a stalled `| rerun -` could not take: 1.7 MB/s, without bound."""
+    import tracklens.app.outputs.rerun_sink as rerun_sink
+
+    monkeypatch.setattr(rerun_sink, "FILE_FLUSH_TICK_S", 0.0)  # a flush after every item
+    stream = StalledStream()
+    frames: list[int] = []
+    sink = RerunSink(stream, lambda rec, item: frames.append(item))  # type: ignore[arg-type]
+    sink.submit(0, 0, 0)
+    assert sink.wait_idle(5.0) and frames == [0]
+    stream.stalled.set()
+    for k in range(1, 6):
+        sink.submit(k, k, k)
+        assert sink.wait_idle(5.0)
+    sink.event(6, 6, "ball lost")
+    assert sink.wait_idle(5.0)
+    assert frames == [0, 1] and sink.dropped == 4  # the flush after frame 1 timed out
+    assert stream.logged.count("events") == 1  # events still go
+    stream.stalled.clear()
+    for k in range(7, 10):
+        sink.submit(k, k, k)
+        assert sink.wait_idle(5.0)
+    assert frames == [0, 1, 8, 9]  # frame 7's flush found the stream writing again
+    sink.close()

@@ -50,6 +50,11 @@ ItemT = TypeVar("ItemT")  # what the sink's log function takes: a FrameItem, in 
 # the batch; a kill -9 or a full disk loses the batch.
 FILE_FLUSH_TICK_S = 1.0
 FILE_FLUSH_BYTES = 2 * 2**20
+# A live sink flushes its stream once a tick with this timeout: one that does not finish (a
+# `--stdout` pipe nobody reads, a disk that cannot keep up) makes the sink drop frame items
+# until one does. rerun buffers what a stalled sink cannot write without bound: 1.7 MB/s of
+# JPEG frames into a stalled `| rerun -`.
+BEHIND_FLUSH_S = 1.0
 
 
 def file_batching() -> rr.ChunkBatcherConfig:
@@ -218,6 +223,8 @@ class RerunSink(Generic[ItemT]):
         self._stalls = 0
         self.complete: bool | None = None  # after close(): did the recording's sinks finish
         self._busy = False
+        self._behind = False  # live: the last flush timed out, frame items are dropped
+        self._flushed_at = time.monotonic()
         self._thread = threading.Thread(target=self._run, name="rerun-sink", daemon=True)
         self._thread.start()
 
@@ -338,9 +345,14 @@ class RerunSink(Generic[ItemT]):
                 item = self._queue.popleft()
                 self._busy = True
                 self._cond.notify_all()  # a lossless submit waiting for room
+                skip = self._behind and isinstance(item, _Frame)
+                self._dropped += skip  # the stream cannot write what it holds already
             ok = True
             try:
-                self._log_one(item)
+                if not skip:
+                    self._log_one(item)
+                if not self.lossless:
+                    self._flush_on_tick()
             except Exception:
                 ok = False
                 with self._cond:
@@ -350,10 +362,30 @@ class RerunSink(Generic[ItemT]):
                     log.exception("rerun log function failed (%d so far)", n)
             with self._cond:
                 self._busy = False
-                if ok:
+                if ok and not skip:
                     self._logged += 1
                 self._cond.notify_all()
         self._report()
+
+    def _flush_on_tick(self) -> None:
+        """Live: once a tick, flush with a timeout; while flushes time out, frames are dropped."""
+        now = time.monotonic()
+        if now - self._flushed_at < FILE_FLUSH_TICK_S:
+            return
+        self._flushed_at = now
+        try:
+            self._rec.flush(timeout_sec=BEHIND_FLUSH_S)
+        except Exception:  # rerun's "Flush timed out"
+            if not self._behind:
+                log.warning(
+                    "the recording's file or pipe is not keeping up (a flush took over %g s):"
+                    " dropping frames until it does",
+                    BEHIND_FLUSH_S,
+                )
+            self._behind = True
+        else:
+            self._behind = False
+        self._flushed_at = time.monotonic()
 
     def _report(self) -> None:
         # Runs in the logging thread after the drain, at the last item's timelines.
