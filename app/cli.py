@@ -244,6 +244,10 @@ def run_command(options: RunOptions) -> int:
         raise UserError(f"--clock-tolerance-ms must be a finite number >= 0, got {tolerance}")
     if not 0 <= options.sim.ball_hue <= 179:
         raise UserError(f"--ball-hue must be an OpenCV hue 0-179, got {options.sim.ball_hue}")
+    from tracklens.drivers.sim.simulator import MAX_LIGHT
+
+    if not 0 < options.sim.light <= MAX_LIGHT:  # NaN too: it rendered nothing, and said nothing
+        raise UserError(f"--light must be above 0 and up to {MAX_LIGHT:g}, got {options.sim.light}")
     warnings = check_options(options)
     out = options.outputs
     if out.stdout or out.save == STDOUT:

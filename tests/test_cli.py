@@ -166,6 +166,8 @@ def test_bad_pipeline_config(tmp_path: Path) -> None:
         (("--source", "ftp:x"), ("ftp:x",)),
         (("--frames", "0"), ("--frames",)),
         (("--ball-hue", "200"), ("--ball-hue",)),
+        (("--light", "nan"), ("--light", "nan")),  # rendered nothing, and said nothing
+        (("--light", "-5"), ("--light",)),
     ],
 )
 def test_bad_arguments(tmp_path: Path, args, words) -> None:

@@ -22,6 +22,7 @@ BALL_RADIUS_M = 0.11
 ROBOT_SIZE = (0.5, 0.5, 0.78)  # black MSL robots (the camera, at 0.80 m, just sees over them)
 ODOM_PERIOD_NS = 30_000_000
 CAMERA_ID = BALL_CAMERA
+MAX_LIGHT = 10.0  # the light level, 1 normal: ten times is all white already
 START_NS = 1_700_000_000_000_000_000  # stamps are epoch-like nanoseconds, deterministic
 N_NOISE_FRAMES = 7
 _DIFF_H = 1e-3  # s, central differences for velocities
@@ -59,6 +60,8 @@ class BallSimulator:
         self.ball_radius_m = BALL_RADIUS_M
         self.ball_hue = ball_hue
         self.ball_saturation = ball_saturation
+        if not 0.0 < light <= MAX_LIGHT:  # NaN too: it rendered nothing, and said nothing
+            raise ValueError(f"light must be a level above 0 and up to {MAX_LIGHT:g}, got {light}")
         self.light = light
         self.seed = seed
         self._ball_bgr = ball_bgr(ball_hue, ball_saturation)
