@@ -22,6 +22,7 @@ from tracklens.drivers.ros2 import codec
 from tracklens.drivers.ros2.codec import DecodeError
 from tracklens.drivers.ros2.topics import RawMessage, Ros2Codec
 from tracklens.drivers.ros2.types import IMAGE, TYPESTORE
+from tracklens.pipelines.follow.pantilt import Limits
 
 from bench.faults import Fault, FaultInjector
 from tests.rrd import Recording
@@ -120,7 +121,7 @@ def scan(stamp: int, ranges) -> LaserScan:
     return LaserScan(stamp, -1.0, 0.01, np.asarray(ranges, dtype=float), 30.0)
 
 
-HEADS = {"left": (math.radians(-100), math.radians(100), math.radians(-25), math.radians(25))}
+HEADS = {"left": Limits(math.radians(-100), math.radians(100), math.radians(-25), math.radians(25))}
 
 
 @pytest.mark.parametrize(

@@ -130,7 +130,7 @@ def prepare_follow_run(options: RunOptions, *, shared: RunRecording | None = Non
             health=health,
         )
         sizes = {c.camera_id: (c.width, c.height) for c in layouts}
-        heads = {c.camera_id: (c.pan_min, c.pan_max, c.tilt_min, c.tilt_max) for c in cameras}
+        heads = {c.camera_id: c.limits for c in cameras}
         checks = input_checks(spec, options, health, frame_sizes=sizes, head_limits=heads)
         outputs = run_outputs(checks, own, tracks, source.live)
         return RunSession(spec, checked(source.messages, checks), follow_run, outputs)

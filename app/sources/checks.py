@@ -33,6 +33,7 @@ from tracklens.drivers.messages import (
     PanTiltState,
 )
 from tracklens.pipelines.follow.laser import echoes
+from tracklens.pipelines.follow.pantilt import Limits
 
 T = TypeVar("T")
 
@@ -75,13 +76,12 @@ class InputChecks:
         health: Health,
         *,
         frame_sizes: Mapping[str, tuple[int, int]] | None = None,
-        head_limits: Mapping[str, tuple[float, float, float, float]] | None = None,
+        head_limits: Mapping[str, Limits] | None = None,
         time: TimeSanity | None = None,
     ) -> None:
         self.health = health
         self._sizes = dict(frame_sizes or {})  # camera_id -> (width, height), as configured
-        # camera_id -> (pan_min, pan_max, tilt_min, tilt_max), rad, as configured
-        self._head_limits = dict(head_limits or {})
+        self._head_limits = dict(head_limits or {})  # camera_id -> its head's, as configured
         self.time = time or TimeSanity()
         self.events: list[LinkEvent] = []  # told by a check that let its message through
         self.newest_ns = 0  # the newest good stamp (where the run's summary goes on the timeline)
@@ -140,16 +140,18 @@ class InputChecks:
         pan, tilt = state.pan, state.tilt
         if not (math.isfinite(pan) and math.isfinite(tilt)):
             return h.NON_FINITE, f"pan {pan}, tilt {tilt}"
-        limits = self._head_limits.get(state.camera_id)
-        if limits is None:
+        lim = self._head_limits.get(state.camera_id)
+        if lim is None:
             return None
-        pan_min, pan_max, tilt_min, tilt_max = limits
         m = HEAD_MARGIN_RAD
-        if not (pan_min - m <= pan <= pan_max + m and tilt_min - m <= tilt <= tilt_max + m):
+        if not (
+            lim.pan_min - m <= pan <= lim.pan_max + m
+            and lim.tilt_min - m <= tilt <= lim.tilt_max + m
+        ):
             return h.OUT_OF_BOUNDS, (
                 f"pan {math.degrees(pan):.1f} deg, tilt {math.degrees(tilt):.1f} deg: the head"
-                f" turns {math.degrees(pan_min):.0f}..{math.degrees(pan_max):.0f} and tilts"
-                f" {math.degrees(tilt_min):.0f}..{math.degrees(tilt_max):.0f}"
+                f" turns {math.degrees(lim.pan_min):.0f}..{math.degrees(lim.pan_max):.0f} and"
+                f" tilts {math.degrees(lim.tilt_min):.0f}..{math.degrees(lim.tilt_max):.0f}"
             )
         return None
 

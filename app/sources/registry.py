@@ -18,6 +18,7 @@ from tracklens.app.sources.checks import InputChecks
 from tracklens.app.sources.request import OpenedSource, SourceRequest
 from tracklens.app.sources.spec import SOURCE_USAGE, SourceKind, SourceSpec
 from tracklens.app.sources.time_sanity import for_source
+from tracklens.pipelines.follow.pantilt import Limits
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,7 @@ def input_checks(
     options: RunOptions,
     health: Health,
     frame_sizes: dict[str, tuple[int, int]] | None = None,
-    head_limits: dict[str, tuple[float, float, float, float]] | None = None,
+    head_limits: dict[str, Limits] | None = None,
 ) -> InputChecks:
     """The checks every message of this source passes before the run sees it (frames of the
     run's cameras' sizes, pan/tilt readings within its heads' limits); a live source's stamps
