@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from tracklens.app.health import decode_fault_kind
 from tracklens.drivers.messages import (
     CameraFrame,
     LaserScan,
@@ -550,3 +551,28 @@ def test_a_jpeg_s_exif_orientation_does_not_turn_the_frame(orientation):
     assert frame.image.shape == (48, 64, 3)
     ys, xs = np.nonzero(frame.image[:, :, 2] > 128)
     assert xs.mean() < 20 and ys.mean() < 20
+
+
+def test_a_jpeg_of_thousands_of_scans_is_refused_before_it_is_decoded():
+    """20,000 empty scans (262 kB) held the decode thread, which every topic shares, 0.5-1.6 s."""
+    frame = CameraFrame(STAMP, "ball", sample_image())
+    raw = Ros2Codec().encode(frame)[0]
+    msg = rosbags_decode(raw.data, COMPRESSED_IMAGE)
+    jpeg = bytes(msg.data)
+    assert codec.decode_image(raw.data, COMPRESSED_IMAGE, "ball").image.shape == (48, 64, 3)
+    empty_scan = b"\xff\xda\x00\x08\x01\x01\x00\x00\x3f\x00"  # SOS: one component, nothing coded
+    msg.data = np.frombuffer(jpeg[:-2] + empty_scan * 100 + jpeg[-2:], np.uint8)
+    with pytest.raises(DecodeError, match="corrupt JPEG of 101 scans") as refused:
+        codec.decode_image(cdr(msg, COMPRESSED_IMAGE), COMPRESSED_IMAGE, "ball")
+    assert decode_fault_kind(refused.value) == "corrupt image"
+
+
+def test_a_scan_of_more_ranges_than_a_laser_gives_is_refused():
+    """10 million ranges held the loop 2.3 s and took 811 MiB."""
+    n = codec.MAX_SCAN_RANGES + 1
+    scan = LaserScan(STAMP, -1.0, 2.0 / (n - 1), np.ones(n), 30.0)
+    data = codec.encode_laser_scan(scan)
+    with pytest.raises(DecodeError, match="16385 ranges, more than a laser's 16384"):
+        codec.decode_laser_scan(data)
+    ok = LaserScan(STAMP, -1.0, 2.0 / 1080, np.ones(1081), 30.0)
+    assert len(codec.decode_laser_scan(codec.encode_laser_scan(ok)).ranges) == 1081

@@ -27,6 +27,13 @@ from .types import COMPRESSED_IMAGE, IMAGE, JOINT_STATE, LASER_SCAN, ODOMETRY, T
 _NS = 1_000_000_000
 _INT32 = 2**31
 MAX_JOINT_STATE_BYTES = 64 * 1024  # a robot's joint_states, names and all: a few KB
+# A laser's ranges at most (a 2-D scanner gives 360-3600): a scan of 10 million held the loop
+# 2.3 s and took 811 MiB; the bytes bound it before it is deserialised (ranges and intensities).
+MAX_SCAN_RANGES = 16_384
+MAX_SCAN_BYTES = 8 * MAX_SCAN_RANGES + 4096
+# Scans in one JPEG at most (a progressive one from OpenCV or Pillow has 10): 20,000 empty scans
+# in 262 kB held the decode thread, which every topic shares, 0.5-1.6 s.
+MAX_JPEG_SCANS = 64
 _T = TYPESTORE.types
 _Time = _T["builtin_interfaces/msg/Time"]
 _Header = _T["std_msgs/msg/Header"]
@@ -173,6 +180,12 @@ def _compressed_to_bgr(msg: Any, limits: ImageLimits) -> np.ndarray:
         # OpenCV decodes a truncated JPEG to a grey-filled image: insist on the SOI and EOI markers.
         if not raw.startswith(b"\xff\xd8") or b"\xff\xd9" not in raw[-64:]:
             raise DecodeError(f"{COMPRESSED_IMAGE}: corrupt JPEG (no start or end marker)")
+        scans = raw.count(b"\xff\xda")  # start of scan: 0xFF then 0xDA is stuffed in data
+        if scans > MAX_JPEG_SCANS:
+            raise DecodeError(
+                f"{COMPRESSED_IMAGE}: corrupt JPEG of {scans} scans (a camera's has at most"
+                f" {MAX_JPEG_SCANS}): refused undecoded"
+            )
     elif "png" in fmt:
         if not raw.startswith(b"\x89PNG\r\n\x1a\n"):
             raise DecodeError(f"{COMPRESSED_IMAGE}: corrupt PNG (no signature)")
@@ -260,7 +273,12 @@ def encode_laser_scan(m: LaserScan, *, frame_id: str = "laser") -> bytes:
 
 def decode_laser_scan(data: bytes) -> LaserScan:
     """Ranges as float64; NaN/inf ranges are kept (ROS's "no return"). The number of ranges must
-    agree with angle_min, angle_max and angle_increment (to half an increment)."""
+    agree with angle_min, angle_max and angle_increment (to half an increment), and be at most
+    MAX_SCAN_RANGES."""
+    if len(data) > MAX_SCAN_BYTES:
+        raise DecodeError(
+            f"{LASER_SCAN}: {len(data)} bytes, more than a laser's {MAX_SCAN_RANGES} ranges"
+        )
     msg = _deserialize(data, LASER_SCAN)
     _finite(
         LASER_SCAN,
@@ -272,6 +290,8 @@ def decode_laser_scan(data: bytes) -> LaserScan:
     n = len(msg.ranges)
     if n == 0:
         raise DecodeError(f"{LASER_SCAN}: no ranges")
+    if n > MAX_SCAN_RANGES:
+        raise DecodeError(f"{LASER_SCAN}: {n} ranges, more than a laser's {MAX_SCAN_RANGES}")
     span = msg.angle_max - msg.angle_min
     if msg.angle_increment == 0.0:
         if n != 1 or abs(span) > 1e-6:
