@@ -16,6 +16,8 @@ from tracklens.pipelines.ball.circle_fit import fit_circle, fit_outer_circle
 from tracklens.pipelines.ball.odm import (
     REFERENCE_WIDTH_PX,
     OdmConfig,
+    _crowded,
+    _ranked_blobs,
     at_frame_size,
     detect_ball,
 )
@@ -277,3 +279,33 @@ def test_a_speck_of_a_640_px_frame_is_noise_at_twice_the_width() -> None:
         image[100:104, 100:105] = (40, 180, 40)  # 20 pixels of the ball's colour
         det = detect_ball(image, hue, OdmConfig(open_ksize=0), background=()).detection
         assert (det is not None) is found, width
+
+
+@pytest.mark.parametrize("clutter", ["specks", "pinholes", "dots"])
+def test_a_mask_of_thousands_of_blobs_or_holes_is_measured_the_bounded_way(clutter):
+    """19,200 specks, one blob's 34,000 pinholes, or 4,800 dots of a ball's size were traced
+    and measured one by one (90-280 ms a frame); the ball among them is still found."""
+    mask = np.zeros((480, 640), np.uint8)
+    if clutter == "specks":
+        mask[1::4, 1::4] = 255  # 1-px specks under min_area_px
+    elif clutter == "pinholes":
+        mask[:, 300:] = 255
+        mask[1::3, 301::3] = 0  # a blob riddled with 1-px holes
+    else:
+        for y in range(10, 480, 10):
+            for x in range(10, 280, 10):
+                cv2.circle(mask, (x, y), 3, 255, -1)
+    mask[200:260, 100:200] = 0
+    cv2.circle(mask, (150, 230), 25, 255, -1)  # the ball, clear of the clutter
+    assert _crowded(mask)
+    blobs = _ranked_blobs(mask, OdmConfig(), pred=(150.0, 230.0), pred_radius=25.0)
+    (u, v), r = cv2.minEnclosingCircle(blobs[0])
+    assert abs(u - 150) < 1.5 and abs(v - 230) < 1.5 and abs(r - 25) < 1.5
+    assert len(blobs) <= 256
+
+
+def test_a_ball_among_a_few_blobs_is_not_crowded():
+    mask = np.zeros((480, 640), np.uint8)
+    cv2.circle(mask, (150, 230), 25, 255, -1)
+    cv2.rectangle(mask, (400, 100), (500, 140), 255, -1)
+    assert not _crowded(mask)

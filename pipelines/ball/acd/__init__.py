@@ -30,7 +30,7 @@ mask, the hue quantised once; each hue window's mask is a lookup on it) and one 
 
 from tracklens.pipelines.ball.acd.config import MODES, AcdConfig
 from tracklens.pipelines.ball.acd.consensus import consensus
-from tracklens.pipelines.ball.acd.default import blob_roundness
+from tracklens.pipelines.ball.acd.default import blob_roundness, blob_shape
 from tracklens.pipelines.ball.acd.hues import (
     HUE_MAX,
     HueInterval,
@@ -51,6 +51,7 @@ __all__ = [
     "Candidate",
     "HueInterval",
     "blob_roundness",
+    "blob_shape",
     "blurred_hsv",
     "consensus",
     "detect_colour",

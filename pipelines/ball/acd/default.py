@@ -44,12 +44,18 @@ def blob_roundness(
     for h in holes:
         pix -= max(0.0, cv2.contourArea(h) - len(h) / 2.0 + 1.0)
     pix = max(pix, 1.0)
+    return (pix, *blob_shape(contour, pix))
+
+
+def blob_shape(contour: np.ndarray, pix: float) -> tuple[float, float, tuple[float, float], float]:
+    """(fill ratio, solidity, circle centre, circle radius) of a blob of `pix` pixels whose
+    outline is `contour` (see `blob_roundness`)."""
     (x, y), r = cv2.minEnclosingCircle(contour)
     fill = min(1.0, pix / (math.pi * (r + 0.5) ** 2))
     hull = cv2.convexHull(contour)
     hull_pix = cv2.contourArea(hull) + cv2.arcLength(hull, True) / 2.0 + 1.0
     solidity = min(1.0, pix / hull_pix)
-    return pix, fill, solidity, (x, y), r
+    return fill, solidity, (x, y), r
 
 
 def roundness_evidence(area: float, roundness: float, config: AcdConfig) -> float:
