@@ -17,7 +17,7 @@ import io
 from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
@@ -174,7 +174,7 @@ def _read_indexed(path: Path, f: IO[bytes], summary: Summary) -> Iterator[RawMes
     a message is yielded once no chunk still to be opened can hold an earlier one (chunks may
     overlap in time). A chunk that does not read is a SkippedPart; the chunks after it are read."""
     size = path.stat().st_size
-    schemas, channels = dict(summary.schemas), dict(summary.channels)
+    defined = _Definitions(dict(summary.schemas), dict(summary.channels))
     pending: list[tuple[int, int, int, RawMessage]] = []  # (log time, chunk offset, k, message)
     for index in sorted(
         summary.chunk_indexes, key=lambda c: (c.message_start_time, c.chunk_start_offset)
@@ -185,23 +185,40 @@ def _read_indexed(path: Path, f: IO[bytes], summary: Summary) -> Iterator[RawMes
             records = _chunk_records(_indexed_chunk(f, index, size))
         except Exception as exc:
             where = f"the chunk at byte {index.chunk_start_offset}"
-            yield _skipped_chunk(path, where, channels, index, exc)
+            yield _skipped_chunk(path, where, defined.channels, index, exc)
             continue
+        where = f"in the chunk at byte {index.chunk_start_offset}"
         for k, record in enumerate(records):
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                channels[record.id] = record
-            elif isinstance(record, Message):
-                channel = channels.get(record.channel_id)
-                if channel is None:
-                    where = f"in the chunk at byte {index.chunk_start_offset}"
-                    yield _unknown_channel(path, record, where)
-                elif channel.message_encoding == "cdr":
-                    raw = _raw(schemas.get(channel.schema_id), channel, record)
-                    heapq.heappush(pending, (record.log_time, index.chunk_start_offset, k, raw))
+            item = defined.read(path, record, where)
+            if isinstance(item, SkippedPart):
+                yield item
+            elif item is not None and isinstance(record, Message):
+                heapq.heappush(pending, (record.log_time, index.chunk_start_offset, k, item))
     while pending:
         yield heapq.heappop(pending)[3]
+
+
+@dataclass
+class _Definitions:
+    """The schemas and channels an MCAP has defined so far, and its messages read by them."""
+
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+
+    def read(self, path: Path, record: McapRecord, where: str) -> RawMessage | SkippedPart | None:
+        """A schema or channel is kept (None); a message is a RawMessage (CDR), None (another
+        encoding), or a SkippedPart (on a channel never defined; ``where`` says where it was)."""
+        if isinstance(record, Schema):
+            self.schemas[record.id] = record
+        elif isinstance(record, Channel):
+            self.channels[record.id] = record
+        elif isinstance(record, Message):
+            channel = self.channels.get(record.channel_id)
+            if channel is None:
+                return _unknown_channel(path, record, where)
+            if channel.message_encoding == "cdr":
+                return _raw(self.schemas.get(channel.schema_id), channel, record)
+        return None
 
 
 def _indexed_chunk(f: IO[bytes], index: ChunkIndex, size: int) -> Chunk:
@@ -257,12 +274,12 @@ def _read_stream(path: Path) -> Iterator[RawMessage | SkippedPart]:
     """Front to back; every complete record (a damaged chunk skipped), then RecordingError
     unless the footer was reached."""
     size = path.stat().st_size
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
+    defined = _Definitions()
     count = 0
     with path.open("rb") as f:
         # the chunks are opened here, so that a damaged one is skipped and not the end
-        records = _stream_records(path, f, StreamReader(f, emit_chunks=True).records, channels)
+        stream = StreamReader(f, emit_chunks=True).records
+        records = _stream_records(path, f, stream, defined.channels)
         good_until = 0
         while True:
             try:
@@ -278,18 +295,11 @@ def _read_stream(path: Path) -> Iterator[RawMessage | SkippedPart]:
             good_until = f.tell()
             if isinstance(record, SkippedPart):
                 yield record
-            elif isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                channels[record.id] = record
-            elif isinstance(record, Message):
-                channel = channels.get(record.channel_id)
-                if channel is None:
-                    yield _unknown_channel(path, record, f"in the first {good_until} bytes")
-                    continue
-                count += 1
-                if channel.message_encoding == "cdr":
-                    yield _raw(schemas.get(channel.schema_id), channel, record)
+                continue
+            item = defined.read(path, record, f"in the first {good_until} bytes")
+            count += isinstance(record, Message) and not isinstance(item, SkippedPart)
+            if item is not None:
+                yield item
 
 
 def _mcap_summary(path: Path) -> dict[str, Any]:
