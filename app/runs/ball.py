@@ -27,7 +27,7 @@ from tracklens.app.outputs.tracks_csv import TracksWriter
 from tracklens.app.runs.colour_search import OffLoopSearch
 from tracklens.app.runs.loop import SourceError
 from tracklens.app.sources.conversions import odometry_reading
-from tracklens.app.sources.live import LinkEvent
+from tracklens.app.sources.live import LinkEvent, frame_stream
 from tracklens.blueprints.ball import EVENTS, BallFrame, BallTruthView
 from tracklens.drivers.messages import BALL_CAMERA, CameraFrame, Odometry, VelocityCommand
 from tracklens.drivers.sim import BallTruth
@@ -37,7 +37,7 @@ from tracklens.pipelines.ball.result import BallFrameResult
 # Frames of another size than the camera's, with none of its size before them, that end the
 # run as a misconfigured camera (fewer are skipped: a rogue or odd first frame is not the camera).
 WRONG_SIZE_FRAMES = 30
-CAMERA_STREAM = f"frame/{BALL_CAMERA}"  # the ball camera's stream, as the input checks name it
+CAMERA_STREAM = frame_stream(BALL_CAMERA)
 
 
 @dataclass

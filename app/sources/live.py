@@ -47,8 +47,13 @@ class LinkEvent:
 def stream_of(message: object) -> str:
     """The stream a message belongs to, for queues and counts: `frame/<camera>` or its type."""
     if isinstance(message, CameraFrame):
-        return f"frame/{message.camera_id}"
+        return frame_stream(message.camera_id)
     return type(message).__name__
+
+
+def frame_stream(camera_id: str) -> str:
+    """A camera's stream, as `stream_of` names its frames."""
+    return f"frame/{camera_id}"
 
 
 class LiveInbox:

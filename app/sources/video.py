@@ -9,7 +9,7 @@ from pathlib import Path
 
 from tracklens.app import health as h
 from tracklens.app.health import Health
-from tracklens.app.sources.live import LinkEvent
+from tracklens.app.sources.live import LinkEvent, frame_stream
 from tracklens.app.sources.request import OpenedSource, SourceRequest
 from tracklens.app.sources.spec import SourceKind, SourceSpec, replay
 from tracklens.drivers.messages import CameraFrame
@@ -32,7 +32,7 @@ def open_video(request: SourceRequest) -> OpenedSource:
 def video_frames(source: VideoFileSource, health: Health) -> Iterator[CameraFrame | LinkEvent]:
     """The file's frames; one that does not decode is counted (`corrupt image`) and told, and
     a file cut short ends the replay with an event saying where."""
-    stream = f"frame/{source.camera_id}"
+    stream = frame_stream(source.camera_id)
     last = 0
     try:
         for item in source.frames():
