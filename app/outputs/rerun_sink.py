@@ -372,7 +372,6 @@ class RerunSink(Generic[ItemT]):
         now = time.monotonic()
         if now - self._flushed_at < FILE_FLUSH_TICK_S:
             return
-        self._flushed_at = now
         try:
             self._rec.flush(timeout_sec=BEHIND_FLUSH_S)
         except Exception:  # rerun's "Flush timed out"

@@ -147,10 +147,10 @@ class TimeSanity:
     ) -> Refused | Rebased | None:
         """Refused for a stamp leading the local clock by more than LEAD_JITTER_NS beyond the
         stream's recent lead; Rebased (its leads learned afresh) once refused ones agree."""
-        if len(state.leads) < LEAD_LEARNED or lead - max(state.leads) <= LEAD_JITTER_NS:
+        step = lead - max(state.leads) if len(state.leads) >= LEAD_LEARNED else 0
+        if step <= LEAD_JITTER_NS:
             state.lead_candidate_ns, state.lead_candidates = None, 0
             return None
-        step = lead - max(state.leads)
         last = state.lead_candidate_ns
         if last is not None and abs(lead - last) <= LEAD_JITTER_NS:
             state.lead_candidates += 1
