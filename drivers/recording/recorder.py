@@ -114,9 +114,13 @@ class McapRecorder:
             self.error = exc
             self.lost += 1
             self._closing = True
+        self._close_file()  # what is still buffered cannot be written either
+
+    def _close_file(self) -> None:
+        """Close the file, keeping its size; a disk that fails now is already the error."""
         with contextlib.suppress(OSError, ValueError):
             self._size = self._file.tell()
-        with contextlib.suppress(OSError):  # what is still buffered cannot be written either
+        with contextlib.suppress(OSError):
             self._file.close()
 
     def _channel(self, raw: RawMessage) -> int:
@@ -169,10 +173,7 @@ class McapRecorder:
         except OSError as exc:  # the disk filled as the summary was written: the chunks stay
             self.error = self.error or exc
         finally:
-            with contextlib.suppress(OSError, ValueError):
-                self._size = self._file.tell()
-            with contextlib.suppress(OSError):
-                self._file.close()
+            self._close_file()
 
     def __enter__(self) -> McapRecorder:
         return self
