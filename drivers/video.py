@@ -64,14 +64,12 @@ class VideoFileSource:
         capture = cv2.VideoCapture(str(path))
         if not capture.isOpened():
             raise VideoOpenError(f"{path}: OpenCV cannot open it as a video")
+        fps = capture.get(cv2.CAP_PROP_FPS)
+        count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
         ok, _ = capture.read()
         capture.release()
         if not ok:
             raise VideoOpenError(f"{path}: OpenCV opened it but could not decode a frame")
-        probe = cv2.VideoCapture(str(path))
-        fps = probe.get(cv2.CAP_PROP_FPS)
-        count = int(probe.get(cv2.CAP_PROP_FRAME_COUNT))
-        probe.release()
         self.frame_count = count if count > 0 else None  # None: the file does not say
         self.fps = fps if FPS_RANGE[0] <= fps <= FPS_RANGE[1] else DEFAULT_FPS
         self.note = (
