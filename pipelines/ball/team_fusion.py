@@ -115,8 +115,11 @@ class TeamFusion:
                 Verdict.REFUSED,
                 f"{robot!r} is not one of the team ({', '.join(self.config.members)})",
             )
-        full = len(self.current(now_ns)) >= self.config.max_team
-        if not self.config.members and robot not in self.latest and full:
+        if (
+            not self.config.members
+            and robot not in self.latest
+            and len(self.current(now_ns)) >= self.config.max_team
+        ):
             return Verdict.REFUSED, f"the team is full ({self.config.max_team} team-mates)"
         age = now_ns - track.stamp_ns
         if -age > self.config.max_lead_ns:
