@@ -13,10 +13,10 @@ from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.sim import DEFAULT_CAMERA
 from tracklens.pipelines.ball.acd import HueInterval
 from tracklens.pipelines.ball.circle_fit import fit_circle, fit_outer_circle
+from tracklens.pipelines.ball.mask_blobs import crowded
 from tracklens.pipelines.ball.odm import (
     REFERENCE_WIDTH_PX,
     OdmConfig,
-    _crowded,
     _ranked_blobs,
     at_frame_size,
     detect_ball,
@@ -297,7 +297,7 @@ def test_a_mask_of_thousands_of_blobs_or_holes_is_measured_the_bounded_way(clutt
                 cv2.circle(mask, (x, y), 3, 255, -1)
     mask[200:260, 100:200] = 0
     cv2.circle(mask, (150, 230), 25, 255, -1)  # the ball, clear of the clutter
-    assert _crowded(mask)
+    assert crowded(mask)
     blobs = _ranked_blobs(mask, OdmConfig(), pred=(150.0, 230.0), pred_radius=25.0)
     (u, v), r = cv2.minEnclosingCircle(blobs[0])
     assert abs(u - 150) < 1.5 and abs(v - 230) < 1.5 and abs(r - 25) < 1.5
@@ -308,4 +308,4 @@ def test_a_ball_among_a_few_blobs_is_not_crowded():
     mask = np.zeros((480, 640), np.uint8)
     cv2.circle(mask, (150, 230), 25, 255, -1)
     cv2.rectangle(mask, (400, 100), (500, 140), 255, -1)
-    assert not _crowded(mask)
+    assert not crowded(mask)

@@ -26,19 +26,17 @@ made by one threshold (no copy when the whole frame was processed).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
-from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness, blob_shape, overlaps
+from tracklens.pipelines.ball.acd import HUE_MAX, HueInterval, blob_roundness, overlaps
 from tracklens.pipelines.ball.background import boxes_for
 from tracklens.pipelines.ball.circle_fit import CIRCLE_FIT_MIN_POINTS, fit_outer_circle
+from tracklens.pipelines.ball.mask_blobs import measured_blobs
 from tracklens.pipelines.ranges import ranged
 
 CENTRES = ("fit", "enclosing", "moments")  # OdmConfig.centre's choices
-MAX_EDGES = 16_384  # blob edges along a mask's rows beyond which it is measured the bounded way
-MAX_MEASURED = 256  # ... and of its blobs, the largest measured
 # OdmConfig's pixel settings are of a frame this wide; a wider frame sees the same scene in more
 # pixels. The window and distance weight scale with the width (ball2 at 1280x720, both at
 # 640 px: 689/753 frames within one radius, a thrown ball leaving the window; both scaled:
@@ -334,9 +332,10 @@ def _ranked_blobs(
     given: its place, and its size)."""
     a0, q0 = config.evidence_area_px, config.prior_roundness
     fits: list[tuple[float, int]] = []
-    contours = list(_measured_blobs(mask, config))
-    for k, (_, pix, fill, solidity, (x, y), radius) in enumerate(contours):
-        fit = (pix * fill * solidity + a0 * q0) / (pix + a0)
+    blobs = list(measured_blobs(mask, config.min_area_px))
+    for k, blob in enumerate(blobs):
+        pix, (x, y), radius = blob.pixels, blob.centre, blob.radius
+        fit = (pix * blob.fill * blob.solidity + a0 * q0) / (pix + a0)
         if pred is not None:
             d2 = (x - pred[0]) ** 2 + (y - pred[1]) ** 2
             fit *= math.exp(-0.5 * d2 / config.distance_sigma_px**2)
@@ -345,54 +344,7 @@ def _ranked_blobs(
         if math.isfinite(fit):  # (a prediction of NaN: no blob fits it)
             fits.append((fit, k))
     fits.sort(key=lambda fk: -fk[0])  # stable: of equal fits, the first contour
-    return [contours[k][0] for _, k in fits]
-
-
-def _measured_blobs(
-    mask: np.ndarray, config: OdmConfig
-) -> Iterator[tuple[np.ndarray, float, float, float, tuple[float, float], float]]:
-    """(outer contour, pixels, fill, solidity, circle centre, radius) of each blob of at least
-    `min_area_px`. A mask of more than MAX_EDGES edges is measured the bounded way: its specks
-    dropped before any outline is traced, its holes counted, not traced, and only its
-    MAX_MEASURED largest blobs measured (tracing and measuring 19,200 specks, or one blob's
-    34,000 pinholes, one by one cost 90-280 ms)."""
-    if not _crowded(mask):
-        contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
-        if hierarchy is None:
-            return
-        hier = hierarchy[0]
-        holes: dict[int, list[np.ndarray]] = {}
-        for k, hh in enumerate(hier):
-            if hh[3] >= 0:
-                holes.setdefault(int(hh[3]), []).append(contours[k])
-        for k, c in enumerate(contours):
-            if hier[k][3] < 0:
-                pix, fill, solidity, centre, radius = blob_roundness(c, holes.get(k, ()))
-                if pix >= config.min_area_px:
-                    yield c, pix, fill, solidity, centre, radius
-        return
-    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    pixels = stats[:, cv2.CC_STAT_AREA]
-    kept = pixels >= config.min_area_px
-    kept[0] = False  # the background
-    if np.count_nonzero(kept) > MAX_MEASURED:  # 4,800 dots of a ball's size cost 110 ms
-        largest = np.argsort(-np.where(kept, pixels, 0), kind="stable")[:MAX_MEASURED]
-        kept[:] = False
-        kept[largest] = True
-    bounded = np.where(kept[labels], mask, np.uint8(0))
-    # outer outlines only (a blob inside another's hole is not a candidate here)
-    for c in cv2.findContours(bounded, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]:
-        u0, v0 = c[0, 0]
-        pix = float(pixels[labels[v0, u0]])
-        yield (c, pix, *blob_shape(c, pix))
-
-
-def _crowded(mask: np.ndarray) -> bool:
-    """Whether the mask has more blob edges along its rows than MAX_EDGES: thousands of specks
-    or pinholes (one compare, under 0.1 ms a 640x480 frame; a ball and its neighbours have a
-    few hundred)."""
-    edges = cv2.compare(mask[:, 1:], mask[:, :-1], cv2.CMP_NE)
-    return cv2.countNonZero(edges) > MAX_EDGES
+    return [blobs[k].contour for _, k in fits]
 
 
 def _measure_blob(
