@@ -205,8 +205,11 @@ def test_stamps_continue_across_the_32_bit_wrap() -> None:
 
 
 def test_a_silent_base_times_out() -> None:
-    with PtyPeer(FakeBase(rate_hz=0.5)) as peer, BaseLink(peer.path, timeout_s=0.1) as link:
-        link.read_odometry()  # the first comes at once, the next 2 s later
+    with PtyPeer(FakeBase(rate_hz=0.5)) as peer, BaseLink(peer.path, timeout_s=2.0) as link:
+        # the first comes at once, the next 2 s later; "at once" is given 2 s on a loaded machine
+        # (0.1 s missed it once, with the realtime tests two at a time)
+        link.read_odometry()
+        link.timeout_s = 0.1
         with pytest.raises(TimeoutError, match=r"robot base /dev/pts/\d+: no complete line"):
             link.read_odometry()
 
