@@ -1,5 +1,6 @@
 """Milliseconds per frame of the ball detectors: literal ACD, default ACD, ODM (full frame and
-with a prediction window), on simulator stills (640x480) and on the real RoboCup images.
+with a prediction window), on simulator stills (640x480), on frames all of the ball's hue, and on
+the real RoboCup images.
 
     .venv/bin/python bench/bench_detect.py [--repeat N]
 
@@ -17,6 +18,7 @@ import time
 from pathlib import Path
 
 import cv2
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -50,6 +52,36 @@ def sim_frames():
 def robocup_frames():
     folder = DATA / "robocup_ml" / "20230709" / "r5"
     return [cv2.imread(str(p)) for p in sorted(folder.glob("*.jpg"))] if folder.is_dir() else []
+
+
+def walls_of_the_balls_hue():
+    """640x480 frames all of one hue (a wall of the ball's colour filling the view): flat,
+    shaded left to right, and with V noise. (name, image, hue interval)."""
+    rng = np.random.default_rng(0)
+    frames = []
+    for name, value in (
+        ("flat", np.full((480, 640), 200, np.uint8)),
+        ("shaded", np.tile(np.linspace(30, 220, 640).astype(np.uint8), (480, 1))),
+        ("V noise", rng.integers(30, 220, (480, 640), dtype=np.uint8)),
+    ):
+        hsv = np.dstack([np.full_like(value, 17), np.full_like(value, 200), value])
+        frames.append((name, cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR), HueInterval(10, 25)))
+    return frames
+
+
+def report_walls(repeat: int) -> None:
+    """ODM on a frame all of the ball's hue, with no track and while tracking a ball of 20 px
+    at the centre (the window's blob is cut by its edge, so the whole frame is looked at)."""
+    print("\na frame all of the ball's hue, ODM default (640x480)")
+    for name, image, iv in walls_of_the_balls_hue():
+        searching = best_ms(lambda im=image, iv=iv: detect_ball(im, iv, OdmConfig()), repeat)
+        tracking = best_ms(
+            lambda im=image, iv=iv: detect_ball(
+                im, iv, OdmConfig(), predicted_px=(320.0, 240.0), predicted_radius_px=20.0
+            ),
+            repeat,
+        )
+        print(f"  {name:10s} no prediction {searching:6.2f} ms   tracking {tracking:6.2f} ms")
 
 
 def report(name: str, images, repeat: int, camera=None, predicted=None, intervals=None) -> None:
@@ -99,6 +131,7 @@ def main() -> None:
         ivs = [HueInterval((h - 5) % 180, (h + 5) % 180) for _, _, h in sim]
         report("simulator stills", images, args.repeat, None, preds, ivs)
         report("simulator stills, with the camera prior", images, args.repeat, SIM_CAMERA)
+    report_walls(args.repeat)
     real = robocup_frames()
     if real:
         report("RoboCup r5 (real, 608x800)", real, max(1, args.repeat // 3))

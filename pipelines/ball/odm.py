@@ -463,9 +463,13 @@ def _with_dark_part(
 
 def _connected_to(seed: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """uint8 0/255: `seed` and the pixels of `mask` 8-connected to it (through either)."""
-    _, labels = cv2.connectedComponents(cv2.bitwise_or(mask, seed), connectivity=8)
-    touching = np.unique(labels[seed > 0])
-    return np.where(np.isin(labels, touching[touching > 0]), 255, 0).astype(np.uint8)
+    count, labels = cv2.connectedComponents(cv2.bitwise_or(mask, seed), connectivity=8)
+    # A table of the components the seed touches, looked up per pixel: np.unique and np.isin
+    # over a frame that is all one blob cost 4x as much.
+    touched = np.zeros(count, np.uint8)
+    touched[labels[seed > 0]] = 255
+    touched[0] = 0
+    return touched[labels]
 
 
 def _radius_sigma(outline: np.ndarray, cx: float, cy: float, r: float, config: OdmConfig) -> float:
