@@ -237,3 +237,15 @@ def test_a_scan_of_more_ranges_than_a_laser_gives_is_refused():
         codec.decode_laser_scan(data)
     ok = LaserScan(STAMP, -1.0, 2.0 / 1080, np.ones(1081), 30.0)
     assert len(codec.decode_laser_scan(codec.encode_laser_scan(ok)).ranges) == 1081
+
+
+@pytest.mark.parametrize("padding", [4, 61, 4096])
+def test_a_jpeg_padded_after_its_end_marker_decodes(padding: int) -> None:
+    """Hardware encoders pad a frame after its end marker (ESP32 and ArduCAM cameras with zeros
+    to the end of their buffer); a frame cut short and padded so is still corrupt."""
+    whole = codec.decode_image(compressed(jpeg_bytes()), COMPRESSED_IMAGE, "ball").image
+    padded = compressed(jpeg_bytes() + bytes(padding))
+    assert np.array_equal(codec.decode_image(padded, COMPRESSED_IMAGE, "ball").image, whole)
+    cut = compressed(jpeg_bytes()[: len(jpeg_bytes()) // 2] + bytes(padding))
+    with pytest.raises(DecodeError, match="corrupt JPEG"):
+        codec.decode_image(cut, COMPRESSED_IMAGE, "ball")

@@ -178,7 +178,10 @@ def _compressed_to_bgr(msg: Any, limits: ImageLimits) -> np.ndarray:
     raw = bytes(msg.data)
     if "jpeg" in fmt or "jpg" in fmt:
         # OpenCV decodes a truncated JPEG to a grey-filled image: insist on the SOI and EOI markers.
-        if not raw.startswith(b"\xff\xd8") or b"\xff\xd9" not in raw[-64:]:
+        # Hardware encoders pad a frame after its EOI (ESP32 and ArduCAM cameras with zeros to the
+        # end of their buffer, a Raspberry Pi's to 4 bytes): the padding is no part of the image.
+        end = len(raw.rstrip(b"\x00\xff"))
+        if not raw.startswith(b"\xff\xd8") or b"\xff\xd9" not in raw[max(0, end - 64) : end]:
             raise DecodeError(f"{COMPRESSED_IMAGE}: corrupt JPEG (no start or end marker)")
         scans = raw.count(b"\xff\xda")  # start of scan: 0xFF then 0xDA is stuffed in data
         if scans > MAX_JPEG_SCANS:
