@@ -120,6 +120,34 @@ def test_labels_with_a_bad_row_name_the_line(tmp_path) -> None:
         read_video_labels(bad)
 
 
+def test_visible_as_tools_write_it_is_read_and_anything_else_refused(tmp_path) -> None:
+    labels = tmp_path / "l.csv"
+    body = "frame,u,v,radius_px,visible\n0,,,,0.0\n1,10,20,5,1.0\n2,10,20,5,True\n"
+    labels.write_text("\ufeff" + body, encoding="utf-8")  # a spreadsheet's byte-order mark
+    assert read_video_labels(labels) == {0: None, 1: Circle(10, 20, 5), 2: Circle(10, 20, 5)}
+    for row, problem in [
+        ("0,10,20,5,2", r"l\.csv:2: visible is '2'"),
+        ("0,10,20,5,", r"l\.csv:2: visible is ''"),
+        ("0,,20,5,1", r"l\.csv:2: expected frame,u,v,radius_px as numbers"),
+        ("0,10,20,0,1", r"l\.csv:2: a visible ball needs"),
+        ("0,nan,20,5,1", r"l\.csv:2: a visible ball needs"),
+        ("-1,,,,0", r"l\.csv:2: frame -1"),
+    ]:
+        labels.write_text(f"frame,u,v,radius_px,visible\n{row}\n")
+        with pytest.raises(ValueError, match=problem):
+            read_video_labels(labels)
+
+
+def test_labels_without_their_columns_or_not_text_name_the_file(tmp_path) -> None:
+    labels = tmp_path / "l.csv"
+    labels.write_text("frame,x,y,r,visible\n0,1,2,3,1\n")
+    with pytest.raises(ValueError, match=r"l\.csv:1: .*missing: u, v, radius_px"):
+        read_video_labels(labels)
+    labels.write_bytes(b"\x00\x00\xc2\xff\xfe binary")
+    with pytest.raises(ValueError, match=r"l\.csv: not a CSV text file"):
+        read_video_labels(labels)
+
+
 def test_a_missing_video_is_a_user_error(tmp_path, capsys) -> None:
     labels = tmp_path / "l.csv"
     labels.write_text("frame,u,v,radius_px,visible\n")

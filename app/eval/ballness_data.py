@@ -77,21 +77,55 @@ def robocup_frames(root: Path) -> Iterator[tuple[LabelledFrame, np.ndarray]]:
         yield LabelledFrame(item.image.name, day, balls, boxes), image
 
 
+LABEL_COLUMNS = ("frame", "u", "v", "radius_px", "visible")
+# `visible` as people and tools write it (pandas writes a column of 0/1 with gaps as 1.0/0.0)
+VISIBLE_WORDS = {"1": True, "1.0": True, "true": True, "yes": True,
+                 "0": False, "0.0": False, "false": False, "no": False}  # fmt: skip
+
+
 def read_video_labels(path: Path) -> dict[int, Circle | None]:
-    """`frame,u,v,radius_px,visible` rows: the ball per frame (None where it is not visible)."""
+    """`frame,u,v,radius_px,visible` rows: the ball per frame (None where it is not visible).
+    A ValueError names the line and what is wrong with it: a label misread would score every
+    frame against the wrong truth, and say nothing."""
     labels: dict[int, Circle | None] = {}
-    with path.open(newline="") as f:
-        for n, row in enumerate(csv.DictReader(f), start=2):
-            try:
-                visible = row["visible"] == "1"
-                labels[int(row["frame"])] = (
-                    Circle(float(row["u"]), float(row["v"]), float(row["radius_px"]))
-                    if visible
-                    else None
+    try:
+        with path.open(
+            newline="", encoding="utf-8-sig"
+        ) as f:  # (-sig: a spreadsheet's byte-order mark)
+            reader = csv.DictReader(f)
+            missing = [c for c in LABEL_COLUMNS if c not in (reader.fieldnames or ())]
+            if missing:
+                raise ValueError(
+                    f"{path}:1: expected the columns {','.join(LABEL_COLUMNS)}"
+                    f" (missing: {', '.join(missing)})"
                 )
-            except (KeyError, ValueError):
-                raise ValueError(f"{path}:{n}: expected frame,u,v,radius_px,visible") from None
+            for n, row in enumerate(reader, start=2):
+                frame, ball = _label_row(row, f"{path}:{n}")
+                labels[frame] = ball
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a CSV text file ({','.join(LABEL_COLUMNS)})") from None
     return labels
+
+
+def _label_row(row: dict[str, str], where: str) -> tuple[int, Circle | None]:
+    visible = VISIBLE_WORDS.get((row["visible"] or "").strip().lower())
+    if visible is None:
+        raise ValueError(f"{where}: visible is {row['visible']!r}, expected 1 or 0")
+    try:
+        frame = int(row["frame"])
+        ball = (
+            Circle(float(row["u"]), float(row["v"]), float(row["radius_px"])) if visible else None
+        )
+    except (TypeError, ValueError):
+        what = "frame,u,v,radius_px" if visible else "frame"
+        raise ValueError(f"{where}: expected {what} as numbers") from None
+    if frame < 0:
+        raise ValueError(f"{where}: frame {frame} (frames count from 0)")
+    if ball is not None and not (
+        math.isfinite(ball.u) and math.isfinite(ball.v) and 0 < ball.r < math.inf
+    ):
+        raise ValueError(f"{where}: a visible ball needs finite u, v and a radius > 0")
+    return frame, ball
 
 
 def video_frames(
