@@ -38,37 +38,44 @@ def _write(folder: Path, name: str, distance: float, hue: int, label: str | None
 def labelled(tmp_path_factory) -> Path:
     """Session a: a red and a cyan ball, correctly labelled (2 hits); a ball whose label box is
     elsewhere (a miss and a false detection). Session b: a ball that is not labelled (no ball:
-    a false detection). Plus an image without a label file, which is not part of the set."""
+    a false detection), and an image without a label file, which has no ball as YOLO takes it
+    (a false detection too). Session c has no label file at all: not annotated, not part of the
+    set."""
     root = tmp_path_factory.mktemp("labelled")
     _write(root / "day1" / "a", "red", 2.0, 0, "ball")
     _write(root / "day1" / "a", "cyan", 2.5, 90, "ball")
     _write(root / "day1" / "a", "moved", 2.0, 0, "elsewhere")
     _write(root / "b", "unlabelled_ball", 2.0, 150, None)
     cv2.imwrite(str(root / "b" / "no_label.png"), render_still(2.0, ball_hue=0).image)
+    (root / "c").mkdir()
+    cv2.imwrite(str(root / "c" / "not_annotated.png"), render_still(2.0, ball_hue=0).image)
     return root
 
 
 def test_finds_the_labelled_images_of_every_session(labelled):
     found = find_labelled_images(labelled)
     assert [(i.session, i.image.name) for i in found] == [
+        ("b", "no_label.png"),
         ("b", "unlabelled_ball.png"),
         ("day1/a", "cyan.png"),
         ("day1/a", "moved.png"),
         ("day1/a", "red.png"),
     ]
+    assert [i.labels for i in found if i.image.name == "no_label.png"] == [None]
 
 
 @pytest.mark.parametrize("mode", ["default", "rules", "literal"])
 def test_the_known_answer(labelled, mode):
     m = score_folder(labelled)[0]["modes"][mode]
     total = m["total"]
-    assert (total["images"], total["with_ball"], total["hits"]) == (4, 3, 2)
-    assert (total["false_detections"], total["misses"]) == (2, 1)
+    assert (total["images"], total["with_ball"], total["hits"]) == (5, 3, 2)
+    assert (total["false_detections"], total["misses"]) == (3, 1)
     assert total["hit_rate"] == pytest.approx(2 / 3)
-    assert total["false_per_image"] == pytest.approx(0.5)
+    assert total["false_per_image"] == pytest.approx(3 / 5)
     assert total["ms_per_image"] > 0
     assert m["sessions"]["day1/a"]["hits"] == 2 and m["sessions"]["b"]["with_ball"] == 0
-    assert m["sessions"]["b"]["false_detections"] == 1
+    assert m["sessions"]["b"]["false_detections"] == 2
+    assert "c" not in m["sessions"]
 
 
 def test_cli_prints_the_table_and_writes_json_lines_a_contact_sheet_and_a_recording(
@@ -77,11 +84,13 @@ def test_cli_prints_the_table_and_writes_json_lines_a_contact_sheet_and_a_record
     assert main(["eval-images", str(labelled), "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "day1/a" in out and "literal" in out and "default" in out and "rules" in out
-    report = json.loads((tmp_path / "images.json").read_text())
-    assert report["images"] == 4
+    report = json.loads((tmp_path / "images.json").read_text(), parse_constant=_not_json)
+    assert report["images"] == 5
+    assert report["modes"]["default"]["sessions"]["b"]["hit_rate"] is None  # no ball in b
     assert report["modes"]["default"]["total"]["hits"] == 2
-    lines = [json.loads(x) for x in (tmp_path / "images.jsonl").read_text().splitlines()]
-    assert len(lines) == 4 * 3  # every image under every mode
+    jsonl = (tmp_path / "images.jsonl").read_text().splitlines()
+    lines = [json.loads(x, parse_constant=_not_json) for x in jsonl]
+    assert len(lines) == 5 * 3  # every image under every mode
     default = {Path(x["image"]).name: x for x in lines if x["mode"] == "default"}
     assert default["red.png"]["verdict"] == "hit" and default["red.png"]["confidence"] > 0.5
     assert default["moved.png"]["verdict"] == "miss"
@@ -91,6 +100,10 @@ def test_cli_prints_the_table_and_writes_json_lines_a_contact_sheet_and_a_record
     assert sheet is not None and sheet.shape[0] >= 220  # the miss and the false detection
     paths = Recording(tmp_path / "images.rrd").entities()
     assert {"/image", "/image/default/candidates", "/image/default/chosen"} <= paths
+
+
+def _not_json(constant: str) -> None:
+    raise ValueError(f"{constant} is not JSON")
 
 
 def test_a_bad_label_line_names_the_file_and_line(tmp_path):

@@ -155,6 +155,19 @@ def test_a_missing_video_is_a_user_error(tmp_path, capsys) -> None:
     assert "no such video" in capsys.readouterr().err
 
 
+def test_labels_of_none_of_the_videos_frames_are_a_user_error(tmp_path, capsys) -> None:
+    video = tmp_path / "v.mp4"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 10.0, (64, 48))
+    for _ in range(5):
+        writer.write(np.zeros((48, 64, 3), np.uint8))
+    writer.release()
+    labels = tmp_path / "l.csv"
+    labels.write_text("frame,u,v,radius_px,visible\n2000,10,20,5,1\n2001,,,,0\n")
+    args = ["eval-video", str(video), "--labels", str(labels), "--out", str(tmp_path / "o")]
+    assert main(args) == 2
+    assert "none of the 5 frames of" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_ball2_scored_by_one_command(tmp_path, capsys) -> None:
     """The real video (skipped without ../shared/data). The shipped network was trained on

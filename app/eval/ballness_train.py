@@ -80,7 +80,8 @@ class TrainConfig:
     epochs: int = 16
     members: int = 3  # networks averaged (`train_ensemble`)
     seed: int = 0
-    cache: Path = Path("out/train/blobs-v5.npz")  # v5: with the background channel
+    # v6: the image without a label file among the ball-less (v5: the background channel)
+    cache: Path = Path("out/train/blobs-v6.npz")
     robocup_only: bool = False  # leave the videos out, to score them as never seen
     pasted: float = 1.0  # pasted images (`ballness_paste`) per training image with a ball
 

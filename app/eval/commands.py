@@ -8,6 +8,12 @@ from dataclasses import asdict, replace
 from pathlib import Path
 
 from tracklens.app.errors import UserError
+from tracklens.app.eval.report import json_ready
+
+
+def _json(value: object, indent: int | None = None) -> str:
+    """`value` as strict JSON: a rate of nothing (NaN) is null, as JSON readers expect."""
+    return json.dumps(json_ready(value), indent=indent, allow_nan=False)
 
 
 def eval_command(suite: str, out: Path) -> int:
@@ -34,18 +40,27 @@ def eval_images_command(folder: Path, out: Path) -> int:
     )
 
     cv2.setNumThreads(1)  # ms per image on one core, as on the robot
-    total = len(find_labelled_images(folder)) * len(MODES)
-    with tqdm(total=total, file=sys.stderr, unit="image") as bar:
+    images = find_labelled_images(folder)
+    unlabelled = sum(i.labels is None for i in images)
+    if unlabelled:
+        print(
+            f"tracklens: {unlabelled} image(s) without a label file, in sessions with labels,"
+            " scored as images without a ball (YOLO's convention)",
+            file=sys.stderr,
+        )
+    total = len(images) * len(MODES)
+    # (disable=None: no bar where stderr is no terminal, a log file)
+    with tqdm(total=total, file=sys.stderr, unit="image", disable=None) as bar:
         report, per_image = score_folder(folder, bar.update)
     print(format_table(report))
     out.mkdir(parents=True, exist_ok=True)
     path = out / "images.json"
-    path.write_text(json.dumps(report, indent=1) + "\n")
+    path.write_text(_json(report, indent=1) + "\n")
     lines = out / "images.jsonl"
     with lines.open("w") as f:
         for mode, results in per_image.items():
             for r in results:
-                f.write(json.dumps(outcome_line(mode, r)) + "\n")
+                f.write(_json(outcome_line(mode, r)) + "\n")
     written = [path, lines]
     sheet = out / "misses.png"
     sheet.unlink(missing_ok=True)
@@ -70,16 +85,19 @@ def eval_video_command(
         raise UserError(f"{labels}: no such labels file")
     out.mkdir(parents=True, exist_ok=True)
     run = eval_video(video, labels, camera_config, config, out / "tracks.csv")
+    if run.score.visible + run.score.hidden == 0:
+        raise UserError(
+            f"{labels}: none of the {run.score.unlabelled} frames of {video} is labelled"
+            " (frames count from 0)"
+        )
     print(f"{video.name}: {run.score.summary()}")
     spans = colour_spans(run.verdicts)
     print(f"tracklens: colours in use: {'; '.join(s.describe() for s in spans)}")
     path = out / "video.json"
     colours = {"colours": [asdict(s) for s in spans]}
-    path.write_text(
-        json.dumps({"video": str(video), **run.score.as_dict(), **colours}, indent=1) + "\n"
-    )
+    path.write_text(_json({"video": str(video), **run.score.as_dict(), **colours}, indent=1) + "\n")
     frames = out / "frames.jsonl"
-    frames.write_text("".join(json.dumps(verdict_line(v)) + "\n" for v in run.verdicts))
+    frames.write_text("".join(_json(verdict_line(v)) + "\n" for v in run.verdicts))
     written = [path, run.tracks, frames]
     sheet = out / "misses.png"
     sheet.unlink(missing_ok=True)  # an earlier run's would be taken for this one's
@@ -133,7 +151,7 @@ def bench_command(frames: int, scenario: str, out: Path | None) -> int:
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         path = out / "bench.json"
-        path.write_text(json.dumps(_medians(result), indent=1) + "\n")
+        path.write_text(_json(_medians(result), indent=1) + "\n")
         print(f"tracklens: wrote {path}")
     return 0
 

@@ -1,9 +1,10 @@
 """`tracklens eval-images`: ACD scored on a folder of YOLO-labelled images (the robocup_ml layout).
 
 Each image `NAME.jpg` (or .png) has `NAME.txt` beside it, one `class cx cy w h` line per object,
-normalised to the image size; class 0 is the ball. A folder may hold several sessions (any
-depth): each folder with images is one session. A hit is an image whose chosen blob's centre
-lies in a ball box; any other chosen blob is a false detection.
+normalised to the image size; class 0 is the ball; an image without one, among images with
+one, has no object (YOLO's convention). A folder may hold several sessions (any depth): each
+folder with images is one session. A hit is an image whose chosen blob's centre lies in a ball
+box; any other chosen blob is a false detection.
 """
 
 from __future__ import annotations
@@ -32,29 +33,43 @@ MODES: dict[str, AcdConfig] = {
 @dataclass(frozen=True)
 class LabelledImage:
     image: Path
-    labels: Path
+    labels: Path | None  # None: no label file, in a session with some (YOLO's "no object")
     session: str  # the image's folder, relative to the root
 
 
 def find_labelled_images(root: Path) -> list[LabelledImage]:
-    """Every image under `root` with a label file beside it, sorted by session and name."""
+    """Every image of a labelled session under `root`, in path order.
+
+    A session is labelled when any of its images has a label file beside it. An image of such a
+    session without one has no object in it, as YOLO takes it (robocup_ml has one, and its
+    README counts it among the images without a ball); a session without any label file is not
+    annotated at all, and is left out."""
     if not root.is_dir():
         raise ValueError(f"{root}: not a folder")
-    found = []
+    sessions: dict[Path, list[Path]] = {}
     for path in sorted(root.rglob("*")):
-        if path.suffix.lower() in IMAGE_SUFFIXES and path.with_suffix(".txt").is_file():
-            session = str(path.parent.relative_to(root)) if path.parent != root else "."
-            found.append(LabelledImage(path, path.with_suffix(".txt"), session))
+        if path.suffix.lower() in IMAGE_SUFFIXES and path.is_file():
+            sessions.setdefault(path.parent, []).append(path)
+    found = []
+    for folder, images in sessions.items():
+        labels = [p.with_suffix(".txt") for p in images]
+        if not any(label.is_file() for label in labels):
+            continue
+        session = str(folder.relative_to(root)) if folder != root else "."
+        for image, label in zip(images, labels, strict=True):
+            found.append(LabelledImage(image, label if label.is_file() else None, session))
     if not found:
         raise ValueError(
             f"{root}: no labelled images (expected NAME.jpg or NAME.png with NAME.txt beside it)"
         )
-    return found
+    return sorted(found, key=lambda i: i.image)
 
 
-def ball_boxes(label_file: Path, width: int, height: int) -> list[Box]:
-    """The ball boxes (x0, y0, x1, y1) px of a YOLO label file."""
-    boxes = []
+def ball_boxes(label_file: Path | None, width: int, height: int) -> list[Box]:
+    """The ball boxes (x0, y0, x1, y1) px of a YOLO label file (None: no file, no ball)."""
+    boxes: list[Box] = []
+    if label_file is None:
+        return boxes
     for n, line in enumerate(label_file.read_text().splitlines(), start=1):
         parts = line.split()
         if not parts:
