@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import pytest
 from tracklens.app.health import Health
+from tracklens.app.outputs.tracks_csv import COLUMNS, row
 from tracklens.app.runs.ball import BallRun
 from tracklens.app.sources.conversions import pinhole_from_sim
 from tracklens.drivers.messages import CameraFrame
@@ -193,6 +194,13 @@ def test_a_lost_track_restarts_at_the_reacquire_threshold(monkeypatch) -> None:
     assert first.state is TrackState.SEARCHING
     assert first.refusal is not None and first.refusal.reason is RefusalReason.CONFIDENCE
     assert first.refusal.threshold == 0.9
+    # not a ball: neither a detection nor a measurement of one (a range of it was kept)
+    assert first.odm is not None and first.odm.detection is None
+    assert first.measurement is None and first.range_source is None
+    cells = dict(zip(COLUMNS, row(first), strict=True))
+    assert (cells["detected"], cells["x_m"], cells["range_source"]) == ("0", "", "")
+    assert cells["start_refused"] == "confidence below threshold"
+    assert cells["confidence"] == "0.750"  # the refused one's, which the row would not show
 
 
 @pytest.mark.parametrize(("confidence", "restarts"), [(0.75, True), (0.5, False)])

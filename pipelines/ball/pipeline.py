@@ -146,7 +146,8 @@ class BallPipeline:
             odm, position, refusal = self._start_candidate(image, searched, odm, position, events)
             if position is None or refusal is not None:
                 if refusal is not None and refusal.reason is RefusalReason.CONFIDENCE:
-                    odm = replace(odm, detection=None)  # not a ball: the frame says none
+                    # not a ball: the frame says none, and has no measurement of it either
+                    odm, position = replace(odm, detection=None), None
                 self._miss(events)
                 return self._result(stamp_ns, acd, odm, position, None, events, refusal)
             self.tracker.start(stamp_ns, position.xy, position.cov)
