@@ -97,6 +97,7 @@ def _command(args: argparse.Namespace) -> int:
                 args.compression,
                 args.config,
                 zenoh,
+                args.overwrite,
             )
         )
     return _eval_command(args)

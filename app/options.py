@@ -111,6 +111,7 @@ class RecordOptions:
     compression: str
     config: Path | None
     zenoh: ZenohOptions
+    overwrite: bool = False  # replace `out` if it exists
 
 
 @dataclass(frozen=True)

@@ -158,6 +158,11 @@ def build_parser() -> argparse.ArgumentParser:
     record = commands.add_parser("record", help="record raw streams to MCAP until Ctrl-C")
     record.add_argument("--source", default="zenoh", help="zenoh (default) or sim:SCENARIO")
     record.add_argument("--out", type=Path, required=True, help="the .mcap file to write")
+    record.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace --out if it exists (a live recording is not replaced by default)",
+    )
     record.add_argument("--duration", type=float, help="stop after this many seconds")
     record.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
     record.add_argument(

@@ -46,6 +46,18 @@ def test_a_bad_output_path_is_one_line_and_exit_2_before_anything_starts(
     assert list(in_tmp.iterdir()) == []  # nothing partial: no .rrd, no probe file
 
 
+def test_record_does_not_overwrite_a_live_recording_unless_asked(in_tmp: Path, capsys):
+    kept = in_tmp / "robot.mcap"
+    kept.write_bytes(b"a robot's afternoon")
+    code, err = run_cli(capsys, "record", "--source", "zenoh", "--out", "robot.mcap")
+    assert code == 2 and "robot.mcap: exists; pass --overwrite" in err
+    assert kept.read_bytes() == b"a robot's afternoon"
+    # a scenario's recording can be made again: it is replaced
+    argv = ("record", "--source", "sim:exp1", "--duration", "0.2", "--out", "robot.mcap")
+    assert run_cli(capsys, *argv)[0] == 0
+    assert kept.read_bytes().startswith(b"\x89MCAP")
+
+
 def test_a_good_output_path_leaves_no_probe_behind(in_tmp: Path, capsys):
     from tracklens.app.outputs.paths import check_output_file, check_output_folder
 

@@ -97,3 +97,13 @@ def test_recording_a_live_robot_until_sigterm_leaves_a_valid_file(tmp_path: Path
     assert len(frames) >= 15 and any(m.topic == "/odom" for m in messages)  # 3 s, some late
     stamps = [m.stamp_ns for m in frames]
     assert stamps == sorted(stamps) and abs(time.time_ns() - stamps[-1]) < 60e9
+
+
+def test_recording_a_robot_that_sends_nothing_says_so_and_fails(tmp_path: Path) -> None:
+    rec = run_tracklens(
+        "record", "--zenoh-connect", free_endpoint(), "--duration", "1", "--out", "none.mcap",
+        cwd=tmp_path, timeout=60,
+    )  # fmt: skip
+    assert rec.returncode == 1, rec.stderr
+    assert "wrote none.mcap: nothing" in rec.stdout
+    assert "nothing was received: is the robot publishing" in rec.stderr

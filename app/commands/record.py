@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import sys
 from collections.abc import Iterable
 
 from tracklens.app.commands.sim_robot import robot_topics, simulator_for
@@ -92,7 +93,6 @@ async def record_stream(
 
 def record_command(options: RecordOptions) -> int:
     """`tracklens record`: a robot's or the simulator's streams into an MCAP file."""
-
     try:
         spec = parse_source(options.source, "")
     except ValueError as e:
@@ -101,6 +101,9 @@ def record_command(options: RecordOptions) -> int:
         spec.kind == SourceKind.SIM and not spec.target
     ):
         raise UserError(f"record --source takes zenoh or sim:SCENARIO, not {options.source}")
+    live = spec.kind == SourceKind.ZENOH  # a robot's run cannot be made again, a scenario's can
+    if live and options.out.exists() and not options.overwrite:
+        raise UserError(f"{options.out}: exists; pass --overwrite to replace it, or another --out")
     ros, codec = robot_topics(options.config)
     sim = link = None
     try:
@@ -142,4 +145,13 @@ def record_command(options: RecordOptions) -> int:
     if interrupted:
         closed = "closed cleanly" if recorder.error is None else "closed"
         print(f"tracklens: stopped by {interrupted}; {options.out} {closed}")
-    return 130 if interrupted == "SIGINT" else 0
+    if interrupted == "SIGINT":
+        return 130
+    if live and not recorder.counts():
+        print(
+            "tracklens: nothing was received: is the robot publishing, and are --connect and"
+            " [ros] (key style, domain) the robot's?",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
