@@ -111,6 +111,8 @@ def load_world(path: Path) -> WorldConfig:
     data = read_toml(path)
     _reject_unknown(data, {"camera", "ball", "background"}, path, "")
     table = dict(_table(data, "camera", path, required=True))
+    lens = {f.name for f in dataclasses.fields(PinholeCamera) if f.init}
+    _reject_unknown(table, lens | {"turn_deg"}, path, "camera.")  # (known: turn_deg too)
     turn_value = table.pop("turn_deg", 0)
     from_mount = turn_value == "auto"
     turn = 0 if from_mount or isinstance(turn_value, str) else turn_value

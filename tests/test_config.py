@@ -55,6 +55,10 @@ def test_camera_config_values(tmp_path: Path) -> None:
         (CAMERA.replace("fx = 377.0\n", ""), ["missing key 'camera.fx'"]),
         (CAMERA.replace("fy = 377.0", 'fy = "wide"'), ["camera.fy", "number"]),
         (CAMERA.replace("pitch_deg", "pitch"), ["unknown key 'camera.pitch'"]),
+        (  # turn_deg is a camera key too, and listed as one
+            CAMERA.replace("pitch_deg = 40.0", "pitch_deg = 40.0\nturn_degs = 180"),
+            ["unknown key 'camera.turn_degs'", "pitch_deg, turn_deg, width"],
+        ),
         (CAMERA.replace("radius_m = 0.11", "radius_m = -1.0"), ["ball.radius_m", "[1e-06, 1e+06]"]),
         (CAMERA.replace('colors = ["green", "white"]', 'colors = "green"'), ["background.colors"]),
         (CAMERA + "\n[lens]\nk1 = 0.1\n", ["unknown key 'lens'"]),
