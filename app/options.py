@@ -162,6 +162,8 @@ def check_options(options: RunOptions) -> list[str]:
             warnings.append(f"{_flag(name)} is for the ball simulator; ignored with {why}")
     if sim.seed != 0 and kind != "sim":
         warnings.append(f"--seed is for the simulator; ignored with --source {options.source}")
+    if sim.scenario is not None and kind != "sim":
+        warnings.append(f"--scenario is for the simulator; ignored with --source {options.source}")
     if options.camera_config is not None and kind == "sim" and options.pipeline != "follow":
         warnings.append(
             f"--camera-config {options.camera_config}: the simulator renders with its own camera;"

@@ -64,6 +64,7 @@ def test_options_that_contradict_are_errors(argv: list[str], words: str) -> None
         (["--pipeline", "follow", "--ball-hue", "40"], "--ball-hue is for the ball simulator"),
         (["--source", "video:v.mp4", "--light", "0.5"], "--light is for the ball simulator"),
         (["--source", "mcap:r.mcap", "--seed", "3"], "--seed is for the simulator"),
+        (["--source", "video:v.mp4", "--scenario", "exp2"], "--scenario is for the simulator"),
         (["--camera-config", "cam.toml"], "renders with its own camera"),
         (["--bind", "0.0.0.0"], "--bind 0.0.0.0 is for --serve or --spawn"),
         (["--video", "h264", "--no-rerun"], "nothing is logged"),
@@ -79,6 +80,7 @@ def test_an_ignored_option_is_a_warning(argv: list[str], words: str) -> None:
 def test_options_that_apply_say_nothing() -> None:
     assert check_options(parse("--ball-hue", "40", "--serve", "--bind", "127.0.0.1")) == []
     assert check_options(parse("--pipeline", "both", "--light", "0.5")) == []
+    assert check_options(parse("--scenario", "exp2")) == []
 
 
 @pytest.mark.slow
