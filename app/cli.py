@@ -113,7 +113,7 @@ def _eval_command(args: argparse.Namespace) -> int:
         if args.command == "eval":
             return commands.eval_command(args.suite, args.out)
         if args.command == "eval-images":
-            return commands.eval_images_command(args.dir, args.out)
+            return commands.eval_images_command(args.dir, args.out, rrd=not args.no_rrd)
         if args.command == "eval-video":
             return commands.eval_video_command(
                 args.video, args.labels, args.camera_config, args.config, args.out

@@ -195,7 +195,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     images.add_argument("dir", type=Path, help="a folder of NAME.jpg + NAME.txt (sessions allowed)")
     images.add_argument(
-        "--out", type=Path, default=Path("out/eval-images"), help="where images.json goes"
+        "--out",
+        type=Path,
+        default=Path("out/eval-images"),
+        help="where images.json, images.jsonl, misses.png and images.rrd go",
+    )
+    images.add_argument(
+        "--no-rrd",
+        action="store_true",
+        help="no images.rrd (it holds every image: about the folder's size)",
     )
     video = commands.add_parser(
         "eval-video", help="score the ball run on a video against per-frame labels"

@@ -102,6 +102,14 @@ def test_cli_prints_the_table_and_writes_json_lines_a_contact_sheet_and_a_record
     assert {"/image", "/image/default/candidates", "/image/default/chosen"} <= paths
 
 
+def test_no_rrd_writes_the_rest(labelled, tmp_path, capsys):
+    (tmp_path / "images.rrd").write_bytes(b"an earlier run's")
+    assert main(["eval-images", str(labelled), "--out", str(tmp_path), "--no-rrd"]) == 0
+    assert (tmp_path / "images.json").is_file() and (tmp_path / "images.jsonl").is_file()
+    assert not (tmp_path / "images.rrd").exists()
+    assert "images.rrd" not in capsys.readouterr().out
+
+
 def _not_json(constant: str) -> None:
     raise ValueError(f"{constant} is not JSON")
 

@@ -27,7 +27,7 @@ def eval_command(suite: str, out: Path) -> int:
     return 0
 
 
-def eval_images_command(folder: Path, out: Path) -> int:
+def eval_images_command(folder: Path, out: Path, rrd: bool = True) -> int:
     import cv2
     from tqdm import tqdm
     from tracklens.app.eval.image_views import contact_sheet, write_rrd
@@ -66,9 +66,11 @@ def eval_images_command(folder: Path, out: Path) -> int:
     sheet.unlink(missing_ok=True)
     if contact_sheet(per_image["default"], sheet):
         written.append(sheet)
-    rrd = out / "images.rrd"
-    write_rrd(per_image, rrd)
-    written.append(rrd)
+    recording = out / "images.rrd"
+    recording.unlink(missing_ok=True)  # an earlier run's would be taken for this one's
+    if rrd:
+        write_rrd(per_image, recording)
+        written.append(recording)
     print(f"tracklens: wrote {', '.join(str(p) for p in written)}")
     return 0
 
