@@ -12,7 +12,9 @@ import pytest
 from tracklens.app import health as h
 from tracklens.app.cli import main
 from tracklens.app.health import Health
+from tracklens.app.runs.ball import WRONG_SIZE_FRAMES
 from tracklens.app.runs.follow import FollowRun
+from tracklens.app.runs.loop import SourceError
 from tracklens.app.sources.checks import InputChecks, checked_sync
 from tracklens.app.sources.mcap import recorded_messages
 from tracklens.app.sources.zenoh import decoded
@@ -171,6 +173,16 @@ def test_the_ball_run_takes_only_its_camera_and_skips_an_odd_first_frame(ball_me
     assert run.summary.states == clean.summary.states
     assert run.health.fault_count("frame/ball", h.WRONG_SIZE) == 1
     assert any(e.startswith("frame skipped: wrong size on frame/ball") for e in run.summary.events)
+
+
+def test_a_camera_that_never_gives_its_configured_size_ends_the_run_naming_the_fix():
+    run, _ = ball_run(Port())
+    small = np.zeros((240, 320, 3), np.uint8)
+    for k in range(WRONG_SIZE_FRAMES - 1):
+        run.handle(CameraFrame(k * 33_000_000, "ball", small))  # skipped, counted
+    with pytest.raises(SourceError, match=r"--camera-config or --camera-info"):
+        run.handle(CameraFrame(WRONG_SIZE_FRAMES * 33_000_000, "ball", small))
+    assert run.health.fault_count("frame/ball", h.WRONG_SIZE) == WRONG_SIZE_FRAMES
 
 
 def record(path: Path, raws: list[RawMessage]) -> None:

@@ -244,7 +244,9 @@ class BallRun:
             told = self.health.fault(CAMERA_STREAM, h.WRONG_SIZE, text)
             wrong = self.health.fault_count(CAMERA_STREAM, h.WRONG_SIZE)
             if self.summary.frames == 0 and wrong >= WRONG_SIZE_FRAMES:
-                raise SourceError(text + "; pass --camera-config FILE.toml to match the source")
+                raise SourceError(
+                    text + "; give the source's own camera (--camera-config or --camera-info)"
+                )
             if told is not None:
                 self._event(message.stamp_ns, f"frame skipped: {told}", "WARN")
             return
