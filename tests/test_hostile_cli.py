@@ -58,6 +58,20 @@ def test_record_does_not_overwrite_a_live_recording_unless_asked(in_tmp: Path, c
     assert kept.read_bytes().startswith(b"\x89MCAP")
 
 
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (("--scenario", "known_colour"), "known_colour is a follower scenario: run it with"),
+        (("--source", "sim:known_colour"), "known_colour is a follower scenario"),
+        (("--pipeline", "follow", "--scenario", "exp1"), "exp1 is a ball scenario: run it"),
+        (("--scenario", "nope"), "unknown scenario 'nope' (known: exp1,"),
+    ],
+)
+def test_a_scenario_of_the_other_pipeline_names_the_pipeline(in_tmp: Path, capsys, argv, message):
+    code, err = run_cli(capsys, "run", "--no-rerun", "--frames", "1", *argv)
+    assert code == 2 and message in err, err
+
+
 def test_a_good_output_path_leaves_no_probe_behind(in_tmp: Path, capsys):
     from tracklens.app.outputs.paths import check_output_file, check_output_folder
 

@@ -132,6 +132,8 @@ def _simulator(options: RunOptions, spec: SourceSpec) -> BallSimulator | None:
     if spec.kind != "sim":
         return None
     s = options.sim
+    if spec.target in follow_scenarios():
+        raise ValueError(f"{spec.target} is a follower scenario: run it with --pipeline follow")
     return BallSimulator(
         spec.target,
         ball_hue=s.ball_hue,
@@ -139,6 +141,15 @@ def _simulator(options: RunOptions, spec: SourceSpec) -> BallSimulator | None:
         light=s.light,
         seed=s.seed,
     )
+
+
+def follow_scenarios() -> frozenset[str]:
+    """The follower's scenario names (none where its simulator is not installed)."""
+    try:
+        from tracklens.drivers.sim.indoor import FOLLOW_SCENARIOS
+    except ImportError:
+        return frozenset()
+    return frozenset(FOLLOW_SCENARIOS)
 
 
 def _world_for(

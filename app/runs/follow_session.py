@@ -27,6 +27,7 @@ from tracklens.app.sources.spec import SourceKind
 from tracklens.blueprints import follow as follow_blueprint
 from tracklens.blueprints.follow import SectorLayout
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
+from tracklens.drivers.sim.scenarios import SCENARIOS
 from tracklens.pipelines.follow.pipeline import FollowPipeline
 
 if TYPE_CHECKING:
@@ -75,6 +76,8 @@ def prepare_follow_run(options: RunOptions, *, shared: RunRecording | None = Non
     if spec.kind == SourceKind.SIM:
         scenario = spec.target
     if scenario not in FOLLOW_SCENARIOS:
+        if scenario in SCENARIOS:
+            raise UserError(f"{scenario} is a ball scenario: run it without --pipeline follow")
         known = ", ".join(FOLLOW_SCENARIOS)
         raise UserError(f"unknown follow scenario '{scenario}' (known: {known})")
     if options.camera_config is not None:
