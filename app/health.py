@@ -158,14 +158,19 @@ class Health:
         ]
         return out
 
-    def log_to(self, sink: FrameSink, frame: int, stamp_ns: int) -> None:
-        """The summary as one event in the run's Rerun sink."""
+    def log_to(self, sink: FrameSink, frame: int, stamp_ns: int, entity: str | None = None) -> None:
+        """The summary as one event in the run's Rerun sink (at `entity`: a pipeline's events
+        in a recording two runs share; None: the run's own)."""
         lines = self.lines()
         text = "health: " + ("; ".join(lines) if lines else "no faults")
         with self._lock:
             notes = sorted(self.notes.items())
         text += "".join(f"; {what}: {note}" for what, note in notes)
-        sink.event(frame, stamp_ns, text, "WARN" if lines else "INFO")
+        level = "WARN" if lines else "INFO"
+        if entity is None:
+            sink.event(frame, stamp_ns, text, level)
+        else:
+            sink.event(frame, stamp_ns, text, level, entity=entity)
 
     def print_to(self, out: TextIO, prefix: str = "tracklens: ") -> None:
         lines = self.lines()

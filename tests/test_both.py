@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import asyncio
 from pathlib import Path
+from typing import cast
 
 import pytest
+import rerun as rr
+from tracklens.app.runs.both import BothRuns, Ended, Routed, merged
 from tracklens.blueprints import ball, follow
 from tracklens.blueprints.archetypes import RUN_EVENTS, events_view
 
@@ -43,6 +47,9 @@ def test_both_pipelines_run_into_one_recording_with_a_tab_each(tmp_path: Path) -
     assert any(t.startswith("colour found") for t in texts[ball.EVENTS])
     assert not any("target" in t for t in texts[ball.EVENTS] + texts[RUN_EVENTS])
     assert any(t.startswith("rerun sink closed") for t in texts[RUN_EVENTS])
+    # each run's health summary in its own tab (the shared recording had neither)
+    for events in (ball.EVENTS, follow.EVENTS):
+        assert sum(t.startswith("health: ") for t in texts[events]) == 1, texts[events]
     bp = Recording(path, blueprint=True)
     logs = [
         e for e in bp.entities() if bp.values(e, "ViewBlueprint:class_identifier") == [["TextLog"]]
@@ -84,3 +91,36 @@ def test_a_camera_config_with_both_is_the_ball_s_camera(tmp_path: Path) -> None:
     )  # fmt: skip
     assert run.returncode == 0, run.stderr
     assert "5 frames from sim:exp1" in run.stdout and "5 frames from sim:known_colour" in run.stdout
+
+
+class _Done:
+    done = False
+
+
+def test_a_stream_that_ends_before_the_other_is_told_and_its_tree_cleared() -> None:
+    async def stream(n: int):
+        for k in range(n):
+            yield k
+            await asyncio.sleep(0)
+
+    async def collect() -> tuple[list[Routed], list[str]]:
+        ended: list[str] = []
+        runs = cast(BothRuns, _Done())
+        got = [
+            r async for r in merged({"ball": stream(2), "follow": stream(6)}, runs, ended.append)
+        ]
+        return got, ended
+
+    got, ended = asyncio.run(collect())
+    assert ended == ["ball"]  # the follower's, the last to end, clears nothing
+    assert [r.message for r in got if r.to == "follow"] == list(range(6))
+
+    logged: list[tuple[str, object]] = []
+
+    class Rec:
+        def log(self, path: str, item: object) -> None:
+            logged.append((path, item))
+
+    Ended("ball").log_to(Rec(), None)
+    [(path, clear)] = logged
+    assert path == "ball" and isinstance(clear, rr.Clear)

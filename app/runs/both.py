@@ -12,11 +12,12 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import time
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import rerun as rr
 from tracklens.app.errors import UserError
 from tracklens.app.options import RunOptions
 from tracklens.app.outputs.recording import open_run_sink
@@ -32,6 +33,8 @@ from tracklens.app.sources.registry import is_live, parse_source
 from tracklens.blueprints import ball as ball_blueprint
 from tracklens.blueprints import follow as follow_blueprint
 from tracklens.blueprints.archetypes import tabbed_blueprint
+from tracklens.blueprints.ball import paths as ball_paths
+from tracklens.blueprints.follow import paths as follow_paths
 from tracklens.drivers.messages import CameraFrame
 from tracklens.drivers.sim import DEFAULT_SCENARIO, SCENARIOS
 from tracklens.drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FOLLOW_SCENARIOS
@@ -78,9 +81,24 @@ class BothRuns:
             r.finish()
 
 
-async def merged(streams: dict[str, AsyncIterator], runs: BothRuns) -> AsyncIterator[Routed]:
+@dataclass(frozen=True)
+class Ended:
+    """A sink item: one pipeline's tree cleared where its source ended and the other's runs on,
+    so that its tab does not show its last frame as the present one."""
+
+    root: str
+
+    def log_to(self, rec: Any, frames: object) -> None:
+        rec.log(self.root, rr.Clear(recursive=True))
+
+
+async def merged(
+    streams: dict[str, AsyncIterator],
+    runs: BothRuns,
+    on_end: Callable[[str], None] | None = None,
+) -> AsyncIterator[Routed]:
     """Both streams' messages as they come, each routed to its run, until both streams end
-    or both runs are done."""
+    or both runs are done; `on_end` is told of a stream that ends before the other."""
     queue: asyncio.Queue = asyncio.Queue(maxsize=64)
     ended = object()
 
@@ -96,6 +114,8 @@ async def merged(streams: dict[str, AsyncIterator], runs: BothRuns) -> AsyncIter
             routed = await queue.get()
             if routed.message is ended:
                 running -= 1
+                if running and on_end is not None:
+                    on_end(routed.to)
             else:
                 yield routed
     finally:
@@ -149,16 +169,40 @@ class BothSession:
         streams = {BALL: self.ball.messages, FOLLOW: self.follow.messages}
         start = time.perf_counter()
         try:
-            summary = await run(self.runs, merged(streams, self.runs))
+            summary = await run(self.runs, merged(streams, self.runs, self._ended))
         finally:
             self.ball.outputs.finish(self.runs.runs[BALL].summary.frames)
             self.follow.outputs.finish(self.runs.runs[FOLLOW].summary.frames)
             if self.sink is not None:  # the shared sink's losses, in the ball's report
                 count_sink_losses(self.ball.outputs.health, self.sink)
+                for name, events in ((BALL, ball_paths.EVENTS), (FOLLOW, follow_paths.EVENTS)):
+                    frame, stamp = self._last(name)
+                    self._session(name).outputs.health.log_to(self.sink, frame, stamp, events)
                 self.sink.close()
         for part in (summary.ball, summary.follow):
             part.wall_s, part.interrupted = time.perf_counter() - start, summary.interrupted
         return summary
+
+    def _session(self, name: str) -> BallSession | FollowSession:
+        return self.ball if name == BALL else self.follow
+
+    def _last(self, name: str) -> tuple[int, int]:
+        """(frame, stamp) of a pipeline's last frame, on the timelines the two share."""
+        session = self._session(name)
+        return max(self.runs.runs[name].summary.frames - 1, 0), session.outputs.checks.newest_ns
+
+    def _ended(self, name: str) -> None:
+        """One pipeline's source ended while the other's runs on: its views are cleared on the
+        next frame, and its events say why."""
+        if self.sink is None:
+            return
+        frame, stamp = self._last(name)
+        root = ball_paths.ROOT if name == BALL else follow_paths.ROOT
+        self.sink.submit(frame + 1, stamp + 1, Ended(root))
+        events = ball_paths.EVENTS if name == BALL else follow_paths.EVENTS
+        self.sink.event(
+            frame + 1, stamp + 1, f"{name}: its source ended after frame {frame}", entity=events
+        )
 
     def report(self, summary: BothSummary) -> None:
         self.ball.report(summary.ball)
