@@ -21,6 +21,7 @@ from tracklens.pipelines.follow.result import (
     Seed,
 )
 
+from tests.blueprint_tree import shown, view_queries
 from tests.rrd import Recording
 
 W, H = 320, 240
@@ -291,6 +292,17 @@ def test_the_default_blueprint_opens_on_frame(rrd):
     }  # fmt: skip
     names = {v[0] for e in bp.entities() for v in bp.values(e, "ContainerBlueprint:display_name")}
     assert "Follow" in names
+
+
+def test_every_entity_logged_per_step_is_in_a_view(rrd, recording):
+    queries = view_queries(Recording(rrd, blueprint=True))
+    temporal = {
+        e
+        for e in recording.entities()
+        if any("frame" in b.schema.names for b in recording.batches(e))
+    }
+    assert follow.CLEARANCE in {e.strip("/") for e in temporal}
+    assert [e for e in sorted(temporal) if not shown(e, queries)] == []
 
 
 def test_the_3d_scene_turns_each_camera_by_its_pan_and_tilt(recording):

@@ -6,6 +6,7 @@ import rerun.blueprint as rrb
 from tracklens.blueprints.archetypes import NO_LEGEND, default_blueprint, events_view
 from tracklens.blueprints.follow.paths import (
     CAMERA_IDS,
+    CLEARANCE,
     DISTANCE,
     EVENTS,
     PAN,
@@ -58,8 +59,11 @@ def follow_view(camera_ids: tuple[str, ...] = CAMERA_IDS) -> rrb.Horizontal:
         rrb.TimeSeriesView(origin=TILT, name="Tilt: left blue, right orange", plot_legend=legend),
         rrb.TimeSeriesView(origin=STEERING, name="Steering angle phi (deg)", plot_legend=legend),
         rrb.TimeSeriesView(origin=SPEED, name="Speed: m/s blue, rad/s orange", plot_legend=legend),
-        rrb.TimeSeriesView(
-            origin=SECTORS, name="Sectors: front white, L/R: pan", plot_legend=legend
+        rrb.TimeSeriesView(  # the nearest obstacle's true distance beside what the laser saw
+            origin=SECTORS,
+            contents=["+ $origin/**", f"+ {CLEARANCE}"],
+            name="Sectors (m): front white, L/R: pan; clearance (truth) green",
+            plot_legend=legend,
         ),
         rrb.TimeSeriesView(origin=DISTANCE, name="Distance (m): truth green", plot_legend=legend),
         grid_columns=2,
