@@ -217,6 +217,27 @@ def test_the_thread_sets_both_timelines_and_close_finalises_the_file(tmp_path):
     assert len(RrdReader(path).blueprints()) == 1
 
 
+def test_relative_stamps_are_a_duration_not_a_date(tmp_path):
+    """A video's stamps count from its start: `sensor_time` is a duration, not January 1970."""
+    stamps = {}
+    for relative in (False, True):
+        path = tmp_path / f"{relative}.rrd"
+        sink = RerunSink(
+            file_recording(path), lambda rec, v: rec.log("value", rr.Scalars(v)),
+            relative_stamps=relative,
+        )  # fmt: skip
+        sink.submit(0, 41_708_333, 1.0)
+        sink.close()
+        [column] = [
+            c.to_record_batch().column("sensor_time")
+            for c in RrdReader(path).stream().collect().stream()
+            if c.entity_path == "/value"
+        ]
+        stamps[relative] = (column.type, column.cast(pa.int64()).to_pylist())
+    assert pa.types.is_timestamp(stamps[False][0]) and pa.types.is_duration(stamps[True][0])
+    assert stamps[False][1] == stamps[True][1] == [41_708_333]
+
+
 def test_the_closing_report_counts_drops(tmp_path):
     path = tmp_path / "drops.rrd"
     gate = Gate()

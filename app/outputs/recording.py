@@ -46,7 +46,9 @@ def open_run_sink(
     if recording is None:
         return None
     frames = FrameLogger(options.outputs.video)
-    return RunRecording(recording, frames, RerunSink(recording, ItemLog(frames), lossless=not live))
+    relative = spec.kind in (SourceKind.VIDEO, SourceKind.DEVICES)  # (from 0, from boot)
+    sink = RerunSink(recording, ItemLog(frames), lossless=not live, relative_stamps=relative)
+    return RunRecording(recording, frames, sink)
 
 
 def open_run_recording(

@@ -204,10 +204,14 @@ class RerunSink(Generic[ItemT]):
         *,
         lossless: bool = False,
         stall_s: float = 30.0,
+        relative_stamps: bool = False,
     ) -> None:
         if maxsize < 1:
             raise ValueError("maxsize must be at least 1")
         self._rec = rec
+        # stamps from the source's start or the host's boot (a video, local devices), not from
+        # 1970: `sensor_time` is then a duration, not a date in January 1970
+        self.relative_stamps = relative_stamps
         self.lossless = lossless
         self._stall_s = stall_s
         self._log_fn = log_fn
@@ -323,7 +327,10 @@ class RerunSink(Generic[ItemT]):
 
     def _set_time(self, item: _Frame[ItemT] | _Event) -> None:
         self._rec.set_time(FRAME_TIMELINE, sequence=item.frame)
-        self._rec.set_time(SENSOR_TIMELINE, timestamp=np.datetime64(item.stamp_ns, "ns"))
+        if self.relative_stamps:
+            self._rec.set_time(SENSOR_TIMELINE, duration=np.timedelta64(item.stamp_ns, "ns"))
+        else:
+            self._rec.set_time(SENSOR_TIMELINE, timestamp=np.datetime64(item.stamp_ns, "ns"))
 
     def _log_one(self, item: _Frame[ItemT] | _Event) -> None:
         self._set_time(item)
