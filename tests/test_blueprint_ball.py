@@ -407,6 +407,8 @@ def test_plots_distance_bearing_and_nis_bounds(recording):
     assert series == [["x (forward)", "y (left)"]]
     names = recording.values(f"{ball.DISTANCE}/truth", "SeriesLines:names", static=True)
     assert names == [["truth"]]
+    turn = recording.values(ball.TURN_COMMAND, "SeriesLines:names", static=True)
+    assert turn == [["turn command (rad/s)"]]  # the one series that had no name or colour
 
 
 def test_events_are_logged_with_levels(recording):

@@ -31,6 +31,7 @@ from tracklens.blueprints.ball.paths import (
     TD_ROBOT,
     TD_TRACK,
     TD_TRUTH,
+    TURN_COMMAND,
 )
 from tracklens.blueprints.ball.scene import log_scene_static
 from tracklens.blueprints.ball.style import (
@@ -295,6 +296,7 @@ def log_static(
 
     for model in IMM_MODELS:
         line(f"{MODEL_PROBABILITY}/{model}", f"P({model})", MODEL_RGB[model])
+    line(TURN_COMMAND, "turn command (rad/s)", TRACK_RGB)
 
     _log_acd_axis(rec)
 
