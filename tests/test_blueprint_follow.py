@@ -258,6 +258,9 @@ def test_plots(recording):
     assert pan == pytest.approx(10.0)
     tilt = recording.value_at(f"{follow.TILT}/right", "Scalars:scalars", 1)[0]
     assert tilt == pytest.approx(-5.0)
+    for plot in (follow.PAN, follow.TILT):  # the command beside the head's reading
+        for cid in ("left", "right"):
+            assert recording.frames_with(f"{plot}/{cid}/command", "Scalars:scalars"), (plot, cid)
     assert recording.frames_with(follow.STEERING, "Scalars:scalars") == [1, 2, 3]
     assert recording.frames_with(follow.STEERING, "Clear:is_recursive") == [0, 4, 5]
     assert recording.value_at(f"{follow.SPEED}/linear", "Scalars:scalars", 2) == [0.25]

@@ -237,6 +237,9 @@ def _log_plots(
     for view in result.cameras:
         scalar_or_clear(rec, f"{PAN}/{view.camera_id}", _deg(view.pan))
         scalar_or_clear(rec, f"{TILT}/{view.camera_id}", _deg(view.tilt))
+        # where the region rule points the head next, beside where it is
+        scalar_or_clear(rec, f"{PAN}/{view.camera_id}/command", _deg(view.pan_command))
+        scalar_or_clear(rec, f"{TILT}/{view.camera_id}/command", _deg(view.tilt_command))
     phi = result.steering_angle
     scalar_or_clear(rec, STEERING, None if phi is None else _deg(phi))
     scalar_or_clear(rec, f"{SPEED}/linear", result.linear)

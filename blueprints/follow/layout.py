@@ -55,14 +55,14 @@ def follow_view(camera_ids: tuple[str, ...] = CAMERA_IDS) -> rrb.Horizontal:
     # no legends (they covered a quarter of each plot): the titles name the colours
     legend = NO_LEGEND
     plots = rrb.Grid(
-        rrb.TimeSeriesView(origin=PAN, name="Pan: left blue, right orange", plot_legend=legend),
-        rrb.TimeSeriesView(origin=TILT, name="Tilt: left blue, right orange", plot_legend=legend),
+        rrb.TimeSeriesView(origin=PAN, name="Pan: L blue; thin: commanded", plot_legend=legend),
+        rrb.TimeSeriesView(origin=TILT, name="Tilt: L blue; thin: commanded", plot_legend=legend),
         rrb.TimeSeriesView(origin=STEERING, name="Steering angle phi (deg)", plot_legend=legend),
         rrb.TimeSeriesView(origin=SPEED, name="Speed: m/s blue, rad/s orange", plot_legend=legend),
         rrb.TimeSeriesView(  # the nearest obstacle's true distance beside what the laser saw
             origin=SECTORS,
             contents=["+ $origin/**", f"+ {CLEARANCE}"],
-            name="Sectors (m): front white, L/R: pan; clearance (truth) green",
+            name="Sectors: front white, L/R: pan",  # (green, as truth is: the clearance)
             plot_legend=legend,
         ),
         rrb.TimeSeriesView(origin=DISTANCE, name="Distance (m): truth green", plot_legend=legend),

@@ -131,6 +131,9 @@ def log_static(
         rgb = CAMERA_RGB.get(cid, (200, 200, 200))
         line(f"{PAN}/{cid}", cid, rgb)
         line(f"{TILT}/{cid}", cid, rgb)
+        faint = (rgb[0] * 11 // 20, rgb[1] * 11 // 20, rgb[2] * 11 // 20)  # thin and darker
+        line(f"{PAN}/{cid}/command", f"{cid} command", faint, 1.0)
+        line(f"{TILT}/{cid}/command", f"{cid} command", faint, 1.0)
     line(STEERING, "phi", COMMAND_RGB)
     line(f"{SPEED}/linear", "linear (m/s)", (80, 200, 230))
     line(f"{SPEED}/angular", "angular (rad/s)", (230, 120, 80))
