@@ -247,8 +247,8 @@ def test_scenarios_lists_the_follow_scenarios_with_their_pipeline(tmp_path):
 def test_an_unknown_follow_scenario_is_a_user_error(tmp_path):
     _indoor()
     result = run_tracklens(
-        "run", "--pipeline", "follow", "--scenario", "exp1", cwd=tmp_path, timeout=120
-    )
+        "run", "--pipeline", "follow", "--scenario", "nope", cwd=tmp_path, timeout=120
+    )  # (a ball scenario's name says it is one: tests/test_hostile_cli.py)
     assert result.returncode == 2
     assert result.stderr.startswith("tracklens: error:") and "known_colour" in result.stderr
 
