@@ -55,6 +55,15 @@ class ZenohLinkError(Exception):
     """A zenoh session could not be configured or opened; the message says which and why."""
 
 
+class ZenohUnreachableError(ZenohLinkError):
+    """A client's session found nothing listening at its endpoints (yet)."""
+
+
+# a client gives up opening after this long when nothing listens (zenoh's default, 0, fails at
+# once); the app tries again, and says what it waits for
+CLIENT_OPEN_TIMEOUT_MS = 1000
+
+
 def session_config(
     *,
     mode: str = "peer",
@@ -75,6 +84,8 @@ def session_config(
             config.insert_json5("scouting/multicast/enabled", "false")
             config.insert_json5("listen/endpoints", json.dumps(list(listen)))
             config.insert_json5("connect/retry", json.dumps(CONNECT_RETRY))
+            if mode == "client":
+                config.insert_json5("connect/timeout_ms", json.dumps(CLIENT_OPEN_TIMEOUT_MS))
         if connect or config_file is None:
             config.insert_json5("connect/endpoints", json.dumps(list(connect)))
     except zenoh.ZError as e:
@@ -193,7 +204,9 @@ class ZenohLink:
         try:
             return cls(zenoh.open(config), style, name, connect_endpoints(config))
         except zenoh.ZError as e:
-            raise ZenohLinkError(f"cannot open a zenoh session: {e}") from None
+            unreachable = "Unable to connect" in str(e)  # (zenoh's words: a client, no router)
+            error = ZenohUnreachableError if unreachable else ZenohLinkError
+            raise error(f"cannot open a zenoh session: {e}") from None
 
     def subscribe(
         self,

@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 from tracklens.drivers.recording import read_recording
+from tracklens.drivers.ros2.keys import KeyStyle
+from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
 from tests.cli_tools import run_tracklens
 from tests.net import free_endpoint, tracklens
@@ -100,10 +102,17 @@ def test_recording_a_live_robot_until_sigterm_leaves_a_valid_file(tmp_path: Path
 
 
 def test_recording_a_robot_that_sends_nothing_says_so_and_fails(tmp_path: Path) -> None:
-    rec = run_tracklens(
-        "record", "--zenoh-connect", free_endpoint(), "--duration", "1", "--out", "none.mcap",
-        cwd=tmp_path, timeout=60,
-    )  # fmt: skip
+    endpoint = free_endpoint()
+    args = ("record", "--zenoh-connect", endpoint, "--duration", "1", "--out", "none.mcap")
+    alone = run_tracklens(*args, cwd=tmp_path, timeout=60)  # nothing listens there
+    assert alone.returncode == 2, alone.stderr
+    assert "waiting for a zenoh router at " + endpoint in alone.stderr
+    assert f"no zenoh router at {endpoint} within 1 s" in alone.stderr
+    router = ZenohLink.open(session_config(mode="router", listen=[endpoint]), KeyStyle(), "r")
+    try:  # a router, and nobody publishing through it
+        rec = run_tracklens(*args, cwd=tmp_path, timeout=60)
+    finally:
+        router.close()
     assert rec.returncode == 1, rec.stderr
     assert "wrote none.mcap: nothing" in rec.stdout
     assert "nothing was received: is the robot publishing" in rec.stderr

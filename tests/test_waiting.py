@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_heard
+from tracklens.drivers.ros2.keys import KeyStyle
+from tracklens.drivers.zenoh_link import ZenohLink, session_config
 
 from tests.net import free_endpoint, tracklens, wait_for_line
 
@@ -48,10 +50,31 @@ def test_what_was_never_heard_names_the_topics_and_keys_that_differ() -> None:
 
 @pytest.mark.slow  # a child process and a zenoh session on loopback
 @pytest.mark.realtime
-def test_a_zenoh_run_with_no_robot_says_what_it_waits_for_and_what_it_never_heard(
+def test_a_zenoh_run_with_no_router_says_what_it_waits_for_and_stops_on_ctrl_c(
     tmp_path: Path,
 ) -> None:
     endpoint = free_endpoint()  # loopback, nobody listening; no multicast scouting
+    run = tracklens(
+        "run", "--source", "zenoh", "--zenoh-connect", endpoint, "--no-rerun", cwd=tmp_path
+    )
+    try:
+        line = wait_for_line(run, "waiting for a zenoh router", timeout_s=60.0)
+        assert f"at {endpoint} (is the robot's rmw_zenohd running there?)" in line
+        wait_for_line(run, "waiting for a zenoh router", timeout_s=15.0)  # again, later
+    finally:
+        run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode == 128 + signal.SIGINT, err  # stopped by Ctrl-C, as a shell says
+    assert "Traceback" not in err
+
+
+@pytest.mark.slow
+@pytest.mark.realtime
+def test_a_zenoh_run_with_a_router_and_no_robot_says_what_it_never_heard(
+    tmp_path: Path,
+) -> None:
+    endpoint = free_endpoint()
+    router = ZenohLink.open(session_config(mode="router", listen=[endpoint]), KeyStyle(), "r")
     run = tracklens(
         "run", "--source", "zenoh", "--zenoh-connect", endpoint, "--no-rerun", cwd=tmp_path
     )
@@ -62,8 +85,9 @@ def test_a_zenoh_run_with_no_robot_says_what_it_waits_for_and_what_it_never_hear
         wait_for_line(run, "waiting for", timeout_s=10.0)  # again, a few seconds later
     finally:
         run.send_signal(signal.SIGINT)
-    out, err = run.communicate(timeout=60)
-    assert run.returncode == 128 + signal.SIGINT, err  # stopped by Ctrl-C, as a shell says
+        out, err = run.communicate(timeout=60)
+        router.close()
+    assert run.returncode == 128 + signal.SIGINT, err
     assert "never heard (subscribed, not one sample): " in out and "odom" in out
     assert "1 x never heard on odom" in out
     assert "health: no faults" not in out

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import math
 import sys
 from collections.abc import Iterable
 
@@ -110,7 +111,8 @@ def record_command(options: RecordOptions) -> int:
         if spec.kind == SourceKind.SIM:
             sim = simulator_for(spec.target, options.seed)
         else:
-            link = open_link(options.zenoh, ros, link_name("recorder"))
+            wait = math.inf if options.duration_s is None else options.duration_s
+            link = open_link(options.zenoh, ros, link_name("recorder"), wait_s=wait)
     except ValueError as e:
         raise UserError(str(e)) from None
     try:

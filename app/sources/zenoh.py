@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import math
 import os
 import sys
+import time
 from collections.abc import AsyncIterator, Iterable, Iterator, Sequence
 from typing import TYPE_CHECKING, TypedDict
 
@@ -27,10 +29,19 @@ from tracklens.app.sources.spec import SourceKind, SourceSpec
 from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_heard
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.topics import Decoded, RawMessage, Ros2Codec
-from tracklens.drivers.zenoh_link import DEFAULT_ENDPOINT, ZenohLink, ZenohLinkError, session_config
+from tracklens.drivers.zenoh_link import (
+    DEFAULT_ENDPOINT,
+    ZenohLink,
+    ZenohLinkError,
+    ZenohUnreachableError,
+    session_config,
+)
 
 if TYPE_CHECKING:
     from typing import Unpack
+
+    import zenoh
+    from tracklens.drivers.ros2.keys import KeyStyle
 
 
 def parse_zenoh(text: str, scenario: str) -> SourceSpec | None:
@@ -48,9 +59,20 @@ class Listen(TypedDict, total=False):
 
 
 def open_link(
-    zenoh: ZenohOptions, ros: RosConfig, name: str, **listen: Unpack[Listen]
+    zenoh: ZenohOptions,
+    ros: RosConfig,
+    name: str,
+    *,
+    wait_s: float = math.inf,
+    **listen: Unpack[Listen],
 ) -> ZenohLink:
-    """A zenoh session from `--zenoh-config` / `--zenoh-connect`, loopback by default."""
+    """A zenoh session from `--zenoh-config` / `--zenoh-connect`, loopback by default.
+
+    A session that does not listen is a client of the router it connects to: rmw_zenohd does
+    not forward between two of its peers (`peers_failover_brokering: false`), and a robot's
+    nodes listen on its localhost only, so a peer on another host would hear nothing. Until
+    something listens there, it waits (up to `wait_s`) and says for what; Ctrl-C ends the wait.
+    """
     connect = [zenoh.connect] if zenoh.connect else []
     if not connect and zenoh.config is None and not listen:
         connect = [DEFAULT_ENDPOINT]
@@ -58,11 +80,47 @@ def open_link(
         keys = ros.keys()
     except ValueError as e:
         raise UserError(str(e)) from None
+    how: Listen = listen if listen or zenoh.config is not None else {"mode": "client"}
     try:
-        config = session_config(connect=connect, config_file=zenoh.config, **listen)
-        return ZenohLink.open(config, keys, name)
+        config = session_config(connect=connect, config_file=zenoh.config, **how)
+        return _opened(config, keys, name, connect, wait_s)
     except ZenohLinkError as e:
         raise UserError(str(e)) from None
+
+
+WAIT_NOTICE_S = 5.0  # how often a client waiting for its router says so
+
+
+def _opened(
+    config: zenoh.Config, keys: KeyStyle, name: str, connect: Sequence[str], wait_s: float
+) -> ZenohLink:
+    """The session, opened once something listens at `connect` (a client waits for it)."""
+    start = told = time.monotonic()
+    where = ", ".join(connect) or "the config's endpoints"
+    first = True
+    while True:
+        try:
+            return ZenohLink.open(config, keys, name)
+        except ZenohUnreachableError:
+            now = time.monotonic()
+            if first or now - told >= WAIT_NOTICE_S:
+                print(
+                    f"tracklens: waiting for a zenoh router at {where} (is the robot's"
+                    " rmw_zenohd running there?); Ctrl-C to stop",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                first, told = False, now
+            if now - start >= wait_s:
+                raise ZenohLinkError(
+                    f"no zenoh router at {where} within {wait_s:g} s: is the robot's router"
+                    " (rmw_zenohd) running there, and reachable?"
+                ) from None
+        except KeyboardInterrupt:
+            print(
+                "tracklens: stopped by SIGINT while waiting for the zenoh router", file=sys.stderr
+            )
+            raise SystemExit(130) from None
 
 
 def decode_fault(health: Health, raw: RawMessage, error: Exception) -> LinkEvent | None:
@@ -228,12 +286,11 @@ def robot_ros(options: RunOptions) -> RosConfig:
 
 
 def open_zenoh(request: SourceRequest) -> OpenedSource:
-    """The robot: its topics live, and its command topics for the run's commands. A team's
-    robot is a client of the field's router."""
+    """The robot: its topics live, and its command topics for the run's commands (a client of
+    the robot's router, or of the field's for a team)."""
     ros = robot_ros(request.options)
     codec = Ros2Codec(ros.topics, image_limits=request.image_limits)
-    client = {"mode": "client"} if request.options.team is not None else {}
-    link = open_link(request.options.zenoh, ros, link_name("tracker"), **client)
+    link = open_link(request.options.zenoh, ros, link_name("tracker"))
     needed = needed_topics(ros.topics, request.pipeline)
     cameras = RUN_CAMERAS[request.pipeline]
     live = ZenohSource(link, codec, request.health, ros=ros, needed=needed, cameras=cameras)
