@@ -257,3 +257,32 @@ def test_a_bad_ros_domain_id_is_a_config_error(monkeypatch):
     monkeypatch.setenv("ROS_DOMAIN_ID", "seven")
     with pytest.raises(ConfigError, match="ROS_DOMAIN_ID must be a non-negative integer"):
         load_ros_config(None)
+
+
+def test_a_namespaced_robots_publishers_are_found_under_its_namespace(monkeypatch):
+    """With `[ros] namespace`, the needed topics are looked for under it: a robot publishing
+    /bot1/odom and /bot1/camera/image_raw/compressed was told to publish neither."""
+    monkeypatch.setenv("ROS_DOMAIN_ID", "7")
+    endpoint = free_endpoint()
+    router = zenoh.open(session_config(mode="router", listen=[endpoint]))
+    published = [
+        ("/bot1/camera/image_raw/compressed", "sensor_msgs::msg::dds_::CompressedImage_"),
+        ("/bot1/odom", "nav_msgs::msg::dds_::Odometry_"),
+    ]
+    entities = [Entity(7, "bb", 0, 0, NODE, "cam", namespace="/bot1")] + [
+        Entity(7, "bb", 0, k + 1, PUBLISHER, "cam", namespace="/bot1", topic=topic,
+               ros_type=ros_type, type_hash="RIHS01_" + "0" * 64)
+        for k, (topic, ros_type) in enumerate(published)
+    ]  # fmt: skip
+    tokens = [router.liveliness().declare_token(e.keyexpr) for e in entities]
+    ros = RosConfig(key_style="rmw_zenoh", distro="auto", namespace="bot1")
+    link = ZenohLink.open(session_config(mode="client", connect=[endpoint]), ros.keys(), "t-2")
+    try:
+        events = ZenohSource(link, Ros2Codec(), ros=ros).read_graph()
+    finally:
+        link.close()
+        for token in tokens:
+            token.undeclare()
+        router.close()
+    assert any("ROS nodes on domain 7" in t for _, t in events), events
+    assert not any("no publisher" in t for _, t in events), events

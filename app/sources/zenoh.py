@@ -28,6 +28,7 @@ from tracklens.app.sources.ros_graph import RUN_CAMERAS, graph_report, needed_to
 from tracklens.app.sources.spec import SourceKind, SourceSpec
 from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_heard
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
+from tracklens.drivers.ros2.keys import topic_path
 from tracklens.drivers.ros2.topics import Decoded, RawMessage, Ros2Codec
 from tracklens.drivers.zenoh_link import (
     DEFAULT_ENDPOINT,
@@ -166,7 +167,9 @@ class ZenohSource:
             return
         graph = self.link.graph(GRAPH_TIMEOUT_S)
         domain_id, domain_source = self.ros.domain()
-        report = graph_report(graph, self.ros.distro, self.needed, self.link.style.domain_id)
+        style = self.link.style  # the robot's names are under its namespace
+        needed = [tuple(topic_path(style, t) for t in options) for options in self.needed]
+        report = graph_report(graph, self.ros.distro, needed, style.domain_id)
         self.link.use_distro(report.distro)
         self.health.note("ros", report.summary(domain_id, domain_source))
         self._graph_events = list(report.events)
@@ -180,6 +183,8 @@ class ZenohSource:
         inbox = self.inbox = LiveInbox(asyncio.get_running_loop())
         for level, text in await asyncio.to_thread(self.read_graph):
             inbox.event(text, level)
+            if level == "WARN":  # each names its fix: on the terminal too, not the .rrd alone
+                print(f"tracklens: warning: {text}", file=sys.stderr, flush=True)
 
         def on_raw(raw: RawMessage) -> None:
             self.heard.add(raw.topic)

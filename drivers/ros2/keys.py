@@ -74,7 +74,8 @@ class KeyStyle:
             raise ValueError(f"distro {self.distro!r} is not one of {', '.join(DISTROS)}")
 
 
-def _topic_path(style: KeyStyle, topic: str) -> str:
+def topic_path(style: KeyStyle, topic: str) -> str:
+    """`topic` under the style's namespace, without slashes at its ends (`bot1/odom`)."""
     name = ros_name(topic, "topic")
     namespace = style.namespace.strip("/")
     return f"{namespace}/{name}" if namespace else name
@@ -91,7 +92,7 @@ def dds_type_name(ros_type: str) -> str:
 
 def topic_key(style: KeyStyle, topic: str, ros_type: str) -> str:
     """The key a publisher of ``topic`` (type ``ros_type``) puts samples on."""
-    path = _topic_path(style, topic)
+    path = topic_path(style, topic)
     if style.style == "bridge":
         return path
     hash_field = type_hash_field(ros_type, style.distro)
@@ -101,7 +102,7 @@ def topic_key(style: KeyStyle, topic: str, ros_type: str) -> str:
 def subscribe_key(style: KeyStyle, topic: str, ros_type: str) -> str:
     """The key expression to subscribe to ``topic``; for rmw_zenoh any type hash (``*``) matches,
     so a publisher built against another version of the message still reaches us."""
-    path = _topic_path(style, topic)
+    path = topic_path(style, topic)
     if style.style == "bridge":
         return path
     return f"{style.domain_id}/{path}/{dds_type_name(ros_type)}/*"
