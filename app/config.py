@@ -163,6 +163,7 @@ def load_pipeline_config(path: Path | None, world: WorldConfig) -> BallPipelineC
         "acd_searching_period_frames",
         "max_missed_frames",
         "whole_frame_rescue",
+        "input_timeout_s",
     }
     _reject_unknown(scalars, allowed, path, "ball.")
     hints = typing.get_type_hints(BallPipelineConfig)

@@ -169,3 +169,21 @@ def test_bad_follow_configs(tmp_path: Path, text: str, word: str) -> None:
     with pytest.raises(ConfigError) as err:
         load_follow_config(path, {})
     assert str(path) in str(err.value) and word in str(err.value)
+
+
+def test_the_ball_runs_stale_limit_is_its_configs(tmp_path: Path) -> None:
+    """A camera whose frames come 250 ms late stopped the robot on every frame at the fixed
+    200 ms: `[ball] input_timeout_s` raises it (the follower's is `[follow] camera_timeout_s`)."""
+    from tracklens.app.options import OutputOptions, RunOptions
+    from tracklens.app.runs.ball_session import prepare_ball_run
+
+    quiet = OutputOptions(rerun=False)
+    default = prepare_ball_run(RunOptions(frames=1, outputs=quiet))
+    config = write(tmp_path, "[ball]\ninput_timeout_s = 0.5\n", "p.toml")
+    raised = prepare_ball_run(RunOptions(frames=1, config=config, outputs=quiet))
+    try:
+        assert default.run.stale_ns == 200_000_000
+        assert raised.run.stale_ns == 500_000_000
+    finally:
+        for session in (default, raised):
+            session.outputs.close()

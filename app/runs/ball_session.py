@@ -118,7 +118,14 @@ def prepare_ball_run(
         make_run = BallRun if team is None else team.make_run
         commands = source.commands if steers else None
         ball_run = make_run(
-            pipeline, str(spec), sink, tracks, options.frames, commands=commands, health=health
+            pipeline,
+            str(spec),
+            sink,
+            tracks,
+            options.frames,
+            commands=commands,
+            health=health,
+            stale_ns=round(config.input_timeout_s * 1e9),
         )
         checks = input_checks(spec, options, health)
         outputs = run_outputs(checks, own, tracks, source.live)

@@ -48,6 +48,10 @@ class BallPipelineConfig:
     # The ball's colour when it is known: ACD never runs (to judge the tracker apart from the
     # colour search, as bench/ball2_track.py --hue does).
     known_hue: HueInterval | None = None
+    # the stale limit of the camera and odometry the robot turns by (DESIGN.md: no command
+    # from data older than 200 ms); a camera whose frames come later than that (a network
+    # camera, a buffering USB one) stops the robot on every frame until it is raised
+    input_timeout_s: float = ranged(0.2, gt=0)
     exposure: ExposureConfig = field(default_factory=ExposureConfig)
     acd: AcdConfig = field(default_factory=AcdConfig)
     odm: OdmConfig = field(default_factory=OdmConfig)
