@@ -162,7 +162,8 @@ def check_options(options: RunOptions) -> list[str]:
             warnings.append(f"{_flag(name)} is for the ball simulator; ignored with {why}")
     if sim.seed != 0 and kind != "sim":
         warnings.append(f"--seed is for the simulator; ignored with --source {options.source}")
-    if sim.scenario is not None and kind != "sim":
+    # (the follower reads its target's colour and cameras from its scenario on any source)
+    if sim.scenario is not None and kind != "sim" and options.pipeline == "ball":
         warnings.append(f"--scenario is for the simulator; ignored with --source {options.source}")
     if options.camera_config is not None and kind == "sim" and options.pipeline != "follow":
         warnings.append(

@@ -81,6 +81,8 @@ def test_options_that_apply_say_nothing() -> None:
     assert check_options(parse("--ball-hue", "40", "--serve", "--bind", "127.0.0.1")) == []
     assert check_options(parse("--pipeline", "both", "--light", "0.5")) == []
     assert check_options(parse("--scenario", "exp2")) == []
+    follow = parse("--pipeline", "follow", "--source", "zenoh", "--scenario", "obstacles")
+    assert check_options(follow) == []  # the follower takes its target's colour from it
 
 
 @pytest.mark.slow
