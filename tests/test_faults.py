@@ -262,6 +262,25 @@ def test_unknown_topics_and_a_wrong_type_on_a_topic_in_an_mcap_are_counted(tmp_p
     ]
 
 
+def test_a_bag_of_the_robots_own_topic_names_says_which_key_takes_them(tmp_path, ball_messages):
+    """A bag whose camera and odometry have other names than ROS's usual: 0 frames, and only
+    "unknown topic" said; the summary now names the [ros.topics] key for each."""
+    raws = encoded(ball_messages[:40], Ros2Codec())
+    renamed = {"camera/image_raw/compressed": "front_camera/image_raw/compressed",
+               "odom": "odometry/filtered"}  # fmt: skip
+    raws = [dataclasses.replace(r, topic=renamed[r.topic]) for r in raws if r.topic in renamed]
+    path = tmp_path / "named.mcap"
+    record(path, sorted(raws, key=lambda r: r.stamp_ns))
+    health = Health()
+    list(recorded_messages(path, Ros2Codec(), health))
+    assert health.notes == {
+        "/front_camera/image_raw/compressed (sensor_msgs/msg/CompressedImage)":
+            'to read it, [ros.topics] camera = "front_camera/image_raw"',
+        "/odometry/filtered (nav_msgs/msg/Odometry)":
+            'to read it, [ros.topics] odom = "odometry/filtered"',
+    }  # fmt: skip
+
+
 def test_a_ros1_bag_with_a_broken_index_is_a_clear_error_before_anything_starts(tmp_path, capsys):
     from rosbags.rosbag1 import Writer
     from rosbags.typesys import Stores, get_typestore

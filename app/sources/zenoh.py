@@ -30,6 +30,7 @@ from tracklens.app.sources.waiting import WaitNotice, needed_unheard, never_hear
 from tracklens.drivers.messages import PanTiltCommand, VelocityCommand
 from tracklens.drivers.ros2.keys import topic_path
 from tracklens.drivers.ros2.topics import Decoded, RawMessage, Ros2Codec
+from tracklens.drivers.ros2.types import COMPRESSED_IMAGE, IMAGE, LASER_SCAN, ODOMETRY
 from tracklens.drivers.zenoh_link import (
     DEFAULT_ENDPOINT,
     ZenohLink,
@@ -251,6 +252,27 @@ def link_name(role: str) -> str:
     return f"{role}-{os.getpid()}"
 
 
+# the [ros.topics] key a message of each type could be read from
+TOPIC_KEY_OF_TYPE = {
+    IMAGE: "camera",
+    COMPRESSED_IMAGE: "camera",
+    ODOMETRY: "odom",
+    LASER_SCAN: "scan",
+}
+
+
+def _name_it(health: Health, raw: RawMessage) -> None:
+    """A note for the summary where an unknown topic carries what a run reads (a robot's or a
+    bag's own names): the [ros.topics] key that would take it."""
+    key = TOPIC_KEY_OF_TYPE.get(raw.ros_type)
+    if key is None:
+        return
+    name = raw.topic.strip("/")
+    if raw.ros_type == COMPRESSED_IMAGE:
+        name = name.removesuffix("/compressed")
+    health.note(f"{raw.topic} ({raw.ros_type})", f'to read it, [ros.topics] {key} = "{name}"')
+
+
 def decoded(
     raws: Iterable[RawMessage], codec: Ros2Codec, health: Health
 ) -> Iterator[Decoded | LinkEvent]:
@@ -261,6 +283,7 @@ def decoded(
             text = health.fault(raw.topic, h.UNKNOWN_TOPIC, f"{raw.ros_type}, ignored")
             if text is not None:
                 yield LinkEvent(raw.stamp_ns, text, "WARN")
+                _name_it(health, raw)
             continue
         try:
             decoded = codec.decode(raw)
