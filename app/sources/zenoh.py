@@ -97,22 +97,21 @@ def _opened(
     config: zenoh.Config, keys: KeyStyle, name: str, connect: Sequence[str], wait_s: float
 ) -> ZenohLink:
     """The session, opened once something listens at `connect` (a client waits for it)."""
-    start = told = time.monotonic()
+    start, told = time.monotonic(), -math.inf
     where = ", ".join(connect) or "the config's endpoints"
-    first = True
     while True:
         try:
             return ZenohLink.open(config, keys, name)
         except ZenohUnreachableError:
             now = time.monotonic()
-            if first or now - told >= WAIT_NOTICE_S:
+            if now - told >= WAIT_NOTICE_S:
                 print(
                     f"tracklens: waiting for a zenoh router at {where} (is the robot's"
                     " rmw_zenohd running there?); Ctrl-C to stop",
                     file=sys.stderr,
                     flush=True,
                 )
-                first, told = False, now
+                told = now
             if now - start >= wait_s:
                 raise ZenohLinkError(
                     f"no zenoh router at {where} within {wait_s:g} s: is the robot's router"
