@@ -97,8 +97,18 @@ def _opened(
     config: zenoh.Config, keys: KeyStyle, name: str, connect: Sequence[str], wait_s: float
 ) -> ZenohLink:
     """The session, opened once something listens at `connect` (a client waits for it)."""
+    try:
+        return _opened_waiting(config, keys, name, ", ".join(connect), wait_s)
+    except KeyboardInterrupt:  # wherever in the wait it lands
+        print("tracklens: stopped by SIGINT while waiting for the zenoh router", file=sys.stderr)
+        raise SystemExit(130) from None
+
+
+def _opened_waiting(
+    config: zenoh.Config, keys: KeyStyle, name: str, where: str, wait_s: float
+) -> ZenohLink:
     start, told = time.monotonic(), -math.inf
-    where = ", ".join(connect) or "the config's endpoints"
+    where = where or "the config's endpoints"
     while True:
         try:
             return ZenohLink.open(config, keys, name)
@@ -117,11 +127,6 @@ def _opened(
                     f"no zenoh router at {where} within {wait_s:g} s: is the robot's router"
                     " (rmw_zenohd) running there, and reachable?"
                 ) from None
-        except KeyboardInterrupt:
-            print(
-                "tracklens: stopped by SIGINT while waiting for the zenoh router", file=sys.stderr
-            )
-            raise SystemExit(130) from None
 
 
 def decode_fault(health: Health, raw: RawMessage, error: Exception) -> LinkEvent | None:
