@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from tracklens.pipelines.ball.acd import blob_roundness, blob_shape
+from tracklens.pipelines.ball.acd.default import blob_outlines, blob_roundness, blob_shape
 
 MAX_EDGES = 16_384  # blob edges along a mask's rows beyond which it is measured the bounded way
 MAX_MEASURED = 256  # ... and of its blobs, the largest measured
@@ -34,19 +34,10 @@ class MeasuredBlob:
 def measured_blobs(mask: np.ndarray, min_area_px: float) -> Iterator[MeasuredBlob]:
     """Each blob of at least `min_area_px` pixels, in outline order."""
     if not crowded(mask):
-        contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
-        if hierarchy is None:
-            return
-        hier = hierarchy[0]
-        holes: dict[int, list[np.ndarray]] = {}
-        for k, hh in enumerate(hier):
-            if hh[3] >= 0:
-                holes.setdefault(int(hh[3]), []).append(contours[k])
-        for k, c in enumerate(contours):
-            if hier[k][3] < 0:
-                pix, fill, solidity, centre, radius = blob_roundness(c, holes.get(k, ()))
-                if pix >= min_area_px:
-                    yield MeasuredBlob(c, pix, fill, solidity, centre, radius)
+        for c, holes in blob_outlines(mask):
+            pix, fill, solidity, centre, radius = blob_roundness(c, holes)
+            if pix >= min_area_px:
+                yield MeasuredBlob(c, pix, fill, solidity, centre, radius)
         return
     _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     pixels = stats[:, cv2.CC_STAT_AREA]

@@ -18,7 +18,7 @@ colour factor in.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import cv2
 import numpy as np
@@ -27,6 +27,21 @@ from tracklens.pipelines.ball.acd.hues import HueInterval
 from tracklens.pipelines.ball.acd.literal import relative_error
 from tracklens.pipelines.ball.acd.result import Candidate
 from tracklens.pipelines.ball.ground_plane import PinholeCamera
+
+
+def blob_outlines(mask: np.ndarray) -> Iterator[tuple[np.ndarray, list[np.ndarray]]]:
+    """Each blob of a 0/255 mask: its outer outline (CHAIN_APPROX_NONE) and its holes'."""
+    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    if hierarchy is None:
+        return
+    hier = hierarchy[0]
+    holes: dict[int, list[np.ndarray]] = {}
+    for k, h in enumerate(hier):
+        if h[3] >= 0:
+            holes.setdefault(int(h[3]), []).append(contours[k])
+    for k, c in enumerate(contours):
+        if hier[k][3] < 0:
+            yield c, holes.get(k, [])
 
 
 def blob_roundness(
@@ -82,24 +97,14 @@ def default_candidates(
     ball_radius_m: float | None,
 ) -> list[Candidate]:
     """Every blob of one window's mask with its shape score (contours kept at the work scale)."""
-    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
-    if hierarchy is None:
-        return []
-    hier = hierarchy[0]
-    holes: dict[int, list[np.ndarray]] = {}
-    for k, h in enumerate(hier):
-        if h[3] >= 0:
-            holes.setdefault(int(h[3]), []).append(contours[k])
     s2 = scale * scale
     min_work = config.min_area_px * s2
     out = []
-    for k, c in enumerate(contours):
-        if hier[k][3] >= 0:
-            continue
+    for c, holes in blob_outlines(mask):
         # Quick reject before the hull: the pixel count can only shrink by the holes.
         if len(c) < 4 or cv2.contourArea(c) + len(c) / 2.0 + 1.0 < min_work:
             continue
-        pix, fill, solidity, (x, y), r = blob_roundness(c, holes.get(k, ()))
+        pix, fill, solidity, (x, y), r = blob_roundness(c, holes)
         if pix < min_work:
             continue
         area = pix / s2
@@ -129,7 +134,7 @@ def default_candidates(
                 fill_ratio=fill,
                 solidity=solidity,
                 expected_radius_px=expected,
-                holes=tuple(h.reshape(-1, 2) for h in holes.get(k, ())),
+                holes=tuple(h.reshape(-1, 2) for h in holes),
             )
         )
     return out
