@@ -166,11 +166,7 @@ class Health:
         with self._lock:
             notes = sorted(self.notes.items())
         text += "".join(f"; {what}: {note}" for what, note in notes)
-        level = "WARN" if lines else "INFO"
-        if entity is None:
-            sink.event(frame, stamp_ns, text, level)
-        else:
-            sink.event(frame, stamp_ns, text, level, entity=entity)
+        sink.event(frame, stamp_ns, text, "WARN" if lines else "INFO", entity=entity)
 
     def print_to(self, out: TextIO, prefix: str = "tracklens: ") -> None:
         lines = self.lines()

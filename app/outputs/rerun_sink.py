@@ -161,7 +161,7 @@ class FrameSink(Protocol):
     def submit(self, frame: int, stamp_ns: int, item: FrameItem) -> None: ...
 
     def event(
-        self, frame: int, stamp_ns: int, text: str, level: str = ..., entity: str = ...
+        self, frame: int, stamp_ns: int, text: str, level: str = ..., entity: str | None = ...
     ) -> None: ...
 
 
@@ -240,10 +240,12 @@ class RerunSink(Generic[ItemT]):
         self._put(_Frame(int(frame), int(stamp_ns), item))
 
     def event(
-        self, frame: int, stamp_ns: int, text: str, level: str = "INFO", entity: str = EVENTS_ENTITY
+        self, frame: int, stamp_ns: int, text: str, level: str = "INFO", entity: str | None = None
     ) -> None:
-        """Queue a line for the TextLog at `entity` (the run's `events`) at that frame and time."""
-        self._put(_Event(int(frame), int(stamp_ns), str(text), level=level, entity=entity))
+        """Queue a line for the TextLog at `entity` (None: the run's `events`) at that frame and
+        time."""
+        where = EVENTS_ENTITY if entity is None else entity
+        self._put(_Event(int(frame), int(stamp_ns), str(text), level=level, entity=where))
 
     def _put(self, item: _Frame[ItemT] | _Event) -> None:
         with self._cond:

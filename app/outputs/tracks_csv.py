@@ -6,6 +6,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from tracklens.app.outputs.disk_guard import GuardedCsv
+from tracklens.pipelines.ball.odm import Detection
 from tracklens.pipelines.ball.result import BallFrameResult
 
 COLUMNS = (
@@ -49,14 +50,13 @@ def row(result: BallFrameResult, truth: tuple[float, float, float] | None = None
         _num(result.ball_height_m),
         "" if result.refusal is None else result.refusal.reason.value,
         "" if det is None else ("1" if result.clipped else "0"),
-        _num(_confidence(result), 3),
+        _num(_confidence(det, result), 3),
         _num(None if result.odm is None else result.odm.passed_over, 3),
     ]
 
 
-def _confidence(result: BallFrameResult) -> float | None:
+def _confidence(det: Detection | None, result: BallFrameResult) -> float | None:
     """The detection's P(ball); where none was kept, that of the one refused for it."""
-    det = result.odm.detection if result.odm is not None else None
     if det is not None:
         return det.confidence
     return None if result.refusal is None else result.refusal.confidence

@@ -40,6 +40,7 @@ from tracklens.drivers.sim import DEFAULT_SCENARIO, SCENARIOS
 from tracklens.drivers.sim.indoor import DEFAULT_FOLLOW_SCENARIO, FOLLOW_SCENARIOS
 
 BALL, FOLLOW = "ball", "follow"
+PATHS = {BALL: ball_paths, FOLLOW: follow_paths}  # each pipeline's entity tree and events
 
 
 @dataclass(frozen=True)
@@ -175,9 +176,9 @@ class BothSession:
             self.follow.outputs.finish(self.runs.runs[FOLLOW].summary.frames)
             if self.sink is not None:  # the shared sink's losses, in the ball's report
                 count_sink_losses(self.ball.outputs.health, self.sink)
-                for name, events in ((BALL, ball_paths.EVENTS), (FOLLOW, follow_paths.EVENTS)):
+                for name, paths in PATHS.items():
                     frame, stamp = self._last(name)
-                    self._session(name).outputs.health.log_to(self.sink, frame, stamp, events)
+                    self._session(name).outputs.health.log_to(self.sink, frame, stamp, paths.EVENTS)
                 self.sink.close()
         for part in (summary.ball, summary.follow):
             part.wall_s, part.interrupted = time.perf_counter() - start, summary.interrupted
@@ -197,12 +198,10 @@ class BothSession:
         if self.sink is None:
             return
         frame, stamp = self._last(name)
-        root = ball_paths.ROOT if name == BALL else follow_paths.ROOT
-        self.sink.submit(frame + 1, stamp + 1, Ended(root))
-        events = ball_paths.EVENTS if name == BALL else follow_paths.EVENTS
-        self.sink.event(
-            frame + 1, stamp + 1, f"{name}: its source ended after frame {frame}", entity=events
-        )
+        paths = PATHS[name]
+        self.sink.submit(frame + 1, stamp + 1, Ended(paths.ROOT))
+        text = f"{name}: its source ended after frame {frame}"
+        self.sink.event(frame + 1, stamp + 1, text, entity=paths.EVENTS)
 
     def report(self, summary: BothSummary) -> None:
         self.ball.report(summary.ball)

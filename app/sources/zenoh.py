@@ -98,7 +98,8 @@ def _opened(
 ) -> ZenohLink:
     """The session, opened once something listens at `connect` (a client waits for it)."""
     try:
-        return _opened_waiting(config, keys, name, ", ".join(connect), wait_s)
+        where = ", ".join(connect) or "the config's endpoints"
+        return _opened_waiting(config, keys, name, where, wait_s)
     except KeyboardInterrupt:  # wherever in the wait it lands
         print("tracklens: stopped by SIGINT while waiting for the zenoh router", file=sys.stderr)
         raise SystemExit(130) from None
@@ -108,7 +109,6 @@ def _opened_waiting(
     config: zenoh.Config, keys: KeyStyle, name: str, where: str, wait_s: float
 ) -> ZenohLink:
     start, told = time.monotonic(), -math.inf
-    where = where or "the config's endpoints"
     while True:
         try:
             return ZenohLink.open(config, keys, name)
